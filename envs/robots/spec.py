@@ -1,0 +1,34 @@
+"""Named constants of one robot (data only). Each robot folder instantiates one RobotConstants."""
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class RobotConstants:
+    """Names, units and chosen gait parameters of a planar robot model."""
+
+    name: str
+    model_file: str  # file in the robot folder, or "gymnasium:<file>" for gymnasium's assets
+    total_mass: float  # kg (checked against the compiled model in tests)
+    base_site: str  # site at the "base" (hip); heights and swing positions are relative to it
+    torso_body: str  # body whose pitch is the torso pitch output
+    foot_bodies: tuple[str, str]  # (left, right)
+    foot_sites: tuple[str, str]  # point-foot centres or sole midpoints
+    foot_geoms: tuple[str, str]  # geoms whose ground contact counts as a touchdown
+    flat_feet: bool  # True: foot pitch outputs (swing and stance) are tracked
+    actuators: tuple[str, ...]
+    torque_limit: float  # N m, symmetric, every actuator
+    nominal_base_height: float  # m, H_nom: base above the stance contact point
+    step_duration: float  # s, T
+    swing_clearance: float  # m above the start-end line at T/2
+    stance_half_spread: float  # m, initial feet offset about the base
+    action_low: tuple[float, float, float, float]  # (p_sw_x m, p_sw_y m, pitch rad, dh m)
+    action_high: tuple[float, float, float, float]
+    fl_kp: tuple[float, ...]  # 1/s^2, one per task-space output
+    fl_kd: tuple[float, ...]  # 1/s
+    pitch_limit: float  # rad, terminate when |torso pitch| >= this
+    min_base_height: float  # m, terminate when base height above the stance contact < this
+    variants: dict = field(default_factory=dict)  # geometry variant -> {geom name: radius m}
+    shank_length: float = 0.0  # m, knee to point-foot contact (point feet only)
+    # joint angles [rad] seeding the stand-pose IK on the knees-forward (human-like) branch
+    ik_seed: dict = field(default_factory=dict)

@@ -1,0 +1,355 @@
+"""TaskSpaceEnv: the HL environment of the seed paper, natively batched over N MuJoCo worlds.
+
+One env step is one HL step (33.3 Hz): the 4-d task-space action goes to each world's gait, then
+`ticks_per_step` (30) ticks of 1 kHz low-level control and physics run.
+
+TensorDict contract (batch_size [N]; every float is float32 on the env's device):
+
+    action                     (N, 4)  (p_sw_x(T) [m], p_sw_y(T) [m], torso pitch [rad],
+                                        height offset [m]); clipped to the robot's bounds
+                                        (clipped entries are counted in info/clipped)
+    observation                (N, 9)  s = (x, y, Lx, Ly, e_vx, e_vy, vx_d, vy_d, alpha), see
+                                        tsl_rl.observation (planar robots: lateral entries 0)
+    reward                     (N, 1)  w . [r_vx, r_vy, r_Lcom, r_a]
+    reward_terms/{r_vx, r_vy, r_Lcom, r_a}  (N, 1)  unweighted terms in [0, 1]:
+        r_vx = exp(-(v_avg_x - vx_d)^2), v in m/s
+        r_vy = exp(-(v_avg_y - vy_d)^2), v in m/s
+        r_Lcom = exp(-|L_CoM|^2), L_CoM the centroidal angular momentum in kg m^2/s
+        r_a = exp(-|a_k - a_{k-1}|^2), clipped actions in their units (m, m, rad, m)
+    done, terminated, truncated (N, 1) bool; terminated: |torso pitch| >= pitch_limit or base
+                                        height above the stance contact < min_base_height;
+                                        truncated: episode_steps HL steps (300 = 9 s)
+    info/v_avg       (N, 2)  average base velocity over the last T (along the slope, lateral) [m/s]
+    info/base_pos    (N, 3)  base (hip) world position [m]
+    info/com_x       (N, 1)  CoM x relative to the stance contact point [m]
+    info/phase       (N, 1)  time since touchdown / T
+    info/step_count  (N, 1)  touchdowns since reset
+    info/episode_step (N, 1) HL steps since reset
+    info/L_touchdown (N, 1)  L^y about the new contact right after the last touchdown [kg m^2/s]
+    info/saturated   (N, 1)  LL ticks of this HL step with clipped torques
+    info/clipped     (N, 1)  action entries clipped at this step
+    info/non_foot_contact (N, 1) ticks of this HL step where a non-foot geom touched the ground
+    info/slip        (N, 1)  largest stance-foot slip of a finished stance this episode [m]
+
+v_avg uses the base positions of the last round(T / dt_HL) HL steps (13 x 30 ms = 0.39 s for
+T = 0.4 s) and is divided by the exact elapsed time; before that many steps it uses all since
+reset.
+
+Reset: each world starts in double support about the nominal stand pose (base height, torso
+pitch and feet spread perturbed by Gaussian noise, feet on the ground, small joint velocity
+noise). The first stance leg is the rear one with respect to the commanded direction. Speed
+commands are drawn uniformly from speed_range and redrawn with probability speed_resample_prob at
+each HL step, unless speed_profile ((t [s], v [m/s]) pairs, piecewise constant) is given. The
+slope is drawn uniformly from slope_range_deg per episode. Partial resets (`_reset` mask) reset
+only the masked worlds.
+"""
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from envs.robots import get_robot, load_model
+from envs.world import World, task_model
+from tsl_rl.control.fl import FeedbackLinearization, FLConfig
+from tsl_rl.gait import Gait, GaitConfig
+from tsl_rl.observation import OBS_DIM, alip_observation, average_velocity
+
+REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
+INFO_KEYS = {"v_avg": 2, "base_pos": 3, "com_x": 1, "phase": 1, "step_count": 1, "episode_step": 1,
+             "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1}
+
+
+@dataclass(frozen=True)
+class TaskSpaceConfig:
+    """Configuration of TaskSpaceEnv. Build with `TaskSpaceConfig.for_robot(name, **overrides)`
+    so robot-specific defaults come from the robot's constants."""
+
+    robot: str
+    variant: str
+    gait: GaitConfig
+    fl: FLConfig
+    action_low: tuple[float, ...]
+    action_high: tuple[float, ...]
+    pitch_limit: float  # rad
+    min_base_height: float  # m
+    num_worlds: int = 16
+    ticks_per_step: int = 30  # LL ticks (1 ms) per HL step: 33.3 Hz HL
+    episode_steps: int = 300  # HL steps per episode (9 s)
+    reward_weights: tuple[float, float, float, float] = (0.6, 0.0, 0.2, 0.2)  # paper, planar
+    speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
+    speed_resample_prob: float = 0.01  # per HL step (mean 3 s between changes)
+    speed_profile: tuple[tuple[float, float], ...] = ()  # ((t s, v m/s), ...) overrides sampling
+    slope_range_deg: tuple[float, float] = (0.0, 0.0)
+    init_height_std: float = 0.01  # m
+    init_pitch_std: float = 0.03  # rad
+    init_spread_std: float = 0.01  # m
+    init_qvel_std: float = 0.02  # rad/s or m/s per joint
+    extra: dict = field(default_factory=dict)  # reserved; must stay empty
+
+    @classmethod
+    def for_robot(cls, robot: str, **overrides) -> "TaskSpaceConfig":
+        """Defaults of `robot` (see envs/robots/<robot>/constants.py) with `overrides`."""
+        r = get_robot(robot)
+        base = cls(
+            robot=robot,
+            variant=next(iter(r.variants)),
+            gait=GaitConfig(step_duration=r.step_duration, swing_clearance=r.swing_clearance,
+                            nominal_height=r.nominal_base_height, foot_pitch_outputs=r.flat_feet),
+            fl=FLConfig(kp=r.fl_kp, kd=r.fl_kd),
+            action_low=r.action_low,
+            action_high=r.action_high,
+            pitch_limit=r.pitch_limit,
+            min_base_height=r.min_base_height,
+        )
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(overrides) - names)
+        if unknown:
+            raise ValueError(f"unknown TaskSpaceConfig keys {unknown}; valid keys: {sorted(names)}")
+        return dataclasses.replace(base, **overrides)
+
+    def __post_init__(self):
+        if self.num_worlds < 1:
+            raise ValueError(f"num_worlds must be >= 1, got {self.num_worlds}")
+        if self.ticks_per_step < 1 or self.episode_steps < 1:
+            raise ValueError(f"ticks_per_step and episode_steps must be >= 1, got "
+                             f"{self.ticks_per_step}, {self.episode_steps}")
+        if self.speed_range[0] > self.speed_range[1]:
+            raise ValueError(f"speed_range must be (low, high) with low <= high, got {self.speed_range}")
+        if self.slope_range_deg[0] > self.slope_range_deg[1]:
+            raise ValueError(f"slope_range_deg must be (low, high), got {self.slope_range_deg}")
+        if len(self.action_low) != 4 or len(self.action_high) != 4:
+            raise ValueError("action_low and action_high must have 4 entries")
+        if self.extra:
+            raise ValueError(f"unknown TaskSpaceConfig extra keys {sorted(self.extra)}")
+
+
+class TaskSpaceEnv(EnvBase):
+    """Batched HL task-space env (see the module docstring for the TensorDict contract)."""
+
+    def __init__(self, cfg: TaskSpaceConfig, device: str = "cpu"):
+        super().__init__(device=device, batch_size=torch.Size([cfg.num_worlds]))
+        self.cfg = cfg
+        self.model, self.robot = load_model(cfg.robot, cfg.variant)
+        self.task = task_model(self.model, self.robot)
+        n = cfg.num_worlds
+        self.worlds = [World(self.model, self.robot, self.task) for _ in range(n)]
+        self.gaits = [Gait(cfg.gait) for _ in range(n)]
+        self.controller = FeedbackLinearization(self.model, self.task, cfg.fl)
+        self.dt_hl = cfg.ticks_per_step * float(self.model.opt.timestep)
+        self.window = max(1, round(cfg.gait.step_duration / self.dt_hl))
+        self.low = np.asarray(cfg.action_low, dtype=float)
+        self.high = np.asarray(cfg.action_high, dtype=float)
+        self.weights = np.asarray(cfg.reward_weights, dtype=float)
+        self._rng = np.random.default_rng(0)
+        self._alloc(n)
+        self._make_specs(n)
+
+    # ------------------------------------------------------------------ specs
+    def _make_specs(self, n):
+        f32 = torch.float32
+        self.action_spec = Bounded(low=torch.tensor(self.low, dtype=f32).expand(n, 4),
+                                   high=torch.tensor(self.high, dtype=f32).expand(n, 4),
+                                   shape=(n, 4), dtype=f32, device=self.device)
+        self.observation_spec = Composite(
+            observation=Unbounded(shape=(n, OBS_DIM), dtype=f32, device=self.device),
+            reward_terms=Composite({k: Unbounded(shape=(n, 1), dtype=f32, device=self.device)
+                                    for k in REWARD_TERMS}, shape=(n,), device=self.device),
+            info=Composite({k: Unbounded(shape=(n, d), dtype=f32, device=self.device)
+                            for k, d in INFO_KEYS.items()}, shape=(n,), device=self.device),
+            shape=(n,), device=self.device)
+        self.reward_spec = Unbounded(shape=(n, 1), dtype=f32, device=self.device)
+        self.full_done_spec = Composite(
+            done=Categorical(2, shape=(n, 1), dtype=torch.bool, device=self.device),
+            terminated=Categorical(2, shape=(n, 1), dtype=torch.bool, device=self.device),
+            truncated=Categorical(2, shape=(n, 1), dtype=torch.bool, device=self.device),
+            shape=(n,), device=self.device)
+
+    def _alloc(self, n):
+        self.v_des = np.zeros((n, 2))
+        self.alpha = np.zeros(n)
+        self.prev_action = np.zeros((n, 4))
+        self.hist = np.zeros((n, self.window + 1, 3))  # ring buffer of base positions
+        self.hist_count = np.zeros(n, dtype=int)
+        self.episode_step = np.zeros(n, dtype=int)
+        self.obs = np.zeros((n, OBS_DIM))
+        self.terms = np.zeros((n, 4))
+        self.info = {k: np.zeros((n, d)) for k, d in INFO_KEYS.items()}
+        self.stance_start = np.zeros((n, 3))  # stance contact point at its touchdown
+        self.terminated = np.zeros(n, dtype=bool)
+
+    def _set_seed(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    # ------------------------------------------------------------------ reset
+    def _reset(self, tensordict=None, **kwargs):
+        n = self.cfg.num_worlds
+        mask = np.ones(n, dtype=bool)
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(n).cpu().numpy().astype(bool)
+        for i in np.flatnonzero(mask):
+            self._reset_world(i)
+        return self._output(reward=False)
+
+    def _sample_speed(self):
+        lo, hi = self.cfg.speed_range
+        return self._rng.uniform(lo, hi)
+
+    def _profile_speed(self, t):
+        v = self.cfg.speed_profile[0][1]
+        for t_k, v_k in self.cfg.speed_profile:
+            if t >= t_k - 1e-9:
+                v = v_k
+        return v
+
+    def _reset_world(self, i):
+        cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
+        self.alpha[i] = np.deg2rad(rng.uniform(*cfg.slope_range_deg))
+        v = self._profile_speed(0.0) if cfg.speed_profile else self._sample_speed()
+        self.v_des[i] = (v, 0.0)
+        w.set_slope(self.alpha[i])
+        w.set_push(np.zeros(3), 0.0, 0.0)
+        d = w.d
+        d.time = 0.0
+        d.qvel[:] = 0.0
+        d.qpos[:] = w.stand_pose(
+            height=cfg.gait.nominal_height + cfg.init_height_std * rng.standard_normal(),
+            pitch=cfg.init_pitch_std * rng.standard_normal(),
+            half_spread=self.robot.stance_half_spread + cfg.init_spread_std * rng.standard_normal())
+        d.qvel[3:] = cfg.init_qvel_std * rng.standard_normal(self.model.nv - 3)
+        w.forward()
+        stance = 0 if v >= 0 else 1  # rear leg (left is behind) w.r.t. the command
+        p_sw, v_sw = self._rel_foot(i, 1 - stance)
+        a0 = np.clip(np.array([p_sw[0], 0.0, 0.0, 0.0]), self.low, self.high)
+        g.reset(stance, p_sw, v_sw, w.torso_pitch(), self._height(i, stance), self.alpha[i], a0)
+        self.prev_action[i] = a0
+        self.hist_count[i] = 0
+        self.episode_step[i] = 0
+        self.stance_start[i] = w.contact_point(stance)
+        for arr in self.info.values():
+            arr[i] = 0.0
+        self.terminated[i] = False
+        self._observe(i)
+
+    # ------------------------------------------------------------------ helpers
+    def _height(self, i, stance):
+        w = self.worlds[i]
+        return float(w.base_pos()[2] - w.contact_point(stance)[2])
+
+    def _rel_foot(self, i, leg):
+        """(x, z) position and velocity of leg's contact point relative to the base."""
+        w = self.worlds[i]
+        p = w.contact_point(leg) - w.base_pos()
+        v = w.point_velocity(w.contact_point(leg), self.task.foot_body[leg]) - w.point_velocity(
+            w.base_pos(), self.task.torso_body)
+        return (p[0], p[2]), (v[0], v[2])
+
+    # ------------------------------------------------------------------ step
+    def _step(self, tensordict):
+        action = tensordict.get("action").detach().cpu().numpy().astype(float)
+        if not np.all(np.isfinite(action)):
+            bad = np.flatnonzero(~np.all(np.isfinite(action), axis=-1)).tolist()
+            raise ValueError(f"TaskSpaceEnv: key 'action' holds NaN or inf in worlds {bad}")
+        clipped = np.clip(action, self.low, self.high)
+        n_clipped = np.sum(np.abs(clipped - action) > 1e-7, axis=-1)
+        for i in range(self.cfg.num_worlds):
+            self._hl_step(i, clipped[i])
+            self.info["clipped"][i] = n_clipped[i]
+        return self._output(reward=True, action=clipped)
+
+    def _hl_step(self, i, action):
+        cfg, w, g, ctrl = self.cfg, self.worlds[i], self.gaits[i], self.controller
+        g.set_command(action, w.point_velocity(w.base_pos(), self.task.torso_body)[0])
+        td_min, dt = cfg.gait.touchdown_min_phase, w.dt
+        saturated = non_foot = 0
+        for _ in range(cfg.ticks_per_step):
+            if w.foot_in_contact(g.swing):
+                if g.phase >= td_min:
+                    self._touchdown(i)
+                else:
+                    g.n_scuffs += 1
+            y, yd, ydd = g.advance(dt)
+            u, sat = ctrl(w.d, g.stance, w.normal, y, yd, ydd)
+            saturated += sat
+            w.step(u)
+            non_foot += w.non_foot_contact()
+        self.info["saturated"][i] = saturated
+        self.info["non_foot_contact"][i] = non_foot
+        self.episode_step[i] += 1
+        # speed command schedule
+        t = self.episode_step[i] * self.dt_hl
+        if cfg.speed_profile:
+            self.v_des[i, 0] = self._profile_speed(t)
+        elif self._rng.random() < cfg.speed_resample_prob:
+            self.v_des[i, 0] = self._sample_speed()
+        self._observe(i)
+        r_a = np.exp(-np.sum((action - self.prev_action[i]) ** 2))
+        self.terms[i, 3] = r_a
+        self.prev_action[i] = action
+
+    def _touchdown(self, i):
+        w, g = self.worlds[i], self.gaits[i]
+        old_stance = g.stance
+        slip = np.linalg.norm((w.contact_point(old_stance) - self.stance_start[i])[[0, 2]])
+        self.info["slip"][i] = max(self.info["slip"][i, 0], slip)
+        p_sw, v_sw = self._rel_foot(i, old_stance)
+        g.touchdown(p_sw, v_sw)
+        pc = w.contact_point(g.stance)
+        self.stance_start[i] = pc
+        self.info["L_touchdown"][i] = w.angular_momentum(pc)[0][1]
+
+    def _observe(self, i):
+        cfg, w, g = self.cfg, self.worlds[i], self.gaits[i]
+        base = w.base_pos()
+        pc = w.contact_point(g.stance)
+        L, L_com = w.angular_momentum(pc)
+        # base-position ring buffer (window + 1 slots) for the average velocity
+        k, slots = self.hist_count[i], self.window + 1
+        self.hist[i, k % slots] = base
+        n_back = min(k, self.window)
+        p_past = self.hist[i, (k - n_back) % slots]
+        self.hist_count[i] = k + 1
+        vx, vy = average_velocity(base, p_past, n_back * self.dt_hl, self.alpha[i])
+        v_avg = np.array([vx, vy])
+        self.obs[i] = alip_observation([base[0] - pc[0], 0.0], [0.0, L[1]], v_avg, self.v_des[i], self.alpha[i])
+        err = v_avg - self.v_des[i]
+        self.terms[i, 0] = np.exp(-err[0] ** 2)
+        self.terms[i, 1] = np.exp(-err[1] ** 2)
+        self.terms[i, 2] = np.exp(-float(L_com @ L_com))
+        info = self.info
+        info["v_avg"][i] = v_avg
+        info["base_pos"][i] = base
+        info["com_x"][i] = w.com()[0] - pc[0]
+        info["phase"][i] = g.phase
+        info["step_count"][i] = g.n_steps
+        info["episode_step"][i] = self.episode_step[i]
+        height = base[2] - pc[2]
+        finite = np.all(np.isfinite(w.d.qpos)) and np.all(np.isfinite(w.d.qvel))
+        self.terminated[i] = (not finite) or abs(w.torso_pitch()) >= cfg.pitch_limit or height < cfg.min_base_height
+
+    def _output(self, reward: bool, action=None):
+        dev, f32 = self.device, torch.float32
+        n = self.cfg.num_worlds
+
+        def t(x):
+            return torch.as_tensor(np.asarray(x), dtype=f32, device=dev)
+
+        truncated = self.episode_step >= self.cfg.episode_steps
+        terminated = self.terminated.copy()
+        out = {
+            "observation": t(self.obs),
+            "reward_terms": TensorDict({k: t(self.terms[:, j:j + 1]) for j, k in enumerate(REWARD_TERMS)},
+                                       batch_size=[n], device=dev),
+            "info": TensorDict({k: t(v) for k, v in self.info.items()}, batch_size=[n], device=dev),
+            "terminated": torch.as_tensor(terminated, device=dev).reshape(n, 1),
+            "truncated": torch.as_tensor(truncated & ~terminated, device=dev).reshape(n, 1),
+        }
+        out["done"] = out["terminated"] | out["truncated"]
+        if reward:
+            out["reward"] = t(self.terms @ self.weights).reshape(n, 1)
+        return TensorDict(out, batch_size=[n], device=dev)
+
