@@ -1,0 +1,56 @@
+import mujoco
+import numpy as np
+import pytest
+
+from envs import make_env
+from envs.robots import ROBOTS, load_model
+
+
+@pytest.mark.parametrize("name", list(ROBOTS))
+def test_model_mass_and_step(name):
+    m, robot = load_model(name)
+    assert abs(m.body_subtreemass[m.body(robot.torso_body).id] - robot.total_mass) < 1e-3
+    assert m.opt.timestep == 0.001 and m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+
+
+def test_rabbit_variants_keep_inertia():
+    mi, _ = load_model("rabbit", "ideal")
+    mr, _ = load_model("rabbit", "real")
+    assert np.allclose(mi.body_mass, mr.body_mass) and np.allclose(mi.body_inertia, mr.body_inertia)
+    assert mr.geom_size[mr.geom("foot_l").id][0] == 0.02
+
+
+@pytest.mark.parametrize("name", ["rabbit", "walker2d"])
+def test_angular_momentum_subtree_matches_body_sum(name):
+    env = make_env(name, num_worlds=1, init_qvel_std=0.5)
+    env.set_seed(3)
+    env.reset()
+    w = env.worlds[0]
+    w.d.qvel[:] = np.random.default_rng(0).normal(size=w.m.nv)
+    mujoco.mj_forward(w.m, w.d)
+    p = w.contact_point(0)
+    L, _ = w.angular_momentum(p)
+    assert np.allclose(L, w.angular_momentum_bodies(p), atol=1e-6)
+
+
+def test_slope_tilts_ground_and_pose_stands_on_it():
+    env = make_env("walker2d", num_worlds=1, slope_range_deg=(10.0, 10.0))
+    env.reset()
+    w = env.worlds[0]
+    a = np.deg2rad(10.0)
+    assert np.allclose(w.normal, [-np.sin(a), 0, np.cos(a)])
+    for leg in (0, 1):
+        pc = w.contact_point(leg)
+        assert abs(pc[2] - np.tan(a) * pc[0]) < 1e-6
+
+
+def test_push_applies_force_in_window():
+    env = make_env("rabbit", num_worlds=1)
+    env.reset()
+    w = env.worlds[0]
+    w.set_push([50.0, 0, 0], start=0.0, duration=0.005)
+    w.step(np.zeros(w.m.nu))
+    assert w.d.xfrc_applied[w.base_body, 0] == 50.0
+    for _ in range(10):
+        w.step(np.zeros(w.m.nu))
+    assert w.d.xfrc_applied[w.base_body, 0] == 0.0
