@@ -1,0 +1,92 @@
+"""TaskSpaceEnv HL steps/s with the FL low level vs physics alone replaying the same trajectory.
+
+    python bench/bench_task_space.py [--robots rabbit walker2d] [--worlds 8] [--steps 150]
+
+The env runs the ALIP planner; every world's torques are recorded per tick. Physics alone then
+replays those torques from the same initial states with mj_step (same contacts, no controller,
+gait, planner or TorchRL). ratio = env HL steps/s / replay HL steps/s (goal >= 0.7). Appends a
+row to bench/results.md with machine, versions and commit.
+"""
+
+import argparse
+import platform
+import subprocess
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import torch
+import torchrl
+
+from envs import make_env
+from tsl_rl.planners import alip_planner_for
+
+
+def bench(robot: str, worlds: int, steps: int) -> dict:
+    env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_resample_prob=0.0)
+    env.set_seed(0)
+    td = env.reset()
+    init = [(w.d.qpos.copy(), w.d.qvel.copy(), w.d.mocap_quat.copy()) for w in env.worlds]
+    ctrls = [[] for _ in env.worlds]
+    for i, w in enumerate(env.worlds):
+        orig = w.step
+
+        def rec(u, _orig=orig, _log=ctrls[i]):
+            _log.append(np.array(u))
+            _orig(u)
+
+        w.step = rec
+    planner = alip_planner_for(env)
+    t0 = time.perf_counter()
+    with torch.no_grad():
+        for _ in range(steps):
+            td = env.step(planner(td))["next"]
+    t_env = time.perf_counter() - t0
+    m = env.model
+    datas = []
+    for q, v, mq in init:
+        d = mujoco.MjData(m)
+        d.qpos[:], d.qvel[:], d.mocap_quat[:] = q, v, mq
+        mujoco.mj_forward(m, d)
+        datas.append(d)
+    t0 = time.perf_counter()
+    for d, log in zip(datas, ctrls, strict=True):
+        for u in log:
+            d.ctrl[:] = u
+            mujoco.mj_step(m, d)
+    t_phys = time.perf_counter() - t0
+    drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, env.worlds, strict=True))
+    n = worlds * steps
+    return {"robot": robot, "worlds": worlds, "hl_steps": n, "env_hl_per_s": n / t_env,
+            "physics_hl_per_s": n / t_phys, "ratio": t_phys / t_env, "replay_drift_m": drift}
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--robots", nargs="+", default=["rabbit", "walker2d"])
+    p.add_argument("--worlds", type=int, default=8)
+    p.add_argument("--steps", type=int, default=150)
+    a = p.parse_args()
+    torch.set_num_threads(1)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    rows = [bench(r, a.worlds, a.steps) for r in a.robots]
+    head = "| date | commit | machine | mujoco | torchrl | robot | worlds | env HL steps/s | physics HL steps/s | ratio | replay drift m |"
+    lines = []
+    for r in rows:
+        lines.append(f"| {time.strftime('%Y-%m-%d')} | {commit} | {platform.processor() or platform.machine()} "
+                     f"{torch.get_num_threads()}thr | {mujoco.__version__} | {torchrl.__version__} | {r['robot']} | "
+                     f"{r['worlds']} | {r['env_hl_per_s']:.0f} | {r['physics_hl_per_s']:.0f} | {r['ratio']:.3f} | "
+                     f"{r['replay_drift_m']:.1e} |")
+    print(head)
+    print("\n".join(lines))
+    out = Path(__file__).parent / "results.md"
+    if not out.exists():
+        out.write_text("# Bench results (appended by the scripts in bench/)\n\n## bench_task_space.py\n\n"
+                       + head + "\n|" + "---|" * 11 + "\n")
+    with out.open("a") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
