@@ -1,11 +1,13 @@
 """TaskSpaceEnv HL steps/s with the FL low level vs physics alone replaying the same trajectory.
 
-    python bench/bench_task_space.py [--robots rabbit walker2d] [--worlds 8] [--steps 150]
+    python bench/bench_task_space.py [--robots rabbit walker2d] [--worlds 16] [--steps 150]
 
-The env runs the ALIP planner; every world's torques are recorded per tick. Physics alone then
-replays those torques from the same initial states with mj_step (same contacts, no controller,
-gait, planner or TorchRL). ratio = env HL steps/s / replay HL steps/s (goal >= 0.7). Appends a
-row to bench/results.md with machine, versions and commit.
+The env runs the ALIP planner (planner time included). The reference (Python) low level runs
+once with every world's torques recorded per tick; physics alone then replays those torques
+from the same initial states with mj_step (same contacts: the final-state drift column checks
+it), with no controller, gait, planner or TorchRL. The fast (C) low level runs the same episode
+(tests/test_fast_ll.py: same rollout to 1e-5). ratio = env HL steps/s / replay HL steps/s
+(goal >= 0.7 for the fast path). Appends rows to bench/results.md with machine, versions, commit.
 """
 
 import argparse
@@ -23,26 +25,31 @@ from envs import make_env
 from tsl_rl.planners import alip_planner_for
 
 
-def bench(robot: str, worlds: int, steps: int) -> dict:
-    env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_resample_prob=0.0)
+def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = False):
+    env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_resample_prob=0.0,
+                   low_level=low_level)
     env.set_seed(0)
     td = env.reset()
     init = [(w.d.qpos.copy(), w.d.qvel.copy(), w.d.mocap_quat.copy()) for w in env.worlds]
     ctrls = [[] for _ in env.worlds]
-    for i, w in enumerate(env.worlds):
-        orig = w.step
+    if record:
+        for i, w in enumerate(env.worlds):
+            def rec(u, _orig=w.step, _log=ctrls[i]):
+                _log.append(np.array(u))
+                _orig(u)
 
-        def rec(u, _orig=orig, _log=ctrls[i]):
-            _log.append(np.array(u))
-            _orig(u)
-
-        w.step = rec
+            w.step = rec
     planner = alip_planner_for(env)
     t0 = time.perf_counter()
     with torch.no_grad():
         for _ in range(steps):
             td = env.step(planner(td))["next"]
-    t_env = time.perf_counter() - t0
+    return env, init, ctrls, time.perf_counter() - t0
+
+
+def bench(robot: str, worlds: int, steps: int) -> list[dict]:
+    env, init, ctrls, t_ref = run_env(robot, worlds, steps, "reference", record=True)
+    fast_env, _, _, t_fast = run_env(robot, worlds, steps, "fast")
     m = env.model
     datas = []
     for q, v, mq in init:
@@ -56,26 +63,31 @@ def bench(robot: str, worlds: int, steps: int) -> dict:
             d.ctrl[:] = u
             mujoco.mj_step(m, d)
     t_phys = time.perf_counter() - t0
-    drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, env.worlds, strict=True))
     n = worlds * steps
-    return {"robot": robot, "worlds": worlds, "hl_steps": n, "env_hl_per_s": n / t_env,
-            "physics_hl_per_s": n / t_phys, "ratio": t_phys / t_env, "replay_drift_m": drift}
+    rows = []
+    for name, t_env, e in (("reference", t_ref, env), ("fast", t_fast, fast_env)):
+        drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, e.worlds, strict=True))
+        rows.append({"robot": robot, "low_level": name, "worlds": worlds, "env_hl_per_s": n / t_env,
+                     "physics_hl_per_s": n / t_phys, "ratio": t_phys / t_env, "replay_drift_m": drift})
+    return rows
 
 
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--robots", nargs="+", default=["rabbit", "walker2d"])
-    p.add_argument("--worlds", type=int, default=8)
+    p.add_argument("--worlds", type=int, default=16)
     p.add_argument("--steps", type=int, default=150)
     a = p.parse_args()
     torch.set_num_threads(1)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    rows = [bench(r, a.worlds, a.steps) for r in a.robots]
-    head = "| date | commit | machine | mujoco | torchrl | robot | worlds | env HL steps/s | physics HL steps/s | ratio | replay drift m |"
+    rows = [row for r in a.robots for row in bench(r, a.worlds, a.steps)]
+    head = ("| date | commit | machine | mujoco | torchrl | robot | low level | worlds | env HL steps/s "
+            "| physics HL steps/s | ratio | replay drift m |")
     lines = []
     for r in rows:
         lines.append(f"| {time.strftime('%Y-%m-%d')} | {commit} | {platform.processor() or platform.machine()} "
                      f"{torch.get_num_threads()}thr | {mujoco.__version__} | {torchrl.__version__} | {r['robot']} | "
+                     f"{r['low_level']} | "
                      f"{r['worlds']} | {r['env_hl_per_s']:.0f} | {r['physics_hl_per_s']:.0f} | {r['ratio']:.3f} | "
                      f"{r['replay_drift_m']:.1e} |")
     print(head)
@@ -83,7 +95,7 @@ def main():
     out = Path(__file__).parent / "results.md"
     if not out.exists():
         out.write_text("# Bench results (appended by the scripts in bench/)\n\n## bench_task_space.py\n\n"
-                       + head + "\n|" + "---|" * 11 + "\n")
+                       + head + "\n|" + "---|" * 12 + "\n")
     with out.open("a") as f:
         f.write("\n".join(lines) + "\n")
 

@@ -55,6 +55,7 @@ from torchrl.envs import EnvBase
 
 from envs.robots import get_robot, load_model
 from envs.world import World, task_model
+from tsl_rl.control.fast import FastLowLevel
 from tsl_rl.control.fl import FeedbackLinearization, FLConfig
 from tsl_rl.gait import Gait, GaitConfig
 from tsl_rl.observation import OBS_DIM, alip_observation, average_velocity
@@ -78,6 +79,7 @@ class TaskSpaceConfig:
     pitch_limit: float  # rad
     min_base_height: float  # m
     num_worlds: int = 16
+    low_level: str = "fast"  # "fast": C port of gait + FL ticks; "reference": pure Python
     ticks_per_step: int = 30  # LL ticks (1 ms) per HL step: 33.3 Hz HL
     episode_steps: int = 300  # HL steps per episode (9 s)
     reward_weights: tuple[float, float, float, float] = (0.6, 0.0, 0.2, 0.2)  # paper, planar
@@ -124,6 +126,8 @@ class TaskSpaceConfig:
             raise ValueError(f"slope_range_deg must be (low, high), got {self.slope_range_deg}")
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
+        if self.low_level not in ("fast", "reference"):
+            raise ValueError(f"low_level must be 'fast' or 'reference', got {self.low_level!r}")
         if self.extra:
             raise ValueError(f"unknown TaskSpaceConfig extra keys {sorted(self.extra)}")
 
@@ -140,6 +144,11 @@ class TaskSpaceEnv(EnvBase):
         self.worlds = [World(self.model, self.robot, self.task) for _ in range(n)]
         self.gaits = [Gait(cfg.gait) for _ in range(n)]
         self.controller = FeedbackLinearization(self.model, self.task, cfg.fl)
+        self.fast = None
+        if cfg.low_level == "fast":
+            w0 = self.worlds[0]
+            self.fast = FastLowLevel(self.model, self.task, cfg.gait, cfg.fl, w0.floor_geom, w0.foot_geom)
+            self.fast_state = [None] * n
         self.dt_hl = cfg.ticks_per_step * float(self.model.opt.timestep)
         self.window = max(1, round(cfg.gait.step_duration / self.dt_hl))
         self.low = np.asarray(cfg.action_low, dtype=float)
@@ -181,6 +190,7 @@ class TaskSpaceEnv(EnvBase):
         self.info = {k: np.zeros((n, d)) for k, d in INFO_KEYS.items()}
         self.stance_start = np.zeros((n, 3))  # stance contact point at its touchdown
         self.terminated = np.zeros(n, dtype=bool)
+        self._ro = np.zeros((n, World.READOUT))  # per-world state readout (World.readout layout)
 
     def _set_seed(self, seed: int | None) -> None:
         self._rng = np.random.default_rng(seed)
@@ -230,10 +240,12 @@ class TaskSpaceEnv(EnvBase):
         self.hist_count[i] = 0
         self.episode_step[i] = 0
         self.stance_start[i] = w.contact_point(stance)
+        if self.fast is not None:
+            self.fast_state[i] = FastLowLevel.state_from_gait(g, w.normal, self.stance_start[i])
         for arr in self.info.values():
             arr[i] = 0.0
         self.terminated[i] = False
-        self._observe(i)
+        self._observe(np.array([i]))
 
     # ------------------------------------------------------------------ helpers
     def _height(self, i, stance):
@@ -256,12 +268,24 @@ class TaskSpaceEnv(EnvBase):
             raise ValueError(f"TaskSpaceEnv: key 'action' holds NaN or inf in worlds {bad}")
         clipped = np.clip(action, self.low, self.high)
         n_clipped = np.sum(np.abs(clipped - action) > 1e-7, axis=-1)
+        hl_step = self._hl_step_fast if self.fast is not None else self._hl_step_reference
         for i in range(self.cfg.num_worlds):
-            self._hl_step(i, clipped[i])
-            self.info["clipped"][i] = n_clipped[i]
+            hl_step(i, clipped[i])
+        self.info["clipped"][:, 0] = n_clipped
+        self._after_hl_step(clipped)
         return self._output(reward=True, action=clipped)
 
-    def _hl_step(self, i, action):
+    def _hl_step_fast(self, i, action):
+        w, s = self.worlds[i], self.fast_state[i]
+        s.push_force[:] = w.push_force.tolist()
+        s.push_t0, s.push_t1 = w.push_window
+        out = self.fast.hl_step(w.d, s, action, self.cfg.ticks_per_step)
+        self.info["saturated"][i] = out.saturated
+        self.info["non_foot_contact"][i] = out.non_foot
+        self.info["slip"][i] = s.slip_max
+        self.info["L_touchdown"][i] = s.L_td
+
+    def _hl_step_reference(self, i, action):
         cfg, w, g, ctrl = self.cfg, self.worlds[i], self.gaits[i], self.controller
         g.set_command(action, w.point_velocity(w.base_pos(), self.task.torso_body)[0])
         td_min, dt = cfg.gait.touchdown_min_phase, w.dt
@@ -279,17 +303,28 @@ class TaskSpaceEnv(EnvBase):
             non_foot += w.non_foot_contact()
         self.info["saturated"][i] = saturated
         self.info["non_foot_contact"][i] = non_foot
-        self.episode_step[i] += 1
-        # speed command schedule
-        t = self.episode_step[i] * self.dt_hl
-        if cfg.speed_profile:
-            self.v_des[i, 0] = self._profile_speed(t)
-        elif self._rng.random() < cfg.speed_resample_prob:
-            self.v_des[i, 0] = self._sample_speed()
-        self._observe(i)
-        r_a = np.exp(-np.sum((action - self.prev_action[i]) ** 2))
-        self.terms[i, 3] = r_a
-        self.prev_action[i] = action
+
+    def _gait_status(self, i):
+        """(stance leg, phase, touchdowns) of world i on either low-level path."""
+        if self.fast is not None:
+            s = self.fast_state[i]
+            return s.stance, s.t / self.cfg.gait.step_duration, s.n_steps
+        g = self.gaits[i]
+        return g.stance, g.phase, g.n_steps
+
+    def _after_hl_step(self, action):
+        cfg, n = self.cfg, self.cfg.num_worlds
+        self.episode_step += 1
+        if cfg.speed_profile:  # speed command schedule
+            for i in range(n):
+                self.v_des[i, 0] = self._profile_speed(self.episode_step[i] * self.dt_hl)
+        elif cfg.speed_resample_prob > 0:
+            change = self._rng.random(n) < cfg.speed_resample_prob
+            for i in np.flatnonzero(change):
+                self.v_des[i, 0] = self._sample_speed()
+        self._observe(np.arange(n))
+        self.terms[:, 3] = np.exp(-np.sum((action - self.prev_action) ** 2, axis=-1))
+        self.prev_action[:] = action
 
     def _touchdown(self, i):
         w, g = self.worlds[i], self.gaits[i]
@@ -302,34 +337,42 @@ class TaskSpaceEnv(EnvBase):
         self.stance_start[i] = pc
         self.info["L_touchdown"][i] = w.angular_momentum(pc)[0][1]
 
-    def _observe(self, i):
-        cfg, w, g = self.cfg, self.worlds[i], self.gaits[i]
-        base = w.base_pos()
-        pc = w.contact_point(g.stance)
-        L, L_com = w.angular_momentum(pc)
+    def _observe(self, idx):
+        """Observation, reward terms, info and termination of worlds idx (1-d index array)."""
+        cfg = self.cfg
+        ro = self._ro
+        for i in idx:
+            stance, phase, n_steps = self._gait_status(i)
+            if self.fast is not None:
+                self.fast.readout(self.worlds[i].d, self.fast_state[i], ro[i])
+            else:
+                self.worlds[i].readout(stance, ro[i])
+            self.info["phase"][i] = phase
+            self.info["step_count"][i] = n_steps
+        r = ro[idx]
+        base, pc, L, L_com, com, pitch = r[:, 0:3], r[:, 3:6], r[:, 6], r[:, 7:10], r[:, 10:13], r[:, 13]
         # base-position ring buffer (window + 1 slots) for the average velocity
-        k, slots = self.hist_count[i], self.window + 1
-        self.hist[i, k % slots] = base
-        n_back = min(k, self.window)
-        p_past = self.hist[i, (k - n_back) % slots]
-        self.hist_count[i] = k + 1
-        vx, vy = average_velocity(base, p_past, n_back * self.dt_hl, self.alpha[i])
-        v_avg = np.array([vx, vy])
-        self.obs[i] = alip_observation([base[0] - pc[0], 0.0], [0.0, L[1]], v_avg, self.v_des[i], self.alpha[i])
-        err = v_avg - self.v_des[i]
-        self.terms[i, 0] = np.exp(-err[0] ** 2)
-        self.terms[i, 1] = np.exp(-err[1] ** 2)
-        self.terms[i, 2] = np.exp(-float(L_com @ L_com))
+        k, slots = self.hist_count[idx], self.window + 1
+        self.hist[idx, k % slots] = base
+        n_back = np.minimum(k, self.window)
+        p_past = self.hist[idx, (k - n_back) % slots]
+        self.hist_count[idx] = k + 1
+        vx, vy = average_velocity(base, p_past, n_back * self.dt_hl, self.alpha[idx])
+        v_avg = np.stack([vx, vy], axis=-1)
+        zeros = np.zeros(len(idx))
+        self.obs[idx] = alip_observation(np.stack([base[:, 0] - pc[:, 0], zeros], -1),
+                                         np.stack([zeros, L], -1), v_avg, self.v_des[idx], self.alpha[idx])
+        err = v_avg - self.v_des[idx]
+        self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
+        self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
+        self.terms[idx, 2] = np.exp(-np.sum(L_com**2, axis=-1))
         info = self.info
-        info["v_avg"][i] = v_avg
-        info["base_pos"][i] = base
-        info["com_x"][i] = w.com()[0] - pc[0]
-        info["phase"][i] = g.phase
-        info["step_count"][i] = g.n_steps
-        info["episode_step"][i] = self.episode_step[i]
-        height = base[2] - pc[2]
-        finite = np.all(np.isfinite(w.d.qpos)) and np.all(np.isfinite(w.d.qvel))
-        self.terminated[i] = (not finite) or abs(w.torso_pitch()) >= cfg.pitch_limit or height < cfg.min_base_height
+        info["v_avg"][idx] = v_avg
+        info["base_pos"][idx] = base
+        info["com_x"][idx, 0] = com[:, 0] - pc[:, 0]
+        info["episode_step"][idx, 0] = self.episode_step[idx]
+        height = base[:, 2] - pc[:, 2]
+        self.terminated[idx] = (r[:, 14] < 0.5) | (np.abs(pitch) >= cfg.pitch_limit) | (height < cfg.min_base_height)
 
     def _output(self, reward: bool, action=None):
         dev, f32 = self.device, torch.float32

@@ -150,6 +150,22 @@ class World:
         r = self.d.subtree_com[b] - np.asarray(point)
         return L_com + self.mass * np.cross(r, self.d.subtree_linvel[b]), L_com
 
+    READOUT = 15  # base (3), stance contact (3), L^y about it, L_com (3), CoM (3), pitch, finite
+
+    def readout(self, stance: int, out: np.ndarray) -> None:
+        """Fill out (READOUT,) after a step: base position, stance contact point, L^y about it
+        [kg m^2/s], centroidal angular momentum (3,), CoM, torso pitch, 1.0 if the state is finite.
+        The fast low level's C readout fills the same layout."""
+        pc = self.contact_point(stance)
+        L, L_com = self.angular_momentum(pc)
+        out[0:3] = self.d.site_xpos[self.task.base_site]
+        out[3:6] = pc
+        out[6] = L[1]
+        out[7:10] = L_com
+        out[10:13] = self.d.subtree_com[self.root_body]
+        out[13] = self.torso_pitch()
+        out[14] = float(np.all(np.isfinite(self.d.qpos)) and np.all(np.isfinite(self.d.qvel)))
+
     def angular_momentum_bodies(self, point) -> np.ndarray:
         """Same as angular_momentum (first value), as an independent sum over bodies:
         sum_i m_i (c_i - p) x v_i + R_i I_i R_i^T w_i (used to check the subtree readout)."""

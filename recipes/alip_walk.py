@@ -15,8 +15,8 @@ import tyro
 from envs import make_env
 from tsl_rl.evaluate import rollout, speed_tracking
 from tsl_rl.io import atomic_write_text
-from tsl_rl.plots import speed_plot
 from tsl_rl.planners import alip_planner_for
+from tsl_rl.plots import speed_plot
 
 
 @dataclass

@@ -7,9 +7,7 @@ from envs import make_env
 from tsl_rl.evaluate import rollout, speed_tracking
 from tsl_rl.planners import alip_planner_for
 
-# Walker2D's stance foot slides up to 11 mm in the first steps after the double-support start
-# (steady state 4-8 mm); the 1 cm target is met by RABBIT only. See results/walking_core.md.
-SLIP_LIMIT = {"rabbit": 0.010, "walker2d": 0.012}
+SLIP_LIMIT = 0.010  # m per stance
 CASES = [("rabbit", v) for v in (-0.5, 0.0, 0.25, 0.5, 1.0)] + [("walker2d", v) for v in (-0.5, 0.0, 0.25, 0.5)]
 
 
@@ -21,7 +19,7 @@ def test_alip_planner_walks(robot, speed):
     assert not logs["terminated"].any()
     assert np.all(logs["info/step_count"][-1] >= 15)
     assert logs["info/non_foot_contact"].sum() == 0, "a non-foot geom touched the ground"
-    assert np.all(logs["info/slip"][-1] < SLIP_LIMIT[robot])
+    assert np.all(logs["info/slip"][-1] < SLIP_LIMIT)
     # v_avg recomputed here from base positions over a window of T, last 5 s
     err = speed_tracking(logs, env.dt_hl, env.window, 0.0, speed)["mean_abs_err"]
     assert np.all(err < 0.05), err

@@ -51,8 +51,10 @@ def _walker2d_spec(robot: RobotConstants) -> mujoco.MjSpec:
     ground = spec.worldbody.add_body(name="ground", mocap=True)
     ground.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.1],
                     contype=0, conaffinity=1, rgba=[0.8, 0.9, 0.8, 1])
-    for geom in robot.foot_geoms:  # 5 ms contact time constant (default 20 ms): less creep
-        spec.geom(geom).solref = [0.005, 1.0]
+    # 2 ms foot-contact time constant (default 20 ms; MuJoCo's floor is 2 x timestep): the
+    # stance foot's soft-contact creep fell from 13-15 mm to < 10 mm per step
+    for geom in robot.foot_geoms:
+        spec.geom(geom).solref = [0.002, 1.0]
     spec.body("torso").add_site(name="base", pos=[0, 0, -0.2], size=[0.01, 0, 0])
     # sole midpoints in the foot frames (foot capsule axis at z = 0.1, radius 0.06)
     for body, site in zip(robot.foot_bodies, robot.foot_sites, strict=True):

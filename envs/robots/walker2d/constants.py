@@ -5,8 +5,8 @@
 - motors gear 100 with ctrl in [-1, 1] -> gear 1 with ctrl in N m (+/-100 N m, the same limit);
 - hip (thigh joint) range [-150, 0] deg, which only lets the thigh swing back -> [-150, 90] deg so
   the swing foot can land ahead of the hip;
-- foot contacts get solref (0.005, 1) instead of (0.02, 1): soft-contact creep made the stance
-  foot slide 1.3-1.5 cm per step;
+- foot contacts get solref (0.002, 1) instead of (0.02, 1): soft-contact creep made the stance
+  foot slide 1.3-1.5 cm per step (0.005 still gave up to 11 mm in the start-up steps);
 - the floor becomes a plane on a mocap body (per-world slope); sites are added at the hip ("base")
   and at each sole's midpoint (the contact point, see below).
 
