@@ -51,3 +51,28 @@ def speed_tracking(logs: dict, dt: float, window: int, alpha, v_des, last_second
     err = v[-n_last:] - v_des
     return {"mean_abs_err": np.mean(np.abs(err), axis=0), "max_abs_err": np.max(np.abs(err), axis=0),
             "mean_speed": np.mean(v[-n_last:], axis=0)}
+
+
+def evaluate_policy(env, actor, n_steps: int, seed: int) -> dict:
+    """Deterministic rollout of `actor` (mean action) in `env` (with InitTracker and primers).
+
+    Returns mean episode return over worlds, falls (worlds that terminated), and, for envs with
+    the TaskSpaceEnv observation, the speed RMSE of e_vx = v_avg - v_d over the steps before each
+    world's first fall [m/s].
+    """
+    from torchrl.envs import ExplorationType, set_exploration_type  # noqa: PLC0415
+
+    env.set_seed(seed)
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.rollout(n_steps, actor, break_when_any_done=False)
+    if td.batch_dims == 1:
+        td = td.unsqueeze(0)
+    term = td["next", "terminated"].squeeze(-1)
+    alive = (torch.cumsum(term.int(), dim=-1) - term.int()) == 0  # steps up to the first fall
+    reward = td["next", "reward"].squeeze(-1)
+    out = {"return": float((reward * alive).sum(-1).mean()), "falls": int(term.any(-1).sum()),
+           "worlds": int(term.shape[0])}
+    if "reward_terms" in td["next"].keys():
+        e = td["next", "observation"][..., 4]
+        out["speed_rmse"] = float(torch.sqrt((e[alive] ** 2).mean()))
+    return out

@@ -1,0 +1,5 @@
+"""Speed-command profiles for training and evaluation: ((t [s], v_x^d [m/s]), ...) piecewise
+constant, for TaskSpaceConfig.speed_profile."""
+
+# sweeps [-1, 1] m/s in 0.5 m/s steps held 1.5 s each (9 s episode)
+SWEEP = ((0.0, 0.5), (1.5, 1.0), (3.0, 0.5), (4.5, 0.0), (6.0, -0.5), (7.5, -1.0))

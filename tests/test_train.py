@@ -1,0 +1,56 @@
+import math
+
+import torch
+
+from tests.memory_env import CueEnv
+from tsl_rl.policy import PolicyConfig
+from tsl_rl.ppo import PPOConfig
+from tsl_rl.train import LogConfig, TrainConfig, train, training_env
+
+
+class CueFactory:
+    def __init__(self, policy):
+        self.policy = policy
+
+    def __call__(self):
+        return training_env(CueEnv(num_envs=64, horizon=8), self.policy)
+
+
+def _train_cue(tmp_path, recurrent: bool) -> float:
+    policy = PolicyConfig(hidden=32, layers=1, recurrent=recurrent, std_fraction=0.05)
+    cfg = TrainConfig(seed=0, iterations=50, steps_per_iter=16, learner_threads=1,
+                      ppo=PPOConfig(lr=3e-3, epochs=4, segment_length=16, minibatch_segments=32, gamma=0.9,
+                                    target_kl=0.0),
+                      policy=policy, log=LogConfig(run_dir=str(tmp_path / f"cue_{recurrent}"), wandb=False,
+                                                   progress=False, eval_every=0, checkpoint_every=100))
+    r = train(cfg, CueFactory(policy))["reward_mean"]
+    print(f"recurrent={recurrent}: final mean reward {r:.3f}")
+    return r
+
+
+def test_lstm_solves_memory_task_and_feedforward_does_not(tmp_path):
+    r_lstm = _train_cue(tmp_path, recurrent=True)
+    r_ff = _train_cue(tmp_path, recurrent=False)
+    # per-step reward: 0 at the cue step, -(a - cue)^2 after; memoryless optimum -7/8 (1 + std^2)
+    assert r_lstm > -0.1, r_lstm
+    assert r_ff < -0.6, r_ff
+    assert not math.isnan(r_lstm)
+
+
+def test_actor_samples_with_the_configured_fixed_std():
+    from torchrl.envs import ExplorationType, set_exploration_type
+
+    from envs import make_env
+    from tsl_rl.policy import make_actor_critic
+
+    env = make_env("rabbit", num_worlds=2)
+    cfg = PolicyConfig(std_fraction=0.1)
+    actor, _ = make_actor_critic(cfg, 9, env.action_spec)
+    tenv = training_env(env, cfg)
+    with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+        td = actor(tenv.reset())
+    span = torch.tensor(env.cfg.action_high) - torch.tensor(env.cfg.action_low)
+    expected = torch.clamp(0.1 * span, min=cfg.min_std)
+    assert torch.allclose(td["scale"][0], expected.float(), atol=1e-6)
+    low, high = torch.tensor(env.cfg.action_low), torch.tensor(env.cfg.action_high)
+    assert torch.all(td["loc"] >= low - 1e-6) and torch.all(td["loc"] <= high + 1e-6)

@@ -1,0 +1,67 @@
+"""make_collector(cfg, env_fn, policy): one factory for single-process, multiprocess and Ray
+collection. In the learning code Ray appears only here.
+
+Every backend resets its envs at the start of each batch (reset_at_each_iter), so a batch is a
+function of the policy weights and the seed given with `set_seed` only: resumed runs reproduce
+uninterrupted ones exactly. Batches are reshaped by the trainer to [rows, T].
+"""
+
+import os
+from dataclasses import dataclass
+
+from torchrl.collectors import Collector, MultiSyncCollector
+from torchrl.envs import EnvCreator
+
+BACKENDS = ("single", "multiprocess", "ray")
+
+
+@dataclass(frozen=True)
+class CollectorConfig:
+    """Where experience is collected."""
+
+    backend: str = "single"  # single | multiprocess | ray
+    workers: int = 1  # processes (multiprocess) or Ray actors (ray); each holds one batched env
+    ray_address: str = ""  # "" starts a local Ray on 127.0.0.1; else an existing cluster's address
+    ray_cpus_per_worker: float = 1.0
+    ray_memory_mb: int = 1024  # per Ray actor
+
+    def __post_init__(self):
+        if self.backend not in BACKENDS:
+            raise ValueError(f"unknown collector backend {self.backend!r}; expected one of {BACKENDS}")
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {self.workers}")
+
+
+def _init_ray(cfg: CollectorConfig):
+    import ray  # noqa: PLC0415  (optional dependency, only for this backend)
+
+    if not ray.is_initialized():
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+        os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+        here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        runtime_env = {"env_vars": {"PYTHONPATH": here, "OMP_NUM_THREADS": "1"}}
+        if cfg.ray_address:
+            ray.init(address=cfg.ray_address, runtime_env=runtime_env, log_to_driver=False)
+        else:
+            ray.init(_node_ip_address="127.0.0.1", include_dashboard=False, num_cpus=max(2, cfg.workers),
+                     runtime_env=runtime_env, log_to_driver=False, object_store_memory=300 * 2**20)
+
+
+def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, total_frames: int):
+    """Collector yielding batches of `frames_per_batch` frames (summed over workers)."""
+    common = dict(frames_per_batch=frames_per_batch, total_frames=total_frames)
+    if cfg.backend == "single":
+        return Collector(env_fn, policy, reset_at_each_iter=True, **common)
+    if cfg.backend == "multiprocess":
+        creator = EnvCreator(env_fn)
+        return MultiSyncCollector([creator] * cfg.workers, policy, reset_at_each_iter=True, **common)
+    from torchrl.collectors.distributed import RayCollector  # noqa: PLC0415
+
+    _init_ray(cfg)
+    col = RayCollector([env_fn] * cfg.workers, policy, num_collectors=cfg.workers, sync=True,
+                       collector_class=Collector, collector_kwargs={"reset_at_each_iter": True},
+                       remote_configs={"num_cpus": cfg.ray_cpus_per_worker, "num_gpus": 0,
+                                       "memory": cfg.ray_memory_mb * 2**20}, **common)
+    col.update_policy_weights_(policy)
+    return col

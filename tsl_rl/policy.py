@@ -1,0 +1,144 @@
+"""LSTM actor-critic built from TorchRL modules (seed paper: recurrent net, 2 hidden layers of 128
+units for planar robots / 256 for Digit, sigmoid-bounded output scaled to the action bounds,
+fixed covariance, input normalization).
+
+Keys: the actor reads "observation" and writes "loc", "scale", "action", "action_log_prob"; its
+recurrent state is ("rs_h_a", "rs_c_a"); the critic's is ("rs_h_c", "rs_c_c") and it writes
+"state_value". Input normalization is a module inside both networks (running mean/std buffers),
+so it travels with the weights to every worker (multiprocess and Ray alike) and is saved in
+checkpoints; its statistics are updated by the learner after each PPO update, never during one.
+"""
+
+import math
+from dataclasses import dataclass
+
+import torch
+from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictSequential
+from torch import nn
+from torchrl.modules import MLP, IndependentNormal, LSTMModule, ProbabilisticActor, ValueOperator
+from torchrl.modules.utils import get_primers_from_module
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Network shape and exploration noise."""
+
+    hidden: int = 128  # LSTM units per layer (paper: 128 planar, 256 Digit)
+    layers: int = 2  # stacked LSTM layers (paper: 2 hidden layers)
+    recurrent: bool = True  # False: a ReLU MLP of the same width (ablations, memory test)
+    std_fraction: float = 0.1  # fixed action std as a fraction of each action range
+    min_std: float = 1e-2  # floor for actions with (near) zero range
+    learn_std: bool = False  # paper: fixed covariance
+    norm_clip: float = 10.0  # clip normalized observations to +/- this
+
+    def __post_init__(self):
+        if self.hidden < 1 or self.layers < 1:
+            raise ValueError(f"hidden and layers must be >= 1, got {self.hidden}, {self.layers}")
+        if self.std_fraction <= 0:
+            raise ValueError(f"std_fraction must be > 0, got {self.std_fraction}")
+
+
+class RunningNorm(nn.Module):
+    """Observation normalization with running mean/variance buffers (Welford/Chan merge)."""
+
+    def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-6):
+        super().__init__()
+        self.register_buffer("count", torch.zeros((), dtype=torch.float64))
+        self.register_buffer("mean", torch.zeros(dim, dtype=torch.float64))
+        self.register_buffer("m2", torch.zeros(dim, dtype=torch.float64))
+        self.clip, self.eps = clip, eps
+
+    @torch.no_grad()
+    def update(self, x: torch.Tensor) -> None:
+        """Merge the statistics of samples x (..., dim) (non-finite rows are skipped)."""
+        x = x.reshape(-1, x.shape[-1]).to(torch.float64)
+        x = x[torch.isfinite(x).all(-1)]
+        n = x.shape[0]
+        if n == 0:
+            return
+        mean_b, var_b = x.mean(0), x.var(0, unbiased=False)
+        total = self.count + n
+        delta = mean_b - self.mean
+        self.mean += delta * n / total
+        self.m2 += var_b * n + delta**2 * self.count * n / total
+        self.count.copy_(total)
+
+    def std(self) -> torch.Tensor:
+        """Running standard deviation (1 until statistics exist)."""
+        if self.count < 2:
+            return torch.ones_like(self.mean)
+        return torch.sqrt(self.m2 / self.count + self.eps)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """(x - mean) / std, clipped."""
+        y = (x - self.mean.to(x.dtype)) / self.std().to(x.dtype)
+        return y.clamp(-self.clip, self.clip)
+
+
+class SigmoidToBounds(nn.Module):
+    """loc = low + (high - low) * sigmoid(x): the paper's sigmoid-bounded, scaled output."""
+
+    def __init__(self, low: torch.Tensor, high: torch.Tensor):
+        super().__init__()
+        self.register_buffer("low", low.clone())
+        self.register_buffer("span", (high - low).clone())
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Map the pre-activation to the action box."""
+        return self.low + self.span * torch.sigmoid(x)
+
+
+def _trunk(cfg: PolicyConfig, obs_dim: int, tag: str, norm: RunningNorm) -> TensorDictSequential:
+    """Normalize -> LSTM (or MLP) -> embedding key f"emb_{tag}"."""
+    mods = [TensorDictModule(norm, in_keys=["observation"], out_keys=[f"obs_n_{tag}"])]
+    if cfg.recurrent:
+        mods.append(LSTMModule(input_size=obs_dim, hidden_size=cfg.hidden, num_layers=cfg.layers,
+                               in_keys=[f"obs_n_{tag}", f"rs_h_{tag}", f"rs_c_{tag}"],
+                               out_keys=[f"emb_{tag}", ("next", f"rs_h_{tag}"), ("next", f"rs_c_{tag}")]))
+    else:
+        mlp = MLP(in_features=obs_dim, out_features=cfg.hidden, num_cells=[cfg.hidden] * (cfg.layers - 1),
+                  activation_class=nn.ReLU, activate_last_layer=True)
+        mods.append(TensorDictModule(mlp, in_keys=[f"obs_n_{tag}"], out_keys=[f"emb_{tag}"]))
+    return TensorDictSequential(*mods)
+
+
+def make_actor_critic(cfg: PolicyConfig, obs_dim: int, action_spec):
+    """Returns (actor, critic): a ProbabilisticActor (IndependentNormal, sigmoid-bounded mean,
+    state-independent std) and a ValueOperator, each with its own trunk and normalizer."""
+    low = action_spec.space.low.reshape(-1, action_spec.shape[-1])[0].float()
+    high = action_spec.space.high.reshape(-1, action_spec.shape[-1])[0].float()
+    act_dim = low.shape[-1]
+    std = torch.clamp(cfg.std_fraction * (high - low), min=cfg.min_std)
+    norm_a, norm_c = RunningNorm(obs_dim, cfg.norm_clip), RunningNorm(obs_dim, cfg.norm_clip)
+    scale = AddStateIndependentNormalScale(act_dim, scale_mapping="exp", make_param=cfg.learn_std)
+    with torch.no_grad():  # per-dimension log-std (a buffer when fixed, a Parameter when learned)
+        scale.state_independent_scale.copy_(std.log())
+    head = nn.Sequential(nn.Linear(cfg.hidden, act_dim), SigmoidToBounds(low, high), scale)
+    actor_net = TensorDictSequential(_trunk(cfg, obs_dim, "a", norm_a),
+                                     TensorDictModule(head, in_keys=["emb_a"], out_keys=["loc", "scale"]))
+    actor = ProbabilisticActor(actor_net, in_keys=["loc", "scale"], out_keys=["action"],
+                               distribution_class=IndependentNormal, return_log_prob=True)
+    critic = TensorDictSequential(_trunk(cfg, obs_dim, "c", norm_c),
+                                  ValueOperator(nn.Linear(cfg.hidden, 1), in_keys=["emb_c"]))
+    with torch.no_grad():  # small initial outputs: mid-range actions, near-zero values
+        head[0].weight.mul_(0.01)
+        head[0].bias.zero_()
+    return actor, critic
+
+
+def normalizers(actor, critic) -> list[RunningNorm]:
+    """The RunningNorm modules of an actor-critic (updated together by the learner)."""
+    return [m for net in (actor, critic) for m in net.modules() if isinstance(m, RunningNorm)]
+
+
+def primers(actor, critic):
+    """TensorDictPrimer transforms for the recurrent states (None for feed-forward nets)."""
+    return get_primers_from_module(TensorDictSequential(actor, critic))
+
+
+def std_log(actor) -> float:
+    """Mean log-std of the actor (for logging)."""
+    for m in actor.modules():
+        if isinstance(m, AddStateIndependentNormalScale):
+            return float(m.state_independent_scale.mean())
+    return math.nan

@@ -1,0 +1,88 @@
+"""One PPO update on recurrent sequences: GAE (recurrent critic, shifted) + ClipPPOLoss.
+
+Minibatches are whole trajectory segments of `segment_length` HL steps with the recurrent state
+stored at their first step (LSTMModule re-runs them in recurrent mode and splits at is_init).
+"""
+
+from dataclasses import dataclass
+
+import torch
+from torchrl.modules import set_recurrent_mode
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """PPO coefficients; sources in shared/notes/peers.md section 4."""
+
+    gamma: float = 0.99  # apex, ASLIP-RL, legged_gym (RSS-2020 README: 0.95)
+    lmbda: float = 0.95  # apex, ASLIP-RL, roadrunner, legged_gym
+    clip_epsilon: float = 0.2  # every peer
+    epochs: int = 3  # apex, ASLIP-RL (the CPU learner costs ~0.8 s per epoch of 9600 samples)
+    segment_length: int = 50  # HL steps per training sequence (1.5 s)
+    minibatch_segments: int = 64  # sequences per minibatch (3200 samples)
+    lr: float = 3e-4  # roadrunner Digit, LearningHumanoidWalking
+    adam_eps: float = 1e-6  # RSS-2020, roadrunner
+    max_grad_norm: float = 0.5  # LearningHumanoidWalking (apex: 0.05 with lr 1e-4)
+    entropy_coeff: float = 0.0  # fixed std: the entropy is constant (RSS-2020, apex: 0)
+    critic_coeff: float = 0.5  # torchrl default weighting of the value loss
+    target_kl: float = 0.02  # early stop of the epochs (RSS-2020, roadrunner); <= 0 disables
+    normalize_advantage: bool = True
+
+    def __post_init__(self):
+        if not 0 < self.gamma <= 1 or not 0 <= self.lmbda <= 1:
+            raise ValueError(f"gamma must be in (0, 1] and lmbda in [0, 1], got {self.gamma}, {self.lmbda}")
+        if self.epochs < 1 or self.segment_length < 1 or self.minibatch_segments < 1:
+            raise ValueError("epochs, segment_length and minibatch_segments must be >= 1")
+        if self.lr <= 0:
+            raise ValueError(f"lr must be > 0, got {self.lr}")
+
+
+class PPO:
+    """Owns the loss, the GAE estimator and the optimizer of one actor-critic."""
+
+    def __init__(self, cfg: PPOConfig, actor, critic, shifted_budget: int = 2):
+        self.cfg = cfg
+        self.loss = ClipPPOLoss(actor, critic, clip_epsilon=cfg.clip_epsilon, entropy_coeff=cfg.entropy_coeff,
+                                critic_coeff=cfg.critic_coeff, loss_critic_type="l2",
+                                normalize_advantage=cfg.normalize_advantage)
+        # shifted=True: V(next)[t] == V[t+1] with a recurrent critic (torchrl_api.md section 3)
+        self.gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, shifted=True,
+                       shifted_budget=shifted_budget)
+        self.optim = torch.optim.Adam(self.loss.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
+
+    def update(self, data) -> dict:
+        """PPO epochs over `data` ([rows, T] with time last). Returns mean metrics."""
+        cfg = self.cfg
+        with torch.no_grad(), set_recurrent_mode(True):
+            self.gae(data)
+        L = min(cfg.segment_length, data.shape[-1])
+        T = data.shape[-1] // L * L
+        segs = data[..., :T].reshape(-1, L)
+        n_seg = segs.shape[0]
+        stats: dict[str, list] = {}
+        stopped_early = 0.0
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(n_seg)
+            kls = []
+            for start in range(0, n_seg, cfg.minibatch_segments):
+                mb = segs[perm[start:start + cfg.minibatch_segments]]
+                out = self.loss(mb)
+                total = sum(v for k, v in out.items() if k.startswith("loss_"))
+                self.optim.zero_grad(set_to_none=True)
+                total.backward()
+                grad = torch.nn.utils.clip_grad_norm_(self.loss.parameters(), cfg.max_grad_norm)
+                self.optim.step()
+                for k in ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "explained_variance"):
+                    if k in out.keys():
+                        stats.setdefault(k, []).append(float(out[k].detach().mean()))
+                stats.setdefault("grad_norm", []).append(float(grad))
+                kls.append(float(out["kl_approx"].detach().mean()) if "kl_approx" in out.keys() else 0.0)
+            if cfg.target_kl > 0 and sum(kls) / len(kls) > cfg.target_kl:
+                stopped_early = 1.0
+                break
+        metrics = {k: sum(v) / len(v) for k, v in stats.items()}
+        metrics["kl_early_stop"] = stopped_early
+        metrics["advantage_abs"] = float(data["advantage"].abs().mean())
+        return metrics

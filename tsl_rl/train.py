@@ -1,0 +1,250 @@
+"""collect -> update -> log -> evaluate -> checkpoint, for any TorchRL env with an "observation"
+key and a bounded continuous action.
+
+`train(cfg, env_fn, eval_fn)`: env_fn builds the (transformed) training env — it must carry
+InitTracker and the policy's recurrent-state primers (see `training_env`); eval_fn(actor)
+returns a dict of evaluation metrics. A run directory holds config.json, metrics.csv (every
+scalar of every iteration), eval.csv, checkpoints/ (atomic, every `checkpoint_every`
+iterations and at the end) and the offline W&B run. `resume=RUN_DIR` continues exactly: batches
+depend only on weights and the per-iteration seed, and the torch RNG state is checkpointed.
+"""
+
+import csv
+import dataclasses
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict.nn import TensorDictSequential
+from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
+
+from tsl_rl.collect import CollectorConfig, make_collector
+from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, std_log
+from tsl_rl.ppo import PPO, PPOConfig
+
+
+@dataclass(frozen=True)
+class LogConfig:
+    """Outputs of a run."""
+
+    run_dir: str = "runs/default"
+    wandb: bool = True  # through torchrl's WandbLogger; offline unless wandb_online
+    wandb_online: bool = False
+    wandb_project: str = "tsl-rl"
+    checkpoint_every: int = 5  # iterations
+    keep_checkpoints: int = 3
+    eval_every: int = 10  # iterations; 0 disables periodic evaluation
+    progress: bool = True  # tqdm bar
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A training run (composed: PPO, policy, collector, logging)."""
+
+    seed: int = 0
+    iterations: int = 100
+    steps_per_iter: int = 300  # HL steps per env row per batch (300 = one TaskSpaceEnv episode)
+    threads: int = 1  # torch threads while collecting (batch-1 LSTM steps: more threads hurt)
+    learner_threads: int = 2  # torch threads during the PPO update
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    collector: CollectorConfig = field(default_factory=CollectorConfig)
+    log: LogConfig = field(default_factory=LogConfig)
+
+    def __post_init__(self):
+        if self.iterations < 1 or self.steps_per_iter < 1:
+            raise ValueError(f"iterations and steps_per_iter must be >= 1, got {self.iterations}, "
+                             f"{self.steps_per_iter}")
+
+
+def training_env(base_env, policy_cfg: PolicyConfig):
+    """base_env + InitTracker + RewardSum + recurrent-state primers for policy_cfg's networks."""
+    env = TransformedEnv(base_env, Compose(InitTracker(), RewardSum()))
+    actor, critic = make_actor_critic(policy_cfg, base_env.observation_spec["observation"].shape[-1],
+                                      base_env.action_spec)
+    prim = primers(actor, critic)
+    if prim is not None and len(prim) > 0:
+        env.append_transform(prim)
+    return env
+
+
+def config_to_dict(cfg) -> dict:
+    """Nested dataclass -> JSON-able dict."""
+    return json.loads(json.dumps(dataclasses.asdict(cfg), default=str))
+
+
+def _atomic_torch_save(obj, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    os.close(fd)
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class _CSV:
+    """Append rows of scalars; the header is fixed by the first row written to a new file."""
+
+    def __init__(self, path: Path):
+        self.path, self.fields = path, None
+        if path.exists():
+            with path.open() as f:
+                self.fields = next(csv.reader(f), None)
+
+    def write(self, row: dict) -> None:
+        new = self.fields is None
+        if new:
+            self.fields = list(row)
+        with self.path.open("a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=self.fields, extrasaction="ignore")
+            if new:
+                w.writeheader()
+            w.writerow(row)
+
+
+def batch_metrics(data) -> dict:
+    """Scalars from a collected batch [rows, T]: episodes, reward terms, env info."""
+    nxt = data["next"]
+    done = nxt["done"].squeeze(-1)
+    m = {"reward_mean": float(nxt["reward"].mean())}
+    if ("next", "episode_reward") in data.keys(include_nested=True):
+        ep = nxt["episode_reward"].squeeze(-1)[done]
+        m["episode_return"] = float(ep.mean()) if ep.numel() else float("nan")
+    m["episodes_done"] = int(done.sum())
+    m["falls"] = int(nxt["terminated"].squeeze(-1).sum())
+    if "reward_terms" in nxt.keys():
+        for k, v in nxt["reward_terms"].items():
+            m[f"reward_terms/{k}"] = float(v.mean())
+    if "info" in nxt.keys():
+        info = nxt["info"]
+        if "v_avg" in info.keys():
+            m["speed_abs_err"] = float(nxt["observation"][..., 4].abs().mean())
+        for k in ("saturated", "clipped", "non_foot_contact"):
+            if k in info.keys():
+                m[f"info/{k}"] = float(info[k].mean())
+    return m
+
+
+def _latest_checkpoint(run_dir: Path) -> Path:
+    ckpts = sorted((run_dir / "checkpoints").glob("iter_*.pt"))
+    if not ckpts:
+        raise FileNotFoundError(f"no checkpoint in {run_dir / 'checkpoints'} to resume from")
+    return ckpts[-1]
+
+
+def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> dict:
+    """Run PPO; returns the last iteration's metrics (plus the last evaluation)."""
+    torch.set_num_threads(cfg.threads)
+    run_dir = Path(resume or cfg.log.run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "config.json").write_text(json.dumps(config_to_dict(cfg), indent=2))
+    torch.manual_seed(cfg.seed)
+    probe = env_fn()
+    obs_dim = probe.observation_spec["observation"].shape[-1]
+    rows = probe.batch_size.numel() if len(probe.batch_size) else 1
+    episode_steps = getattr(getattr(probe, "base_env", probe), "cfg", None)
+    episode_steps = getattr(episode_steps, "episode_steps", cfg.steps_per_iter)
+    actor, critic = make_actor_critic(cfg.policy, obs_dim, probe.action_spec)
+    probe.close()
+    budget = int(np.ceil(cfg.steps_per_iter / max(1, episode_steps))) + 1
+    ppo = PPO(cfg.ppo, actor, critic, shifted_budget=budget)
+    start, frames = 0, 0
+    rng_state = None
+    if resume:
+        ck = torch.load(_latest_checkpoint(run_dir), weights_only=False)
+        actor.load_state_dict(ck["actor"])
+        critic.load_state_dict(ck["critic"])
+        ppo.optim.load_state_dict(ck["optim"])
+        start, frames, rng_state = ck["iteration"], ck["frames"], ck["torch_rng"]
+    policy = TensorDictSequential(actor, critic)  # critic inside: its recurrent state is tracked
+    fpb = rows * cfg.steps_per_iter * (cfg.collector.workers if cfg.collector.backend != "single" else 1)
+    collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
+    logger = _make_logger(cfg, run_dir) if cfg.log.wandb else None
+    metrics_csv, eval_csv = _CSV(run_dir / "metrics.csv"), _CSV(run_dir / "eval.csv")
+    if rng_state is not None:
+        torch.set_rng_state(rng_state)
+    bar = None
+    if cfg.log.progress:
+        from tqdm import tqdm  # noqa: PLC0415
+
+        bar = tqdm(total=cfg.iterations, initial=start, desc=run_dir.name)
+    it_iter = iter(collector)
+    last, t_start = {}, time.perf_counter()
+    for it in range(start + 1, cfg.iterations + 1):
+        collector.set_seed(cfg.seed * 100_003 + it)
+        t0 = time.perf_counter()
+        data = next(it_iter)
+        t_collect = time.perf_counter() - t0
+        data = data.reshape(-1, data.shape[-1])
+        frames += data.numel()
+        m = batch_metrics(data)
+        t1 = time.perf_counter()
+        torch.set_num_threads(cfg.learner_threads)
+        m.update(ppo.update(data))
+        torch.set_num_threads(cfg.threads)
+        for norm in normalizers(actor, critic):  # after the epochs: log-probs stay consistent
+            norm.update(data["observation"])
+        collector.update_policy_weights_()
+        t_learn = time.perf_counter() - t1
+        m.update({"iteration": it, "frames": frames, "time_collect_s": t_collect, "time_learn_s": t_learn,
+                  "samples_per_s": data.numel() / (t_collect + t_learn), "log_std": std_log(actor),
+                  "wall_s": time.perf_counter() - t_start, "learner_share": t_learn / (t_collect + t_learn)})
+        metrics_csv.write(m)
+        if logger is not None:
+            for k, v in m.items():
+                logger.log_scalar(f"train/{k}", v, step=frames)
+        if eval_fn is not None and cfg.log.eval_every and (it % cfg.log.eval_every == 0 or it == cfg.iterations):
+            ev = {"iteration": it, "frames": frames, **eval_fn(actor)}
+            eval_csv.write(ev)
+            m.update({f"eval/{k}": v for k, v in ev.items()})
+            if logger is not None:
+                for k, v in ev.items():
+                    logger.log_scalar(f"eval/{k}", v, step=frames)
+        if it % cfg.log.checkpoint_every == 0 or it == cfg.iterations:
+            _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo)
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(ret=f"{m.get('episode_return', float('nan')):.1f}",
+                            sps=f"{m['samples_per_s']:.0f}")
+        last = m
+    collector.shutdown()
+    if bar is not None:
+        bar.close()
+    if logger is not None:
+        logger.experiment.finish()
+    return last
+
+
+def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo) -> None:
+    ck = {"iteration": it, "frames": frames, "actor": actor.state_dict(), "critic": critic.state_dict(),
+          "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(), "config": config_to_dict(cfg)}
+    _atomic_torch_save(ck, run_dir / "checkpoints" / f"iter_{it:06d}.pt")
+    old = sorted((run_dir / "checkpoints").glob("iter_*.pt"))[:-cfg.log.keep_checkpoints]
+    for p in old:
+        p.unlink()
+
+
+def _make_logger(cfg: TrainConfig, run_dir: Path):
+    os.environ.setdefault("WANDB_MODE", "online" if cfg.log.wandb_online else "offline")
+    os.environ.setdefault("WANDB_SILENT", "true")
+    from torchrl.record.loggers import WandbLogger  # noqa: PLC0415
+
+    return WandbLogger(exp_name=run_dir.name, offline=not cfg.log.wandb_online, save_dir=str(run_dir),
+                       project=cfg.log.wandb_project, log_env_packages=False, config=config_to_dict(cfg))
+
+
+def load_actor(checkpoint: str, obs_dim: int, action_spec):
+    """Actor (with its normalizer) from a checkpoint file; returns (actor, TrainConfig dict)."""
+    ck = torch.load(checkpoint, weights_only=False)
+    pcfg = PolicyConfig(**ck["config"]["policy"])
+    actor, _ = make_actor_critic(pcfg, obs_dim, action_spec)
+    actor.load_state_dict(ck["actor"])
+    return actor, ck["config"]
