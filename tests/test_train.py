@@ -1,9 +1,11 @@
 import math
 
 import torch
+from torchrl.envs import ExplorationType, set_exploration_type
 
+from envs import make_env
 from tests.memory_env import CueEnv
-from tsl_rl.policy import PolicyConfig
+from tsl_rl.policy import PolicyConfig, make_actor_critic
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, train, training_env
 
@@ -38,11 +40,6 @@ def test_lstm_solves_memory_task_and_feedforward_does_not(tmp_path):
 
 
 def test_actor_samples_with_the_configured_fixed_std():
-    from torchrl.envs import ExplorationType, set_exploration_type
-
-    from envs import make_env
-    from tsl_rl.policy import make_actor_critic
-
     env = make_env("rabbit", num_worlds=2)
     cfg = PolicyConfig(std_fraction=0.1)
     actor, _ = make_actor_critic(cfg, 9, env.action_spec)
