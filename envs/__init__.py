@@ -24,3 +24,17 @@ def make_env(name: str, device: str = "cpu", **overrides):
     """Build registered env `name`; overrides go to its config."""
     cls, _ = REGISTRY[name] if name in REGISTRY else (None, None)
     return (cls or TaskSpaceEnv)(make_config(name, **overrides), device=device)
+
+
+class TrainingEnvFactory:
+    """Picklable factory of a training env (registered env + InitTracker + RewardSum + the
+    recurrent-state primers of `policy_cfg`), for collectors' worker processes and Ray actors."""
+
+    def __init__(self, name: str, policy_cfg, **overrides):
+        make_config(name, **overrides)  # validate now, not in a worker
+        self.name, self.policy_cfg, self.overrides = name, policy_cfg, overrides
+
+    def __call__(self):
+        from tsl_rl.train import training_env  # noqa: PLC0415  (keeps `import envs` light)
+
+        return training_env(make_env(self.name, **self.overrides), self.policy_cfg)

@@ -7,15 +7,14 @@ Evaluation (every log.eval_every iterations): deterministic policy on the SWEEP 
 (-1..1 m/s, 0.5 m/s steps) over eval seeds not used for training; speed RMSE and falls.
 """
 
-import dataclasses
 from dataclasses import dataclass, field
 
 import tyro
 
-from envs import make_env
+from envs import TrainingEnvFactory
 from envs.scenarios import SWEEP
 from tsl_rl.evaluate import evaluate_policy
-from tsl_rl.train import LogConfig, TrainConfig, train, training_env
+from tsl_rl.train import LogConfig, TrainConfig, train
 
 ROBOT = "rabbit"
 
@@ -40,21 +39,11 @@ PRESETS = {
 }
 
 
-class EnvFactory:
-    """Picklable env factory (workers call it)."""
-
-    def __init__(self, cfg: Config, **overrides):
-        self.cfg, self.overrides = cfg, overrides
-
-    def __call__(self):
-        base = make_env(ROBOT, num_worlds=self.cfg.num_worlds,
-                        slope_range_deg=(0.0, self.cfg.slope_max_deg), **self.overrides)
-        return training_env(base, self.cfg.train.policy)
-
-
 def main(cfg: Config) -> dict:
-    env_fn = EnvFactory(cfg)
-    eval_env = EnvFactory(dataclasses.replace(cfg, num_worlds=len(cfg.eval_seeds)), speed_profile=SWEEP)()
+    env_kw = dict(slope_range_deg=(0.0, cfg.slope_max_deg))
+    env_fn = TrainingEnvFactory(ROBOT, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw)
+    eval_env = TrainingEnvFactory(ROBOT, cfg.train.policy, num_worlds=len(cfg.eval_seeds), speed_profile=SWEEP,
+                                  **env_kw)()
     steps = eval_env.base_env.cfg.episode_steps
 
     def eval_fn(actor):

@@ -1,0 +1,101 @@
+import os
+
+import pytest
+import torch
+from tensordict.nn import TensorDictSequential
+from torchrl.modules import set_recurrent_mode
+
+from envs import TrainingEnvFactory
+from tsl_rl.collect import CollectorConfig, make_collector
+from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers
+from tsl_rl.ppo import PPO, PPOConfig
+from tsl_rl.train import LogConfig, TrainConfig, train
+
+POLICY = PolicyConfig(hidden=16, layers=1)
+T = 12
+
+
+def _factory():
+    return TrainingEnvFactory("rabbit", POLICY, num_worlds=2)
+
+
+def _actor_critic():
+    env = _factory()()
+    return make_actor_critic(POLICY, 9, env.action_spec)
+
+
+def _batch(backend: str, workers: int):
+    actor, critic = _actor_critic()
+    policy = TensorDictSequential(actor, critic)
+    cfg = CollectorConfig(backend=backend, workers=workers)
+    n = workers if backend != "single" else 1
+    col = make_collector(cfg, _factory(), policy, frames_per_batch=2 * T * n, total_frames=2 * T * n * 10)
+    data = next(iter(col))
+    col.shutdown()
+    return data.reshape(-1, data.shape[-1])
+
+
+def _structure(td):
+    return {k: tuple(v.shape[2:]) for k, v in td.items(include_nested=True, leaves_only=True)}
+
+
+@pytest.fixture(scope="module")
+def ray_local():
+    ray = pytest.importorskip("ray")
+    os.environ.update(RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_AUTH_MODE="disabled", RAY_USAGE_STATS_ENABLED="0")
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    ray.init(_node_ip_address="127.0.0.1", include_dashboard=False, num_cpus=2, log_to_driver=False,
+             object_store_memory=200 * 2**20, runtime_env={"env_vars": {"PYTHONPATH": here}})
+    yield ray
+    ray.shutdown()
+
+
+def test_backends_yield_identical_structure(ray_local):
+    single = _batch("single", 1)
+    multi = _batch("multiprocess", 2)
+    ray_b = _batch("ray", 2)
+    assert single.shape == (2, T) and multi.shape == (4, T) and ray_b.shape == (4, T)
+    assert _structure(single) == _structure(multi) == _structure(ray_b)
+
+
+def test_ray_workers_get_weights_and_shared_normalization(ray_local):
+    actor, critic = _actor_critic()
+    policy = TensorDictSequential(actor, critic)
+    col = make_collector(CollectorConfig(backend="ray", workers=2), _factory(), policy,
+                         frames_per_batch=2 * 2 * T, total_frames=2 * 2 * T * 10)
+    ppo = PPO(PPOConfig(epochs=1, segment_length=T, minibatch_segments=4), actor, critic)
+    it = iter(col)
+    for _ in range(2):  # two training iterations through RayCollector
+        data = next(it).reshape(-1, T)
+        before = {k: v.clone() for k, v in actor.state_dict().items()}
+        ppo.update(data)
+        for norm in normalizers(actor, critic):
+            norm.update(data["observation"])
+        col.update_policy_weights_()
+    data = next(it).reshape(-1, T)
+    col.shutdown()
+    changed = [k for k, v in actor.state_dict().items() if not torch.equal(v, before[k])]
+    assert any("weight" in k for k in changed) and any("mean" in k for k in changed)
+    # every worker normalized with the driver's current statistics and acted with its weights
+    norm_a = normalizers(actor, critic)[0]
+    assert norm_a.count > 0
+    assert torch.allclose(data["obs_n_a"], norm_a(data["observation"]), atol=1e-5)
+    with torch.no_grad(), set_recurrent_mode(True):
+        loc = actor(data.clone().exclude("loc", "scale", "action"))["loc"]
+    assert torch.allclose(loc, data["loc"], atol=1e-4)
+
+
+def _resume_cfg(tmp_path, iterations):
+    return TrainConfig(seed=3, iterations=iterations, steps_per_iter=T, learner_threads=1, policy=POLICY,
+                       ppo=PPOConfig(epochs=2, segment_length=6, minibatch_segments=2),
+                       log=LogConfig(run_dir=str(tmp_path), wandb=False, progress=False, checkpoint_every=1,
+                                     eval_every=0))
+
+
+def test_resume_reproduces_uninterrupted_run(tmp_path):
+    full = train(_resume_cfg(tmp_path / "full", 3), _factory())
+    train(_resume_cfg(tmp_path / "cut", 2), _factory())
+    resumed = train(_resume_cfg(tmp_path / "cut", 3), _factory(), resume=str(tmp_path / "cut"))
+    assert resumed["iteration"] == 3
+    for k in ("loss_objective", "loss_critic", "reward_mean", "kl_approx"):
+        assert resumed[k] == full[k], (k, resumed[k], full[k])
