@@ -1,0 +1,54 @@
+"""The same trainer on any Gymnasium task with a Box action space (the trainer is generic).
+
+    python recipes/gym_ppo.py --env-id Pendulum-v1
+    python recipes/gym_ppo.py --env-id Walker2d-v5 --train.iterations 500
+
+Pendulum-v1 budget and the return it reached are recorded in bench/results.md.
+"""
+
+from dataclasses import dataclass, field
+
+import tyro
+from torchrl.envs import GymEnv
+
+from tsl_rl.evaluate import evaluate_policy
+from tsl_rl.policy import PolicyConfig
+from tsl_rl.ppo import PPOConfig
+from tsl_rl.train import LogConfig, TrainConfig, train, training_env
+
+
+@dataclass
+class Config:
+    """Gymnasium PPO run."""
+
+    env_id: str = "Pendulum-v1"
+    num_envs: int = 8  # gymnasium vector env inside one TorchRL GymEnv
+    train: TrainConfig = field(default_factory=lambda: TrainConfig(
+        iterations=60, steps_per_iter=200, learner_threads=1,
+        policy=PolicyConfig(hidden=64, layers=1, std_fraction=0.25),
+        ppo=PPOConfig(lr=1e-3, epochs=6, segment_length=50, minibatch_segments=16, gamma=0.95, target_kl=0.0),
+        log=LogConfig(run_dir="runs/gym_ppo", eval_every=10, wandb=False)))
+
+
+class GymFactory:
+    """Picklable env factory."""
+
+    def __init__(self, env_id: str, num_envs: int, policy: PolicyConfig):
+        self.env_id, self.num_envs, self.policy = env_id, num_envs, policy
+
+    def __call__(self):
+        return training_env(GymEnv(self.env_id, num_envs=self.num_envs), self.policy)
+
+
+def main(cfg: Config) -> dict:
+    env_fn = GymFactory(cfg.env_id, cfg.num_envs, cfg.train.policy)
+    eval_env = env_fn()
+
+    def eval_fn(actor):
+        return evaluate_policy(eval_env, actor, cfg.train.steps_per_iter, seed=12345)
+
+    return train(cfg.train, env_fn, eval_fn)
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))

@@ -1,0 +1,47 @@
+"""Shared pieces of the task-space PPO recipes (rabbit_ppo.py, walker2d_ppo.py): config, presets
+and main. Trains the HL policy from scratch (no ALIP residual, no warm start) on the FL
+task-space env, evaluating on the SWEEP speed profile with seeds never used for training."""
+
+from dataclasses import dataclass, field
+
+from envs import TrainingEnvFactory
+from envs.scenarios import SWEEP
+from tsl_rl.evaluate import evaluate_policy
+from tsl_rl.train import LogConfig, TrainConfig, train
+
+
+@dataclass
+class Config:
+    """Task-space PPO run."""
+
+    train: TrainConfig = field(default_factory=TrainConfig)
+    num_worlds: int = 32  # worlds per batched env (per worker)
+    eval_worlds: int = 5  # evaluation worlds (initial states), deterministic policy
+    slope_max_deg: float = 0.0  # training slopes drawn from [0, slope_max_deg]
+    eval_seeds: tuple[int, ...] = (900_001,)  # env seed of the eval worlds; training uses seed * 100003 + it
+    resume: str = ""  # RUN_DIR to continue exactly
+
+
+def presets(robot: str) -> dict:
+    """Named configs: 'default' (the long run) and 'smoke' (seconds, for tests)."""
+    return {
+        "default": Config(train=TrainConfig(iterations=1000, log=LogConfig(run_dir=f"runs/{robot}_ppo"))),
+        "smoke": Config(train=TrainConfig(iterations=2, steps_per_iter=40, log=LogConfig(
+            run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
+            num_worlds=2),
+    }
+
+
+def main(robot: str, cfg: Config) -> dict:
+    """Train `robot`'s HL policy; returns the last iteration's metrics."""
+    env_kw = dict(slope_range_deg=(0.0, cfg.slope_max_deg))
+    env_fn = TrainingEnvFactory(robot, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw)
+    eval_env = TrainingEnvFactory(robot, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
+                                  **env_kw)()
+    steps = eval_env.base_env.cfg.episode_steps
+
+    def eval_fn(actor):
+        r = evaluate_policy(eval_env, actor, steps, cfg.eval_seeds[0])  # one world per eval seed
+        return {"speed_rmse": r["speed_rmse"], "falls": r["falls"], "return": r["return"]}
+
+    return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None)
