@@ -1,0 +1,74 @@
+"""Evaluate a trained HL policy on the SWEEP speed profile (-1..1 m/s, step changes).
+
+    python recipes/evaluate_policy.py --checkpoint runs/rabbit_ppo/checkpoints/iter_000400.pt --robot rabbit
+
+Deterministic policy (mean action), `worlds` initial states from `seed` (not a training seed).
+Prints speed RMSE (e_vx = v_avg - v_d over each world's episode until a fall) and falls; writes
+<out>/<name>.csv (time, command, every world's v_avg, world 0's actions) and .png.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import tyro
+from torchrl.envs import ExplorationType, set_exploration_type
+
+from envs import TrainingEnvFactory
+from envs.scenarios import SWEEP
+from tsl_rl.evaluate import rollout
+from tsl_rl.io import atomic_write_text
+from tsl_rl.plots import tracking_and_actions_plot
+from tsl_rl.policy import PolicyConfig
+from tsl_rl.train import load_actor
+
+
+@dataclass
+class Config:
+    """Policy evaluation."""
+
+    checkpoint: Path
+    robot: str = "rabbit"  # registered env name
+    worlds: int = 5
+    seed: int = 900_001
+    low_level: str = "fast"  # evaluate under another LL path ("reference") without retraining
+    out: Path = Path("results/eval")
+    name: str = ""  # output stem; default <robot>_<checkpoint stem>
+
+
+def main(cfg: Config) -> dict:
+    ck = torch.load(cfg.checkpoint, weights_only=False)
+    pcfg = PolicyConfig(**ck["config"]["policy"])
+    env = TrainingEnvFactory(cfg.robot, pcfg, num_worlds=cfg.worlds, speed_profile=SWEEP,
+                             low_level=cfg.low_level)()
+    actor, _ = load_actor(str(cfg.checkpoint), 9, env.base_env.action_spec)
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=cfg.seed, stop_on_done=False)
+    term = logs["terminated"][..., 0]
+    alive = (np.cumsum(term, axis=0) - term) == 0
+    e = logs["observation"][..., 4]
+    rmse = [float(np.sqrt(np.mean(e[alive[:, i], i] ** 2))) for i in range(cfg.worlds)]
+    summary = {"checkpoint": str(cfg.checkpoint), "iteration": ck["iteration"], "frames": ck["frames"],
+               "falls": int(term.any(0).sum()), "speed_rmse_per_world": np.round(rmse, 4).tolist(),
+               "speed_rmse_max": max(rmse)}
+    for k, v in summary.items():
+        print(f"{k:>22}: {v}")
+    dt = env.base_env.dt_hl
+    n = len(e)
+    t = np.arange(1, n + 1) * dt
+    v = logs["info/v_avg"][..., 0]
+    a = logs["action"][:, 0]
+    stem = cfg.name or f"{cfg.robot}_{cfg.checkpoint.stem}"
+    names = ("p_sw_x", "p_sw_y", "pitch", "dh")
+    header = "t_s,v_cmd," + ",".join(f"v_avg_{i}" for i in range(cfg.worlds)) + "," + ",".join(names)
+    rows = [",".join(f"{x:.5f}" for x in (t[k], logs["observation"][k, 0, 6], *v[k], *a[k])) for k in range(n)]
+    atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
+    tracking_and_actions_plot(t, logs["observation"][:, 0, 6], v, a, names, cfg.out / f"{stem}.png",
+                              f"{cfg.robot}: policy {cfg.checkpoint.stem} ({ck['frames']} samples), "
+                              f"RMSE {max(rmse):.3f} m/s, falls {summary['falls']}")
+    return summary
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))
