@@ -50,7 +50,7 @@ class TrainConfig:
     iterations: int = 100
     steps_per_iter: int = 300  # HL steps per env row per batch (300 = one TaskSpaceEnv episode)
     threads: int = 1  # torch threads while collecting (batch-1 LSTM steps: more threads hurt)
-    learner_threads: int = 2  # torch threads during the PPO update
+    learner_threads: int = 1  # torch threads during the PPO update (2 thrash when the 2nd vCPU is busy)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
