@@ -5,7 +5,7 @@
 Rows: env.step loop with a fixed action (the env's own rate, TorchRL EnvBase included);
 Collector (single process) with the LSTM actor+critic (2x128 each) and random exploration;
 MultiSyncCollector and RayCollector with 2 workers each holding one batched env. ratio =
-samples/s / the env's own samples/s. Appends rows to bench/results.md.
+samples/s / the env's own samples/s. Appends rows to bench/results_collect.md.
 """
 
 import argparse
@@ -73,7 +73,7 @@ def main():
     head = "| date | commit | machine | torchrl | env | path | workers | samples/s | ratio to env alone |"
     print(head)
     print("\n".join(lines))
-    out = Path(__file__).parent / "results.md"
+    out = Path(__file__).parent / "results_collect.md"
     text = out.read_text() if out.exists() else "# Bench results (appended by the scripts in bench/)\n"
     if "## bench_collect.py" not in text:
         text += "\n## bench_collect.py\n\n" + head + "\n|" + "---|" * 9 + "\n"

@@ -7,7 +7,7 @@ once with every world's torques recorded per tick; physics alone then replays th
 from the same initial states with mj_step (same contacts: the final-state drift column checks
 it), with no controller, gait, planner or TorchRL. The fast (C) low level runs the same episode
 (tests/test_fast_ll.py: same rollout to 1e-5). ratio = env HL steps/s / replay HL steps/s
-(goal >= 0.7 for the fast path). Appends rows to bench/results.md with machine, versions, commit.
+(goal >= 0.7 for the fast path). Appends rows to bench/results_task_space.md with machine, versions, commit.
 """
 
 import argparse
@@ -92,7 +92,7 @@ def main():
                      f"{r['replay_drift_m']:.1e} |")
     print(head)
     print("\n".join(lines))
-    out = Path(__file__).parent / "results.md"
+    out = Path(__file__).parent / "results_task_space.md"
     if not out.exists():
         out.write_text("# Bench results (appended by the scripts in bench/)\n\n## bench_task_space.py\n\n"
                        + head + "\n|" + "---|" * 12 + "\n")
