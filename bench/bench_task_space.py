@@ -7,7 +7,7 @@ once with every world's torques recorded per tick; physics alone then replays th
 from the same initial states with mj_step (same contacts: the final-state drift column checks
 it), with no controller, gait, planner or TorchRL. The fast (C) low level runs the same episode
 (tests/test_fast_ll.py: same rollout to 1e-5). ratio = env HL steps/s / replay HL steps/s
-(goal >= 0.7 for the fast path). Appends rows to bench/results_task_space.md with machine, versions, commit.
+(goal >= 0.7 for the fast path). Appends rows to bench/results_task_space.md.
 """
 
 import argparse
