@@ -127,6 +127,8 @@ def batch_metrics(data) -> dict:
         info = nxt["info"]
         if "v_avg" in info.keys():
             m["speed_abs_err"] = float(nxt["observation"][..., 4].abs().mean())
+        if "episode_step" in info.keys() and bool(done.any()):
+            m["episode_length"] = float(info["episode_step"].squeeze(-1)[done].float().mean())
         for k in ("saturated", "clipped", "non_foot_contact"):
             if k in info.keys():
                 m[f"info/{k}"] = float(info[k].mean())
