@@ -24,7 +24,7 @@ class Config:
     env_id: str = "Pendulum-v1"
     num_envs: int = 8  # gymnasium vector env inside one TorchRL GymEnv
     train: TrainConfig = field(default_factory=lambda: TrainConfig(
-        iterations=60, steps_per_iter=200, learner_threads=1,
+        iterations=150, steps_per_iter=200, learner_threads=1,
         policy=PolicyConfig(hidden=64, layers=1, std_fraction=0.25),
         ppo=PPOConfig(lr=1e-3, epochs=6, segment_length=50, minibatch_segments=16, gamma=0.95, target_kl=0.0),
         log=LogConfig(run_dir="runs/gym_ppo", eval_every=10, wandb=False)))

@@ -13,10 +13,10 @@ import gym_ppo  # noqa: E402
 
 @pytest.mark.slow
 def test_pendulum_reaches_return(tmp_path):
-    # random policy: about -1200; budget: 60 iterations x 8 envs x 200 steps = 96,000 steps
+    # random policy: about -1200; budget: 150 iterations x 8 envs x 200 steps = 240,000 steps
     cfg = gym_ppo.Config()
     cfg.train = dataclasses.replace(cfg.train, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path),
                                                                        progress=False))
     m = gym_ppo.main(cfg)
-    assert m["frames"] == 96_000
+    assert m["frames"] == 240_000
     assert m["eval/return"] > -400, m["eval/return"]

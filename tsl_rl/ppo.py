@@ -24,7 +24,7 @@ class PPOConfig:
     minibatch_segments: int = 64  # sequences per minibatch (3200 samples)
     lr: float = 3e-4  # roadrunner Digit, LearningHumanoidWalking
     adam_eps: float = 1e-6  # RSS-2020, roadrunner
-    max_grad_norm: float = 0.5  # LearningHumanoidWalking (apex: 0.05 with lr 1e-4)
+    max_grad_norm: float = 0.5  # per network (LearningHumanoidWalking; apex: 0.05 with lr 1e-4)
     entropy_coeff: float = 0.0  # fixed std: the entropy is constant (RSS-2020, apex: 0)
     critic_coeff: float = 0.5  # torchrl default weighting of the value loss
     target_kl: float = 0.02  # early stop of the epochs (RSS-2020, roadrunner); <= 0 disables
@@ -51,6 +51,9 @@ class PPO:
         self.gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, shifted=True,
                        shifted_budget=shifted_budget)
         self.optim = torch.optim.Adam(self.loss.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
+        # actor and critic gradients are clipped separately: with one global norm, a large early
+        # value loss scaled the policy gradient down to nothing (KL ~1e-4 per update)
+        self.actor_params, self.critic_params = list(actor.parameters()), list(critic.parameters())
 
     def update(self, data) -> dict:
         """PPO epochs over `data` ([rows, T] with time last). Returns mean metrics."""
@@ -72,12 +75,14 @@ class PPO:
                 total = sum(v for k, v in out.items() if k.startswith("loss_"))
                 self.optim.zero_grad(set_to_none=True)
                 total.backward()
-                grad = torch.nn.utils.clip_grad_norm_(self.loss.parameters(), cfg.max_grad_norm)
+                grad = torch.nn.utils.clip_grad_norm_(self.actor_params, cfg.max_grad_norm)
+                grad_c = torch.nn.utils.clip_grad_norm_(self.critic_params, cfg.max_grad_norm)
                 self.optim.step()
                 for k in ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "explained_variance"):
                     if k in out.keys():
                         stats.setdefault(k, []).append(float(out[k].detach().mean()))
-                stats.setdefault("grad_norm", []).append(float(grad))
+                stats.setdefault("grad_norm_actor", []).append(float(grad))
+                stats.setdefault("grad_norm_critic", []).append(float(grad_c))
                 kls.append(float(out["kl_approx"].detach().mean()) if "kl_approx" in out.keys() else 0.0)
             if cfg.target_kl > 0 and sum(kls) / len(kls) > cfg.target_kl:
                 stopped_early = 1.0
