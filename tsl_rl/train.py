@@ -91,13 +91,22 @@ def _atomic_torch_save(obj, path: Path) -> None:
 
 
 class _CSV:
-    """Append rows of scalars; the header is fixed by the first row written to a new file."""
+    """Append rows of scalars; the header is fixed by the first row written to a new file.
+    Rows of iterations after `keep_until` (a resumed checkpoint) are dropped on open."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, keep_until: int | None = None):
         self.path, self.fields = path, None
         if path.exists():
             with path.open() as f:
-                self.fields = next(csv.reader(f), None)
+                rows = list(csv.reader(f))
+            self.fields = rows[0] if rows else None
+            if keep_until is not None and self.fields and "iteration" in self.fields:
+                col = self.fields.index("iteration")
+                kept = [rows[0]] + [r for r in rows[1:] if r and float(r[col]) <= keep_until]
+                fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+                with os.fdopen(fd, "w", newline="") as f:
+                    csv.writer(f).writerows(kept)
+                os.replace(tmp, path)
 
     def write(self, row: dict) -> None:
         new = self.fields is None
@@ -170,7 +179,8 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
     fpb = rows * cfg.steps_per_iter * (cfg.collector.workers if cfg.collector.backend != "single" else 1)
     collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
     logger = _make_logger(cfg, run_dir) if cfg.log.wandb else None
-    metrics_csv, eval_csv = _CSV(run_dir / "metrics.csv"), _CSV(run_dir / "eval.csv")
+    keep = start if resume else None
+    metrics_csv, eval_csv = _CSV(run_dir / "metrics.csv", keep), _CSV(run_dir / "eval.csv", keep)
     if rng_state is not None:
         torch.set_rng_state(rng_state)
     bar = None
