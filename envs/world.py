@@ -63,6 +63,8 @@ class World:
         self.base_body = task.torso_body
         self.push_force = np.zeros(3)
         self.push_window = (0.0, 0.0)  # [start, end) in s of world time
+        self._ik_data = mujoco.MjData(model)  # scratch for stand_pose (an MjData costs ~1 ms)
+        self._pose_cache = {}  # slope -> nominal stand pose (IK warm start)
         self.set_slope(0.0)
 
     # ------------------------------------------------------------------ ground and pushes
@@ -189,8 +191,9 @@ class World:
         feet parallel to the ground, each raised by lift[leg] [m] along z. Solved by Newton
         iterations on the task residual."""
         m = self.m
-        d = mujoco.MjData(m)
-        d.qpos[:] = self._ik_guess()
+        guess = self._nominal_guess(x)
+        d = self._ik_data
+        d.qpos[:] = guess
         d.qpos[0] = x
         targets = [x, self.ground_height(x) + height, pitch]
         feet = [x - half_spread, x + half_spread]
@@ -220,6 +223,17 @@ class World:
         else:
             raise RuntimeError(f"stand_pose did not converge (residual {np.max(np.abs(res)):.2e} m)")
         return d.qpos.copy()
+
+    def _nominal_guess(self, x: float) -> np.ndarray:
+        """Warm start: the nominal stand pose at this slope (a pure function of the slope and the
+        robot's constants, cached, so results do not depend on earlier resets)."""
+        cache = self._pose_cache
+        if self.alpha not in cache:
+            cache[self.alpha] = None  # solve from the IK seed once
+            r = self.robot
+            cache[self.alpha] = self.stand_pose(r.nominal_base_height, 0.0, r.stance_half_spread, 0.0)
+        q = cache[self.alpha]
+        return self._ik_guess() if q is None else q
 
     def _ik_guess(self) -> np.ndarray:
         """A knees-forward configuration that selects the human-like IK branch."""
