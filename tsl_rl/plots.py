@@ -4,6 +4,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 
 def speed_plot(t, v_cmd, v_actual, path, title: str) -> None:
@@ -40,6 +41,43 @@ def tracking_and_actions_plot(t, v_cmd, v_actual, actions, action_names, path, t
     ax.set_ylabel("action (world 0)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=4)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def training_curves(metrics: dict, evals: dict, path, title: str) -> None:
+    """Return and speed error vs samples (top) and vs wall time (bottom).
+
+    metrics/evals: column name -> numpy array (from metrics.csv / eval.csv).
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6))
+    wall = np.asarray(metrics["wall_s"], dtype=float).copy()
+    step = metrics["time_collect_s"] + metrics["time_learn_s"]
+    for i in range(1, len(wall)):  # a resumed process restarts its clock: continue the previous one
+        if wall[i] < wall[i - 1]:
+            wall[i:] += wall[i - 1] + step[i] - wall[i]
+    for row, x, xlabel in ((0, metrics["frames"] / 1e6, "samples [millions]"), (1, wall / 60.0, "wall time [min]")):
+        ax = axes[row, 0]
+        ax.plot(x, metrics["episode_return"], lw=1, label="train episode return")
+        if "return" in evals and len(evals["return"]):
+            xe = np.interp(evals["frames"], metrics["frames"], x)
+            ax.plot(xe, evals["return"], "o-", ms=3, label="eval return (deterministic)")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("return")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        ax = axes[row, 1]
+        ax.plot(x, metrics["speed_abs_err"], lw=1, label="train mean |e_vx|")
+        if "speed_rmse" in evals and len(evals["speed_rmse"]):
+            xe = np.interp(evals["frames"], metrics["frames"], x)
+            ax.plot(xe, evals["speed_rmse"], "o-", ms=3, label="eval speed RMSE (SWEEP)")
+        ax.axhline(0.15, color="k", ls=":", lw=1, label="0.15 m/s")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("speed error [m/s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -167,7 +167,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
     probe.close()
     budget = int(np.ceil(cfg.steps_per_iter / max(1, episode_steps))) + 1
     ppo = PPO(cfg.ppo, actor, critic, shifted_budget=budget)
-    start, frames = 0, 0
+    start, frames, wall0 = 0, 0, 0.0
     rng_state = None
     if resume:
         ck = torch.load(_latest_checkpoint(run_dir), weights_only=False)
@@ -175,6 +175,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
         critic.load_state_dict(ck["critic"])
         ppo.optim.load_state_dict(ck["optim"])
         start, frames, rng_state = ck["iteration"], ck["frames"], ck["torch_rng"]
+        wall0 = ck.get("wall_s", 0.0)
     policy = TensorDictSequential(actor, critic)  # critic inside: its recurrent state is tracked
     fpb = rows * cfg.steps_per_iter * (cfg.collector.workers if cfg.collector.backend != "single" else 1)
     collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
@@ -208,7 +209,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
         t_learn = time.perf_counter() - t1
         m.update({"iteration": it, "frames": frames, "time_collect_s": t_collect, "time_learn_s": t_learn,
                   "samples_per_s": data.numel() / (t_collect + t_learn), "log_std": std_log(actor),
-                  "wall_s": time.perf_counter() - t_start, "learner_share": t_learn / (t_collect + t_learn)})
+                  "wall_s": wall0 + time.perf_counter() - t_start, "learner_share": t_learn / (t_collect + t_learn)})
         metrics_csv.write(m)
         if logger is not None:
             for k, v in m.items():
@@ -221,7 +222,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
                 for k, v in ev.items():
                     logger.log_scalar(f"eval/{k}", v, step=frames)
         if it % cfg.log.checkpoint_every == 0 or it == cfg.iterations:
-            _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo)
+            _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo, m["wall_s"])
         if bar is not None:
             bar.update(1)
             bar.set_postfix(ret=f"{m.get('episode_return', float('nan')):.1f}",
@@ -235,9 +236,9 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
     return last
 
 
-def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo) -> None:
-    ck = {"iteration": it, "frames": frames, "actor": actor.state_dict(), "critic": critic.state_dict(),
-          "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(), "config": config_to_dict(cfg)}
+def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo, wall_s: float) -> None:
+    ck = {"iteration": it, "frames": frames, "wall_s": wall_s, "actor": actor.state_dict(),
+          "critic": critic.state_dict(), "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(), "config": config_to_dict(cfg)}
     _atomic_torch_save(ck, run_dir / "checkpoints" / f"iter_{it:06d}.pt")
     old = sorted((run_dir / "checkpoints").glob("iter_*.pt"))[:-cfg.log.keep_checkpoints]
     for p in old:

@@ -1,0 +1,45 @@
+"""Learning curves of a run: return and speed error vs samples and vs wall time (CSV + PNG).
+
+    python recipes/plot_training.py --run-dir runs/rabbit_ppo --out results/rabbit_ppo
+"""
+
+import csv
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import tyro
+
+from tsl_rl.plots import training_curves
+
+
+@dataclass
+class Config:
+    """Plot a run's curves and copy its CSV logs and config next to the PNG."""
+
+    run_dir: Path
+    out: Path
+
+
+def _columns(path: Path) -> dict:
+    if not path.exists():
+        return {}
+    rows = list(csv.DictReader(path.open()))
+    return {k: np.array([float(r[k]) if r[k] not in ("", None) else np.nan for r in rows]) for k in rows[0]} \
+        if rows else {}
+
+
+def main(cfg: Config) -> None:
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    metrics, evals = _columns(cfg.run_dir / "metrics.csv"), _columns(cfg.run_dir / "eval.csv")
+    for name in ("metrics.csv", "eval.csv", "config.json"):
+        if (cfg.run_dir / name).exists():
+            shutil.copy(cfg.run_dir / name, cfg.out / name)
+    training_curves(metrics, evals, cfg.out / "curves.png", f"{cfg.run_dir.name}: "
+                    f"{int(metrics['frames'][-1])} samples, {metrics['wall_s'][-1] / 60:.0f} min")
+    print(f"wrote {cfg.out}/curves.png")
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))
