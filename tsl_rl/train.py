@@ -238,7 +238,8 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
 
 def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo, wall_s: float) -> None:
     ck = {"iteration": it, "frames": frames, "wall_s": wall_s, "actor": actor.state_dict(),
-          "critic": critic.state_dict(), "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(), "config": config_to_dict(cfg)}
+          "critic": critic.state_dict(), "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(),
+          "config": config_to_dict(cfg)}
     _atomic_torch_save(ck, run_dir / "checkpoints" / f"iter_{it:06d}.pt")
     old = sorted((run_dir / "checkpoints").glob("iter_*.pt"))[:-cfg.log.keep_checkpoints]
     for p in old:
