@@ -3,7 +3,8 @@
     python recipes/evaluate_policy.py --checkpoint runs/rabbit_ppo/checkpoints/iter_000400.pt --robot rabbit
 
 Deterministic policy (mean action), `worlds` initial states from `seed` (not a training seed).
-Prints speed RMSE (e_vx = v_avg - v_d over each world's episode until a fall) and falls; writes
+Prints speed RMSE (e_vx = v_avg - v_d over each world's episode until a fall; also "settled",
+without the 0.75 s after each command change) and falls; writes
 <out>/<name>.csv (time, command, every world's v_avg, world 0's actions) and .png.
 """
 
@@ -17,7 +18,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 
 from envs import TrainingEnvFactory
 from envs.scenarios import SWEEP
-from tsl_rl.evaluate import rollout
+from tsl_rl.evaluate import rollout, speed_rmse
 from tsl_rl.io import atomic_write_text
 from tsl_rl.plots import tracking_and_actions_plot
 from tsl_rl.policy import PolicyConfig
@@ -32,6 +33,7 @@ class Config:
     robot: str = "rabbit"  # registered env name
     worlds: int = 5
     seed: int = 900_001
+    settle_steps: int = 25  # HL steps after each command change left out of the settled RMSE
     low_level: str = "fast"  # evaluate under another LL path ("reference") without retraining
     out: Path = Path("results/eval")
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
@@ -46,12 +48,14 @@ def main(cfg: Config) -> dict:
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=cfg.seed, stop_on_done=False)
     term = logs["terminated"][..., 0]
-    alive = (np.cumsum(term, axis=0) - term) == 0
     e = logs["observation"][..., 4]
-    rmse = [float(np.sqrt(np.mean(e[alive[:, i], i] ** 2))) for i in range(cfg.worlds)]
+    rmse = speed_rmse(logs["observation"], term)
+    settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
     summary = {"checkpoint": str(cfg.checkpoint), "iteration": ck["iteration"], "frames": ck["frames"],
-               "falls": int(term.any(0).sum()), "speed_rmse_per_world": np.round(rmse, 4).tolist(),
-               "speed_rmse_max": max(rmse)}
+               "wall_min": ck.get("wall_s", float("nan")) / 60, "falls": int(term.any(0).sum()),
+               "speed_rmse_per_world": np.round(rmse, 4).tolist(), "speed_rmse_max": float(np.nanmax(rmse)),
+               "speed_rmse_settled_per_world": np.round(settled, 4).tolist(),
+               "speed_rmse_settled_max": float(np.nanmax(settled))}
     for k, v in summary.items():
         print(f"{k:>22}: {v}")
     dt = env.base_env.dt_hl
@@ -66,7 +70,8 @@ def main(cfg: Config) -> dict:
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
     tracking_and_actions_plot(t, logs["observation"][:, 0, 6], v, a, names, cfg.out / f"{stem}.png",
                               f"{cfg.robot}: policy {cfg.checkpoint.stem} ({ck['frames']} samples), "
-                              f"RMSE {max(rmse):.3f} m/s, falls {summary['falls']}")
+                              f"RMSE {np.nanmax(rmse):.3f} (settled {np.nanmax(settled):.3f}) m/s, "
+                              f"falls {summary['falls']}")
     return summary
 
 

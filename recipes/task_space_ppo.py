@@ -42,6 +42,6 @@ def main(robot: str, cfg: Config) -> dict:
 
     def eval_fn(actor):
         r = evaluate_policy(eval_env, actor, steps, cfg.eval_seeds[0])  # one world per eval seed
-        return {"speed_rmse": r["speed_rmse"], "falls": r["falls"], "return": r["return"]}
+        return {k: r[k] for k in ("speed_rmse", "speed_rmse_settled", "falls", "return")}
 
     return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None)

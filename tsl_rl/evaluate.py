@@ -53,12 +53,34 @@ def speed_tracking(logs: dict, dt: float, window: int, alpha, v_des, last_second
             "mean_speed": np.mean(v[-n_last:], axis=0)}
 
 
-def evaluate_policy(env, actor, n_steps: int, seed: int) -> dict:
+def settled_mask(v_cmd, settle_steps: int):
+    """(T, N) bool: steps at least `settle_steps` after the last change of the command v_cmd."""
+    v_cmd = np.asarray(v_cmd)
+    since = np.zeros(v_cmd.shape, dtype=int)
+    for k in range(1, len(v_cmd)):
+        since[k] = np.where(v_cmd[k] == v_cmd[k - 1], since[k - 1] + 1, 0)
+    return since >= settle_steps
+
+
+def speed_rmse(obs, terminated, settle_steps: int = 0):
+    """RMSE of e_vx = v_avg - v_d (obs[..., 4]) per world over the steps before its first fall,
+    excluding the first `settle_steps` after each command change. obs (T, N, 9), terminated (T, N)."""
+    term = np.asarray(terminated, dtype=int)
+    alive = (np.cumsum(term, axis=0) - term) == 0
+    use = alive & settled_mask(obs[..., 6], settle_steps)
+    e = obs[..., 4]
+    return np.array([np.sqrt(np.mean(e[use[:, i], i] ** 2)) if use[:, i].any() else np.nan
+                     for i in range(e.shape[1])])
+
+
+def evaluate_policy(env, actor, n_steps: int, seed: int, settle_steps: int = 25) -> dict:
     """Deterministic rollout of `actor` (mean action) in `env` (with InitTracker and primers).
 
     Returns mean episode return over worlds, falls (worlds that terminated), and, for envs with
     the TaskSpaceEnv observation, the speed RMSE of e_vx = v_avg - v_d over the steps before each
-    world's first fall [m/s].
+    world's first fall [m/s] (worst world): `speed_rmse` over every step, `speed_rmse_settled`
+    without the first settle_steps (25 HL steps = 0.75 s) after each command change, where even
+    a perfect step in speed shows as error while the T-long average catches up.
     """
     from torchrl.envs import ExplorationType, set_exploration_type  # noqa: PLC0415
 
@@ -73,6 +95,8 @@ def evaluate_policy(env, actor, n_steps: int, seed: int) -> dict:
     out = {"return": float((reward * alive).sum(-1).mean()), "falls": int(term.any(-1).sum()),
            "worlds": int(term.shape[0])}
     if "reward_terms" in td["next"].keys():
-        e = td["next", "observation"][..., 4]
-        out["speed_rmse"] = float(torch.sqrt((e[alive] ** 2).mean()))
+        obs = td["next", "observation"].transpose(0, 1).numpy()  # (T, N, 9)
+        tm = term.transpose(0, 1).numpy()
+        out["speed_rmse"] = float(np.nanmax(speed_rmse(obs, tm)))
+        out["speed_rmse_settled"] = float(np.nanmax(speed_rmse(obs, tm, settle_steps)))
     return out
