@@ -24,6 +24,7 @@ class CollectorConfig:
     ray_address: str = ""  # "" starts a local Ray on 127.0.0.1; else an existing cluster's address
     ray_cpus_per_worker: float = 1.0
     ray_memory_mb: int = 1024  # per Ray actor
+    ray_start_timeout_s: float = 600.0  # for every remote collector to start
 
     def __post_init__(self):
         if self.backend not in BACKENDS:
@@ -62,6 +63,13 @@ def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, 
     col = RayCollector([env_fn] * cfg.workers, policy, num_collectors=cfg.workers, sync=True,
                        collector_class=Collector, collector_kwargs={"reset_at_each_iter": True},
                        remote_configs={"num_cpus": cfg.ray_cpus_per_worker, "num_gpus": 0,
-                                       "memory": cfg.ray_memory_mb * 2**20}, **common)
+                                       "memory": cfg.ray_memory_mb * 2**20,
+                                       "scheduling_strategy": "SPREAD"},  # one worker per node first
+                       **common)
+    # wait until every remote collector has started (imports take a while on a loaded node): the
+    # first weight sync gives each worker only 60 s to connect
+    import ray  # noqa: PLC0415
+
+    ray.get([rc.__ray_ready__.remote() for rc in col.remote_collectors], timeout=cfg.ray_start_timeout_s)
     col.update_policy_weights_(policy)
     return col

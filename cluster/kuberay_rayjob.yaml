@@ -1,0 +1,49 @@
+# KubeRay RayJob: a Ray cluster (head + CPU workers) that runs one recipe and is torn down after.
+#   kubectl apply -f cluster/kuberay_rayjob.yaml
+# The image must contain the repository at /app with `pip install -e .` done (torch==2.13.0 first).
+apiVersion: ray.io/v1
+kind: RayJob
+metadata:
+  name: tsl-rl-rabbit-default-s0
+spec:
+  entrypoint: >-
+    python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress
+    --train.collector.backend ray --train.collector.workers 8 --train.collector.ray-address auto
+  shutdownAfterJobFinishes: true
+  ttlSecondsAfterFinished: 600
+  runtimeEnvYAML: |
+    working_dir: /app
+    env_vars:
+      WANDB_MODE: offline
+      OMP_NUM_THREADS: "1"
+      RAY_USAGE_STATS_ENABLED: "0"
+  rayClusterSpec:
+    rayVersion: "2.60.0"
+    headGroupSpec:
+      rayStartParams:
+        dashboard-host: "0.0.0.0"
+      template:
+        spec:
+          containers:
+            - name: ray-head
+              image: tsl-rl:latest
+              resources:
+                limits: {cpu: "4", memory: 16Gi}
+              volumeMounts:
+                - {name: shared, mountPath: /shared}
+          volumes:
+            - name: shared
+              persistentVolumeClaim: {claimName: tsl-rl-runs}
+    workerGroupSpecs:
+      - groupName: cpu-workers
+        replicas: 4
+        minReplicas: 1
+        maxReplicas: 8
+        rayStartParams: {}
+        template:
+          spec:
+            containers:
+              - name: ray-worker
+                image: tsl-rl:latest
+                resources:
+                  limits: {cpu: "16", memory: 32Gi}

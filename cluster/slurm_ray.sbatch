@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Ray on a Slurm allocation: head on the first node, one worker per other node, then one recipe
+# run against it (its Ray collector joins the cluster at $RAY_ADDRESS).
+#
+#   sbatch cluster/slurm_ray.sbatch            # from the repo root on a shared file system
+#
+#SBATCH --job-name=tsl-rl
+#SBATCH --nodes=3
+#SBATCH --ntasks-per-node=1
+#SBATCH --cpus-per-task=32
+#SBATCH --time=08:00:00
+#SBATCH --output=runs/slurm-%j.out
+set -euo pipefail
+export RAY_USAGE_STATS_ENABLED=0 WANDB_MODE=offline OMP_NUM_THREADS=1
+nodes=($(scontrol show hostnames "$SLURM_JOB_NODELIST"))
+head=${nodes[0]}
+head_ip=$(srun --nodes=1 --ntasks=1 -w "$head" hostname --ip-address | awk '{print $1}')
+port=6379
+srun --nodes=1 --ntasks=1 -w "$head" \
+  ray start --head --node-ip-address="$head_ip" --port=$port --num-cpus="$SLURM_CPUS_PER_TASK" --block &
+sleep 20
+for node in "${nodes[@]:1}"; do
+  srun --nodes=1 --ntasks=1 -w "$node" \
+    ray start --address="$head_ip:$port" --num-cpus="$SLURM_CPUS_PER_TASK" --block &
+done
+sleep 20
+export RAY_ADDRESS="$head_ip:$port"
+# the learner stays on the head; 2 collector workers per worker node, 32 worlds each
+python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress \
+  --train.collector.backend ray --train.collector.workers $(( 2 * (${#nodes[@]} - 1) )) \
+  --train.collector.ray-address "$RAY_ADDRESS"
+ray stop

@@ -1,0 +1,112 @@
+"""Cluster submission on loopback only: a Ray head on 127.0.0.1 started and stopped here."""
+
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+import pytest
+
+from cluster import submit
+
+RAY_ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "disabled",
+           "RAY_USAGE_STATS_ENABLED": "0"}
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture()
+def ray_head(tmp_path):
+    pytest.importorskip("ray")
+    port, dash = _free_port(), _free_port()
+    ray = [sys.executable, "-m", "ray.scripts.scripts"]
+    subprocess.run([*ray, "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port),
+                    "--dashboard-host", "127.0.0.1", "--dashboard-port", str(dash), "--num-cpus", "2",
+                    "--temp-dir", tempfile.mkdtemp(prefix="ray", dir="/tmp")],  # short: AF_UNIX path limit
+                   check=True, env=RAY_ENV, capture_output=True)
+    address = f"http://127.0.0.1:{dash}"
+    for _ in range(60):  # the Jobs API comes up a little after the head
+        try:
+            submit._client(address).list_jobs()
+            break
+        except Exception:  # noqa: BLE001  (any connection error: retry until the deadline)
+            time.sleep(1)
+    yield address
+    subprocess.run([*ray, "stop", "--force"], env=RAY_ENV, capture_output=True)
+
+
+def test_sweep_through_ray_jobs(ray_head, tmp_path, capsys):
+    out = tmp_path / "out"
+    ids = submit.sweep(ray_head, "recipes/rabbit_ppo.py", ["smoke", "no_such_preset"], [0, 1], "ci",
+                       extra=[], num_cpus=0.5, output_root=str(out))
+    assert len(ids) == 4 and len(set(ids)) == 4
+    status = submit.wait(ray_head, ids, timeout_s=900)
+    printed = capsys.readouterr().out
+    for job, s in status.items():
+        assert s == ("SUCCEEDED" if "-smoke-" in job else "FAILED"), (job, s, printed[-3000:])
+    assert "--- log tail of ci-no_such_preset-s0" in printed
+    for seed in (0, 1):
+        run = out / submit.run_name("ci", "smoke", seed)
+        assert (run / "metrics.csv").exists() and list((run / "checkpoints").glob("iter_*.pt"))
+
+
+def test_entrypoint_matches_templates():
+    cmd = submit.entrypoint("recipes/rabbit_ppo.py", "default", 0, "rabbit", output_root="/shared/runs")
+    for template in ("cluster/slurm_ray.sbatch", "cluster/kuberay_rayjob.yaml"):
+        text = open(template).read()
+        assert cmd in text, (template, cmd)
+
+
+def test_templates_parse():
+    import yaml
+
+    subprocess.run(["bash", "-n", "cluster/slurm_ray.sbatch"], check=True)
+    job = yaml.safe_load(open("cluster/kuberay_rayjob.yaml"))
+    assert job["apiVersion"] == "ray.io/v1" and job["kind"] == "RayJob"
+    spec = job["spec"]
+    assert {"entrypoint", "rayClusterSpec"} <= set(spec)
+    assert "headGroupSpec" in spec["rayClusterSpec"] and spec["rayClusterSpec"]["workerGroupSpecs"]
+    launcher = yaml.safe_load(open("cluster/ray_cluster.yaml"))
+    assert {"cluster_name", "provider", "available_node_types", "head_node_type"} <= set(launcher)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, raises=Exception, reason="TorchRL 0.14.1 RayCollector's first weight sync "
+                   "times out (DistStoreError, key .../0/1) for a worker on a second raylet; see cluster/README.md")
+def test_collector_workers_spread_over_two_nodes():
+    ray = pytest.importorskip("ray")
+    from ray.cluster_utils import Cluster
+    from tensordict.nn import TensorDictSequential
+
+    from envs import TrainingEnvFactory
+    from tsl_rl.collect import CollectorConfig, make_collector
+    from tsl_rl.policy import PolicyConfig, make_actor_critic
+
+    os.environ.update({k: RAY_ENV[k] for k in ("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "RAY_AUTH_MODE",
+                                               "RAY_USAGE_STATS_ENABLED")})
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "node_ip_address": "127.0.0.1"})
+    cluster.add_node(num_cpus=1, node_ip_address="127.0.0.1")
+    try:
+        here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        ray.init(address=cluster.address, runtime_env={"env_vars": {"PYTHONPATH": here}}, log_to_driver=False)
+        pcfg = PolicyConfig(hidden=8, layers=1)
+        factory = TrainingEnvFactory("rabbit", pcfg, num_worlds=1)
+        actor, critic = make_actor_critic(pcfg, 9, factory().action_spec)
+        col = make_collector(CollectorConfig(backend="ray", workers=2, ray_address=cluster.address,
+                                             ray_cpus_per_worker=0.5, ray_memory_mb=256),
+                             factory, TensorDictSequential(actor, critic), frames_per_batch=8, total_frames=80)
+        next(iter(col))
+        actors = [a for a in ray._private.state.actors().values()
+                  if a["State"] == "ALIVE" and "Collector" in a.get("ActorClassName", a.get("ClassName", ""))]
+        nodes = {a["Address"]["NodeID"] for a in actors}
+        col.shutdown()
+        assert len(actors) == 2 and len(nodes) == 2, actors
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
