@@ -6,6 +6,7 @@ function of the policy weights and the seed given with `set_seed` only: resumed 
 uninterrupted ones exactly. Batches are reshaped by the trainer to [rows, T].
 """
 
+import datetime
 import os
 from dataclasses import dataclass
 
@@ -58,7 +59,11 @@ def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, 
         creator = EnvCreator(env_fn)
         return MultiSyncCollector([creator] * cfg.workers, policy, reset_at_each_iter=True, **common)
     from torchrl.collectors.distributed import RayCollector  # noqa: PLC0415
+    from torchrl.weight_update import _ray as ray_sync  # noqa: PLC0415
 
+    # torchrl 0.14.1 hard-codes 60 s for the driver's first weight sync to hear from every worker;
+    # on a loaded machine a worker took longer (DistStoreError ... keys .../0/1)
+    ray_sync._DIST_TIMEOUT = datetime.timedelta(seconds=cfg.ray_start_timeout_s)
     _init_ray(cfg)
     col = RayCollector([env_fn] * cfg.workers, policy, num_collectors=cfg.workers, sync=True,
                        collector_class=Collector, collector_kwargs={"reset_at_each_iter": True},
