@@ -78,7 +78,7 @@ def test_templates_parse():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, raises=Exception, reason="TorchRL 0.14.1 RayCollector's first weight sync "
-                   "times out (DistStoreError, key .../0/1) for a worker on a second raylet; see cluster/README.md")
+                   "never completes (DistStoreError, key .../0/1) for a worker on a second raylet; cluster/README.md")
 def test_collector_workers_spread_over_two_nodes():
     ray = pytest.importorskip("ray")
     from ray.cluster_utils import Cluster
@@ -99,7 +99,7 @@ def test_collector_workers_spread_over_two_nodes():
         factory = TrainingEnvFactory("rabbit", pcfg, num_worlds=1)
         actor, critic = make_actor_critic(pcfg, 9, factory().action_spec)
         col = make_collector(CollectorConfig(backend="ray", workers=2, ray_address=cluster.address,
-                                             ray_cpus_per_worker=0.5, ray_memory_mb=256),
+                                             ray_cpus_per_worker=0.5, ray_memory_mb=256, ray_start_timeout_s=120),
                              factory, TensorDictSequential(actor, critic), frames_per_batch=8, total_frames=80)
         next(iter(col))
         actors = [a for a in ray._private.state.actors().values()
