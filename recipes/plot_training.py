@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import tyro
 
-from tsl_rl.plots import training_curves
+from tsl_rl.plots import continuous_wall, training_curves
 
 
 @dataclass
@@ -37,7 +37,7 @@ def main(cfg: Config) -> None:
         if (cfg.run_dir / name).exists():
             shutil.copy(cfg.run_dir / name, cfg.out / name)
     training_curves(metrics, evals, cfg.out / "curves.png", f"{cfg.run_dir.name}: "
-                    f"{int(metrics['frames'][-1])} samples, {metrics['wall_s'][-1] / 60:.0f} min")
+                    f"{int(metrics['frames'][-1])} samples, {continuous_wall(metrics)[-1] / 60:.0f} min")
     print(f"wrote {cfg.out}/curves.png")
 
 

@@ -46,17 +46,23 @@ def tracking_and_actions_plot(t, v_cmd, v_actual, actions, action_names, path, t
     plt.close(fig)
 
 
+def continuous_wall(metrics: dict) -> np.ndarray:
+    """Wall time [s] per iteration; where a resumed process restarted its clock, continue it."""
+    wall = np.asarray(metrics["wall_s"], dtype=float).copy()
+    step = metrics["time_collect_s"] + metrics["time_learn_s"]
+    for i in range(1, len(wall)):
+        if wall[i] < wall[i - 1]:
+            wall[i:] += wall[i - 1] + step[i] - wall[i]
+    return wall
+
+
 def training_curves(metrics: dict, evals: dict, path, title: str) -> None:
     """Return and speed error vs samples (top) and vs wall time (bottom).
 
     metrics/evals: column name -> numpy array (from metrics.csv / eval.csv).
     """
     fig, axes = plt.subplots(2, 2, figsize=(10, 6))
-    wall = np.asarray(metrics["wall_s"], dtype=float).copy()
-    step = metrics["time_collect_s"] + metrics["time_learn_s"]
-    for i in range(1, len(wall)):  # a resumed process restarts its clock: continue the previous one
-        if wall[i] < wall[i - 1]:
-            wall[i:] += wall[i - 1] + step[i] - wall[i]
+    wall = continuous_wall(metrics)
     for row, x, xlabel in ((0, metrics["frames"] / 1e6, "samples [millions]"), (1, wall / 60.0, "wall time [min]")):
         ax = axes[row, 0]
         ax.plot(x, metrics["episode_return"], lw=1, label="train episode return")
