@@ -1,21 +1,33 @@
-"""Atomic file writes: a temporary file in the same folder, then os.replace."""
+"""Atomic file writes: write a temporary file in the same folder, then os.replace it."""
 
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 
-def atomic_write_text(path, text: str) -> None:
-    """Write `text` to `path` so that readers see either the old or the new file."""
+def atomic_write(path, write: Callable[[str], None]) -> None:
+    """Call write(tmp_path) to produce the file, then rename it onto `path`: readers see either
+    the old or the new file, never a partial one."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
+        write(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write_text(path, text: str) -> None:
+    """Atomically write `text` to `path` (fsynced)."""
+
+    def _write(tmp):
+        with open(tmp, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+
+    atomic_write(path, _write)

@@ -11,9 +11,9 @@ depend only on weights and the per-iteration seed, and the torch RNG state is ch
 
 import csv
 import dataclasses
+import io
 import json
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +24,7 @@ from tensordict.nn import TensorDictSequential
 from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
 from tsl_rl.collect import CollectorConfig, make_collector
+from tsl_rl.io import atomic_write, atomic_write_text
 from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, std_log
 from tsl_rl.ppo import PPO, PPOConfig
 
@@ -78,18 +79,6 @@ def config_to_dict(cfg) -> dict:
     return json.loads(json.dumps(dataclasses.asdict(cfg), default=str))
 
 
-def _atomic_torch_save(obj, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    os.close(fd)
-    try:
-        torch.save(obj, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 class _CSV:
     """Append rows of scalars; the header is fixed by the first row written to a new file.
     Rows of iterations after `keep_until` (a resumed checkpoint) are dropped on open."""
@@ -103,10 +92,9 @@ class _CSV:
             if keep_until is not None and self.fields and "iteration" in self.fields:
                 col = self.fields.index("iteration")
                 kept = [rows[0]] + [r for r in rows[1:] if r and float(r[col]) <= keep_until]
-                fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-                with os.fdopen(fd, "w", newline="") as f:
-                    csv.writer(f).writerows(kept)
-                os.replace(tmp, path)
+                buf = io.StringIO()
+                csv.writer(buf).writerows(kept)
+                atomic_write_text(path, buf.getvalue())
 
     def write(self, row: dict) -> None:
         new = self.fields is None
@@ -240,7 +228,7 @@ def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo,
     ck = {"iteration": it, "frames": frames, "wall_s": wall_s, "actor": actor.state_dict(),
           "critic": critic.state_dict(), "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(),
           "config": config_to_dict(cfg)}
-    _atomic_torch_save(ck, run_dir / "checkpoints" / f"iter_{it:06d}.pt")
+    atomic_write(run_dir / "checkpoints" / f"iter_{it:06d}.pt", lambda tmp: torch.save(ck, tmp))
     old = sorted((run_dir / "checkpoints").glob("iter_*.pt"))[:-cfg.log.keep_checkpoints]
     for p in old:
         p.unlink()
