@@ -22,8 +22,8 @@ def make_config(name: str, **overrides):
 
 def make_env(name: str, device: str = "cpu", **overrides):
     """Build registered env `name`; overrides go to its config."""
-    cls, _ = REGISTRY[name] if name in REGISTRY else (None, None)
-    return (cls or TaskSpaceEnv)(make_config(name, **overrides), device=device)
+    cfg = make_config(name, **overrides)  # raises for an unknown name
+    return REGISTRY[name][0](cfg, device=device)
 
 
 class TrainingEnvFactory:

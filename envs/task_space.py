@@ -255,9 +255,9 @@ class TaskSpaceEnv(EnvBase):
     def _rel_foot(self, i, leg):
         """(x, z) position and velocity of leg's contact point relative to the base."""
         w = self.worlds[i]
-        p = w.contact_point(leg) - w.base_pos()
-        v = w.point_velocity(w.contact_point(leg), self.task.foot_body[leg]) - w.point_velocity(
-            w.base_pos(), self.task.torso_body)
+        pc, pb = w.contact_point(leg), w.base_pos()
+        p = pc - pb
+        v = w.point_velocity(pc, self.task.foot_body[leg]) - w.point_velocity(pb, self.task.torso_body)
         return (p[0], p[2]), (v[0], v[2])
 
     # ------------------------------------------------------------------ step

@@ -18,7 +18,7 @@ class Config:
     num_worlds: int = 32  # worlds per batched env (per worker)
     eval_worlds: int = 5  # evaluation worlds (initial states), deterministic policy
     slope_max_deg: float = 0.0  # training slopes drawn from [0, slope_max_deg]
-    eval_seeds: tuple[int, ...] = (900_001,)  # env seed of the eval worlds; training uses seed * 100003 + it
+    eval_seed: int = 900_001  # env seed of the eval worlds; training uses seed * 100003 + iteration
     resume: str = ""  # RUN_DIR to continue exactly
 
 
@@ -41,7 +41,7 @@ def main(robot: str, cfg: Config) -> dict:
     steps = eval_env.base_env.cfg.episode_steps
 
     def eval_fn(actor):
-        r = evaluate_policy(eval_env, actor, steps, cfg.eval_seeds[0])  # one world per eval seed
+        r = evaluate_policy(eval_env, actor, steps, cfg.eval_seed)
         return {k: r[k] for k in ("speed_rmse", "speed_rmse_settled", "falls", "return")}
 
     return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None)

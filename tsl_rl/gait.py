@@ -111,7 +111,6 @@ class Gait:
 
     def __init__(self, cfg: GaitConfig):
         self.cfg = cfg
-        self.n_outputs = 6 if cfg.foot_pitch_outputs else 4
 
     def reset(self, stance, p_sw, v_sw, pitch, height, alpha, command):
         """Start a step with leg `stance` (0 left, 1 right) on the ground.
