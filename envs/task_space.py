@@ -12,8 +12,8 @@ TensorDict contract (batch_size [N]; every float is float32 on the env's device)
                                         tsl_rl.observation (planar robots: lateral entries 0)
     reward                     (N, 1)  w . [r_vx, r_vy, r_Lcom, r_a]
     reward_terms/{r_vx, r_vy, r_Lcom, r_a}  (N, 1)  unweighted terms in [0, 1]:
-        r_vx = exp(-(v_avg_x - vx_d)^2), v in m/s
-        r_vy = exp(-(v_avg_y - vy_d)^2), v in m/s
+        r_vx = exp(-((v_avg_x - vx_d) / sigma_v)^2), v in m/s, sigma_v = speed_reward_scale
+        r_vy = exp(-((v_avg_y - vy_d) / sigma_v)^2), v in m/s  (the paper: sigma_v = 1 m/s)
         r_Lcom = exp(-|L_CoM|^2), L_CoM the centroidal angular momentum in kg m^2/s
         r_a = exp(-|a_k - a_{k-1}|^2), clipped actions in their units (m, m, rad, m)
     done, terminated, truncated (N, 1) bool; terminated: |torso pitch| >= pitch_limit or base
@@ -83,6 +83,7 @@ class TaskSpaceConfig:
     ticks_per_step: int = 30  # LL ticks (1 ms) per HL step: 33.3 Hz HL
     episode_steps: int = 300  # HL steps per episode (9 s)
     reward_weights: tuple[float, float, float, float] = (0.6, 0.0, 0.2, 0.2)  # paper, planar
+    speed_reward_scale: float = 1.0  # m/s, width sigma_v of r_vx, r_vy (paper: 1)
     speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
     speed_resample_prob: float = 0.01  # per HL step (mean 3 s between changes)
     speed_profile: tuple[tuple[float, float], ...] = ()  # ((t s, v m/s), ...) overrides sampling
@@ -126,6 +127,10 @@ class TaskSpaceConfig:
             raise ValueError(f"slope_range_deg must be (low, high), got {self.slope_range_deg}")
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
+        if not self.speed_reward_scale > 0:
+            raise ValueError(f"speed_reward_scale must be > 0 m/s, got {self.speed_reward_scale}")
+        if not 0 <= self.speed_resample_prob <= 1:
+            raise ValueError(f"speed_resample_prob must be in [0, 1], got {self.speed_resample_prob}")
         if self.low_level not in ("fast", "reference"):
             raise ValueError(f"low_level must be 'fast' or 'reference', got {self.low_level!r}")
         if self.extra:
@@ -362,7 +367,7 @@ class TaskSpaceEnv(EnvBase):
         zeros = np.zeros(len(idx))
         self.obs[idx] = alip_observation(np.stack([base[:, 0] - pc[:, 0], zeros], -1),
                                          np.stack([zeros, L], -1), v_avg, self.v_des[idx], self.alpha[idx])
-        err = v_avg - self.v_des[idx]
+        err = (v_avg - self.v_des[idx]) / cfg.speed_reward_scale
         self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
         self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
         self.terms[idx, 2] = np.exp(-np.sum(L_com**2, axis=-1))

@@ -2,12 +2,16 @@
 and main. Trains the HL policy from scratch (no ALIP residual, no warm start) on the FL
 task-space env, evaluating on the SWEEP speed profile with seeds never used for training."""
 
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
+import envs
 from envs import TrainingEnvFactory
 from envs.scenarios import SWEEP
 from tsl_rl.evaluate import evaluate_policy
-from tsl_rl.train import LogConfig, TrainConfig, train
+from tsl_rl.io import atomic_write_text
+from tsl_rl.train import LogConfig, TrainConfig, config_to_dict, train
 
 
 @dataclass
@@ -18,6 +22,8 @@ class Config:
     num_worlds: int = 32  # worlds per batched env (per worker)
     eval_worlds: int = 5  # evaluation worlds (initial states), deterministic policy
     slope_max_deg: float = 0.0  # training slopes drawn from [0, slope_max_deg]
+    speed_reward_scale: float = 1.0  # m/s, width of the speed reward exp(-(e / scale)^2) (paper: 1)
+    speed_resample_prob: float = 0.01  # training: per-HL-step probability of a new speed command
     eval_seed: int = 900_001  # env seed of the eval worlds; training uses seed * 100003 + iteration
     resume: str = ""  # RUN_DIR to continue exactly
 
@@ -34,11 +40,19 @@ def presets(robot: str) -> dict:
 
 def main(robot: str, cfg: Config) -> dict:
     """Train `robot`'s HL policy; returns the last iteration's metrics."""
-    env_kw = dict(slope_range_deg=(0.0, cfg.slope_max_deg))
-    env_fn = TrainingEnvFactory(robot, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw)
+    env_kw = dict(slope_range_deg=(0.0, cfg.slope_max_deg), speed_reward_scale=cfg.speed_reward_scale)
+    env_fn = TrainingEnvFactory(robot, cfg.train.policy, num_worlds=cfg.num_worlds,
+                                speed_resample_prob=cfg.speed_resample_prob, **env_kw)
     eval_env = TrainingEnvFactory(robot, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
                                   **env_kw)()
     steps = eval_env.base_env.cfg.episode_steps
+    run_dir = Path(cfg.resume or cfg.train.log.run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    train_env_cfg = envs.make_config(robot, num_worlds=cfg.num_worlds, speed_resample_prob=cfg.speed_resample_prob,
+                                     **env_kw)
+    atomic_write_text(run_dir / "recipe.json", json.dumps(
+        {"robot": robot, "recipe": config_to_dict(cfg), "train_env": config_to_dict(train_env_cfg),
+         "eval_env": config_to_dict(eval_env.base_env.cfg)}, indent=2))
 
     def eval_fn(actor):
         r = evaluate_policy(eval_env, actor, steps, cfg.eval_seed)
