@@ -26,10 +26,12 @@ TensorDict contract (batch_size [N]; every float is float32 on the env's device)
     info/step_count  (N, 1)  touchdowns since reset
     info/episode_step (N, 1) HL steps since reset
     info/L_touchdown (N, 1)  L^y about the new contact right after the last touchdown [kg m^2/s]
-    info/saturated   (N, 1)  LL ticks of this HL step with clipped torques
+    info/saturated   (N, 1)  LL ticks of this HL step with clipped (FL) or bound-active (ID-QP) torques
     info/clipped     (N, 1)  action entries clipped at this step
     info/non_foot_contact (N, 1) ticks of this HL step where a non-foot geom touched the ground
     info/slip        (N, 1)  largest stance-foot slip of a finished stance this episode [m]
+    info/ll_fallback (N, 1)  LL ticks of this HL step where the ID-QP solve failed and the
+                             documented fallback torque was used (always 0 for FL)
 
 v_avg uses the base positions of the last round(T / dt_HL) HL steps (13 x 30 ms = 0.39 s for
 T = 0.4 s) and is divided by the exact elapsed time; before that many steps it uses all since
@@ -57,12 +59,15 @@ from envs.robots import get_robot, load_model
 from envs.world import World, task_model
 from tsl_rl.control.fast import FastLowLevel
 from tsl_rl.control.fl import FeedbackLinearization, FLConfig
+from tsl_rl.control.idqp import IDQPConfig, InverseDynamicsQP, model_friction
 from tsl_rl.gait import Gait, GaitConfig
 from tsl_rl.observation import OBS_DIM, alip_observation, average_velocity
 
+LOW_LEVELS = ("fast", "reference", "idqp")
 REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
 INFO_KEYS = {"v_avg": 2, "base_pos": 3, "com_x": 1, "phase": 1, "step_count": 1, "episode_step": 1,
-             "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1}
+             "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
+             "ll_fallback": 1}
 
 
 @dataclass(frozen=True)
@@ -79,7 +84,8 @@ class TaskSpaceConfig:
     pitch_limit: float  # rad
     min_base_height: float  # m
     num_worlds: int = 16
-    low_level: str = "fast"  # "fast": C port of gait + FL ticks; "reference": pure Python
+    low_level: str = "fast"  # "fast": C gait + FL; "reference": Python gait + FL; "idqp": Python gait + ID-QP
+    idqp: IDQPConfig = field(default_factory=IDQPConfig)  # used when low_level == "idqp"
     ticks_per_step: int = 30  # LL ticks (1 ms) per HL step: 33.3 Hz HL
     episode_steps: int = 300  # HL steps per episode (9 s)
     reward_weights: tuple[float, float, float, float] = (0.6, 0.0, 0.2, 0.2)  # paper, planar
@@ -88,6 +94,7 @@ class TaskSpaceConfig:
     speed_resample_prob: float = 0.01  # per HL step (mean 3 s between changes)
     speed_profile: tuple[tuple[float, float], ...] = ()  # ((t s, v m/s), ...) overrides sampling
     slope_range_deg: tuple[float, float] = (0.0, 0.0)
+    ground_friction: float = 0.0  # sliding friction of floor and feet; 0 keeps the model's
     init_height_std: float = 0.01  # m
     init_pitch_std: float = 0.03  # rad
     init_spread_std: float = 0.01  # m
@@ -127,12 +134,14 @@ class TaskSpaceConfig:
             raise ValueError(f"slope_range_deg must be (low, high), got {self.slope_range_deg}")
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
+        if self.ground_friction < 0:
+            raise ValueError(f"ground_friction must be >= 0 (0 keeps the model's), got {self.ground_friction}")
         if not self.speed_reward_scale > 0:
             raise ValueError(f"speed_reward_scale must be > 0 m/s, got {self.speed_reward_scale}")
         if not 0 <= self.speed_resample_prob <= 1:
             raise ValueError(f"speed_resample_prob must be in [0, 1], got {self.speed_resample_prob}")
-        if self.low_level not in ("fast", "reference"):
-            raise ValueError(f"low_level must be 'fast' or 'reference', got {self.low_level!r}")
+        if self.low_level not in LOW_LEVELS:
+            raise ValueError(f"low_level must be one of {LOW_LEVELS}, got {self.low_level!r}")
         if self.extra:
             raise ValueError(f"unknown TaskSpaceConfig extra keys {sorted(self.extra)}")
 
@@ -147,8 +156,16 @@ class TaskSpaceEnv(EnvBase):
         self.task = task_model(self.model, self.robot)
         n = cfg.num_worlds
         self.worlds = [World(self.model, self.robot, self.task) for _ in range(n)]
+        if cfg.ground_friction > 0:
+            w0 = self.worlds[0]
+            self.model.geom_friction[[w0.floor_geom, *w0.foot_geom], 0] = cfg.ground_friction
         self.gaits = [Gait(cfg.gait) for _ in range(n)]
-        self.controller = FeedbackLinearization(self.model, self.task, cfg.fl)
+        if cfg.low_level == "idqp":
+            w0 = self.worlds[0]
+            mu = cfg.idqp.mu or model_friction(self.model, self.task, w0.floor_geom, w0.foot_geom)
+            self.controller = InverseDynamicsQP(self.model, self.task, cfg.fl.kp, cfg.fl.kd, cfg.idqp, mu)
+        else:
+            self.controller = FeedbackLinearization(self.model, self.task, cfg.fl)
         self.fast = None
         if cfg.low_level == "fast":
             w0 = self.worlds[0]
@@ -294,7 +311,7 @@ class TaskSpaceEnv(EnvBase):
         cfg, w, g, ctrl = self.cfg, self.worlds[i], self.gaits[i], self.controller
         g.set_command(action, w.point_velocity(w.base_pos(), self.task.torso_body)[0])
         td_min, dt = cfg.gait.touchdown_min_phase, w.dt
-        saturated = non_foot = 0
+        saturated = non_foot = fallback = 0
         for _ in range(cfg.ticks_per_step):
             if w.foot_in_contact(g.swing):
                 if g.phase >= td_min:
@@ -304,10 +321,12 @@ class TaskSpaceEnv(EnvBase):
             y, yd, ydd = g.advance(dt)
             u, sat = ctrl(w.d, g.stance, w.normal, y, yd, ydd)
             saturated += sat
+            fallback += getattr(ctrl, "last_fallback", False)
             w.step(u)
             non_foot += w.non_foot_contact()
         self.info["saturated"][i] = saturated
         self.info["non_foot_contact"][i] = non_foot
+        self.info["ll_fallback"][i] = fallback
 
     def _gait_status(self, i):
         """(stance leg, phase, touchdowns) of world i on either low-level path."""

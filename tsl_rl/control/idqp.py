@@ -1,0 +1,172 @@
+"""Inverse-dynamics QP (ID-QP) low level for the planar robots (the basic formulation of Reher &
+Ames 2020), solved each tick with piqp's dense solver.
+
+Decision variables x = (qdd [nv], u [nu], lambda [2]); lambda is the stance contact force (world
+x, z) at the same contact point as FL's holonomic constraint (tsl_rl.control.fl):
+
+    minimise   1/2 |J_y qdd + Jdot_y qdot - y_ddot*|^2_W + 1/2 (w_qdd |qdd|^2 + w_u |u|^2 + w_f |lambda|^2)
+    subject to M qdd + h = B u + J_c^T lambda                 (dynamics, h = bias - passive)
+               J_c qdd + Jdot_c qdot = 0                      (stance contact holds)
+               -u_max <= u <= u_max                           (torque bounds)
+               n . lambda >= f_min                            (unilateral normal force)
+               |t . lambda| <= mu n . lambda                  (friction cone; exact in the plane)
+
+with y_ddot* the same PD law on the same outputs as FL, n the ground normal and t the tangent in
+the sagittal plane. Without active inequalities the optimum is FL's solution (the equalities
+leave exactly n_outputs free directions) up to the small regularisation.
+
+A solve that does not reach piqp's `solved` status falls back to FL's torques clipped to the
+limits (the same KKT system without inequalities); the fallback is counted (`n_fallbacks`) and
+reported per HL step by the env (info/ll_fallback). It never raises inside an episode.
+"""
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import piqp
+
+from tsl_rl.control.outputs import PlanarOutputs, PlanarTaskModel
+
+
+@dataclass(frozen=True)
+class IDQPConfig:
+    """ID-QP weights and limits (the PD gains are FLConfig's, shared with FL)."""
+
+    output_weights: tuple[float, ...] = ()  # W per output; () = 1 for each
+    w_qdd: float = 1e-6  # regularisation of qdd [(rad/s^2)^-2]
+    w_u: float = 1e-6  # regularisation of torques [(N m)^-2]
+    w_force: float = 1e-8  # regularisation of the contact force [N^-2]
+    mu: float = 0.0  # friction coefficient; 0 = the model's (max of floor and foot geoms)
+    friction_margin: float = 0.9  # the cone uses margin * mu
+    f_min: float = 1.0  # N, least normal force of the stance foot
+    torque_scale: float = 1.0  # bounds are torque_scale * the actuator limits
+    eps_abs: float = 1e-7
+    eps_rel: float = 1e-7
+    max_iter: int = 60
+
+    def __post_init__(self):
+        if min(self.w_qdd, self.w_u, self.w_force) < 0 or any(w < 0 for w in self.output_weights):
+            raise ValueError(f"IDQPConfig weights must be >= 0, got {self}")
+        if self.mu < 0 or not 0 < self.friction_margin <= 1 or self.f_min < 0:
+            raise ValueError(f"IDQPConfig: need mu >= 0, 0 < friction_margin <= 1, f_min >= 0; got mu={self.mu}, "
+                             f"friction_margin={self.friction_margin}, f_min={self.f_min}")
+        if not 0 < self.torque_scale <= 1:
+            raise ValueError(f"IDQPConfig.torque_scale must be in (0, 1], got {self.torque_scale}")
+
+
+def model_friction(model: mujoco.MjModel, task: PlanarTaskModel, floor_geom: int, foot_geom) -> float:
+    """Sliding friction MuJoCo uses between the floor and the feet (max of the two geoms)."""
+    return float(min(max(model.geom_friction[floor_geom, 0], model.geom_friction[g, 0]) for g in foot_geom))
+
+
+class InverseDynamicsQP:
+    """ID-QP controller for one planar robot model; call like FeedbackLinearization."""
+
+    def __init__(self, model: mujoco.MjModel, task: PlanarTaskModel, kp, kd, cfg: IDQPConfig, mu: float):
+        n_y = task.n_outputs
+        if len(kp) != n_y or len(kd) != n_y:
+            raise ValueError(f"ID-QP needs {n_y} gains per PD vector, got kp={kp}, kd={kd}")
+        if cfg.output_weights and len(cfg.output_weights) != n_y:
+            raise ValueError(f"IDQPConfig.output_weights needs {n_y} entries, got {cfg.output_weights}")
+        if mu <= 0:
+            raise ValueError(f"friction coefficient must be > 0, got {mu}")
+        self.m, self.task, self.cfg = model, task, cfg
+        self.outputs = PlanarOutputs(model, task)
+        nv, nu = model.nv, model.nu
+        self.nv, self.nu, self.nx = nv, nu, nv + nu + 2
+        self.kp, self.kd = np.asarray(kp, float), np.asarray(kd, float)
+        self.W = np.asarray(cfg.output_weights or (1.0,) * n_y, float)
+        self.mu = cfg.friction_margin * mu
+        self.limit = cfg.torque_scale * np.asarray(task.torque_limit, float)
+        nx = self.nx
+        self.B = np.zeros((nv, nu))
+        for i, dof in enumerate(task.act_dof):
+            self.B[dof, i] = 1.0
+        self.M = np.zeros((nv, nv))
+        self.A = np.zeros((nv + 2, nx), order="F")
+        self.A[:nv, nv:nv + nu] = -self.B
+        self.b = np.zeros(nv + 2)
+        self.P = np.zeros((nx, nx), order="F")
+        self.reg = np.concatenate([np.full(nv, cfg.w_qdd), np.full(nu, cfg.w_u), np.full(2, cfg.w_force)])
+        self.c = np.zeros(nx)
+        self.G = np.zeros((3, nx), order="F")
+        self.h_u = np.array([-cfg.f_min, 0.0, 0.0])
+        self.x_l = np.full(nx, -np.inf)
+        self.x_u = np.full(nx, np.inf)
+        self.x_l[nv:nv + nu], self.x_u[nv:nv + nu] = -self.limit, self.limit
+        self.solver = None
+        self.n_solves = self.n_fallbacks = 0
+        self.last_fallback = False
+        self.last_raw = np.zeros(nu)
+        self.last_lambda = np.zeros(2)
+
+    def _new_solver(self):
+        s = piqp.DenseSolver()
+        st = s.settings
+        st.verbose = False
+        st.compute_timings = False
+        st.eps_abs, st.eps_rel, st.max_iter = self.cfg.eps_abs, self.cfg.eps_rel, self.cfg.max_iter
+        s.setup(self.P, self.c, self.A, self.b, self.G, None, self.h_u, self.x_l, self.x_u)
+        return s
+
+    def __call__(self, d: mujoco.MjData, stance: int, normal, y_d, yd_d, ydd_d):
+        """Torques (nu,) for the current state and references; second value: a torque bound is
+        active (ID-QP never exceeds it)."""
+        nv, nu = self.nv, self.nu
+        y, yd, Jy, Jdqd, Jc, Jcdqd = self.outputs.measure(d, stance, normal)
+        mujoco.mj_fullM(self.m, d, self.M)
+        a_star = np.asarray(ydd_d) + self.kd * (np.asarray(yd_d) - yd) + self.kp * (np.asarray(y_d) - y)
+        r = a_star - Jdqd
+        WJ = self.W[:, None] * Jy
+        P, A, b, G = self.P, self.A, self.b, self.G
+        P[:] = 0.0
+        P[:nv, :nv] = Jy.T @ WJ
+        P[np.diag_indices(self.nx)] += self.reg
+        self.c[:] = 0.0
+        self.c[:nv] = -(WJ.T @ r)
+        A[:nv, :nv] = self.M
+        A[:nv, nv + nu:] = -Jc.T
+        A[nv:, :nv] = Jc
+        A[nv:, nv:] = 0.0
+        b[:nv] = d.qfrc_passive - d.qfrc_bias
+        b[nv:] = -Jcdqd
+        n = np.array([normal[0], normal[2]])
+        t = np.array([n[1], -n[0]])
+        f = nv + nu
+        G[0, f:] = -n
+        G[1, f:] = t - self.mu * n
+        G[2, f:] = -t - self.mu * n
+        self.n_solves += 1
+        try:
+            if self.solver is None:
+                self.solver = self._new_solver()
+            else:
+                self.solver.update(P=P, c=self.c, A=A, b=b, G=G, h_u=self.h_u)
+            status = self.solver.solve()
+            ok = status == piqp.PIQP_SOLVED
+            x = self.solver.result.x if ok else None
+            ok = ok and bool(np.all(np.isfinite(x)))
+        except (RuntimeError, ValueError):
+            self.solver, ok = None, False  # rebuilt next tick
+        self.last_fallback = not ok
+        if ok:
+            u = np.clip(x[nv:nv + nu], -self.limit, self.limit)  # removes solver tolerance only
+            self.last_lambda[:] = x[f:]
+        else:
+            self.n_fallbacks += 1
+            u = self._fallback(Jy, r, Jc, Jcdqd, d)
+        self.last_raw[:] = u
+        saturated = bool(np.any(np.abs(u) >= self.limit * (1 - 1e-6)))
+        return u, saturated
+
+    def _fallback(self, Jy, r, Jc, Jcdqd, d):
+        """FL's torques (square KKT without inequalities, least squares) clipped to the limits."""
+        nv, nu = self.nv, self.nu
+        K = np.zeros((nv + 2 + len(r), self.nx))
+        K[:nv + 2] = self.A
+        K[nv + 2:, :nv] = Jy
+        rhs = np.concatenate([self.b, r])
+        x = np.linalg.lstsq(K, rhs, rcond=None)[0]
+        self.last_lambda[:] = x[nv + nu:]
+        return np.clip(np.nan_to_num(x[nv:nv + nu]), -self.limit, self.limit)
