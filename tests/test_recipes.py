@@ -12,3 +12,26 @@ def test_alip_walk_smoke(tmp_path):
     csv = (tmp_path / "alip_walk_walker2d_+0.25.csv").read_text().splitlines()
     assert csv[0].startswith("t_s,v_cmd") and len(csv) == 21
     assert (tmp_path / "alip_walk_walker2d_+0.25.png").stat().st_size > 1000
+
+
+def test_fig_alip_prediction_smoke(tmp_path):
+    import fig_alip_prediction as fig  # noqa: PLC0415
+
+    out = fig.main(fig.Config(seconds=2.0, worlds=1, skip_steps=1, out=tmp_path, wandb=False))
+    summary = {(s["geometry"], s["controller"]): s for s in out["summary"]}
+    assert set(summary) == set(fig.CELLS)
+    for s in summary.values():
+        assert s["falls"] == 0 and s["steps"] >= 2
+        # ALIP with the actual step time predicts the touchdown L^y within 5 % of m H * 1 m/s
+        assert s["rmse_timed_mps"] < 0.05 and s["rmse_timed_mps"] <= s["rmse_mps"]
+    rows = (tmp_path / "alip_prediction.csv").read_text().splitlines()
+    assert rows[0].startswith("geometry,controller") and len(rows) > 8
+    assert (tmp_path / "alip_prediction.png").stat().st_size > 1000
+
+
+def test_fig_alip_prediction_rejects_bad_phase():
+    import fig_alip_prediction as fig  # noqa: PLC0415
+    import pytest  # noqa: PLC0415
+
+    with pytest.raises(ValueError, match="predict_phase"):
+        fig.Config(predict_phase=1.5)
