@@ -34,19 +34,28 @@ class Config:
     worlds: int = 5
     seed: int = 900_001
     settle_steps: int = 25  # HL steps after each command change left out of the settled RMSE
-    low_level: str = "fast"  # evaluate under another LL path ("reference") without retraining
+    low_level: str = "fast"  # evaluate under another LL ("reference", "idqp") without retraining
     out: Path = Path("results/eval")
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
 
 
-def main(cfg: Config) -> dict:
-    ck = torch.load(cfg.checkpoint, weights_only=False)
+def run_policy(checkpoint, robot: str, worlds: int, seed: int, **env_overrides):
+    """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall).
+
+    env_overrides go to the env config (speed_profile, low_level, fl gains, slope ...).
+    Returns (logs from tsl_rl.evaluate.rollout, the TaskSpaceEnv, the checkpoint dict)."""
+    ck = torch.load(checkpoint, weights_only=False)
     pcfg = PolicyConfig(**ck["config"]["policy"])
-    env = TrainingEnvFactory(cfg.robot, pcfg, num_worlds=cfg.worlds, speed_profile=SWEEP,
-                             low_level=cfg.low_level)()
-    actor, _ = load_actor(str(cfg.checkpoint), 9, env.base_env.action_spec)
+    env = TrainingEnvFactory(robot, pcfg, num_worlds=worlds, **env_overrides)()
+    actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
-        logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=cfg.seed, stop_on_done=False)
+        logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=seed, stop_on_done=False)
+    return logs, env.base_env, ck
+
+
+def main(cfg: Config) -> dict:
+    logs, base_env, ck = run_policy(cfg.checkpoint, cfg.robot, cfg.worlds, cfg.seed, speed_profile=SWEEP,
+                                    low_level=cfg.low_level)
     term = logs["terminated"][..., 0]
     e = logs["observation"][..., 4]
     rmse = speed_rmse(logs["observation"], term)
@@ -58,7 +67,7 @@ def main(cfg: Config) -> dict:
                "speed_rmse_settled_max": float(np.nanmax(settled))}
     for k, v in summary.items():
         print(f"{k:>22}: {v}")
-    dt = env.base_env.dt_hl
+    dt = base_env.dt_hl
     n = len(e)
     t = np.arange(1, n + 1) * dt
     v = logs["info/v_avg"][..., 0]

@@ -1,6 +1,8 @@
 import sys
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
 
 import alip_walk  # noqa: E402
@@ -35,3 +37,41 @@ def test_fig_alip_prediction_rejects_bad_phase():
 
     with pytest.raises(ValueError, match="predict_phase"):
         fig.Config(predict_phase=1.5)
+
+
+RABBIT_CKPT = Path(__file__).resolve().parents[1] / "results/rabbit_ppo/checkpoint_iter720.pt"
+WALKER_CKPT = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkpoint_iter345.pt"
+
+
+def test_fig_speed_tracking_smoke(tmp_path):
+    import fig_speed_tracking as fig  # noqa: PLC0415
+
+    out = fig.main(fig.Config(checkpoints=(RABBIT_CKPT, WALKER_CKPT), worlds=1, seconds=0.6, out=tmp_path,
+                              wandb=False))
+    labels = [r["label"] for r in out["table"]]
+    assert labels == ["R-FL-high", "R-FL-low", "R-IDQP-high", "R-IDQP-low",
+                      "W-FL-high", "W-FL-low", "W-IDQP-high", "W-IDQP-low"]
+    assert all(np.isfinite(r["rmse_mps"]) for r in out["table"])
+    header = (tmp_path / "speed_tracking.csv").read_text().splitlines()[0]
+    assert header == "t_s,v_cmd," + ",".join(labels)
+    assert (tmp_path / "speed_tracking.png").stat().st_size > 1000
+
+
+def test_fig_speed_tracking_rejects_mismatched_robots():
+    import fig_speed_tracking as fig  # noqa: PLC0415
+    import pytest  # noqa: PLC0415
+
+    with pytest.raises(ValueError, match="one robot per checkpoint"):
+        fig.Config(checkpoints=(RABBIT_CKPT,), robots=("rabbit", "walker2d"))
+
+
+def test_fig_policy_actions_smoke(tmp_path):
+    import fig_policy_actions as fig  # noqa: PLC0415
+
+    res = fig.main(fig.Config(checkpoint=RABBIT_CKPT, speeds=(0.5,), step_change=(0.3, 0.0, 0.5), seconds=0.6,
+                              out=tmp_path, wandb=False))
+    assert len(res) == 2
+    for r in res.values():
+        assert r["actions"].shape == (20, 4) and not r["fell"]
+    assert r["v_cmd"][0] == 0.0 and r["v_cmd"][-1] == 0.5
+    assert (tmp_path / "policy_actions_rabbit.png").stat().st_size > 1000

@@ -1,0 +1,103 @@
+"""Paper figure "Contribution of the policy actions for different speeds": the four HL actions
+(swing-foot landing x, y, torso pitch, height offset) of a trained policy over time, at several
+constant commanded speeds and through one steep speed change (actions whose bounds are empty,
+like p_sw_y of the planar robots, are in the CSV but not plotted).
+
+    python recipes/fig_policy_actions.py --checkpoint results/rabbit_ppo/checkpoint.pt --robot rabbit
+    python recipes/fig_policy_actions.py ... --seconds 1 --no-wandb          # smoke
+
+Deterministic policy, world 0 of `seed`. Writes <out>/policy_actions_<robot>.csv (time, then
+per scenario: command, v_avg and the four actions) and .png, and logs them to W&B.
+"""
+
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import tyro  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from evaluate_policy import run_policy  # noqa: E402
+
+from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
+from tsl_rl.report import log_figure_run  # noqa: E402
+
+ACTIONS = ("p_sw_x [m]", "p_sw_y [m]", "torso pitch [rad]", "height offset [m]")
+
+
+@dataclass
+class Config:
+    """Policy-actions figure."""
+
+    checkpoint: Path = Path("results/rabbit_ppo/checkpoint_iter720.pt")
+    robot: str = "rabbit"
+    speeds: tuple[float, ...] = (-1.0, -0.5, 0.0, 0.5, 1.0)  # constant commands [m/s]
+    step_change: tuple[float, float, float] = (3.0, -0.5, 1.0)  # (t [s], v before, v after)
+    seconds: float = 9.0
+    seed: int = 900_001
+    out: Path = Path("results/fig_policy_actions")
+    wandb: bool = True
+    wandb_online: bool = False
+
+    def __post_init__(self):
+        if self.seconds <= 0:
+            raise ValueError(f"seconds must be > 0, got {self.seconds}")
+
+
+def main(cfg: Config) -> dict:
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    t0, v0, v1 = cfg.step_change
+    scenarios = {f"v_d = {v:+.1f}": ((0.0, v),) for v in cfg.speeds}
+    scenarios[f"step {v0:+.1f} -> {v1:+.1f} at {t0} s"] = ((0.0, v0), (t0, v1))
+    res, t = {}, None
+    for name, profile in scenarios.items():
+        logs, env, ck = run_policy(cfg.checkpoint, cfg.robot, 1, cfg.seed, speed_profile=profile,
+                                   episode_steps=max(2, int(round(cfg.seconds / 0.03))))
+        fell = bool(logs["terminated"][..., 0].any())
+        res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": logs["info/v_avg"][:, 0, 0],
+                     "actions": logs["action"][:, 0], "fell": fell}
+        t = np.arange(1, len(logs["done"]) + 1) * env.dt_hl
+        a = logs["action"][:, 0]
+        print(f"{name}: fell={fell}, mean actions (last half) {np.round(a[len(a) // 2:].mean(0), 3).tolist()}")
+    names = list(res)
+    header = ["t_s"] + [f"{n}/{c}" for n in names for c in ("v_cmd", "v_avg", "p_sw_x", "p_sw_y", "pitch", "dh")]
+    rows = [[t[k]] + [x for n in names for x in (res[n]["v_cmd"][k], res[n]["v_avg"][k], *res[n]["actions"][k])]
+            for k in range(len(t))]
+    stem = f"policy_actions_{cfg.robot}"
+    atomic_write_text(cfg.out / f"{stem}.csv", ",".join(header) + "\n" + "".join(
+        ",".join(f"{x:.5f}" for x in r) + "\n" for r in rows))
+
+    used = [i for i in range(4) if env.cfg.action_low[i] < env.cfg.action_high[i]]  # planar: no p_sw_y
+    fig, axes = plt.subplots(1 + len(used), 1, figsize=(9, 2.3 * (1 + len(used))), sharex=True)
+    for j, n in enumerate(names):
+        style = dict(color=f"C{j}", lw=1.2, ls="-" if n.startswith("v_d") else "--")
+        label = n + (" (fell)" if res[n]["fell"] else "")
+        axes[0].plot(t, res[n]["v_avg"], label=label, **style)
+        axes[0].plot(t, res[n]["v_cmd"], color=f"C{j}", lw=0.6, ls=":")
+        for row, i in enumerate(used):
+            axes[row + 1].plot(t, res[n]["actions"][:, i], **style)
+    axes[0].set_ylabel("v_avg [m/s]\n(dotted: command)")
+    for row, i in enumerate(used):
+        axes[row + 1].set_ylabel(ACTIONS[i])
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=3)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(f"{cfg.robot}: HL policy actions ({cfg.checkpoint.name}, {ck['frames']} samples)")
+    fig.tight_layout()
+    atomic_write(cfg.out / f"{stem}.png", lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+    if cfg.wandb:
+        log_figure_run(f"fig_policy_actions_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()},
+                       {f"{n}/fell": float(r["fell"]) for n, r in res.items()},
+                       {stem: cfg.out / f"{stem}.png"}, {}, online=cfg.wandb_online)
+    return res
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))
