@@ -7,7 +7,9 @@ once with every world's torques recorded per tick; physics alone then replays th
 from the same initial states with mj_step (same contacts: the final-state drift column checks
 it), with no controller, gait, planner or TorchRL. The fast (C) low level runs the same episode
 (tests/test_fast_ll.py: same rollout to 1e-5). ratio = env HL steps/s / replay HL steps/s
-(goal >= 0.7 for the fast path). Appends rows to bench/results_task_space.md.
+(goal >= 0.7 for the fast path). The ID-QP low level (Python gait + piqp) records and replays its
+own torques. "non-physics us/tick" = (env time - replay time) / LL ticks: gait, controller,
+planner and TorchRL per 1 ms tick. Appends rows to bench/results_task_space.md.
 """
 
 import argparse
@@ -47,10 +49,8 @@ def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = 
     return env, init, ctrls, time.perf_counter() - t0
 
 
-def bench(robot: str, worlds: int, steps: int) -> list[dict]:
-    env, init, ctrls, t_ref = run_env(robot, worlds, steps, "reference", record=True)
-    fast_env, _, _, t_fast = run_env(robot, worlds, steps, "fast")
-    m = env.model
+def replay(m, init, ctrls) -> tuple[float, list]:
+    """Physics alone: mj_step with recorded torques from the recorded initial states."""
     datas = []
     for q, v, mq in init:
         d = mujoco.MjData(m)
@@ -62,13 +62,30 @@ def bench(robot: str, worlds: int, steps: int) -> list[dict]:
         for u in log:
             d.ctrl[:] = u
             mujoco.mj_step(m, d)
-    t_phys = time.perf_counter() - t0
+    return time.perf_counter() - t0, datas
+
+
+def bench(robot: str, worlds: int, steps: int, low_levels) -> list[dict]:
+    """Rows per low level; "fast" is compared with the replay of the reference FL torques."""
+    env, init, ctrls, t_ref = run_env(robot, worlds, steps, "reference", record=True)
+    t_phys, datas = replay(env.model, init, ctrls)
+    runs = {"reference": (t_ref, env, t_phys, datas)}
+    if "fast" in low_levels:
+        fast_env, _, _, t_fast = run_env(robot, worlds, steps, "fast")
+        runs["fast"] = (t_fast, fast_env, t_phys, datas)
+    if "idqp" in low_levels:  # its own trajectory (ID-QP torques differ from FL's by solver tolerance)
+        qp_env, qp_init, qp_ctrls, t_qp = run_env(robot, worlds, steps, "idqp", record=True)
+        t_qp_phys, qp_datas = replay(qp_env.model, qp_init, qp_ctrls)
+        runs["idqp"] = (t_qp, qp_env, t_qp_phys, qp_datas)
     n = worlds * steps
+    ticks = n * env.cfg.ticks_per_step
     rows = []
-    for name, t_env, e in (("reference", t_ref, env), ("fast", t_fast, fast_env)):
-        drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, e.worlds, strict=True))
+    for name in low_levels:
+        t_env, e, t_ph, ds = runs[name]
+        drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(ds, e.worlds, strict=True))
         rows.append({"robot": robot, "low_level": name, "worlds": worlds, "env_hl_per_s": n / t_env,
-                     "physics_hl_per_s": n / t_phys, "ratio": t_phys / t_env, "replay_drift_m": drift})
+                     "physics_hl_per_s": n / t_ph, "ratio": t_ph / t_env, "replay_drift_m": drift,
+                     "ll_us_per_tick": 1e6 * (t_env - t_ph) / ticks})
     return rows
 
 
@@ -77,25 +94,26 @@ def main():
     p.add_argument("--robots", nargs="+", default=["rabbit", "walker2d"])
     p.add_argument("--worlds", type=int, default=16)
     p.add_argument("--steps", type=int, default=150)
+    p.add_argument("--low-levels", nargs="+", default=["reference", "fast", "idqp"])
     a = p.parse_args()
     torch.set_num_threads(1)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    rows = [row for r in a.robots for row in bench(r, a.worlds, a.steps)]
+    rows = [row for r in a.robots for row in bench(r, a.worlds, a.steps, a.low_levels)]
     head = ("| date | commit | machine | mujoco | torchrl | robot | low level | worlds | env HL steps/s "
-            "| physics HL steps/s | ratio | replay drift m |")
+            "| physics HL steps/s | ratio | replay drift m | non-physics us/tick |")
     lines = []
     for r in rows:
         lines.append(f"| {time.strftime('%Y-%m-%d')} | {commit} | {platform.processor() or platform.machine()} "
                      f"{torch.get_num_threads()}thr | {mujoco.__version__} | {torchrl.__version__} | {r['robot']} | "
                      f"{r['low_level']} | "
                      f"{r['worlds']} | {r['env_hl_per_s']:.0f} | {r['physics_hl_per_s']:.0f} | {r['ratio']:.3f} | "
-                     f"{r['replay_drift_m']:.1e} |")
+                     f"{r['replay_drift_m']:.1e} | {r['ll_us_per_tick']:.1f} |")
     print(head)
     print("\n".join(lines))
     out = Path(__file__).parent / "results_task_space.md"
-    if not out.exists():
-        out.write_text("# Bench results (appended by the scripts in bench/)\n\n## bench_task_space.py\n\n"
-                       + head + "\n|" + "---|" * 12 + "\n")
+    if not out.exists() or head not in out.read_text():
+        with out.open("a") as f:
+            f.write("\n" + head + "\n|" + "---|" * 13 + "\n")
     with out.open("a") as f:
         f.write("\n".join(lines) + "\n")
 
