@@ -18,7 +18,8 @@ TensorDict contract (batch_size [N]; every float is float32 on the env's device)
         r_a = exp(-|a_k - a_{k-1}|^2), clipped actions in their units (m, m, rad, m)
     done, terminated, truncated (N, 1) bool; terminated: |torso pitch| >= pitch_limit or base
                                         height above the stance contact < min_base_height;
-                                        truncated: episode_steps HL steps (300 = 9 s)
+                                        truncated: episode_steps HL steps (300 = 9 s), or a
+                                        simulator failure (info/sim_failure)
     info/v_avg       (N, 2)  average base velocity over the last T (along the slope, lateral) [m/s]
     info/base_pos    (N, 3)  base (hip) world position [m]
     info/com_x       (N, 1)  CoM x relative to the stance contact point [m]
@@ -33,6 +34,17 @@ TensorDict contract (batch_size [N]; every float is float32 on the env's device)
     info/slip        (N, 1)  largest stance-foot slip of a finished stance this episode [m]
     info/ll_fallback (N, 1)  LL ticks of this HL step where the ID-QP solve failed and the
                              documented fallback torque was used (always 0 for FL)
+    info/ll_fallback_episode (N, 1)  the same, summed since reset
+    info/sim_failure (N, 1)  1 if the simulator failed in this HL step: non-finite qpos, qvel or
+                             qacc, or a MuJoCo warning (bad qpos/qvel/qacc, which make MuJoCo reset
+                             the data, contact or constraint buffer full); the episode then ends
+                             as truncated (not terminated: it is no fall) with observation and
+                             reward terms zeroed, and the collector resets the world.
+                             `sim_failures` counts them over the env's life.
+
+Invalid actions: a NaN or inf entry raises ValueError naming the key and the worlds (a policy
+that emits NaN is a bug to stop on, not a fault to train through); finite out-of-bound entries are
+clipped and counted in info/clipped.
 
 v_avg uses the base positions of the last round(T / dt_HL) HL steps (13 x 30 ms = 0.39 s for
 T = 0.4 s) and is divided by the exact elapsed time; before that many steps it uses all since
@@ -50,6 +62,7 @@ only the masked worlds.
 import dataclasses
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 import torch
 from tensordict import TensorDict
@@ -68,7 +81,9 @@ LOW_LEVELS = ("fast", "reference", "idqp")
 REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
 INFO_KEYS = {"v_avg": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "phase": 1, "step_count": 1, "episode_step": 1,
              "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
-             "ll_fallback": 1}
+             "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1}
+SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
+    "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"))
 
 
 @dataclass(frozen=True)
@@ -129,6 +144,10 @@ class TaskSpaceConfig:
         if self.ticks_per_step < 1 or self.episode_steps < 1:
             raise ValueError(f"ticks_per_step and episode_steps must be >= 1, got "
                              f"{self.ticks_per_step}, {self.episode_steps}")
+        for name in ("speed_range", "slope_range_deg"):
+            value = getattr(self, name)
+            if len(value) != 2 or not all(np.isfinite(value)):
+                raise ValueError(f"{name} must be (low, high) with finite entries, got {value!r}")
         if self.speed_range[0] > self.speed_range[1]:
             raise ValueError(f"speed_range must be (low, high) with low <= high, got {self.speed_range}")
         if self.slope_range_deg[0] > self.slope_range_deg[1]:
@@ -213,6 +232,8 @@ class TaskSpaceEnv(EnvBase):
         self.info = {k: np.zeros((n, d)) for k, d in INFO_KEYS.items()}
         self.stance_start = np.zeros((n, 3))  # stance contact point at its touchdown
         self.terminated = np.zeros(n, dtype=bool)
+        self.sim_failed = np.zeros(n, dtype=bool)
+        self.sim_failures = 0  # over the env's life
         self._ro = np.zeros((n, World.READOUT))  # per-world state readout (World.readout layout)
 
     def _set_seed(self, seed: int | None) -> None:
@@ -268,6 +289,7 @@ class TaskSpaceEnv(EnvBase):
         for arr in self.info.values():
             arr[i] = 0.0
         self.terminated[i] = False
+        self.sim_failed[i] = False
         self._observe(np.array([i]))
 
     # ------------------------------------------------------------------ helpers
@@ -293,9 +315,27 @@ class TaskSpaceEnv(EnvBase):
         n_clipped = np.sum(np.abs(clipped - action) > 1e-7, axis=-1)
         hl_step = self._hl_step_fast if self.fast is not None else self._hl_step_reference
         for i in range(self.cfg.num_worlds):
+            d = self.worlds[i].d
+            for w in SIM_WARNINGS:  # zeroed here: MuJoCo's own reset after a bad state zeroes them too
+                d.warning[w].number = 0
             hl_step(i, clipped[i])
+            failed = (any(d.warning[w].number for w in SIM_WARNINGS)
+                      or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.qacc).all()))
+            self.sim_failed[i] = failed
+            self.info["sim_failure"][i] = float(failed)
+        self.sim_failures += int(self.sim_failed.sum())
         self.info["clipped"][:, 0] = n_clipped
-        self._after_hl_step(clipped)
+        self.info["ll_fallback_episode"] += self.info["ll_fallback"]
+        with np.errstate(invalid="ignore", over="ignore"):
+            self._after_hl_step(clipped)
+        bad = self.sim_failed
+        if bad.any():  # finite, neutral outputs; the episode ends as truncated
+            self.obs[bad] = 0.0
+            self.terms[bad] = 0.0
+            self.terminated[bad] = False
+            for k in self.info:
+                if k not in ("sim_failure", "episode_step", "ll_fallback", "ll_fallback_episode"):
+                    self.info[k][bad] = np.nan_to_num(self.info[k][bad], nan=0.0, posinf=0.0, neginf=0.0)
         return self._output(reward=True, action=clipped)
 
     def _hl_step_fast(self, i, action):
@@ -407,8 +447,8 @@ class TaskSpaceEnv(EnvBase):
         def t(x):
             return torch.as_tensor(np.asarray(x), dtype=f32, device=dev)
 
-        truncated = self.episode_step >= self.cfg.episode_steps
-        terminated = self.terminated.copy()
+        truncated = (self.episode_step >= self.cfg.episode_steps) | self.sim_failed
+        terminated = self.terminated & ~self.sim_failed
         out = {
             "observation": t(self.obs),
             "reward_terms": TensorDict({k: t(self.terms[:, j:j + 1]) for j, k in enumerate(REWARD_TERMS)},

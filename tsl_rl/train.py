@@ -129,6 +129,9 @@ def batch_metrics(data) -> dict:
         for k in ("saturated", "clipped", "non_foot_contact"):
             if k in info.keys():
                 m[f"info/{k}"] = float(info[k].mean())
+        for k in ("sim_failure", "ll_fallback"):  # faults: totals over the batch
+            if k in info.keys():
+                m[f"faults/{k}"] = float(info[k].sum())
     return m
 
 

@@ -14,7 +14,8 @@ one square KKT system is solved for (qdd, u, lambda) each tick:
 h = qfrc_bias - qfrc_passive. The stance contact is a point (x, z rows): for flat feet the stance
 foot pitch is an output, so the ankle holds the foot flat and the modelled ground reaction has
 no moment about the contact point (centre of pressure at the sole midpoint). Torques are clipped
-to the actuator limits and clipped ticks are counted.
+to the actuator limits and clipped ticks are counted. A KKT system that cannot be solved (singular
+or non-finite) gives zero torque and sets `last_fallback` (the env counts it in info/ll_fallback).
 """
 
 from dataclasses import dataclass
@@ -59,6 +60,7 @@ class FeedbackLinearization:
         self.M = np.zeros((nv, nv))
         self.last_raw = np.zeros(nu)  # unclipped torques of the last call
         self.last_lambda = np.zeros(2)  # modelled contact force (x, z) [N]
+        self.last_fallback = False  # the last call could not solve the KKT system (zero torque)
 
     def __call__(self, d: mujoco.MjData, stance: int, normal, y_d, yd_d, ydd_d):
         """Torques (nu,) for the current state and references; second value: saturated?"""
@@ -73,7 +75,13 @@ class FeedbackLinearization:
         b[:nv] = d.qfrc_passive - d.qfrc_bias
         b[nv:nv + 2] = -Jcdqd
         b[nv + 2:] = a_star - Jdqd
-        x = np.linalg.solve(A, b)
+        try:
+            x = np.linalg.solve(A, b)
+            self.last_fallback = not np.all(np.isfinite(x))
+        except np.linalg.LinAlgError:  # singular KKT (e.g. a non-finite state): zero torque, counted
+            self.last_fallback = True
+        if self.last_fallback:
+            x = np.zeros_like(b)
         u = x[nv:nv + nu]
         self.last_raw[:] = u
         self.last_lambda[:] = x[nv + nu:]

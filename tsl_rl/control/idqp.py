@@ -16,7 +16,8 @@ the sagittal plane. Without active inequalities the optimum is FL's solution (th
 leave exactly n_outputs free directions) up to the small regularisation.
 
 A solve that does not reach piqp's `solved` status falls back to FL's torques clipped to the
-limits (the same KKT system without inequalities); the fallback is counted (`n_fallbacks`) and
+limits (the same KKT system without inequalities, least squares; zero torque if even that
+fails, e.g. on a non-finite state); the fallback is counted (`n_fallbacks`) and
 reported per HL step by the env (info/ll_fallback). It never raises inside an episode.
 """
 
@@ -167,6 +168,9 @@ class InverseDynamicsQP:
         K[:nv + 2] = self.A
         K[nv + 2:, :nv] = Jy
         rhs = np.concatenate([self.b, r])
-        x = np.linalg.lstsq(K, rhs, rcond=None)[0]
+        try:
+            x = np.linalg.lstsq(K, rhs, rcond=None)[0]
+        except np.linalg.LinAlgError:  # non-finite state: zero torque
+            x = np.zeros(self.nx)
         self.last_lambda[:] = x[nv + nu:]
         return np.clip(np.nan_to_num(x[nv:nv + nu]), -self.limit, self.limit)

@@ -1,0 +1,134 @@
+"""Faults and bad input: simulator divergence, controller failure, fuzzed env steps, config."""
+
+import numpy as np
+import pytest
+import torch
+
+from envs import ALL_ENVS, make_config, make_env
+from tsl_rl.control.idqp import IDQPConfig
+from tsl_rl.planners import alip_planner_for
+
+
+@pytest.mark.parametrize("low_level", ["fast", "reference", "idqp"])
+def test_divergence_truncates_flags_counts_and_resets(low_level):
+    env = make_env("rabbit", num_worlds=3, low_level=low_level)
+    td, planner = env.reset(), alip_planner_for(env)
+    seen = []
+    for k in range(16):
+        if k == 8:
+            env.worlds[1].d.qvel[:] = np.nan  # NaN state
+        if k == 11:
+            env.worlds[2].d.qvel[:] = 1e30  # blow-up: MuJoCo warns and resets the data
+        out, td = env.step_and_maybe_reset(planner(td))
+        nxt = out["next"]
+        fail = nxt["info", "sim_failure"].view(-1).bool()
+        if fail.any():
+            seen.append((k, fail.nonzero().view(-1).tolist()))
+            assert torch.equal(nxt["truncated"].view(-1), fail | nxt["truncated"].view(-1))
+            assert not nxt["terminated"].view(-1)[fail].any()  # no fall
+            assert nxt["reward"].view(-1)[fail].eq(0).all()
+        assert torch.isfinite(nxt["observation"]).all() and torch.isfinite(nxt["reward"]).all()
+    assert seen == [(8, [1]), (11, [2])]
+    assert env.sim_failures == 2
+    ep = td["info", "episode_step"].view(-1).tolist()
+    assert ep == [16, 16 - 9, 16 - 12]  # the failed worlds were reset and walk on
+
+
+def test_controller_failure_is_counted_per_episode():
+    env = make_env("rabbit", num_worlds=2, low_level="idqp", idqp=IDQPConfig(f_min=1e5))
+    td, planner = env.reset(), alip_planner_for(env)
+    for _ in range(5):
+        td = env.step(planner(td))["next"]
+    ticks = 5 * env.cfg.ticks_per_step
+    assert td["info", "ll_fallback"].view(-1).tolist() == [env.cfg.ticks_per_step] * 2
+    assert td["info", "ll_fallback_episode"].view(-1).tolist() == [ticks] * 2
+
+
+def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int) -> dict:
+    """Random, huge, NaN actions; extreme commands, slopes, pushes; injected divergences."""
+    env = make_env(name, num_worlds=worlds, low_level=low_level, speed_range=(-3.0, 3.0),
+                   speed_resample_prob=0.2, slope_range_deg=(-25.0, 25.0), episode_steps=120)
+    rng = np.random.default_rng(seed)
+    env.set_seed(seed)
+    td = env.reset()
+    low, high = env.action_spec.space.low[0].numpy(), env.action_spec.space.high[0].numpy()
+    n = {"steps": 0, "nan_rejected": 0, "clipped": 0, "clipped_expected": 0, "injected": 0, "sim_failure": 0,
+         "done": 0, "pushes": 0}
+    for _ in range(steps):
+        a = rng.normal(size=(worlds, 4)) * (high - low) + (high + low) / 2
+        a[rng.random((worlds, 4)) < 0.05] = 1e6 * rng.choice([-1, 1])
+        if rng.random() < 0.03:  # a NaN/inf action: one clear error, nothing stepped
+            bad = a.copy()
+            bad[rng.integers(worlds), rng.integers(4)] = rng.choice([np.nan, np.inf])
+            td["action"] = torch.as_tensor(bad, dtype=torch.float32)
+            with pytest.raises(ValueError, match="'action'"):
+                env.step(td)
+            n["nan_rejected"] += 1
+        for i in np.flatnonzero(rng.random(worlds) < 0.02):
+            w = env.worlds[i]
+            w.set_push(rng.uniform(-3000, 3000, 3) * np.array([1, 0, 1]), w.d.time, rng.uniform(0.05, 1.0))
+            n["pushes"] += 1
+        inject = rng.random(worlds) < 0.005
+        for i in np.flatnonzero(inject):
+            env.worlds[i].d.qvel[:] = rng.choice([np.nan, 1e30])
+        a32 = torch.as_tensor(a, dtype=torch.float32)
+        td["action"] = a32
+        out, td = env.step_and_maybe_reset(td)
+        nxt = out["next"]
+        assert torch.isfinite(nxt["observation"]).all() and torch.isfinite(nxt["reward"]).all()
+        fail = nxt["info", "sim_failure"].view(-1).numpy().astype(bool)
+        assert fail[inject].all()  # every injected divergence is flagged
+        n["injected"] += int(inject.sum())
+        n["sim_failure"] += int(fail.sum())
+        n["clipped"] += int(nxt["info", "clipped"].sum())
+        a_f = a32.numpy()
+        n["clipped_expected"] += int(np.sum((a_f < low - 1e-7) | (a_f > high + 1e-7)))
+        n["done"] += int(nxt["done"].sum())
+        n["steps"] += worlds
+    assert env.sim_failures == n["sim_failure"]
+    return n
+
+
+@pytest.mark.parametrize("name", ALL_ENVS)
+def test_fuzz_registered_env(name):
+    n = _fuzz(name, worlds=16, steps=220, low_level="fast", seed=len(name))
+    assert n["steps"] >= 3500  # 3 envs: > 10,000 world steps in all
+    assert n["clipped"] == n["clipped_expected"] > 0
+    assert n["nan_rejected"] > 0 and n["injected"] > 0 and n["pushes"] > 0
+    assert n["sim_failure"] >= n["injected"]
+    assert n["done"] > 0
+
+
+def test_fuzz_idqp():
+    n = _fuzz("walker2d", worlds=4, steps=60, low_level="idqp", seed=7)
+    assert n["clipped"] == n["clipped_expected"] and n["steps"] == 240
+
+
+@pytest.mark.parametrize("overrides,match", [
+    (dict(speed_range=()), "speed_range"),
+    (dict(speed_range=(1.0, -1.0)), "speed_range"),
+    (dict(slope_range_deg=(0.0, float("nan"))), "slope_range_deg"),
+    (dict(low_level="qp"), "low_level must be one of"),
+    (dict(num_worlds=0), "num_worlds"),
+    (dict(episode_steps=0), "episode_steps"),
+    (dict(speed_reward_scale=0.0), "speed_reward_scale"),
+    (dict(speed_resample_prob=2.0), "speed_resample_prob"),
+    (dict(not_a_key=1), "unknown TaskSpaceConfig keys"),
+])
+def test_bad_env_config_rejected(overrides, match):
+    with pytest.raises(ValueError, match=match):
+        make_config("rabbit", **overrides)
+
+
+def test_unknown_env_robot_and_gait_rejected():
+    import dataclasses  # noqa: PLC0415
+
+    with pytest.raises(ValueError, match="unknown env 'digit2'; expected one of"):
+        make_env("digit2")
+    from envs.robots import get_robot  # noqa: PLC0415
+
+    with pytest.raises(ValueError, match="unknown robot 'hopper'"):
+        get_robot("hopper")
+    gait = make_config("rabbit").gait
+    with pytest.raises(ValueError, match="step_duration must be > 0"):
+        dataclasses.replace(gait, step_duration=-0.4)
