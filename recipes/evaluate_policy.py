@@ -12,12 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 import tyro
 from torchrl.envs import ExplorationType, set_exploration_type
 
 from envs import TrainingEnvFactory
 from envs.scenarios import SWEEP
+from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.evaluate import rollout, speed_rmse
 from tsl_rl.io import atomic_write_text
 from tsl_rl.plots import tracking_and_actions_plot
@@ -44,7 +44,7 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, **env_overrides):
 
     env_overrides go to the env config (speed_profile, low_level, fl gains, slope ...).
     Returns (logs from tsl_rl.evaluate.rollout, the TaskSpaceEnv, the checkpoint dict)."""
-    ck = torch.load(checkpoint, weights_only=False)
+    ck = ckpt_io.load(checkpoint)
     pcfg = PolicyConfig(**ck["config"]["policy"])
     env = TrainingEnvFactory(robot, pcfg, num_worlds=worlds, **env_overrides)()
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)

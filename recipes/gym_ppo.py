@@ -23,6 +23,7 @@ class Config:
 
     env_id: str = "Pendulum-v1"
     num_envs: int = 8  # gymnasium vector env inside one TorchRL GymEnv
+    resume: str = ""  # RUN_DIR to continue exactly
     train: TrainConfig = field(default_factory=lambda: TrainConfig(
         iterations=150, steps_per_iter=200, learner_threads=1,
         policy=PolicyConfig(hidden=64, layers=1, std_fraction=0.25),
@@ -47,7 +48,7 @@ def main(cfg: Config) -> dict:
     def eval_fn(actor):
         return evaluate_policy(eval_env, actor, cfg.train.steps_per_iter, seed=12345)
 
-    return train(cfg.train, env_fn, eval_fn)
+    return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None)
 
 
 if __name__ == "__main__":

@@ -31,3 +31,15 @@ def atomic_write_text(path, text: str) -> None:
             os.fsync(f.fileno())
 
     atomic_write(path, _write)
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Atomically write `data` to `path` (fsynced)."""
+
+    def _write(tmp):
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+
+    atomic_write(path, _write)

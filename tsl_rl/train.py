@@ -23,8 +23,9 @@ import torch
 from tensordict.nn import TensorDictSequential
 from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
+from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.io import atomic_write, atomic_write_text
+from tsl_rl.io import atomic_write_text
 from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, std_log
 from tsl_rl.ppo import PPO, PPOConfig
 
@@ -135,13 +136,6 @@ def batch_metrics(data) -> dict:
     return m
 
 
-def _latest_checkpoint(run_dir: Path) -> Path:
-    ckpts = sorted((run_dir / "checkpoints").glob("iter_*.pt"))
-    if not ckpts:
-        raise FileNotFoundError(f"no checkpoint in {run_dir / 'checkpoints'} to resume from")
-    return ckpts[-1]
-
-
 def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> dict:
     """Run PPO; returns the last iteration's metrics (plus the last evaluation)."""
     torch.set_num_threads(cfg.threads)
@@ -161,7 +155,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
     start, frames, wall0 = 0, 0, 0.0
     rng_state = None
     if resume:
-        ck = torch.load(_latest_checkpoint(run_dir), weights_only=False)
+        _, ck = ckpt_io.load_latest_good(run_dir / "checkpoints")
         actor.load_state_dict(ck["actor"])
         critic.load_state_dict(ck["critic"])
         ppo.optim.load_state_dict(ck["optim"])
@@ -231,10 +225,8 @@ def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo,
     ck = {"iteration": it, "frames": frames, "wall_s": wall_s, "actor": actor.state_dict(),
           "critic": critic.state_dict(), "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(),
           "config": config_to_dict(cfg)}
-    atomic_write(run_dir / "checkpoints" / f"iter_{it:06d}.pt", lambda tmp: torch.save(ck, tmp))
-    old = sorted((run_dir / "checkpoints").glob("iter_*.pt"))[:-cfg.log.keep_checkpoints]
-    for p in old:
-        p.unlink()
+    ckpt_io.save(run_dir / "checkpoints" / f"iter_{it:06d}.pt", ck)
+    ckpt_io.prune(run_dir / "checkpoints", cfg.log.keep_checkpoints)
 
 
 def _make_logger(cfg: TrainConfig, run_dir: Path):
@@ -247,8 +239,9 @@ def _make_logger(cfg: TrainConfig, run_dir: Path):
 
 
 def load_actor(checkpoint: str, obs_dim: int, action_spec):
-    """Actor (with its normalizer) from a checkpoint file; returns (actor, TrainConfig dict)."""
-    ck = torch.load(checkpoint, weights_only=False)
+    """Actor (with its normalizer) from a checkpoint file; returns (actor, TrainConfig dict).
+    Raises tsl_rl.checkpoint.CheckpointError naming a missing, corrupt or truncated file."""
+    ck = ckpt_io.load(checkpoint)
     pcfg = PolicyConfig(**ck["config"]["policy"])
     actor, _ = make_actor_critic(pcfg, obs_dim, action_spec)
     actor.load_state_dict(ck["actor"])

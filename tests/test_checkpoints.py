@@ -1,0 +1,95 @@
+"""Checkpoints: checksummed atomic files, damaged newest file skipped on resume, kill -9 loses at
+most one iteration."""
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from tsl_rl import checkpoint as ckpt_io
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_save_load_roundtrip_and_digest(tmp_path):
+    p = tmp_path / "iter_000001.pt"
+    digest = ckpt_io.save(p, {"iteration": 1, "w": torch.arange(5.0)})
+    assert ckpt_io.digest_path(p).read_text().strip() == digest
+    assert torch.equal(ckpt_io.load(p)["w"], torch.arange(5.0))
+    assert not list(tmp_path.glob(".*"))  # no temporary files left
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip", "garbage_no_digest"])
+def test_damaged_checkpoint_is_named_and_previous_is_used(tmp_path, damage):
+    for it in (1, 2, 3):
+        ckpt_io.save(tmp_path / f"iter_{it:06d}.pt", {"iteration": it})
+    bad = tmp_path / "iter_000003.pt"
+    data = bad.read_bytes()
+    if damage == "truncate":
+        bad.write_bytes(data[: len(data) // 2])
+    elif damage == "flip":
+        bad.write_bytes(data[:-10] + bytes(b ^ 0xFF for b in data[-10:]))
+    else:
+        bad.write_bytes(b"not a checkpoint")
+        ckpt_io.digest_path(bad).unlink()
+    with pytest.raises(ckpt_io.CheckpointError, match="iter_000003.pt"):
+        ckpt_io.load(bad)
+    with pytest.warns(RuntimeWarning, match="iter_000003.pt"):
+        path, ck = ckpt_io.load_latest_good(tmp_path)
+    assert path.name == "iter_000002.pt" and ck["iteration"] == 2
+    assert bad.exists()  # kept for inspection, never overwritten by the resume
+
+
+def test_no_readable_checkpoint_is_an_error(tmp_path):
+    with pytest.raises(ckpt_io.CheckpointError, match="no checkpoint"):
+        ckpt_io.load_latest_good(tmp_path)
+    (tmp_path / "iter_000001.pt").write_bytes(b"x")
+    with pytest.raises(ckpt_io.CheckpointError, match="no readable checkpoint"), pytest.warns(RuntimeWarning):
+        ckpt_io.load_latest_good(tmp_path)
+    with pytest.raises(ckpt_io.CheckpointError, match="does not exist"):
+        ckpt_io.load(tmp_path / "missing.pt")
+
+
+def test_prune_keeps_newest_with_digests(tmp_path):
+    for it in range(1, 6):
+        ckpt_io.save(tmp_path / f"iter_{it:06d}.pt", {"iteration": it})
+    ckpt_io.prune(tmp_path, 2)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "iter_000004.pt", "iter_000004.pt.sha256", "iter_000005.pt", "iter_000005.pt.sha256"]
+
+
+def _rows(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_kill_9_loses_at_most_one_iteration_and_resumes(tmp_path):
+    run = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "recipes/gym_ppo.py"), "--train.iterations", "12", "--train.steps-per-iter",
+           "50", "--num-envs", "2", "--train.log.run-dir", str(run), "--train.log.checkpoint-every", "1",
+           "--train.log.eval-every", "0", "--train.log.no-progress", "--train.log.no-wandb",
+           "--train.ppo.epochs", "1", "--train.ppo.minibatch-segments", "2"]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 240
+    while len(_rows(run / "metrics.csv")) < 4 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    logged = int(_rows(run / "metrics.csv")[-1]["iteration"])
+    path, ck = ckpt_io.load_latest_good(run / "checkpoints")
+    assert ck["iteration"] >= logged - 1  # at most one iteration lost
+    res = subprocess.run(cmd + ["--resume", str(run)], cwd=ROOT, env=env, capture_output=True, timeout=300)
+    assert res.returncode == 0, res.stderr.decode()[-2000:]
+    its = [int(r["iteration"]) for r in _rows(run / "metrics.csv")]
+    assert its == list(range(1, 13))  # each iteration once: rows after the checkpoint were dropped
+    assert ckpt_io.load_latest_good(run / "checkpoints")[1]["iteration"] == 12

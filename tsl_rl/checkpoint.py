@@ -1,0 +1,84 @@
+"""Checkpoint files: atomic, checksummed, and a resume that skips a damaged newest file.
+
+`save(path, obj)` writes `<path>.sha256` (hex digest of the bytes) and then `path`, each
+atomically and fsynced: a process killed at any instant leaves either no new checkpoint or a
+complete one whose digest is already on disk. `load(path)` raises CheckpointError naming the file
+when the bytes do not match their digest or do not unpickle. Files without a digest (e.g. older or
+hand-copied checkpoints) are loaded unverified.
+"""
+
+import hashlib
+import io
+import pickle
+import warnings
+from pathlib import Path
+
+import torch
+
+from tsl_rl.io import atomic_write_bytes, atomic_write_text
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint file is missing, corrupt or truncated (the message names the file)."""
+
+
+def digest_path(path) -> Path:
+    """The digest file beside checkpoint `path`."""
+    path = Path(path)
+    return path.with_name(path.name + ".sha256")
+
+
+def save(path, obj) -> str:
+    """Atomically write `obj` (torch.save) and its sha256; returns the hex digest."""
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    data = buf.getvalue()
+    digest = hashlib.sha256(data).hexdigest()
+    atomic_write_text(digest_path(path), digest + "\n")
+    atomic_write_bytes(path, data)
+    return digest
+
+
+def load(path) -> dict:
+    """Load a checkpoint, verifying its digest when one exists."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {path} does not exist")
+    data = path.read_bytes()
+    dp = digest_path(path)
+    if dp.is_file():
+        expected = dp.read_text().strip()
+        actual = hashlib.sha256(data).hexdigest()
+        if actual != expected:
+            raise CheckpointError(f"checkpoint {path} is corrupt or truncated: sha256 {actual[:12]}... "
+                                  f"!= {expected[:12]}... in {dp.name} ({len(data)} bytes)")
+    try:
+        return torch.load(io.BytesIO(data), weights_only=False)
+    except (RuntimeError, EOFError, OSError, ValueError, TypeError, KeyError, pickle.UnpicklingError) as e:
+        raise CheckpointError(f"checkpoint {path} cannot be read ({type(e).__name__}: {e})") from e
+
+
+def load_latest_good(folder, pattern: str = "iter_*.pt") -> tuple[Path, dict]:
+    """Newest checkpoint in `folder` that loads; damaged newer ones are reported (warning) and
+    skipped. Raises CheckpointError when none loads."""
+    folder = Path(folder)
+    found = sorted(folder.glob(pattern), reverse=True)
+    if not found:
+        raise CheckpointError(f"no checkpoint ({pattern}) in {folder} to resume from")
+    errors = []
+    for p in found:
+        try:
+            ck = load(p)
+        except CheckpointError as e:
+            errors.append(str(e))
+            warnings.warn(f"{e}; trying the previous checkpoint", RuntimeWarning, stacklevel=2)
+            continue
+        return p, ck
+    raise CheckpointError(f"no readable checkpoint in {folder}: " + "; ".join(errors))
+
+
+def prune(folder, keep: int, pattern: str = "iter_*.pt") -> None:
+    """Delete all but the newest `keep` checkpoints (and their digests)."""
+    for p in sorted(Path(folder).glob(pattern))[:-keep]:
+        p.unlink()
+        digest_path(p).unlink(missing_ok=True)
