@@ -99,3 +99,62 @@ def test_resume_reproduces_uninterrupted_run(tmp_path):
     assert resumed["iteration"] == 3
     for k in ("loss_objective", "loss_critic", "reward_mean", "kl_approx"):
         assert resumed[k] == full[k], (k, resumed[k], full[k])
+
+
+class _KillWorkerOnce:
+    """eval_fn that SIGKILLs one multiprocess collector worker after iteration 1."""
+
+    def __init__(self, monkeypatch):
+        import tsl_rl.train as train_mod  # noqa: PLC0415
+
+        self.collectors, self.killed = [], False
+        orig = train_mod.make_collector
+
+        def spy(*a, **k):
+            col = orig(*a, **k)
+            self.collectors.append(col)
+            return col
+
+        monkeypatch.setattr(train_mod, "make_collector", spy)
+
+    def __call__(self, actor):
+        import signal  # noqa: PLC0415
+
+        if not self.killed:
+            proc = self.collectors[-1].procs[0]
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.join(30)  # dead before the next iteration talks to it
+            self.killed = True
+        return {}
+
+
+def _mp_cfg(tmp_path, restarts, iterations=2, checkpoint_every=5):
+    base = _resume_cfg(tmp_path, iterations)
+    return TrainConfig(**{**base.__dict__, "collector": CollectorConfig(backend="multiprocess", workers=2),
+                          "collector_restarts": restarts,
+                          "log": LogConfig(run_dir=str(tmp_path), wandb=False, progress=False,
+                                           checkpoint_every=checkpoint_every, eval_every=1)})
+
+
+def test_dead_worker_is_replaced_like_a_resume(tmp_path, monkeypatch):
+    """A worker killed after iteration 1 is replaced by a new collector; iteration 2 then equals
+    a run resumed from iteration 1's checkpoint (a fresh multiprocess collector either way)."""
+    train(_mp_cfg(tmp_path / "cut", 2, iterations=1, checkpoint_every=1), _factory(), lambda actor: {})
+    resumed = train(_mp_cfg(tmp_path / "cut", 2), _factory(), lambda actor: {}, resume=str(tmp_path / "cut"))
+    killer = _KillWorkerOnce(monkeypatch)
+    with pytest.warns(RuntimeWarning, match="restarting the collector"):
+        hit = train(_mp_cfg(tmp_path / "hit", 2), _factory(), killer)
+    assert killer.killed and len(killer.collectors) == 2 and hit["iteration"] == 2
+    for k in ("loss_objective", "loss_critic", "reward_mean"):
+        assert hit[k] == resumed[k], (k, hit[k], resumed[k])
+
+
+def test_dead_worker_without_restarts_stops_with_checkpoint(tmp_path, monkeypatch):
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+    from tsl_rl.train import CollectorFailure  # noqa: PLC0415
+
+    killer = _KillWorkerOnce(monkeypatch)
+    with pytest.raises(CollectorFailure, match=r"iteration 2 .*--resume"):
+        train(_mp_cfg(tmp_path, 0), _factory(), killer)
+    _, ck = ckpt_io.load_latest_good(tmp_path / "checkpoints")
+    assert ck["iteration"] == 1  # checkpoint_every=5, but the finished iteration was saved

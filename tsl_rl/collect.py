@@ -78,3 +78,16 @@ def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, 
     ray.get([rc.__ray_ready__.remote() for rc in col.remote_collectors], timeout=cfg.ray_start_timeout_s)
     col.update_policy_weights_(policy)
     return col
+
+
+class WorkerDied(RuntimeError):
+    """A collector worker process is gone."""
+
+
+def check_workers(collector) -> None:
+    """Raise WorkerDied if a multiprocess collector's worker has exited: talking to it (weight
+    sync, seeding) would wait forever for its reply (torchrl 0.14.1). Ray actors that die raise
+    on their own (RayActorError)."""
+    for i, p in enumerate(getattr(collector, "procs", None) or ()):
+        if not p.is_alive():
+            raise WorkerDied(f"collector worker {i} (pid {p.pid}) exited with code {p.exitcode}")

@@ -15,6 +15,7 @@ import io
 import json
 import os
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,7 +25,7 @@ from tensordict.nn import TensorDictSequential
 from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
 from tsl_rl import checkpoint as ckpt_io
-from tsl_rl.collect import CollectorConfig, make_collector
+from tsl_rl.collect import CollectorConfig, check_workers, make_collector
 from tsl_rl.io import atomic_write_text
 from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, std_log
 from tsl_rl.ppo import PPO, PPOConfig
@@ -53,12 +54,15 @@ class TrainConfig:
     steps_per_iter: int = 300  # HL steps per env row per batch (300 = one TaskSpaceEnv episode)
     threads: int = 1  # torch threads while collecting (batch-1 LSTM steps: more threads hurt)
     learner_threads: int = 1  # torch threads during the PPO update (2 thrash when the 2nd vCPU is busy)
+    collector_restarts: int = 2  # a failed collection (dead worker) is retried on a new collector
     ppo: PPOConfig = field(default_factory=PPOConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
     log: LogConfig = field(default_factory=LogConfig)
 
     def __post_init__(self):
+        if self.collector_restarts < 0:
+            raise ValueError(f"collector_restarts must be >= 0, got {self.collector_restarts}")
         if self.iterations < 1 or self.steps_per_iter < 1:
             raise ValueError(f"iterations and steps_per_iter must be >= 1, got {self.iterations}, "
                              f"{self.steps_per_iter}")
@@ -175,11 +179,36 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
 
         bar = tqdm(total=cfg.iterations, initial=start, desc=run_dir.name)
     it_iter = iter(collector)
-    last, t_start = {}, time.perf_counter()
+    last, t_start, restarts = {}, time.perf_counter(), 0
+    done_it, done_frames = start, frames  # the last finished iteration
     for it in range(start + 1, cfg.iterations + 1):
-        collector.set_seed(cfg.seed * 100_003 + it)
         t0 = time.perf_counter()
-        data = next(it_iter)
+        rng_before = torch.get_rng_state()
+        while True:
+            try:  # every call here talks to the workers
+                check_workers(collector)
+                collector.update_policy_weights_()
+                collector.set_seed(cfg.seed * 100_003 + it)
+                data = next(it_iter)
+                break
+            except Exception as e:  # a dead worker, a lost Ray actor, an env that raised
+                if restarts >= cfg.collector_restarts:
+                    torch.set_rng_state(rng_before)
+                    wall = wall0 + time.perf_counter() - t_start
+                    _checkpoint(run_dir, cfg, done_it, done_frames, actor, critic, ppo, wall)
+                    _shutdown_quietly(collector)
+                    raise CollectorFailure(
+                        f"collection failed at iteration {it} after {restarts} collector restart(s): "
+                        f"{type(e).__name__}: {e}. Checkpoint of iteration {done_it} written to "
+                        f"{run_dir / 'checkpoints'}; continue with --resume {run_dir}") from e
+                restarts += 1
+                warnings.warn(f"collection failed at iteration {it} ({type(e).__name__}: {e}); restarting the "
+                              f"collector ({restarts}/{cfg.collector_restarts})", RuntimeWarning, stacklevel=2)
+                _shutdown_quietly(collector)
+                collector = make_collector(cfg.collector, env_fn, policy, fpb,
+                                           total_frames=fpb * (cfg.iterations + 1))
+                it_iter = iter(collector)
+                torch.set_rng_state(rng_before)  # after make_collector, which draws from it (as on resume)
         t_collect = time.perf_counter() - t0
         data = data.reshape(-1, data.shape[-1])
         frames += data.numel()
@@ -190,7 +219,6 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
         torch.set_num_threads(cfg.threads)
         for norm in normalizers(actor, critic):  # after the epochs: log-probs stay consistent
             norm.update(data["observation"])
-        collector.update_policy_weights_()
         t_learn = time.perf_counter() - t1
         m.update({"iteration": it, "frames": frames, "time_collect_s": t_collect, "time_learn_s": t_learn,
                   "samples_per_s": data.numel() / (t_collect + t_learn), "log_std": std_log(actor),
@@ -208,6 +236,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
                     logger.log_scalar(f"eval/{k}", v, step=frames)
         if it % cfg.log.checkpoint_every == 0 or it == cfg.iterations:
             _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo, m["wall_s"])
+        done_it, done_frames = it, frames
         if bar is not None:
             bar.update(1)
             bar.set_postfix(ret=f"{m.get('episode_return', float('nan')):.1f}",
@@ -219,6 +248,18 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
     if logger is not None:
         logger.experiment.finish()
     return last
+
+
+class CollectorFailure(RuntimeError):
+    """Collection failed more often than TrainConfig.collector_restarts allows."""
+
+
+def _shutdown_quietly(collector) -> None:
+    """Shut a (possibly broken) collector down; its own errors are reported, not raised."""
+    try:
+        collector.shutdown()
+    except Exception as e:  # noqa: BLE001  (a broken collector may fail any way while closing)
+        warnings.warn(f"collector shutdown failed: {type(e).__name__}: {e}", RuntimeWarning, stacklevel=2)
 
 
 def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo, wall_s: float) -> None:
