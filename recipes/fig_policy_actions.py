@@ -34,7 +34,7 @@ ACTIONS = ("p_sw_x [m]", "p_sw_y [m]", "torso pitch [rad]", "height offset [m]")
 class Config:
     """Policy-actions figure."""
 
-    checkpoint: Path = Path("results/rabbit_ppo/checkpoint_iter720.pt")
+    checkpoint: Path = Path("results/rabbit_ppo/checkpoint_iter525.pt")
     robot: str = "rabbit"
     speeds: tuple[float, ...] = (-1.0, -0.5, 0.0, 0.5, 1.0)  # constant commands [m/s]
     step_change: tuple[float, float, float] = (3.0, -0.5, 1.0)  # (t [s], v before, v after)

@@ -41,7 +41,7 @@ GAIN_SCALE = {"high": (1.0, 1.0), "low": (0.25, 0.5)}  # (kp factor, kd factor)
 class Config:
     """LL-agnosticism figure."""
 
-    checkpoints: tuple[Path, ...] = (Path("results/rabbit_ppo/checkpoint_iter720.pt"),
+    checkpoints: tuple[Path, ...] = (Path("results/rabbit_ppo/checkpoint_iter525.pt"),
                                      Path("results/walker2d_ppo/checkpoint_iter345.pt"))
     robots: tuple[str, ...] = ("rabbit", "walker2d")  # one per checkpoint
     worlds: int = 5

@@ -39,7 +39,7 @@ def test_fig_alip_prediction_rejects_bad_phase():
         fig.Config(predict_phase=1.5)
 
 
-RABBIT_CKPT = Path(__file__).resolve().parents[1] / "results/rabbit_ppo/checkpoint_iter720.pt"
+RABBIT_CKPT = Path(__file__).resolve().parents[1] / "results/rabbit_ppo/checkpoint_iter525.pt"
 WALKER_CKPT = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkpoint_iter345.pt"
 
 

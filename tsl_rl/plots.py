@@ -78,6 +78,8 @@ def training_curves(metrics: dict, evals: dict, path, title: str) -> None:
         if "speed_rmse" in evals and len(evals["speed_rmse"]):
             xe = np.interp(evals["frames"], metrics["frames"], x)
             ax.plot(xe, evals["speed_rmse"], "o-", ms=3, label="eval speed RMSE (SWEEP)")
+            if "speed_rmse_settled" in evals:
+                ax.plot(xe, evals["speed_rmse_settled"], "s-", ms=3, label="eval settled RMSE")
         ax.axhline(0.15, color="k", ls=":", lw=1, label="0.15 m/s")
         ax.set_xlabel(xlabel)
         ax.set_ylabel("speed error [m/s]")
