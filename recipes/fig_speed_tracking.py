@@ -1,19 +1,20 @@
 """Paper figure "Velocity tracking performance of the learned policy with different LL
 controllers": one FL-trained policy per robot, evaluated without retraining under FL and ID-QP,
-each with two gain sets, on the AGGRESSIVE speed profile (envs/scenarios.py).
+each with two gain sets, on speed profiles of envs/scenarios.py: SWEEP (0.5 m/s steps over
+[-1, 1]) and AGGRESSIVE (jumps of 1 to 1.75 m/s).
 
     python recipes/fig_speed_tracking.py --checkpoints A.pt B.pt --robots rabbit walker2d
     python recipes/fig_speed_tracking.py --worlds 1 --seconds 1 --no-wandb ...   # smoke
 
 Gain sets: "high" = the robot's FL gains (envs/robots/<robot>/constants.py), "low" = kp / 4 and
 kd / 2 (same damping ratio, half the bandwidth). Labels: <R|W>-<FL|IDQP>-<high|low>.
-Writes <out>/speed_tracking.csv (time, command, world 0's v_avg per condition),
-speed_tracking_rmse.csv (per condition: RMSE worst world, settled RMSE, falls, fallbacks),
-speed_tracking.png, and logs them to W&B.
+Writes per profile <out>/speed_tracking_<profile>.csv (time, command, world 0's v_avg per
+condition) and .png, and speed_tracking_rmse.csv (per profile and condition: RMSE of the worst
+world, settled RMSE, falls, fallbacks), and logs them to W&B.
 """
 
 import sys
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import matplotlib
@@ -26,8 +27,7 @@ import tyro  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
-from envs import make_config  # noqa: E402
-from envs.scenarios import AGGRESSIVE  # noqa: E402
+from envs import make_config, scenarios  # noqa: E402
 from tsl_rl.control.fl import FLConfig  # noqa: E402
 from tsl_rl.evaluate import speed_rmse  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
@@ -53,7 +53,7 @@ class Config:
     out: Path = Path("results/fig_speed_tracking")
     wandb: bool = True
     wandb_online: bool = False
-    profile: tuple[tuple[float, float], ...] = field(default_factory=lambda: AGGRESSIVE)
+    profiles: tuple[str, ...] = ("SWEEP", "AGGRESSIVE")  # names in envs/scenarios.py
 
     def __post_init__(self):
         if len(self.checkpoints) != len(self.robots):
@@ -62,6 +62,10 @@ class Config:
         for c in self.controllers:
             if c not in CONTROLLERS:
                 raise ValueError(f"unknown controller {c!r}; expected one of {list(CONTROLLERS)}")
+        for p in self.profiles:
+            if not isinstance(getattr(scenarios, p, None), tuple):
+                raise ValueError(f"unknown speed profile {p!r}; expected a name in envs/scenarios.py "
+                                 f"(SWEEP, AGGRESSIVE)")
         for g in self.gains:
             if g not in GAIN_SCALE:
                 raise ValueError(f"unknown gain set {g!r}; expected one of {list(GAIN_SCALE)}")
@@ -74,61 +78,76 @@ def gains(robot: str, name: str) -> FLConfig:
     return FLConfig(kp=tuple(sp * k for k in fl.kp), kd=tuple(sd * k for k in fl.kd))
 
 
-def main(cfg: Config) -> dict:
-    cfg.out.mkdir(parents=True, exist_ok=True)
-    table, curves, t_ref = [], {}, None
+def evaluate(cfg: Config, profile_name: str):
+    """Every (robot, controller, gains) on one profile: (table rows, time, {label: (v_cmd, v_avg)})."""
+    table, curves, t = [], {}, None
     for ckpt, robot in zip(cfg.checkpoints, cfg.robots, strict=True):
         for ctrl in cfg.controllers:
             for gname in cfg.gains:
                 label = f"{robot[0].upper()}-{ctrl}-{gname}"
-                over = dict(speed_profile=cfg.profile, low_level=CONTROLLERS[ctrl], fl=gains(robot, gname))
+                over = dict(speed_profile=getattr(scenarios, profile_name), low_level=CONTROLLERS[ctrl],
+                            fl=gains(robot, gname))
                 if cfg.seconds:
                     over["episode_steps"] = max(2, int(round(cfg.seconds / 0.03)))
                 logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, **over)
                 term = logs["terminated"][..., 0]
                 rmse = speed_rmse(logs["observation"], term)
                 settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
-                table.append({"label": label, "robot": robot, "controller": ctrl, "gains": gname,
-                              "checkpoint": str(ckpt), "samples": ck["frames"], "falls": int(term.any(0).sum()),
-                              "worlds": cfg.worlds, "rmse_mps": float(np.nanmax(rmse)),
-                              "rmse_settled_mps": float(np.nanmax(settled)),
+                table.append({"profile": profile_name, "label": label, "robot": robot, "controller": ctrl,
+                              "gains": gname, "checkpoint": str(ckpt), "samples": ck["frames"],
+                              "falls": int(term.any(0).sum()), "worlds": cfg.worlds,
+                              "rmse_mps": float(np.nanmax(rmse)), "rmse_settled_mps": float(np.nanmax(settled)),
                               "ll_fallback_ticks": int(logs["info/ll_fallback"].sum()),
                               "ticks": int(term.size * env.cfg.ticks_per_step),
                               "saturated_ticks": int(logs["info/saturated"].sum())})
-                t_ref = np.arange(1, len(term) + 1) * env.dt_hl
+                t = np.arange(1, len(term) + 1) * env.dt_hl
                 curves[label] = (logs["observation"][:, 0, 6], logs["info/v_avg"][:, 0, 0])
                 print(", ".join(f"{k}={v:.4f}" if isinstance(v, float) else f"{k}={v}" for k, v in table[-1].items()))
+    return table, t, curves
 
-    labels = list(curves)
-    v_cmd = curves[labels[0]][0]
-    atomic_write_text(cfg.out / "speed_tracking.csv", "t_s,v_cmd," + ",".join(labels) + "\n" + "".join(
-        ",".join(f"{x:.5f}" for x in (t_ref[k], v_cmd[k], *(curves[lb][1][k] for lb in labels))) + "\n"
-        for k in range(len(t_ref))))
-    cols = list(table[0])
-    atomic_write_text(cfg.out / "speed_tracking_rmse.csv", ",".join(cols) + "\n" + "".join(
-        ",".join(f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + "\n" for r in table))
 
+def plot(cfg: Config, profile_name: str, table, t, curves, path: Path) -> None:
+    """One panel per robot: command and world 0's v_avg per condition."""
+    v_cmd = next(iter(curves.values()))[0]
     fig, axes = plt.subplots(len(cfg.robots), 1, figsize=(9, 3.2 * len(cfg.robots)), sharex=True, squeeze=False)
     for ax, robot in zip(axes[:, 0], cfg.robots, strict=True):
-        ax.plot(t_ref, v_cmd, "k--", lw=1.5, label="commanded")
+        ax.plot(t, v_cmd, "k--", lw=1.5, label="commanded")
         for r in table:
             if r["robot"] == robot:
                 ls = "-" if r["gains"] == "high" else ":"
                 falls = f", {r['falls']} falls" if r["falls"] else ""
-                ax.plot(t_ref, curves[r["label"]][1], ls, lw=1.2,
+                ax.plot(t, curves[r["label"]][1], ls, lw=1.2,
                         label=f"{r['label']} (RMSE {r['rmse_mps']:.2f}, settled {r['rmse_settled_mps']:.2f}{falls})")
         ax.set_ylabel("v_avg [m/s]")
-        ax.set_title(f"{robot}: FL-trained policy under other LL controllers and gains (world 0)", fontsize=9)
+        ax.set_title(f"{robot}, {profile_name}: FL-trained policy under other LL controllers and gains "
+                     f"(world 0 of {cfg.worlds})", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower left")
     axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
-    atomic_write(cfg.out / "speed_tracking.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     plt.close(fig)
+
+
+def main(cfg: Config) -> dict:
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    table, images = [], {}
+    for name in cfg.profiles:
+        rows, t, curves = evaluate(cfg, name)
+        table += rows
+        labels = list(curves)
+        v_cmd = curves[labels[0]][0]
+        atomic_write_text(cfg.out / f"speed_tracking_{name}.csv", "t_s,v_cmd," + ",".join(labels) + "\n" + "".join(
+            ",".join(f"{x:.5f}" for x in (t[k], v_cmd[k], *(curves[lb][1][k] for lb in labels))) + "\n"
+            for k in range(len(t))))
+        images[f"speed_tracking_{name}"] = cfg.out / f"speed_tracking_{name}.png"
+        plot(cfg, name, rows, t, curves, images[f"speed_tracking_{name}"])
+    cols = list(table[0])
+    atomic_write_text(cfg.out / "speed_tracking_rmse.csv", ",".join(cols) + "\n" + "".join(
+        ",".join(f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + "\n" for r in table))
     if cfg.wandb:
         log_figure_run("fig_speed_tracking", {k: str(v) for k, v in asdict(cfg).items()},
-                       {f"{r['label']}/rmse_mps": r["rmse_mps"] for r in table},
-                       {"speed_tracking": cfg.out / "speed_tracking.png"},
+                       {f"{r['profile']}/{r['label']}/rmse_mps": r["rmse_mps"] for r in table}, images,
                        {"rmse": cfg.out / "speed_tracking_rmse.csv"}, online=cfg.wandb_online)
     return {"table": table}
 

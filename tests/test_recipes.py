@@ -45,16 +45,19 @@ WALKER_CKPT = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkp
 
 def test_fig_speed_tracking_smoke(tmp_path):
     import fig_speed_tracking as fig  # noqa: PLC0415
+    import pytest  # noqa: PLC0415
 
     out = fig.main(fig.Config(checkpoints=(RABBIT_CKPT, WALKER_CKPT), worlds=1, seconds=0.6, out=tmp_path,
-                              wandb=False))
+                              wandb=False, profiles=("AGGRESSIVE",)))
     labels = [r["label"] for r in out["table"]]
     assert labels == ["R-FL-high", "R-FL-low", "R-IDQP-high", "R-IDQP-low",
                       "W-FL-high", "W-FL-low", "W-IDQP-high", "W-IDQP-low"]
     assert all(np.isfinite(r["rmse_mps"]) for r in out["table"])
-    header = (tmp_path / "speed_tracking.csv").read_text().splitlines()[0]
+    header = (tmp_path / "speed_tracking_AGGRESSIVE.csv").read_text().splitlines()[0]
     assert header == "t_s,v_cmd," + ",".join(labels)
-    assert (tmp_path / "speed_tracking.png").stat().st_size > 1000
+    assert (tmp_path / "speed_tracking_AGGRESSIVE.png").stat().st_size > 1000
+    with pytest.raises(ValueError, match="unknown speed profile"):
+        fig.Config(profiles=("ZIGZAG",))
 
 
 def test_fig_speed_tracking_rejects_mismatched_robots():
