@@ -24,6 +24,7 @@ TensorDict contract (batch_size [N]; every float is float32 on the env's device)
     info/base_pos    (N, 3)  base (hip) world position [m]
     info/com_x       (N, 1)  CoM x relative to the stance contact point [m]
     info/com_z       (N, 1)  CoM height above the stance contact point [m]
+    info/L_com       (N, 1)  centroidal angular momentum, pitch (y) component [kg m^2/s]
     info/phase       (N, 1)  time since touchdown / T
     info/step_count  (N, 1)  touchdowns since reset
     info/episode_step (N, 1) HL steps since reset
@@ -79,8 +80,8 @@ from tsl_rl.observation import OBS_DIM, alip_observation, average_velocity
 
 LOW_LEVELS = ("fast", "reference", "idqp")
 REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
-INFO_KEYS = {"v_avg": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "phase": 1, "step_count": 1, "episode_step": 1,
-             "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
+INFO_KEYS = {"v_avg": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "L_com": 1, "phase": 1, "step_count": 1,
+             "episode_step": 1, "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1}
 SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
     "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"))
@@ -436,6 +437,7 @@ class TaskSpaceEnv(EnvBase):
         info["base_pos"][idx] = base
         info["com_x"][idx, 0] = com[:, 0] - pc[:, 0]
         info["com_z"][idx, 0] = com[:, 2] - pc[:, 2]
+        info["L_com"][idx, 0] = L_com[:, 1]
         info["episode_step"][idx, 0] = self.episode_step[idx]
         height = base[:, 2] - pc[:, 2]
         self.terminated[idx] = (r[:, 14] < 0.5) | (np.abs(pitch) >= cfg.pitch_limit) | (height < cfg.min_base_height)

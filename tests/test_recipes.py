@@ -78,3 +78,37 @@ def test_fig_policy_actions_smoke(tmp_path):
         assert r["actions"].shape == (20, 4) and not r["fell"]
     assert r["v_cmd"][0] == 0.0 and r["v_cmd"][-1] == 0.5
     assert (tmp_path / "policy_actions_rabbit.png").stat().st_size > 1000
+
+
+def test_fig_slope_grid_smoke(tmp_path):
+    import fig_slope_grid as fig  # noqa: PLC0415
+
+    out = fig.main(fig.Config(checkpoint=RABBIT_CKPT, speeds=(0.5,), slopes=(0.0, 5.0), episodes=2, seconds=1.5,
+                              settle_s=0.5, out=tmp_path, wandb=False))
+    assert len(out["rows"]) == 4 and len(out["cells"]) == 2
+    flat = [r for r in out["rows"] if r["slope_deg"] == 0.0]
+    assert all(r["fell"] == 0 and r["rmse_vx"] < 0.3 and len(r["checkpoint_sha256"]) == 12 for r in flat)
+    rows = (tmp_path / "slope_grid_rabbit.csv").read_text().splitlines()
+    assert rows[0].startswith("robot,v_x_d,slope_deg,world,checkpoint") and len(rows) == 5
+    assert (tmp_path / "slope_grid_rabbit.png").stat().st_size > 1000
+
+
+def test_fig_alip_comparison_smoke(tmp_path):
+    import fig_alip_comparison as fig  # noqa: PLC0415
+
+    out = fig.main(fig.Config(robots=("rabbit",), checkpoints=(RABBIT_CKPT,), worlds=1, seconds=1.0, out=tmp_path,
+                              wandb=False))
+    assert [(r["robot"], r["controller"]) for r in out["table"]] == [("rabbit", "HL-RL"), ("rabbit", "ALIP")]
+    assert all(r["falls"] == 0 and np.isfinite(r["L_com_abs_mean_slow"]) for r in out["table"])
+    assert (tmp_path / "alip_comparison.png").stat().st_size > 1000
+
+
+def test_missing_checkpoint_is_an_error(tmp_path):
+    import fig_slope_grid as fig  # noqa: PLC0415
+    import pytest  # noqa: PLC0415
+
+    from tsl_rl.checkpoint import CheckpointError  # noqa: PLC0415
+
+    with pytest.raises(CheckpointError, match="missing.pt"):
+        fig.main(fig.Config(checkpoint=tmp_path / "missing.pt", speeds=(0.5,), slopes=(0.0,), episodes=1,
+                            seconds=1.0, settle_s=0.5, out=tmp_path, wandb=False))

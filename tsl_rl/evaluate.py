@@ -1,8 +1,14 @@
 """Scenario rollouts -> metrics. Works on any env with the TaskSpaceEnv contract."""
 
+import csv
+import hashlib
+import io
+from pathlib import Path
+
 import numpy as np
 import torch
 
+from tsl_rl.io import atomic_write_text
 from tsl_rl.observation import walking_direction
 
 
@@ -62,13 +68,17 @@ def settled_mask(v_cmd, settle_steps: int):
     return since >= settle_steps
 
 
-def speed_rmse(obs, terminated, settle_steps: int = 0):
-    """RMSE of e_vx = v_avg - v_d (obs[..., 4]) per world over the steps before its first fall,
-    excluding the first `settle_steps` after each command change. obs (T, N, 9), terminated (T, N)."""
+def speed_rmse(obs, terminated, settle_steps: int = 0, axis: str = "x"):
+    """RMSE of e_vx = v_avg - v_d (obs[..., 4]; axis "y": e_vy, obs[..., 5]) per world over the
+    steps before its first fall, excluding the first `settle_steps` after each change of that
+    axis' command. obs (T, N, 9), terminated (T, N)."""
+    if axis not in ("x", "y"):
+        raise ValueError(f"axis must be 'x' or 'y', got {axis!r}")
+    col = 4 if axis == "x" else 5
     term = np.asarray(terminated, dtype=int)
     alive = (np.cumsum(term, axis=0) - term) == 0
-    use = alive & settled_mask(obs[..., 6], settle_steps)
-    e = obs[..., 4]
+    use = alive & settled_mask(obs[..., col + 2], settle_steps)
+    e = obs[..., col]
     return np.array([np.sqrt(np.mean(e[use[:, i], i] ** 2)) if use[:, i].any() else np.nan
                      for i in range(e.shape[1])])
 
@@ -100,3 +110,45 @@ def evaluate_policy(env, actor, n_steps: int, seed: int, settle_steps: int = 25)
         out["speed_rmse"] = float(np.nanmax(speed_rmse(obs, tm)))
         out["speed_rmse_settled"] = float(np.nanmax(speed_rmse(obs, tm, settle_steps)))
     return out
+
+
+def file_sha256(path) -> str:
+    """sha256 of a file (hex); raises FileNotFoundError naming a missing file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint {path} does not exist")
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def episode_table(logs: dict, dt: float, settle_steps: int, params: dict, checkpoint=None) -> list[dict]:
+    """One row per world (episode) of a TaskSpaceEnv rollout (tsl_rl.evaluate.rollout logs):
+    `params` (scenario parameters), checkpoint name and sha256 (first 12 hex digits), speed RMSE
+    of v_x and v_y before the fall without the first settle_steps after command changes [m/s],
+    fell, time of the fall [s] (nan if none), |L_CoM| mean and max before the fall [kg m^2/s]."""
+    term = logs["terminated"][..., 0].astype(bool)
+    alive = (np.cumsum(term, axis=0) - term) == 0
+    obs = logs["observation"]
+    rx, ry = speed_rmse(obs, term, settle_steps, "x"), speed_rmse(obs, term, settle_steps, "y")
+    L = np.abs(logs["info/L_com"][..., 0]) if "info/L_com" in logs else None
+    ck = {"checkpoint": Path(checkpoint).name, "checkpoint_sha256": file_sha256(checkpoint)[:12]} if checkpoint else {}
+    rows = []
+    for i in range(term.shape[1]):
+        fell = bool(term[:, i].any())
+        row = {**params, "world": i, **ck, "steps": int(alive[:, i].sum()), "rmse_vx": float(rx[i]),
+               "rmse_vy": float(ry[i]), "fell": int(fell),
+               "t_fall_s": float((np.argmax(term[:, i]) + 1) * dt) if fell else float("nan")}
+        if L is not None:
+            row["L_com_abs_mean"] = float(L[alive[:, i], i].mean())
+            row["L_com_abs_max"] = float(L[alive[:, i], i].max())
+        rows.append(row)
+    return rows
+
+
+def write_table(path, rows: list[dict]) -> None:
+    """Rows of scalars -> CSV (atomic); the header is the first row's keys."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    atomic_write_text(path, buf.getvalue())
