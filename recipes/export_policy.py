@@ -1,0 +1,77 @@
+"""Export a trained HL actor to TorchScript (.ts) and ONNX (.onnx) for deployment loops.
+
+    python recipes/export_policy.py --checkpoint results/rabbit_ppo/checkpoint_iter525.pt --robot rabbit
+
+The exported module maps (obs (B, 9), h, c) -> (mean action (B, 4), h, c); start every episode
+from h = c = 0 (shapes (layers, B, hidden)). See tsl_rl/export.py. Checks both files against the
+native actor on a short deterministic rollout and prints the largest action difference.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import tyro
+from torchrl.envs import ExplorationType, set_exploration_type
+
+from envs import TrainingEnvFactory
+from tsl_rl import checkpoint as ckpt_io
+from tsl_rl.export import DeployedActor, export
+from tsl_rl.policy import PolicyConfig
+from tsl_rl.train import load_actor
+
+
+@dataclass
+class Config:
+    """Policy export."""
+
+    checkpoint: Path
+    robot: str = "rabbit"
+    out: Path = Path("runs/export")
+    check_steps: int = 100  # HL steps of the native-vs-exported check
+    onnx: bool = True
+
+
+def compare(actor, paths: dict, env, steps: int, seed: int = 0) -> dict:
+    """Largest |action difference| of the exported files vs the native actor along a rollout
+    (recurrent state carried, reset to zero where an episode ends)."""
+    import onnxruntime  # noqa: PLC0415  (optional: the export extra)
+
+    ts = torch.jit.load(str(paths["torchscript"]))
+    sess = onnxruntime.InferenceSession(str(paths["onnx"])) if "onnx" in paths else None
+    n = env.batch_size.numel()
+    h, c = DeployedActor(actor).initial_state(n)
+    ho, co = h.numpy(), c.numpy()
+    err = {"torchscript": 0.0, "onnx": 0.0}
+    env.set_seed(seed)
+    td = env.reset()
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        for _ in range(steps):
+            td = actor(td)
+            a_ts, h, c = ts(td["observation"], h, c)
+            err["torchscript"] = max(err["torchscript"], float((a_ts - td["action"]).abs().max()))
+            if sess is not None:
+                a_on, ho, co = sess.run(None, {"obs": td["observation"].numpy(), "h": ho, "c": co})
+                err["onnx"] = max(err["onnx"], float(np.abs(a_on - td["action"].numpy()).max()))
+            out, td = env.step_and_maybe_reset(td)
+            done = out["next", "done"].view(-1)
+            h[:, done], c[:, done] = 0.0, 0.0
+            ho[:, done.numpy()], co[:, done.numpy()] = 0.0, 0.0
+    return err
+
+
+def main(cfg: Config) -> dict:
+    pcfg = PolicyConfig(**ckpt_io.load(cfg.checkpoint)["config"]["policy"])
+    env = TrainingEnvFactory(cfg.robot, pcfg, num_worlds=3, episode_steps=40)()
+    actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
+    paths = export(actor, cfg.out / f"{cfg.robot}_{cfg.checkpoint.stem}", env.observation_spec["observation"].shape[-1],
+                   onnx=cfg.onnx)
+    err = compare(actor, paths, env, cfg.check_steps)
+    for k, p in paths.items():
+        print(f"{k:>11}: {p}  (max |action - native| over {cfg.check_steps} steps: {err[k]:.2e})")
+    return {"paths": paths, "max_abs_err": err}
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))

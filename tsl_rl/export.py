@@ -1,0 +1,78 @@
+"""Export the HL actor (input normalization, LSTM, sigmoid-bounded mean) as a plain torch module,
+TorchScript and ONNX, for deployment loops that do not import TorchRL.
+
+DeployedActor.forward(obs (B, obs_dim), h (layers, B, hidden), c (layers, B, hidden)) ->
+(action (B, act_dim), h, c): the deterministic (mean) action of the trained actor, which the
+training code reads as "loc". A new episode starts from h = c = 0 (what TorchRL's primer does on
+reset). Normalization statistics are frozen at export time.
+"""
+
+from pathlib import Path
+
+import torch
+from torch import nn
+from torchrl.modules import LSTMModule
+
+from tsl_rl.policy import RunningNorm, SigmoidToBounds
+
+
+class DeployedActor(nn.Module):
+    """The mean action of a trained recurrent actor, without TensorDict or TorchRL."""
+
+    def __init__(self, actor):
+        super().__init__()
+        norms = [m for m in actor.modules() if isinstance(m, RunningNorm)]
+        lstms = [m for m in actor.modules() if isinstance(m, LSTMModule)]
+        bounds = [m for m in actor.modules() if isinstance(m, SigmoidToBounds)]
+        if len(norms) != 1 or len(lstms) != 1 or len(bounds) != 1:
+            raise ValueError(f"expected a recurrent tsl_rl actor (one RunningNorm, LSTMModule, SigmoidToBounds), "
+                             f"found {len(norms)}, {len(lstms)}, {len(bounds)}")
+        norm, lstm, bound = norms[0], lstms[0].lstm, bounds[0]
+        linear = next(m for m in bound_parent(actor, bound) if isinstance(m, nn.Linear))
+        self.register_buffer("mean", norm.mean.float().clone())
+        self.register_buffer("std", norm.std().float().clone())
+        self.clip = float(norm.clip)
+        self.lstm = nn.LSTM(lstm.input_size, lstm.hidden_size, lstm.num_layers, batch_first=True)
+        self.lstm.load_state_dict(lstm.state_dict())
+        self.linear = nn.Linear(linear.in_features, linear.out_features)
+        self.linear.load_state_dict(linear.state_dict())
+        self.register_buffer("low", bound.low.clone())
+        self.register_buffer("span", bound.span.clone())
+        self.num_layers, self.hidden_size = lstm.num_layers, lstm.hidden_size
+
+    def forward(self, obs: torch.Tensor, h: torch.Tensor, c: torch.Tensor):
+        """One HL step for a batch of worlds."""
+        x = ((obs - self.mean) / self.std).clamp(-self.clip, self.clip)
+        y, (h2, c2) = self.lstm(x.unsqueeze(1), (h, c))
+        return self.low + self.span * torch.sigmoid(self.linear(y[:, 0])), h2, c2
+
+    def initial_state(self, batch: int):
+        """Zero recurrent state (h, c) for `batch` new episodes."""
+        z = torch.zeros(self.num_layers, batch, self.hidden_size)
+        return z, z.clone()
+
+
+def bound_parent(actor, bound: nn.Module):
+    """Children of the nn.Sequential head that holds `bound` (Linear -> SigmoidToBounds -> scale)."""
+    for m in actor.modules():
+        if isinstance(m, nn.Sequential) and any(child is bound for child in m):
+            return list(m)
+    raise ValueError("the actor's head (Linear, SigmoidToBounds, scale) was not found")
+
+
+def export(actor, out_stem, obs_dim: int, onnx: bool = True) -> dict:
+    """Write <out_stem>.ts (TorchScript) and, if onnx, <out_stem>.onnx; returns the paths."""
+    out_stem = Path(out_stem)
+    out_stem.parent.mkdir(parents=True, exist_ok=True)
+    dep = DeployedActor(actor).eval()
+    h, c = dep.initial_state(1)
+    example = (torch.zeros(1, obs_dim), h, c)
+    paths = {"torchscript": out_stem.with_suffix(".ts")}
+    torch.jit.trace(dep, example).save(str(paths["torchscript"]))
+    if onnx:
+        paths["onnx"] = out_stem.with_suffix(".onnx")
+        torch.onnx.export(dep, example, str(paths["onnx"]), input_names=["obs", "h", "c"],
+                          output_names=["action", "h_next", "c_next"], dynamo=False,
+                          dynamic_axes={"obs": {0: "batch"}, "h": {1: "batch"}, "c": {1: "batch"},
+                                        "action": {0: "batch"}, "h_next": {1: "batch"}, "c_next": {1: "batch"}})
+    return paths
