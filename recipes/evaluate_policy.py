@@ -39,17 +39,19 @@ class Config:
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
 
 
-def run_policy(checkpoint, robot: str, worlds: int, seed: int, **env_overrides):
+def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, **env_overrides):
     """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall).
 
-    env_overrides go to the env config (speed_profile, low_level, fl gains, slope ...).
+    env_overrides go to the env config (speed_profile, low_level, fl gains, slope ...);
+    on_step(env) -> callable, if given, builds rollout's on_step hook from the TaskSpaceEnv.
     Returns (logs from tsl_rl.evaluate.rollout, the TaskSpaceEnv, the checkpoint dict)."""
     ck = ckpt_io.load(checkpoint)
     pcfg = PolicyConfig(**ck["config"]["policy"])
     env = TrainingEnvFactory(robot, pcfg, num_worlds=worlds, **env_overrides)()
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
-        logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=seed, stop_on_done=False)
+        logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=seed, stop_on_done=False,
+                       on_step=on_step(env.base_env) if on_step is not None else None)
     return logs, env.base_env, ck
 
 
@@ -60,7 +62,8 @@ def main(cfg: Config) -> dict:
     e = logs["observation"][..., 4]
     rmse = speed_rmse(logs["observation"], term)
     settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
-    summary = {"checkpoint": str(cfg.checkpoint), "iteration": ck["iteration"], "frames": ck["frames"],
+    summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "iteration": ck["iteration"],
+               "frames": ck["frames"],
                "wall_min": ck.get("wall_s", float("nan")) / 60, "falls": int(term.any(0).sum()),
                "speed_rmse_per_world": np.round(rmse, 4).tolist(), "speed_rmse_max": float(np.nanmax(rmse)),
                "speed_rmse_settled_per_world": np.round(settled, 4).tolist(),

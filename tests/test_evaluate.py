@@ -18,3 +18,21 @@ def test_speed_rmse_stops_at_first_fall_and_skips_transients():
     term[2, 1] = True
     assert np.allclose(speed_rmse(obs, term, settle_steps=1)[0], 0.1)
     assert np.isclose(speed_rmse(obs, term)[1], np.sqrt((0.04 + 0.04 + 25.0) / 3))
+
+
+def test_push_at_phase_starts_at_the_phase_and_the_push_matters():
+    import numpy as np  # noqa: PLC0415
+
+    from envs import make_env  # noqa: PLC0415
+    from tsl_rl.evaluate import PushAtPhase, rollout  # noqa: PLC0415
+    from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
+
+    env = make_env("rabbit", num_worlds=3, speed_range=(0.5, 0.5), speed_resample_prob=0.0, episode_steps=120)
+    push = PushAtPhase(env, [0.0, 150.0, -150.0], 0.3, phase=0.5, after_s=1.0)
+    logs = rollout(env, alip_planner_for(env), 120, seed=0, stop_on_done=False, on_step=push)
+    assert np.all(push.start_s >= 1.0)
+    k = np.round(push.start_s / env.dt_hl).astype(int)  # HL step at which each push started
+    ph = logs["info/phase"][k - 1, np.arange(3), 0]  # the phase the trigger saw
+    assert np.all((ph >= 0.5) & (ph < 0.5 + env.dt_hl / env.cfg.gait.step_duration + 1e-6)), ph
+    x = logs["info/base_pos"][-1, :, 0]
+    assert x[1] > x[0] > x[2]  # forward push: further; backward push: less far

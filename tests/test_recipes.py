@@ -112,3 +112,13 @@ def test_missing_checkpoint_is_an_error(tmp_path):
     with pytest.raises(CheckpointError, match="missing.pt"):
         fig.main(fig.Config(checkpoint=tmp_path / "missing.pt", speeds=(0.5,), slopes=(0.0,), episodes=1,
                             seconds=1.0, settle_s=0.5, out=tmp_path, wandb=False))
+
+
+def test_fig_force_push_smoke(tmp_path):
+    import fig_force_push as fig  # noqa: PLC0415
+
+    out = fig.main(fig.Config(checkpoint=RABBIT_CKPT, forces=(0.0, 40.0), durations=(0.15,), phases=(0.5,),
+                              repeats=1, warmup_s=0.6, survive_s=0.6, out=tmp_path, wandb=False))
+    assert [r["force_n"] for r in out["rows"]] == [0.0, 40.0]
+    assert all(r["push_start_s"] >= 0.6 for r in out["rows"]) and out["rows"][0]["survived"] == 1
+    assert (tmp_path / "force_push_rabbit.png").stat().st_size > 1000

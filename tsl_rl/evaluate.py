@@ -12,19 +12,24 @@ from tsl_rl.io import atomic_write_text
 from tsl_rl.observation import walking_direction
 
 
-def rollout(env, policy, n_steps: int, seed: int | None = None, stop_on_done: bool = True) -> dict:
+def rollout(env, policy, n_steps: int, seed: int | None = None, stop_on_done: bool = True,
+            on_step=None) -> dict:
     """Run `policy` (TensorDict -> TensorDict with "action") for up to n_steps HL steps.
 
     Returns numpy arrays stacked over time, shape (T, N, ...): observation, action, reward,
     done, terminated, and every info/* and reward_terms/* entry (keys "info/<k>", "terms/<k>").
     Worlds are not reset when done; with stop_on_done the rollout ends at the first done.
+    on_step(k, td), if given, runs before HL step k with the TensorDict the policy will read
+    (scenario events such as pushes: see PushAtPhase).
     """
     if seed is not None:
         env.set_seed(seed)
     td = env.reset()
     logs: dict[str, list] = {}
     with torch.no_grad():
-        for _ in range(n_steps):
+        for k in range(n_steps):
+            if on_step is not None:
+                on_step(k, td)
             td = policy(td)
             td = env.step(td)
             nxt = td.get("next")
@@ -152,3 +157,34 @@ def write_table(path, rows: list[dict]) -> None:
     for r in rows:
         w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
     atomic_write_text(path, buf.getvalue())
+
+
+class PushAtPhase:
+    """Scenario event for `rollout(on_step=...)`: a horizontal force at the base of world i,
+    forces[i] [N] for durations[i] [s], starting at the first HL step after `after_s` [s] at which
+    that world's gait phase has just reached `phase` (phase in [0, 1): time since touchdown / T;
+    "just": within one HL step's phase advance, so phase 0 means right after a touchdown).
+
+    `start_s[i]` is the sim time the push started (nan until then). `env` is the TaskSpaceEnv
+    (the base env of a TransformedEnv)."""
+
+    def __init__(self, env, forces, durations, phase: float, after_s: float):
+        if not 0 <= phase < 1:
+            raise ValueError(f"push phase must be in [0, 1), got {phase}")
+        n = env.cfg.num_worlds
+        self.forces, self.durations = np.broadcast_to(forces, n).astype(float), np.broadcast_to(durations, n)
+        if np.any(self.durations < 0):
+            raise ValueError(f"push durations must be >= 0 s, got {self.durations}")
+        self.env, self.phase, self.after_s = env, phase, after_s
+        self.start_s = np.full(n, np.nan)
+
+    def __call__(self, k: int, td) -> None:
+        """Start the pushes whose trigger is met at HL step k."""
+        phase = td["info", "phase"].view(-1).cpu().numpy()
+        t = k * self.env.dt_hl
+        window = self.env.dt_hl / self.env.cfg.gait.step_duration  # phase advance per HL step
+        reached = (phase >= self.phase) & (phase < self.phase + window)
+        for i in np.flatnonzero(np.isnan(self.start_s) & (t >= self.after_s) & reached):
+            w = self.env.worlds[i]
+            w.set_push([self.forces[i], 0.0, 0.0], w.d.time, float(self.durations[i]))
+            self.start_s[i] = w.d.time

@@ -1,0 +1,130 @@
+"""Paper figure "Robustness test to external disturbances": horizontal pushes at the base over a
+grid of forces x durations, started at chosen gait phases, while the speed command is held.
+
+    python recipes/fig_force_push.py --robot rabbit --checkpoint results/rabbit_ppo/checkpoint_iter525.pt
+    python recipes/fig_force_push.py ... --forces 40 --durations 0.15 --phases 0 --no-wandb   # smoke
+
+Each (duration, phase) is one batched env whose worlds carry the forces (x `repeats` initial
+states). A push starts at the first HL step after `warmup_s` where the world's gait phase reaches
+the chosen phase (tsl_rl.evaluate.PushAtPhase); survival is judged until `survive_s` after the
+push ends. Writes <out>/force_push_<robot>.csv (one row per episode), force_push_<robot>.png
+(survival map per phase + speed traces of the longest pushes) and logs them to W&B.
+"""
+
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import tyro  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from evaluate_policy import run_policy  # noqa: E402
+
+from tsl_rl.evaluate import PushAtPhase, file_sha256, write_table  # noqa: E402
+from tsl_rl.io import atomic_write  # noqa: E402
+from tsl_rl.report import log_figure_run  # noqa: E402
+
+
+@dataclass
+class Config:
+    """Push robustness grid."""
+
+    robot: str = "rabbit"
+    checkpoint: Path = Path("results/rabbit_ppo/checkpoint_iter525.pt")
+    forces: tuple[float, ...] = (-80.0, -60.0, -40.0, -20.0, 0.0, 20.0, 40.0, 60.0)  # F_x [N]
+    durations: tuple[float, ...] = (0.15, 0.5, 1.0, 2.0, 3.0)  # s
+    phases: tuple[float, ...] = (0.0, 0.33, 0.66)  # gait phase at the push start
+    repeats: int = 2  # initial states per (force, duration, phase)
+    speed: float = 0.5  # commanded speed, held [m/s]
+    warmup_s: float = 2.0
+    survive_s: float = 3.0  # judged this long after the push ends
+    seed: int = 900_001
+    out: Path = Path("results/fig_force_push")
+    wandb: bool = True
+    wandb_online: bool = False
+
+    def __post_init__(self):
+        if not self.forces or not self.durations or not self.phases or self.repeats < 1:
+            raise ValueError("need at least one force, duration and phase, and repeats >= 1")
+        if min(self.durations) < 0 or self.warmup_s < 0 or self.survive_s < 0:
+            raise ValueError(f"durations, warmup_s and survive_s must be >= 0, got {self.durations}, "
+                             f"{self.warmup_s}, {self.survive_s}")
+
+
+def main(cfg: Config) -> dict:
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    sha = file_sha256(cfg.checkpoint)[:12]
+    forces = np.repeat(np.asarray(cfg.forces, float), cfg.repeats)
+    rows, traces = [], {}
+    for phase in cfg.phases:
+        for dur in cfg.durations:
+            steps = int(np.ceil((cfg.warmup_s + 0.4 + dur + cfg.survive_s) / 0.03)) + 1
+            pushes = {}
+
+            def hook(env, _d=dur, _p=phase, _store=pushes):
+                _store["push"] = PushAtPhase(env, forces, _d, _p, cfg.warmup_s)
+                return _store["push"]
+
+            logs, env, _ = run_policy(cfg.checkpoint, cfg.robot, len(forces), cfg.seed, on_step=hook,
+                                      speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0,
+                                      episode_steps=steps)
+            start = pushes["push"].start_s
+            term = logs["terminated"][..., 0].astype(bool)
+            t = np.arange(1, term.shape[0] + 1) * env.dt_hl
+            for i in range(len(forces)):
+                judged = t <= start[i] + dur + cfg.survive_s + 1e-9
+                fell_at = t[term[:, i]][0] if term[:, i].any() else np.nan
+                rows.append({"robot": cfg.robot, "checkpoint": cfg.checkpoint.name, "checkpoint_sha256": sha,
+                             "force_n": float(forces[i]), "duration_s": float(dur), "phase": phase,
+                             "repeat": i % cfg.repeats, "push_start_s": float(start[i]),
+                             "survived": int(not term[judged, i].any() and np.isfinite(start[i])),
+                             "t_fall_s": float(fell_at)})
+            if dur == max(cfg.durations) and phase == cfg.phases[0]:
+                traces = {"t": t, "v": logs["info/v_avg"][..., 0], "start": start, "dur": dur}
+        print(f"phase {phase}: survived {np.mean([r['survived'] for r in rows if r['phase'] == phase]):.0%}")
+    stem = f"force_push_{cfg.robot}"
+    write_table(cfg.out / f"{stem}.csv", rows)
+
+    fig, axes = plt.subplots(1, len(cfg.phases) + 1, figsize=(4.2 * (len(cfg.phases) + 1), 4), squeeze=False)
+    for ax, phase in zip(axes[0], cfg.phases, strict=False):
+        grid = np.array([[np.mean([r["survived"] for r in rows if r["phase"] == phase and r["force_n"] == f
+                                   and r["duration_s"] == d]) for f in cfg.forces] for d in cfg.durations])
+        ax.imshow(grid, origin="lower", cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
+        for i in range(len(cfg.durations)):
+            for j in range(len(cfg.forces)):
+                ax.text(j, i, f"{grid[i, j]:.0%}", ha="center", va="center", fontsize=6)
+        ax.set_xticks(range(len(cfg.forces)), [f"{f:g}" for f in cfg.forces], fontsize=7)
+        ax.set_yticks(range(len(cfg.durations)), [f"{d:g}" for d in cfg.durations])
+        ax.set_xlabel("F_x [N]")
+        ax.set_ylabel("duration [s]")
+        ax.set_title(f"survival, push at phase {phase}", fontsize=9)
+    ax = axes[0, -1]
+    for i in range(0, len(forces), cfg.repeats):
+        ax.plot(traces["t"], traces["v"][:, i], lw=1, label=f"{forces[i]:g} N")
+    ax.axvspan(np.nanmin(traces["start"]), np.nanmin(traces["start"]) + traces["dur"], color="0.85")
+    ax.axhline(cfg.speed, color="k", ls="--", lw=1)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("v_avg [m/s]")
+    ax.set_title(f"{traces['dur']} s pushes at phase {cfg.phases[0]}", fontsize=9)
+    ax.legend(fontsize=6, ncol=2)
+    ax.grid(alpha=0.3)
+    fig.suptitle(f"{cfg.robot}: pushes at the base, v_d = {cfg.speed} m/s held ({cfg.checkpoint.name})")
+    fig.tight_layout()
+    atomic_write(cfg.out / f"{stem}.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
+    plt.close(fig)
+    summary = {"robot": cfg.robot, "survived_fraction": float(np.mean([r["survived"] for r in rows])),
+               "episodes": len(rows)}
+    print(summary)
+    if cfg.wandb:
+        log_figure_run(f"fig_force_push_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, summary,
+                       {stem: cfg.out / f"{stem}.png"}, {"episodes": cfg.out / f"{stem}.csv"}, online=cfg.wandb_online)
+    return {"rows": rows, "summary": summary}
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))
