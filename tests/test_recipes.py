@@ -122,3 +122,18 @@ def test_fig_force_push_smoke(tmp_path):
     assert [r["force_n"] for r in out["rows"]] == [0.0, 40.0]
     assert all(r["push_start_s"] >= 0.6 for r in out["rows"]) and out["rows"][0]["survived"] == 1
     assert (tmp_path / "force_push_rabbit.png").stat().st_size > 1000
+
+
+def test_play_renders_gif_offscreen(tmp_path):
+    import play  # noqa: PLC0415
+    import pytest  # noqa: PLC0415
+
+    try:
+        out = play.render_gif(play.Config(checkpoint=RABBIT_CKPT, seconds=0.6, out=tmp_path / "r.gif", width=96,
+                                          height=64))
+    except play.RenderingUnavailable as e:
+        pytest.skip(str(e))
+    from PIL import Image  # noqa: PLC0415
+
+    im = Image.open(out["path"])
+    assert out["frames"] == 20 and im.n_frames == 20 and im.size == (96, 64) and not out["fell"]

@@ -1,0 +1,133 @@
+"""Play a trained HL policy: live in the MuJoCo viewer (where a display exists; Up/Down arrows
+change the speed command by 0.1 m/s), or rendered offscreen to a GIF (anywhere with a GL backend:
+MUJOCO_GL=egl for GPUs/headless EGL, osmesa for software).
+
+    python recipes/play.py --checkpoint results/rabbit_ppo/checkpoint_iter525.pt --robot rabbit --viewer
+    MUJOCO_GL=egl python recipes/play.py --checkpoint ... --out runs/play/rabbit.gif --seconds 6
+
+Offscreen: one frame per HL step (33 fps), camera tracking the torso, world 0 of `seed`.
+"""
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import torch
+import tyro
+from torchrl.envs import ExplorationType, set_exploration_type
+
+from envs import TrainingEnvFactory
+from tsl_rl import checkpoint as ckpt_io
+from tsl_rl.io import atomic_write
+from tsl_rl.policy import PolicyConfig
+from tsl_rl.train import load_actor
+
+SPEED_STEP = 0.1  # m/s per key press
+
+
+@dataclass
+class Config:
+    """Policy playback."""
+
+    checkpoint: Path
+    robot: str = "rabbit"
+    speed: float = 0.5  # initial speed command [m/s]
+    seconds: float = 9.0
+    seed: int = 900_001
+    viewer: bool = False  # live viewer (needs a display) instead of the offscreen GIF
+    out: Path = Path("runs/play/play.gif")
+    width: int = 480
+    height: int = 320
+
+
+class RenderingUnavailable(RuntimeError):
+    """No OpenGL backend for offscreen rendering (set MUJOCO_GL=egl or osmesa)."""
+
+
+def make_renderer(model, height: int, width: int):
+    """mujoco.Renderer, or RenderingUnavailable naming the backend that failed."""
+    try:
+        return mujoco.Renderer(model, height, width)
+    except (mujoco.FatalError, RuntimeError, AttributeError, ImportError) as e:
+        raise RenderingUnavailable(f"offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} "
+                                   f"({type(e).__name__}: {e}); try MUJOCO_GL=egl or MUJOCO_GL=osmesa") from e
+
+
+def tracking_camera(env) -> mujoco.MjvCamera:
+    """A side view that follows the torso."""
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    cam.trackbodyid = env.task.torso_body
+    cam.distance, cam.azimuth, cam.elevation = 3.0, 90.0, -10.0
+    return cam
+
+
+def load(cfg: Config):
+    """(TransformedEnv with one world, actor) for the checkpoint."""
+    pcfg = PolicyConfig(**ckpt_io.load(cfg.checkpoint)["config"]["policy"])
+    steps = max(2, int(round(cfg.seconds / 0.03)))
+    env = TrainingEnvFactory(cfg.robot, pcfg, num_worlds=1, speed_range=(cfg.speed, cfg.speed),
+                             speed_resample_prob=0.0, episode_steps=steps)()
+    actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
+    return env, actor
+
+
+def render_gif(cfg: Config) -> dict:
+    """Offscreen rollout -> GIF; returns frame count and whether the robot fell."""
+    from PIL import Image  # noqa: PLC0415  (matplotlib's dependency)
+
+    env, actor = load(cfg)
+    base = env.base_env
+    renderer = make_renderer(base.model, cfg.height, cfg.width)
+    cam = tracking_camera(base)
+    frames, fell = [], False
+    env.set_seed(cfg.seed)
+    td = env.reset()
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        for _ in range(base.cfg.episode_steps):
+            renderer.update_scene(base.worlds[0].d, camera=cam)
+            frames.append(Image.fromarray(renderer.render()))
+            out, td = env.step_and_maybe_reset(actor(td))
+            if bool(out["next", "terminated"].any()):
+                fell = True
+                break
+    renderer.close()
+    dt_ms = int(round(1000 * base.dt_hl))
+    atomic_write(cfg.out, lambda tmp: frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                                                    duration=dt_ms, loop=0))
+    return {"frames": len(frames), "fell": fell, "path": cfg.out}
+
+
+def run_viewer(cfg: Config) -> None:
+    """Real-time playback in the interactive viewer; Up/Down change the speed command."""
+    import mujoco.viewer  # noqa: PLC0415  (needs a display)
+
+    env, actor = load(cfg)
+    base = env.base_env
+    glfw_up, glfw_down = 265, 264
+
+    def on_key(key):
+        if key in (glfw_up, glfw_down):
+            base.v_des[:, 0] = np.clip(base.v_des[:, 0] + (SPEED_STEP if key == glfw_up else -SPEED_STEP), -1, 1)
+            print(f"speed command {base.v_des[0, 0]:+.2f} m/s")
+
+    env.set_seed(cfg.seed)
+    td = env.reset()
+    with mujoco.viewer.launch_passive(base.model, base.worlds[0].d, key_callback=on_key) as viewer:
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            while viewer.is_running():
+                t0 = time.perf_counter()
+                _, td = env.step_and_maybe_reset(actor(td))
+                viewer.sync()
+                time.sleep(max(0.0, base.dt_hl - (time.perf_counter() - t0)))
+
+
+if __name__ == "__main__":
+    c = tyro.cli(Config)
+    if c.viewer:
+        run_viewer(c)
+    else:
+        print(render_gif(c))
