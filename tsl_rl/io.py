@@ -21,18 +21,6 @@ def atomic_write(path, write: Callable[[str], None]) -> None:
         raise
 
 
-def atomic_write_text(path, text: str) -> None:
-    """Atomically write `text` to `path` (fsynced)."""
-
-    def _write(tmp):
-        with open(tmp, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-
-    atomic_write(path, _write)
-
-
 def atomic_write_bytes(path, data: bytes) -> None:
     """Atomically write `data` to `path` (fsynced)."""
 
@@ -43,3 +31,8 @@ def atomic_write_bytes(path, data: bytes) -> None:
             os.fsync(f.fileno())
 
     atomic_write(path, _write)
+
+
+def atomic_write_text(path, text: str) -> None:
+    """Atomically write `text` (UTF-8) to `path` (fsynced)."""
+    atomic_write_bytes(path, text.encode())
