@@ -5,7 +5,8 @@
 Deterministic policy (mean action), `worlds` initial states from `seed` (not a training seed).
 Prints speed RMSE (e_vx = v_avg - v_d over each world's episode until a fall; also "settled",
 without the 0.75 s after each command change) and falls; writes
-<out>/<name>.csv (time, command, every world's v_avg, world 0's actions) and .png.
+<out>/<name>.csv (time, command, every world's v_avg, world 0's actions), .png, and
+<name>_gait.csv (per world: tsl_rl.evaluate.gait_diagnostics; means printed as gait/*).
 """
 
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from envs import TrainingEnvFactory
 from envs.scenarios import SWEEP
 from tsl_rl import checkpoint as ckpt_io
-from tsl_rl.evaluate import rollout, speed_rmse
+from tsl_rl.evaluate import gait_diagnostics, rollout, speed_rmse, write_table
 from tsl_rl.io import atomic_write_text
 from tsl_rl.plots import tracking_and_actions_plot
 from tsl_rl.policy import PolicyConfig
@@ -68,6 +69,11 @@ def main(cfg: Config) -> dict:
                "speed_rmse_per_world": np.round(rmse, 4).tolist(), "speed_rmse_max": float(np.nanmax(rmse)),
                "speed_rmse_settled_per_world": np.round(settled, 4).tolist(),
                "speed_rmse_settled_max": float(np.nanmax(settled))}
+    gait = gait_diagnostics(logs, base_env.dt_hl, base_env.cfg.gait.step_duration, base_env.cfg.ticks_per_step,
+                            cfg.settle_steps)
+    for key in ("step_length_mean_m", "step_duration_mean_s", "max_slip_m", "saturated_tick_fraction",
+                "speed_var_settled"):
+        summary[f"gait/{key}"] = float(np.nanmean([g[key] for g in gait]))
     for k, v in summary.items():
         print(f"{k:>22}: {v}")
     dt = base_env.dt_hl
@@ -79,6 +85,7 @@ def main(cfg: Config) -> dict:
     names = ("p_sw_x", "p_sw_y", "pitch", "dh")
     header = "t_s,v_cmd," + ",".join(f"v_avg_{i}" for i in range(cfg.worlds)) + "," + ",".join(names)
     rows = [",".join(f"{x:.5f}" for x in (t[k], logs["observation"][k, 0, 6], *v[k], *a[k])) for k in range(n)]
+    write_table(cfg.out / f"{stem}_gait.csv", gait)
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
     tracking_and_actions_plot(t, logs["observation"][:, 0, 6], v, a, names, cfg.out / f"{stem}.png",
                               f"{cfg.robot}: policy {cfg.checkpoint.stem} ({ck['frames']} samples), "

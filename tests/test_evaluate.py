@@ -36,3 +36,21 @@ def test_push_at_phase_starts_at_the_phase_and_the_push_matters():
     assert np.all((ph >= 0.5) & (ph < 0.5 + env.dt_hl / env.cfg.gait.step_duration + 1e-6)), ph
     x = logs["info/base_pos"][-1, :, 0]
     assert x[1] > x[0] > x[2]  # forward push: further; backward push: less far
+
+
+def test_gait_diagnostics_of_alip_walking():
+
+    from envs import make_env  # noqa: PLC0415
+    from tsl_rl.evaluate import gait_diagnostics, rollout  # noqa: PLC0415
+    from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
+
+    v = 0.5
+    env = make_env("rabbit", num_worlds=2, speed_range=(v, v), speed_resample_prob=0.0)
+    logs = rollout(env, alip_planner_for(env), 300, seed=0)
+    for d in gait_diagnostics(logs, env.dt_hl, env.cfg.gait.step_duration, env.cfg.ticks_per_step):
+        assert d["touchdowns"] == logs["info/step_count"][-1, d["world"], 0]
+        assert 0.3 < d["step_duration_mean_s"] < 0.45 and d["step_duration_std_s"] < 0.02
+        # periodic gait: step length = speed x step duration
+        assert abs(d["step_length_mean_m"] - v * d["step_duration_mean_s"]) < 0.03
+        assert d["max_slip_m"] < 0.01 and d["non_foot_contact_ticks"] == 0
+        assert 0 <= d["saturated_tick_fraction"] < 0.05 and d["speed_var_settled"] < 0.01

@@ -188,3 +188,38 @@ class PushAtPhase:
             w = self.env.worlds[i]
             w.set_push([self.forces[i], 0.0, 0.0], w.d.time, float(self.durations[i]))
             self.start_s[i] = w.d.time
+
+
+def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step: int,
+                     settle_steps: int = 25) -> list[dict]:
+    """Per world, over the HL steps before its first fall: touchdowns; step length (base travel
+    between touchdowns [m]) and step duration [s] as mean and std; largest stance slip [m];
+    torque-saturation fraction of LL ticks; non-foot-contact ticks; variance of v_avg_x about its
+    command where the command has been constant for settle_steps [m^2/s^2].
+    Touchdown instants come from info/phase: (k + 1) dt - phase_k T at the first HL step k of a
+    step. Needs TaskSpaceEnv info keys."""
+    term = logs["terminated"][..., 0].astype(bool)
+    alive = (np.cumsum(term, axis=0) - term) == 0
+    steps, phase = logs["info/step_count"][..., 0], logs["info/phase"][..., 0]
+    base_x = logs["info/base_pos"][..., 0]
+    settled = settled_mask(logs["observation"][..., 6], settle_steps) & alive
+    e = logs["info/v_avg"][..., 0] - logs["observation"][..., 6]
+    out = []
+    for i in range(term.shape[1]):
+        a = alive[:, i]
+        new_step = np.r_[False, steps[1:, i] > steps[:-1, i]] & a
+        k = np.flatnonzero(new_step)
+        t_td = (k + 1) * dt - phase[k, i] * step_duration
+        dur, length = np.diff(t_td), np.abs(np.diff(base_x[k, i]))
+        n_alive = int(a.sum())
+        out.append({"world": i, "touchdowns": int(len(k)),
+                    "step_length_mean_m": float(length.mean()) if len(length) else np.nan,
+                    "step_length_std_m": float(length.std()) if len(length) else np.nan,
+                    "step_duration_mean_s": float(dur.mean()) if len(dur) else np.nan,
+                    "step_duration_std_s": float(dur.std()) if len(dur) else np.nan,
+                    "max_slip_m": float(logs["info/slip"][a, i, 0].max()) if n_alive else np.nan,
+                    "saturated_tick_fraction": float(logs["info/saturated"][a, i, 0].sum()
+                                                     / max(1, n_alive * ticks_per_step)),
+                    "non_foot_contact_ticks": int(logs["info/non_foot_contact"][a, i, 0].sum()),
+                    "speed_var_settled": float(np.var(e[settled[:, i], i])) if settled[:, i].any() else np.nan})
+    return out
