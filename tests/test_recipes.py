@@ -137,3 +137,12 @@ def test_play_renders_gif_offscreen(tmp_path):
 
     im = Image.open(out["path"])
     assert out["frames"] == 20 and im.n_frames == 20 and im.size == (96, 64) and not out["fell"]
+
+
+def test_make_results_doc_from_committed_csvs(tmp_path):
+    import make_results_doc as doc  # noqa: PLC0415
+
+    root = Path(__file__).resolve().parents[1]
+    text = doc.main(doc.Config(results=root / "results", out=tmp_path / "results.md"))
+    assert text.startswith("# Results against the paper") and (tmp_path / "results.md").read_text() == text
+    assert "| ideal | FL |" in text  # the committed ALIP-prediction table
