@@ -29,12 +29,13 @@ class Config:
     worlds: int = 5  # worlds (initial states) simulated together
     steps: int = 300  # HL steps (300 = 9 s)
     seed: int = 0
+    low_level: str = "fast"  # fast (C FL), reference (Python FL) or idqp
     out: Path = Path("results/alip_walk")
 
 
 def main(cfg: Config) -> dict:
     env = make_env(cfg.robot, num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed),
-                   speed_resample_prob=0.0, slope_range_deg=(cfg.slope_deg, cfg.slope_deg))
+                   speed_resample_prob=0.0, slope_range_deg=(cfg.slope_deg, cfg.slope_deg), low_level=cfg.low_level)
     logs = rollout(env, alip_planner_for(env), cfg.steps, seed=cfg.seed)
     n = len(logs["done"])
     t = np.arange(1, n + 1) * env.dt_hl
@@ -44,19 +45,21 @@ def main(cfg: Config) -> dict:
                "falls": int(fell.sum()), "touchdowns": logs["info/step_count"][-1, :, 0].tolist(),
                "max_slip_mm": float(1000 * logs["info/slip"][-1].max()),
                "saturated_ticks": int(logs["info/saturated"].sum()),
-               "non_foot_contact_ticks": int(logs["info/non_foot_contact"].sum())}
+               "non_foot_contact_ticks": int(logs["info/non_foot_contact"].sum()),
+               "low_level": cfg.low_level, "ll_fallback_ticks": int(logs["info/ll_fallback"].sum()),
+               "ll_ticks": int(logs["done"].size * env.cfg.ticks_per_step)}
     if n * env.dt_hl > 5.0 + env.window * env.dt_hl:
         st = speed_tracking(logs, env.dt_hl, env.window, np.deg2rad(cfg.slope_deg), cfg.speed)
         summary["mean_abs_speed_err_last5s"] = st["mean_abs_err"].round(4).tolist()
         summary["mean_speed_last5s"] = st["mean_speed"].round(4).tolist()
     for k, val in summary.items():
         print(f"{k:>26}: {val}")
-    stem = f"alip_walk_{cfg.robot}_{cfg.speed:+.2f}"
+    stem = f"alip_walk_{cfg.robot}_{cfg.speed:+.2f}" + ("" if cfg.low_level == "fast" else f"_{cfg.low_level}")
     header = "t_s,v_cmd," + ",".join(f"v_avg_{i}" for i in range(v.shape[1]))
     rows = [",".join(f"{x:.5f}" for x in (t[k], logs["observation"][k, 0, 6], *v[k])) for k in range(n)]
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
     speed_plot(t, logs["observation"][:, 0, 6], v, cfg.out / f"{stem}.png",
-               f"ALIP planner + FL, {cfg.robot}, v_d = {cfg.speed} m/s, slope {cfg.slope_deg} deg")
+               f"ALIP planner + {cfg.low_level} LL, {cfg.robot}, v_d = {cfg.speed} m/s, slope {cfg.slope_deg} deg")
     print(f"wrote {cfg.out / stem}.csv and .png")
     return summary
 
