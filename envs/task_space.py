@@ -112,6 +112,7 @@ class TaskSpaceConfig:
     speed_profile: tuple[tuple[float, float], ...] = ()  # ((t s, v m/s), ...) overrides sampling
     slope_range_deg: tuple[float, float] = (0.0, 0.0)
     ground_friction: float = 0.0  # sliding friction of floor and feet; 0 keeps the model's
+    physics_dt: float = 0.0  # s, MuJoCo timestep (= LL tick); 0 keeps the model's 1 ms
     init_height_std: float = 0.01  # m
     init_pitch_std: float = 0.03  # rad
     init_spread_std: float = 0.01  # m
@@ -155,6 +156,8 @@ class TaskSpaceConfig:
             raise ValueError(f"slope_range_deg must be (low, high), got {self.slope_range_deg}")
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
+        if self.physics_dt < 0 or self.physics_dt > 0.005:
+            raise ValueError(f"physics_dt must be in (0, 0.005] s (0 keeps the model's), got {self.physics_dt}")
         if self.ground_friction < 0:
             raise ValueError(f"ground_friction must be >= 0 (0 keeps the model's), got {self.ground_friction}")
         if not self.speed_reward_scale > 0:
@@ -174,6 +177,8 @@ class TaskSpaceEnv(EnvBase):
         super().__init__(device=device, batch_size=torch.Size([cfg.num_worlds]))
         self.cfg = cfg
         self.model, self.robot = load_model(cfg.robot, cfg.variant)
+        if cfg.physics_dt > 0:  # e.g. 0.0005 with ticks_per_step=60 keeps the 33.3 Hz HL rate
+            self.model.opt.timestep = cfg.physics_dt
         self.task = task_model(self.model, self.robot)
         n = cfg.num_worlds
         self.worlds = [World(self.model, self.robot, self.task) for _ in range(n)]
