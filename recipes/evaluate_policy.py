@@ -19,7 +19,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from envs import TrainingEnvFactory
 from envs.scenarios import SWEEP
 from tsl_rl import checkpoint as ckpt_io
-from tsl_rl.evaluate import gait_diagnostics, rollout, speed_rmse, write_table
+from tsl_rl.evaluate import gait_diagnostics, mean_ci95, rollout, speed_rmse, write_table
 from tsl_rl.io import atomic_write_text
 from tsl_rl.plots import tracking_and_actions_plot
 from tsl_rl.policy import PolicyConfig
@@ -68,7 +68,8 @@ def main(cfg: Config) -> dict:
                "wall_min": ck.get("wall_s", float("nan")) / 60, "falls": int(term.any(0).sum()),
                "speed_rmse_per_world": np.round(rmse, 4).tolist(), "speed_rmse_max": float(np.nanmax(rmse)),
                "speed_rmse_settled_per_world": np.round(settled, 4).tolist(),
-               "speed_rmse_settled_max": float(np.nanmax(settled))}
+               "speed_rmse_settled_max": float(np.nanmax(settled)),
+               "speed_rmse_settled_mean_ci95": np.round(mean_ci95(settled), 4).tolist()}
     gait = gait_diagnostics(logs, base_env.dt_hl, base_env.cfg.gait.step_duration, base_env.cfg.ticks_per_step,
                             cfg.settle_steps)
     for key in ("step_length_mean_m", "step_duration_mean_s", "max_slip_m", "saturated_tick_fraction",

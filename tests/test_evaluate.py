@@ -80,3 +80,14 @@ def test_headline_tracking_holds_with_half_the_physics_step():
         out[dt] = (int(term.any(0).sum()), float(np.nanmax(speed_rmse(logs["observation"], term, 25))))
     assert out[0.001][0] == out[0.0005][0] == 0
     assert out[0.0005][1] < 0.15 and abs(out[0.0005][1] - out[0.001][1]) < 0.03, out
+
+
+def test_mean_ci95_brackets_the_mean():
+    import numpy as np  # noqa: PLC0415
+
+    from tsl_rl.evaluate import mean_ci95  # noqa: PLC0415
+
+    x = np.random.default_rng(1).normal(2.0, 0.5, size=200)
+    m, lo, hi = mean_ci95(x)
+    assert lo < m < hi and lo < 2.0 < hi and hi - lo < 0.25  # ~ 4 x 0.5 / sqrt(200) = 0.14
+    assert np.isnan(mean_ci95([1.0])[1]) and mean_ci95([1.0, np.nan, 3.0])[0] == 2.0

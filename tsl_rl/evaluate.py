@@ -223,3 +223,17 @@ def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step
                     "non_foot_contact_ticks": int(logs["info/non_foot_contact"][a, i, 0].sum()),
                     "speed_var_settled": float(np.var(e[settled[:, i], i])) if settled[:, i].any() else np.nan})
     return out
+
+
+def mean_ci95(x, n_boot: int = 2000, seed: int = 0) -> tuple[float, float, float]:
+    """(mean, low, high): the mean of the finite entries of x and its 95 % percentile-bootstrap
+    interval (episodes or seeds as the resampled units; (mean, nan, nan) for fewer than 2)."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        return float("nan"), float("nan"), float("nan")
+    if len(x) < 2:
+        return float(x.mean()), float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, len(x), size=(n_boot, len(x)))].mean(axis=1)
+    return float(x.mean()), float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
