@@ -38,7 +38,7 @@ class Config:
 
     robots: tuple[str, ...] = ("rabbit", "walker2d")
     checkpoints: tuple[Path, ...] = (Path("results/rabbit_ppo/checkpoint_iter525.pt"),
-                                     Path("results/walker2d_ppo/checkpoint.pt"))
+                                     Path("results/walker2d_ppo/checkpoint_iter735.pt"))
     profile: str = "SWEEP"  # a name in envs/scenarios.py
     worlds: int = 5
     seed: int = 900_001

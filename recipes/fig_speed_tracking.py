@@ -42,7 +42,7 @@ class Config:
     """LL-agnosticism figure."""
 
     checkpoints: tuple[Path, ...] = (Path("results/rabbit_ppo/checkpoint_iter525.pt"),
-                                     Path("results/walker2d_ppo/checkpoint_iter345.pt"))
+                                     Path("results/walker2d_ppo/checkpoint_iter735.pt"))
     robots: tuple[str, ...] = ("rabbit", "walker2d")  # one per checkpoint
     worlds: int = 5
     seed: int = 900_001  # evaluation seed, never used in training

@@ -40,7 +40,7 @@ def test_fig_alip_prediction_rejects_bad_phase():
 
 
 RABBIT_CKPT = Path(__file__).resolve().parents[1] / "results/rabbit_ppo/checkpoint_iter525.pt"
-WALKER_CKPT = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkpoint_iter345.pt"
+WALKER_CKPT = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkpoint_iter735.pt"
 
 
 def test_fig_speed_tracking_smoke(tmp_path):
