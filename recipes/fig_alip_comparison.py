@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
 from envs import make_env, scenarios  # noqa: E402
-from tsl_rl.evaluate import rollout, speed_rmse  # noqa: E402
+from tsl_rl.evaluate import rollout, speed_rmse, until_fall  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
@@ -85,8 +85,9 @@ def main(cfg: Config) -> dict:
         t = np.arange(1, len(pol_logs["done"]) + 1) * env.dt_hl
         for name, logs in (("HL-RL", pol_logs), ("ALIP", alip_logs)):
             table.append(summarize(robot, name, logs, cfg.settle_steps))
-            series[(robot, name)] = (logs["observation"][:, 0, 6], logs["info/v_avg"][:, 0, 0],
-                                     logs["info/L_com"][:, 0, 0], bool(logs["terminated"][:, 0, 0].any()))
+            term = logs["terminated"][..., 0]  # plots and CSV stop at world 0's fall
+            series[(robot, name)] = (logs["observation"][:, 0, 6], until_fall(logs["info/v_avg"][..., 0], term)[:, 0],
+                                     until_fall(logs["info/L_com"][..., 0], term)[:, 0], bool(term[:, 0].any()))
             print(", ".join(f"{k}={v:.4f}" if isinstance(v, float) else f"{k}={v}" for k, v in table[-1].items()))
 
     keys = list(series)

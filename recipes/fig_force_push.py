@@ -25,7 +25,7 @@ import tyro  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
-from tsl_rl.evaluate import PushAtPhase, file_sha256, write_table  # noqa: E402
+from tsl_rl.evaluate import PushAtPhase, file_sha256, until_fall, write_table  # noqa: E402
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -85,7 +85,7 @@ def main(cfg: Config) -> dict:
                              "survived": int(not term[judged, i].any() and np.isfinite(start[i])),
                              "t_fall_s": float(fell_at)})
             if dur == max(cfg.durations) and phase == cfg.phases[0]:
-                traces = {"t": t, "v": logs["info/v_avg"][..., 0], "start": start, "dur": dur}
+                traces = {"t": t, "v": until_fall(logs["info/v_avg"][..., 0], term), "start": start, "dur": dur}
         print(f"phase {phase}: survived {np.mean([r['survived'] for r in rows if r['phase'] == phase]):.0%}")
     stem = f"force_push_{cfg.robot}"
     write_table(cfg.out / f"{stem}.csv", rows)

@@ -29,7 +29,7 @@ from evaluate_policy import run_policy  # noqa: E402
 
 from envs import make_config, scenarios  # noqa: E402
 from tsl_rl.control.fl import FLConfig  # noqa: E402
-from tsl_rl.evaluate import speed_rmse  # noqa: E402
+from tsl_rl.evaluate import speed_rmse, until_fall  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -101,7 +101,7 @@ def evaluate(cfg: Config, profile_name: str):
                               "ticks": int(term.size * env.cfg.ticks_per_step),
                               "saturated_ticks": int(logs["info/saturated"].sum())})
                 t = np.arange(1, len(term) + 1) * env.dt_hl
-                curves[label] = (logs["observation"][:, 0, 6], logs["info/v_avg"][:, 0, 0])
+                curves[label] = (logs["observation"][:, 0, 6], until_fall(logs["info/v_avg"][..., 0], term)[:, 0])
                 print(", ".join(f"{k}={v:.4f}" if isinstance(v, float) else f"{k}={v}" for k, v in table[-1].items()))
     return table, t, curves
 

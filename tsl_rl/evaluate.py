@@ -237,3 +237,13 @@ def mean_ci95(x, n_boot: int = 2000, seed: int = 0) -> tuple[float, float, float
     rng = np.random.default_rng(seed)
     means = x[rng.integers(0, len(x), size=(n_boot, len(x)))].mean(axis=1)
     return float(x.mean()), float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+def until_fall(x, terminated):
+    """Copy of x (T, N) with the steps after each world's fall set to nan (for plots: a fallen
+    robot's state is not walking data). terminated (T, N)."""
+    term = np.asarray(terminated, dtype=int)
+    after = (np.cumsum(term, axis=0) - term) > 0
+    out = np.array(x, dtype=float)
+    out[after] = np.nan
+    return out
