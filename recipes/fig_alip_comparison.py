@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
 from envs import make_env, scenarios  # noqa: E402
-from tsl_rl.evaluate import rollout, speed_rmse, until_fall  # noqa: E402
+from tsl_rl.evaluate import rollout, speed_rmse, until_fall, write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
@@ -97,9 +97,7 @@ def main(cfg: Config) -> dict:
         ",".join(f"{x:.5f}" for x in (t[k], v_cmd[k], *(y for key in keys for y in (series[key][1][k],
                                                                                       series[key][2][k]))))
         + "\n" for k in range(len(t))))
-    cols = list(table[0])
-    atomic_write_text(cfg.out / "alip_comparison_table.csv", ",".join(cols) + "\n" + "".join(
-        ",".join(f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + "\n" for r in table))
+    write_table(cfg.out / "alip_comparison_table.csv", table)
 
     fig, axes = plt.subplots(2, len(cfg.robots), figsize=(6.5 * len(cfg.robots), 6), sharex=True, squeeze=False)
     for j, robot in enumerate(cfg.robots):

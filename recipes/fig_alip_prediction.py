@@ -29,7 +29,7 @@ import tyro  # noqa: E402
 
 from envs import make_env  # noqa: E402
 from tsl_rl import alip  # noqa: E402
-from tsl_rl.evaluate import rollout  # noqa: E402
+from tsl_rl.evaluate import rollout, write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
@@ -127,9 +127,7 @@ def main(cfg: Config) -> dict:
             "L_pred_timed", "L_actual", "step_duration"]
     atomic_write_text(cfg.out / "alip_prediction.csv", ",".join(cols) + "\n" + "".join(
         ",".join(f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + "\n" for r in all_rows))
-    scols = list(summary[0])
-    atomic_write_text(cfg.out / "alip_prediction_summary.csv", ",".join(scols) + "\n" + "".join(
-        ",".join(f"{s[c]:.5g}" if isinstance(s[c], float) else str(s[c]) for c in scols) + "\n" for s in summary))
+    write_table(cfg.out / "alip_prediction_summary.csv", summary)
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True, sharey=True)
     for ax, s in zip(axes.ravel(), summary, strict=True):

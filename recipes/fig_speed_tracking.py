@@ -29,7 +29,7 @@ from evaluate_policy import run_policy  # noqa: E402
 
 from envs import make_config, scenarios  # noqa: E402
 from tsl_rl.control.fl import FLConfig  # noqa: E402
-from tsl_rl.evaluate import speed_rmse, until_fall  # noqa: E402
+from tsl_rl.evaluate import speed_rmse, until_fall, write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -142,9 +142,7 @@ def main(cfg: Config) -> dict:
             for k in range(len(t))))
         images[f"speed_tracking_{name}"] = cfg.out / f"speed_tracking_{name}.png"
         plot(cfg, name, rows, t, curves, images[f"speed_tracking_{name}"])
-    cols = list(table[0])
-    atomic_write_text(cfg.out / "speed_tracking_rmse.csv", ",".join(cols) + "\n" + "".join(
-        ",".join(f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + "\n" for r in table))
+    write_table(cfg.out / "speed_tracking_rmse.csv", table)
     if cfg.wandb:
         log_figure_run("fig_speed_tracking", {k: str(v) for k, v in asdict(cfg).items()},
                        {f"{r['profile']}/{r['label']}/rmse_mps": r["rmse_mps"] for r in table}, images,
