@@ -41,6 +41,8 @@ class Config:
     out: Path = Path("runs/play/play.gif")
     width: int = 480
     height: int = 320
+    wandb: bool = False  # log the GIF as a W&B video (offline unless wandb_online)
+    wandb_online: bool = False
 
 
 class RenderingUnavailable(RuntimeError):
@@ -130,4 +132,11 @@ if __name__ == "__main__":
     if c.viewer:
         run_viewer(c)
     else:
-        print(render_gif(c))
+        result = render_gif(c)
+        print(result)
+        if c.wandb:
+            from tsl_rl.report import log_figure_run
+
+            log_figure_run(f"play_{c.robot}", {k: str(v) for k, v in vars(c).items()},
+                           {"fell": float(result["fell"])}, {}, {}, online=c.wandb_online,
+                           videos={"rollout": c.out})

@@ -11,10 +11,11 @@ from pathlib import Path
 
 def log_figure_run(name: str, config: dict, scalars: dict, images: dict, tables: dict,
                    project: str = "tsl-rl-figures", wandb_dir: str = "runs/wandb_figures",
-                   online: bool = False) -> str:
-    """One W&B run holding a figure's outputs; returns the run's local directory.
+                   online: bool = False, videos: dict | None = None) -> str:
+    """One W&B run holding a figure's outputs; returns the run's local files directory.
 
-    images: {key: PNG path}; tables: {key: CSV path} (logged as wandb.Table).
+    images: {key: PNG path}; tables: {key: CSV path} (logged as wandb.Table); videos: {key: GIF
+    or MP4 path} (wandb.Video).
     """
     os.environ.setdefault("WANDB_MODE", "online" if online else "offline")
     os.environ.setdefault("WANDB_SILENT", "true")
@@ -26,6 +27,8 @@ def log_figure_run(name: str, config: dict, scalars: dict, images: dict, tables:
     payload = dict(scalars)
     for key, path in images.items():
         payload[key] = wandb.Image(str(path))
+    for key, path in (videos or {}).items():
+        payload[key] = wandb.Video(str(path))
     for key, path in tables.items():
         with open(path, newline="") as f:
             rows = list(csv.reader(f))
