@@ -26,6 +26,21 @@ def make_env(name: str, device: str = "cpu", **overrides):
     return REGISTRY[name][0](cfg, device=device)
 
 
+def hl_period(name: str, **overrides) -> float:
+    """Seconds per HL step of registered env `name` with overrides: ticks_per_step x the physics
+    step (physics_dt, or the robot model's timestep)."""
+    from envs.robots import load_model  # noqa: PLC0415
+
+    cfg = make_config(name, **overrides)
+    dt = cfg.physics_dt or float(load_model(cfg.robot, cfg.variant)[0].opt.timestep)
+    return cfg.ticks_per_step * dt
+
+
+def episode_steps_for(seconds: float, name: str, **overrides) -> int:
+    """HL steps (at least 2) that cover `seconds` of env `name`."""
+    return max(2, int(round(seconds / hl_period(name, **overrides))))
+
+
 class TrainingEnvFactory:
     """Picklable factory of a training env (registered env + InitTracker + RewardSum + the
     recurrent-state primers of `policy_cfg`), for collectors' worker processes and Ray actors."""

@@ -368,7 +368,7 @@ class TaskSpaceEnv(EnvBase):
             y, yd, ydd = g.advance(dt)
             u, sat = ctrl(w.d, g.stance, w.normal, y, yd, ydd)
             saturated += sat
-            fallback += getattr(ctrl, "last_fallback", False)
+            fallback += ctrl.last_fallback
             w.step(u)
             non_foot += w.non_foot_contact()
         self.info["saturated"][i] = saturated

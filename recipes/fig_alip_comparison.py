@@ -25,7 +25,7 @@ import tyro  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
-from envs import make_env, scenarios  # noqa: E402
+from envs import episode_steps_for, make_env, scenarios  # noqa: E402
 from tsl_rl.evaluate import rollout, speed_rmse, until_fall, write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
@@ -77,7 +77,7 @@ def main(cfg: Config) -> dict:
     table, series, t = [], {}, None
     for robot, ckpt in zip(cfg.robots, cfg.checkpoints, strict=True):
         if cfg.seconds:
-            over["episode_steps"] = max(2, int(round(cfg.seconds / 0.03)))
+            over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
         pol_logs, env, _ = run_policy(ckpt, robot, cfg.worlds, cfg.seed, **over)
         alip_env = make_env(robot, num_worlds=cfg.worlds, **over)
         alip_logs = rollout(alip_env, alip_planner_for(alip_env), alip_env.cfg.episode_steps, seed=cfg.seed,

@@ -25,6 +25,7 @@ import tyro  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
+from envs import hl_period  # noqa: E402
 from tsl_rl.evaluate import PushAtPhase, file_sha256, until_fall, write_table  # noqa: E402
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
@@ -63,7 +64,7 @@ def main(cfg: Config) -> dict:
     rows, traces = [], {}
     for phase in cfg.phases:
         for dur in cfg.durations:
-            steps = int(np.ceil((cfg.warmup_s + 0.4 + dur + cfg.survive_s) / 0.03)) + 1
+            steps = int(np.ceil((cfg.warmup_s + 0.4 + dur + cfg.survive_s) / hl_period(cfg.robot))) + 1
             pushes = {}
 
             def hook(env, _d=dur, _p=phase, _store=pushes):

@@ -24,6 +24,7 @@ import tyro  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
+from envs import episode_steps_for  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -57,7 +58,7 @@ def main(cfg: Config) -> dict:
     res, t = {}, None
     for name, profile in scenarios.items():
         logs, env, ck = run_policy(cfg.checkpoint, cfg.robot, 1, cfg.seed, speed_profile=profile,
-                                   episode_steps=max(2, int(round(cfg.seconds / 0.03))))
+                                   episode_steps=episode_steps_for(cfg.seconds, cfg.robot))
         fell = bool(logs["terminated"][..., 0].any())
         res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": logs["info/v_avg"][:, 0, 0],
                      "actions": logs["action"][:, 0], "fell": fell}

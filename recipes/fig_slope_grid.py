@@ -28,6 +28,7 @@ import tyro  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
+from envs import episode_steps_for  # noqa: E402
 from tsl_rl.evaluate import episode_table, write_table  # noqa: E402
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
@@ -60,7 +61,7 @@ class Config:
 def main(cfg: Config) -> dict:
     cfg.out.mkdir(parents=True, exist_ok=True)
     rows = []
-    steps = max(2, int(round(cfg.seconds / 0.03)))
+    steps = episode_steps_for(cfg.seconds, cfg.robot)
     for alpha in cfg.slopes:
         for v in cfg.speeds:
             logs, env, _ = run_policy(cfg.checkpoint, cfg.robot, cfg.episodes, cfg.seed, speed_range=(v, v),

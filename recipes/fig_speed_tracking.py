@@ -27,7 +27,7 @@ import tyro  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
-from envs import make_config, scenarios  # noqa: E402
+from envs import episode_steps_for, make_config, scenarios  # noqa: E402
 from tsl_rl.control.fl import FLConfig  # noqa: E402
 from tsl_rl.evaluate import speed_rmse, until_fall, write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
@@ -88,7 +88,7 @@ def evaluate(cfg: Config, profile_name: str):
                 over = dict(speed_profile=getattr(scenarios, profile_name), low_level=CONTROLLERS[ctrl],
                             fl=gains(robot, gname))
                 if cfg.seconds:
-                    over["episode_steps"] = max(2, int(round(cfg.seconds / 0.03)))
+                    over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
                 logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, **over)
                 term = logs["terminated"][..., 0]
                 rmse = speed_rmse(logs["observation"], term)

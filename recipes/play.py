@@ -19,7 +19,7 @@ import torch
 import tyro
 from torchrl.envs import ExplorationType, set_exploration_type
 
-from envs import TrainingEnvFactory
+from envs import TrainingEnvFactory, episode_steps_for
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.io import atomic_write
 from tsl_rl.policy import PolicyConfig
@@ -70,7 +70,7 @@ def tracking_camera(env) -> mujoco.MjvCamera:
 def load(cfg: Config):
     """(TransformedEnv with one world, actor) for the checkpoint."""
     pcfg = PolicyConfig(**ckpt_io.load(cfg.checkpoint)["config"]["policy"])
-    steps = max(2, int(round(cfg.seconds / 0.03)))
+    steps = episode_steps_for(cfg.seconds, cfg.robot)
     env = TrainingEnvFactory(cfg.robot, pcfg, num_worlds=1, speed_range=(cfg.speed, cfg.speed),
                              speed_resample_prob=0.0, episode_steps=steps)()
     actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
