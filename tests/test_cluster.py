@@ -8,6 +8,7 @@ import tempfile
 import time
 
 import pytest
+import torch
 
 from cluster import submit
 
@@ -76,10 +77,9 @@ def test_templates_parse():
     assert {"cluster_name", "provider", "available_node_types", "head_node_type"} <= set(launcher)
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=Exception, reason="TorchRL 0.14.1 RayCollector's first weight sync "
-                   "never completes (DistStoreError, key .../0/1) for a worker on a second raylet; cluster/README.md")
 def test_collector_workers_spread_over_two_nodes():
+    """Two raylets on this machine: the Ray collector's workers land on both, and after a learner
+    update both hold exactly the learner's weights (parameters and normalization buffers)."""
     ray = pytest.importorskip("ray")
     from ray.cluster_utils import Cluster
     from tensordict.nn import TensorDictSequential
@@ -101,7 +101,21 @@ def test_collector_workers_spread_over_two_nodes():
         col = make_collector(CollectorConfig(backend="ray", workers=2, ray_address=cluster.address,
                                              ray_cpus_per_worker=0.5, ray_memory_mb=256, ray_start_timeout_s=120),
                              factory, TensorDictSequential(actor, critic), frames_per_batch=8, total_frames=80)
-        next(iter(col))
+        it = iter(col)
+        next(it)
+        policy = TensorDictSequential(actor, critic)
+        with torch.no_grad():
+            for p in policy.parameters():
+                p.add_(0.25)
+        col.update_policy_weights_()
+        batch = next(it)
+        assert batch.numel() == 8
+        local = {k: v.clone() for k, v in policy.state_dict().items()}
+        for rc in col.remote_collectors:
+            remote = ray.get(rc.state_dict.remote())["policy_state_dict"]
+            assert set(remote) == set(local)
+            for k, v in local.items():
+                assert torch.equal(remote[k], v), k
         actors = [a for a in ray._private.state.actors().values()
                   if a["State"] == "ALIVE" and "Collector" in a.get("ActorClassName", a.get("ClassName", ""))]
         nodes = {a["Address"]["NodeID"] for a in actors}

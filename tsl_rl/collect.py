@@ -6,11 +6,11 @@ function of the policy weights and the seed given with `set_seed` only: resumed 
 uninterrupted ones exactly. Batches are reshaped by the trainer to [rows, T].
 """
 
-import datetime
 import os
 from dataclasses import dataclass
 
 from torchrl.collectors import Collector, MultiSyncCollector
+from torchrl.collectors.weight_update import RayWeightUpdater  # imports Ray only when used
 from torchrl.envs import EnvCreator
 
 BACKENDS = ("single", "multiprocess", "ray")
@@ -58,26 +58,42 @@ def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, 
     if cfg.backend == "multiprocess":
         creator = EnvCreator(env_fn)
         return MultiSyncCollector([creator] * cfg.workers, policy, reset_at_each_iter=True, **common)
+    from tensordict import TensorDict  # noqa: PLC0415
     from torchrl.collectors.distributed import RayCollector  # noqa: PLC0415
-    from torchrl.weight_update import _ray as ray_sync  # noqa: PLC0415
 
-    # torchrl 0.14.1 hard-codes 60 s for the driver's first weight sync to hear from every worker;
-    # on a loaded machine a worker took longer (DistStoreError ... keys .../0/1)
-    ray_sync._DIST_TIMEOUT = datetime.timedelta(seconds=cfg.ray_start_timeout_s)
     _init_ray(cfg)
+    # Weights travel through Ray's object store (one ray.put per update, then each actor's
+    # update_policy_weights_ task, ordered before its next collection task). torchrl 0.14.1's
+    # default RayWeightSyncScheme builds a gloo process group on the driver's hostname address
+    # instead, and a worker on a second raylet never joined it (DistStoreError, key .../0/1);
+    # see cluster/README.md.
+    updater = _ObjectStoreWeights(policy_weights=TensorDict.from_module(policy).data.lock_())
     col = RayCollector([env_fn] * cfg.workers, policy, num_collectors=cfg.workers, sync=True,
                        collector_class=Collector, collector_kwargs={"reset_at_each_iter": True},
+                       weight_updater=updater,
                        remote_configs={"num_cpus": cfg.ray_cpus_per_worker, "num_gpus": 0,
                                        "memory": cfg.ray_memory_mb * 2**20,
                                        "scheduling_strategy": "SPREAD"},  # one worker per node first
                        **common)
-    # wait until every remote collector has started (imports take a while on a loaded node): the
-    # first weight sync gives each worker only 60 s to connect
+    updater.bind(col.remote_collectors)
     import ray  # noqa: PLC0415
 
+    # fail here, with a timeout, if a worker cannot start (imports take a while on a loaded node)
     ray.get([rc.__ray_ready__.remote() for rc in col.remote_collectors], timeout=cfg.ray_start_timeout_s)
-    col.update_policy_weights_(policy)
+    col.update_policy_weights_()  # the bound weights (a module argument would be shipped whole)
     return col
+
+
+class _ObjectStoreWeights(RayWeightUpdater):
+    """RayWeightUpdater whose remote collectors are bound after the RayCollector has made them;
+    every update reaches every worker (max_interval=0)."""
+
+    def __init__(self, policy_weights):
+        super().__init__(policy_weights=policy_weights, remote_collectors=[], max_interval=0)
+
+    def bind(self, remote_collectors):
+        self.remote_collectors = list(remote_collectors)
+        self._batches_since_weight_update = [0] * len(self.remote_collectors)
 
 
 class WorkerDied(RuntimeError):
