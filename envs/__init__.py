@@ -3,12 +3,16 @@
 REGISTRY maps an env name to (env class, default config); `make_env(name, **overrides)` builds it.
 """
 
+from envs.end_to_end import EndToEndConfig, EndToEndEnv
 from envs.task_space import TaskSpaceConfig, TaskSpaceEnv
 
 REGISTRY = {
     "rabbit": (TaskSpaceEnv, lambda **kw: TaskSpaceConfig.for_robot("rabbit", **kw)),
     "rabbit_real": (TaskSpaceEnv, lambda **kw: TaskSpaceConfig.for_robot("rabbit", variant="real", **kw)),
     "walker2d": (TaskSpaceEnv, lambda **kw: TaskSpaceConfig.for_robot("walker2d", **kw)),
+    # the end-to-end joint-PD baseline (Siekmann et al. 2020 style)
+    "rabbit_e2e": (EndToEndEnv, lambda **kw: EndToEndConfig.for_robot("rabbit", **kw)),
+    "walker2d_e2e": (EndToEndEnv, lambda **kw: EndToEndConfig.for_robot("walker2d", **kw)),
 }
 ALL_ENVS = tuple(REGISTRY)
 

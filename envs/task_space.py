@@ -21,6 +21,7 @@ TensorDict contract (batch_size [N]; every float is float32 on the env's device)
                                         truncated: episode_steps HL steps (300 = 9 s), or a
                                         simulator failure (info/sim_failure)
     info/v_avg       (N, 2)  average base velocity over the last T (along the slope, lateral) [m/s]
+    info/v_des       (N, 2)  speed command (along the slope, lateral) [m/s] (= observation 6:8)
     info/base_pos    (N, 3)  base (hip) world position [m]
     info/com_x       (N, 1)  CoM x relative to the stance contact point [m]
     info/com_z       (N, 1)  CoM height above the stance contact point [m]
@@ -63,28 +64,22 @@ only the masked worlds.
 import dataclasses
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
-import torch
-from tensordict import TensorDict
-from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import EnvBase
 
-from envs.robots import get_robot, load_model
-from envs.world import World, task_model
+from envs.base import WorldsEnv, validate_common
+from envs.robots import get_robot
+from envs.world import World
 from tsl_rl.control.fast import FastLowLevel
 from tsl_rl.control.fl import FeedbackLinearization, FLConfig
 from tsl_rl.control.idqp import IDQPConfig, InverseDynamicsQP, model_friction
 from tsl_rl.gait import Gait, GaitConfig
-from tsl_rl.observation import OBS_DIM, alip_observation, average_velocity
+from tsl_rl.observation import OBS_DIM, alip_observation
 
 LOW_LEVELS = ("fast", "reference", "idqp")
 REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
-INFO_KEYS = {"v_avg": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "L_com": 1, "phase": 1, "step_count": 1,
+INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "L_com": 1, "phase": 1, "step_count": 1,
              "episode_step": 1, "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1}
-SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
-    "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"))
 
 
 @dataclass(frozen=True)
@@ -141,50 +136,22 @@ class TaskSpaceConfig:
         return dataclasses.replace(base, **overrides)
 
     def __post_init__(self):
-        if self.num_worlds < 1:
-            raise ValueError(f"num_worlds must be >= 1, got {self.num_worlds}")
-        if self.ticks_per_step < 1 or self.episode_steps < 1:
-            raise ValueError(f"ticks_per_step and episode_steps must be >= 1, got "
-                             f"{self.ticks_per_step}, {self.episode_steps}")
-        for name in ("speed_range", "slope_range_deg"):
-            value = getattr(self, name)
-            if len(value) != 2 or not all(np.isfinite(value)):
-                raise ValueError(f"{name} must be (low, high) with finite entries, got {value!r}")
-        if self.speed_range[0] > self.speed_range[1]:
-            raise ValueError(f"speed_range must be (low, high) with low <= high, got {self.speed_range}")
-        if self.slope_range_deg[0] > self.slope_range_deg[1]:
-            raise ValueError(f"slope_range_deg must be (low, high), got {self.slope_range_deg}")
+        validate_common(self)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
-        if self.physics_dt < 0 or self.physics_dt > 0.005:
-            raise ValueError(f"physics_dt must be in (0, 0.005] s (0 keeps the model's), got {self.physics_dt}")
-        if self.ground_friction < 0:
-            raise ValueError(f"ground_friction must be >= 0 (0 keeps the model's), got {self.ground_friction}")
-        if not self.speed_reward_scale > 0:
-            raise ValueError(f"speed_reward_scale must be > 0 m/s, got {self.speed_reward_scale}")
-        if not 0 <= self.speed_resample_prob <= 1:
-            raise ValueError(f"speed_resample_prob must be in [0, 1], got {self.speed_resample_prob}")
         if self.low_level not in LOW_LEVELS:
             raise ValueError(f"low_level must be one of {LOW_LEVELS}, got {self.low_level!r}")
-        if self.extra:
-            raise ValueError(f"unknown TaskSpaceConfig extra keys {sorted(self.extra)}")
 
 
-class TaskSpaceEnv(EnvBase):
+class TaskSpaceEnv(WorldsEnv):
     """Batched HL task-space env (see the module docstring for the TensorDict contract)."""
 
+    REWARD_TERMS = REWARD_TERMS
+    INFO_KEYS = INFO_KEYS
+
     def __init__(self, cfg: TaskSpaceConfig, device: str = "cpu"):
-        super().__init__(device=device, batch_size=torch.Size([cfg.num_worlds]))
-        self.cfg = cfg
-        self.model, self.robot = load_model(cfg.robot, cfg.variant)
-        if cfg.physics_dt > 0:  # e.g. 0.0005 with ticks_per_step=60 keeps the 33.3 Hz HL rate
-            self.model.opt.timestep = cfg.physics_dt
-        self.task = task_model(self.model, self.robot)
+        super().__init__(cfg, OBS_DIM, cfg.action_low, cfg.action_high, cfg.gait.step_duration, device)
         n = cfg.num_worlds
-        self.worlds = [World(self.model, self.robot, self.task) for _ in range(n)]
-        if cfg.ground_friction > 0:
-            w0 = self.worlds[0]
-            self.model.geom_friction[[w0.floor_geom, *w0.foot_geom], 0] = cfg.ground_friction
         self.gaits = [Gait(cfg.gait) for _ in range(n)]
         if cfg.low_level == "idqp":
             w0 = self.worlds[0]
@@ -197,80 +164,19 @@ class TaskSpaceEnv(EnvBase):
             w0 = self.worlds[0]
             self.fast = FastLowLevel(self.model, self.task, cfg.gait, cfg.fl, w0.floor_geom, w0.foot_geom)
             self.fast_state = [None] * n
-        self.dt_hl = cfg.ticks_per_step * float(self.model.opt.timestep)
-        self.window = max(1, round(cfg.gait.step_duration / self.dt_hl))
-        self.low = np.asarray(cfg.action_low, dtype=float)
-        self.high = np.asarray(cfg.action_high, dtype=float)
-        self.weights = np.asarray(cfg.reward_weights, dtype=float)
-        self._rng = np.random.default_rng(0)
-        self._alloc(n)
-        self._make_specs(n)
-
-    # ------------------------------------------------------------------ specs
-    def _make_specs(self, n):
-        f32 = torch.float32
-        self.action_spec = Bounded(low=torch.tensor(self.low, dtype=f32).expand(n, 4),
-                                   high=torch.tensor(self.high, dtype=f32).expand(n, 4),
-                                   shape=(n, 4), dtype=f32, device=self.device)
-        self.observation_spec = Composite(
-            observation=Unbounded(shape=(n, OBS_DIM), dtype=f32, device=self.device),
-            reward_terms=Composite({k: Unbounded(shape=(n, 1), dtype=f32, device=self.device)
-                                    for k in REWARD_TERMS}, shape=(n,), device=self.device),
-            info=Composite({k: Unbounded(shape=(n, d), dtype=f32, device=self.device)
-                            for k, d in INFO_KEYS.items()}, shape=(n,), device=self.device),
-            shape=(n,), device=self.device)
-        self.reward_spec = Unbounded(shape=(n, 1), dtype=f32, device=self.device)
-        self.full_done_spec = Composite(
-            done=Categorical(2, shape=(n, 1), dtype=torch.bool, device=self.device),
-            terminated=Categorical(2, shape=(n, 1), dtype=torch.bool, device=self.device),
-            truncated=Categorical(2, shape=(n, 1), dtype=torch.bool, device=self.device),
-            shape=(n,), device=self.device)
-
-    def _alloc(self, n):
-        self.v_des = np.zeros((n, 2))
-        self.alpha = np.zeros(n)
         self.prev_action = np.zeros((n, 4))
-        self.hist = np.zeros((n, self.window + 1, 3))  # ring buffer of base positions
-        self.hist_count = np.zeros(n, dtype=int)
-        self.episode_step = np.zeros(n, dtype=int)
-        self.obs = np.zeros((n, OBS_DIM))
-        self.terms = np.zeros((n, 4))
-        self.info = {k: np.zeros((n, d)) for k, d in INFO_KEYS.items()}
         self.stance_start = np.zeros((n, 3))  # stance contact point at its touchdown
-        self.terminated = np.zeros(n, dtype=bool)
-        self.sim_failed = np.zeros(n, dtype=bool)
-        self.sim_failures = 0  # over the env's life
         self._ro = np.zeros((n, World.READOUT))  # per-world state readout (World.readout layout)
-
-    def _set_seed(self, seed: int | None) -> None:
-        self._rng = np.random.default_rng(seed)
 
     # ------------------------------------------------------------------ reset
     def _reset(self, tensordict=None, **kwargs):
-        n = self.cfg.num_worlds
-        mask = np.ones(n, dtype=bool)
-        if tensordict is not None and "_reset" in tensordict.keys():
-            mask = tensordict.get("_reset").reshape(n).cpu().numpy().astype(bool)
-        for i in np.flatnonzero(mask):
+        for i in np.flatnonzero(self._reset_mask(tensordict)):
             self._reset_world(i)
         return self._output(reward=False)
 
-    def _sample_speed(self):
-        lo, hi = self.cfg.speed_range
-        return self._rng.uniform(lo, hi)
-
-    def _profile_speed(self, t):
-        v = self.cfg.speed_profile[0][1]
-        for t_k, v_k in self.cfg.speed_profile:
-            if t >= t_k - 1e-9:
-                v = v_k
-        return v
-
     def _reset_world(self, i):
         cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
-        self.alpha[i] = np.deg2rad(rng.uniform(*cfg.slope_range_deg))
-        v = self._profile_speed(0.0) if cfg.speed_profile else self._sample_speed()
-        self.v_des[i] = (v, 0.0)
+        v = self._new_episode(i)
         w.set_slope(self.alpha[i])
         w.set_push(np.zeros(3), 0.0, 0.0)
         d = w.d
@@ -287,15 +193,9 @@ class TaskSpaceEnv(EnvBase):
         a0 = np.clip(np.array([p_sw[0], 0.0, 0.0, 0.0]), self.low, self.high)
         g.reset(stance, p_sw, v_sw, w.torso_pitch(), self._height(i, stance), self.alpha[i], a0)
         self.prev_action[i] = a0
-        self.hist_count[i] = 0
-        self.episode_step[i] = 0
         self.stance_start[i] = w.contact_point(stance)
         if self.fast is not None:
             self.fast_state[i] = FastLowLevel.state_from_gait(g, w.normal, self.stance_start[i])
-        for arr in self.info.values():
-            arr[i] = 0.0
-        self.terminated[i] = False
-        self.sim_failed[i] = False
         self._observe(np.array([i]))
 
     # ------------------------------------------------------------------ helpers
@@ -313,36 +213,16 @@ class TaskSpaceEnv(EnvBase):
 
     # ------------------------------------------------------------------ step
     def _step(self, tensordict):
-        action = tensordict.get("action").detach().cpu().numpy().astype(float)
-        if not np.all(np.isfinite(action)):
-            bad = np.flatnonzero(~np.all(np.isfinite(action), axis=-1)).tolist()
-            raise ValueError(f"TaskSpaceEnv: key 'action' holds NaN or inf in worlds {bad}")
-        clipped = np.clip(action, self.low, self.high)
-        n_clipped = np.sum(np.abs(clipped - action) > 1e-7, axis=-1)
+        clipped, n_clipped = self._checked_action(tensordict)
         hl_step = self._hl_step_fast if self.fast is not None else self._hl_step_reference
         for i in range(self.cfg.num_worlds):
-            d = self.worlds[i].d
-            for w in SIM_WARNINGS:  # zeroed here: MuJoCo's own reset after a bad state zeroes them too
-                d.warning[w].number = 0
-            hl_step(i, clipped[i])
-            failed = (any(d.warning[w].number for w in SIM_WARNINGS)
-                      or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.qacc).all()))
-            self.sim_failed[i] = failed
-            self.info["sim_failure"][i] = float(failed)
-        self.sim_failures += int(self.sim_failed.sum())
+            self._run_checked(i, hl_step, clipped[i])
         self.info["clipped"][:, 0] = n_clipped
         self.info["ll_fallback_episode"] += self.info["ll_fallback"]
         with np.errstate(invalid="ignore", over="ignore"):
             self._after_hl_step(clipped)
-        bad = self.sim_failed
-        if bad.any():  # finite, neutral outputs; the episode ends as truncated
-            self.obs[bad] = 0.0
-            self.terms[bad] = 0.0
-            self.terminated[bad] = False
-            for k in self.info:
-                if k not in ("sim_failure", "episode_step", "ll_fallback", "ll_fallback_episode"):
-                    self.info[k][bad] = np.nan_to_num(self.info[k][bad], nan=0.0, posinf=0.0, neginf=0.0)
-        return self._output(reward=True, action=clipped)
+        self._neutralize_failed(keep=("sim_failure", "episode_step", "ll_fallback", "ll_fallback_episode"))
+        return self._output(reward=True)
 
     def _hl_step_fast(self, i, action):
         w, s = self.worlds[i], self.fast_state[i]
@@ -384,16 +264,8 @@ class TaskSpaceEnv(EnvBase):
         return g.stance, g.phase, g.n_steps
 
     def _after_hl_step(self, action):
-        cfg, n = self.cfg, self.cfg.num_worlds
-        self.episode_step += 1
-        if cfg.speed_profile:  # speed command schedule
-            for i in range(n):
-                self.v_des[i, 0] = self._profile_speed(self.episode_step[i] * self.dt_hl)
-        elif cfg.speed_resample_prob > 0:
-            change = self._rng.random(n) < cfg.speed_resample_prob
-            for i in np.flatnonzero(change):
-                self.v_des[i, 0] = self._sample_speed()
-        self._observe(np.arange(n))
+        self._advance_commands()
+        self._observe(np.arange(self.cfg.num_worlds))
         self.terms[:, 3] = np.exp(-np.sum((action - self.prev_action) ** 2, axis=-1))
         self.prev_action[:] = action
 
@@ -422,14 +294,7 @@ class TaskSpaceEnv(EnvBase):
             self.info["step_count"][i] = n_steps
         r = ro[idx]
         base, pc, L, L_com, com, pitch = r[:, 0:3], r[:, 3:6], r[:, 6], r[:, 7:10], r[:, 10:13], r[:, 13]
-        # base-position ring buffer (window + 1 slots) for the average velocity
-        k, slots = self.hist_count[idx], self.window + 1
-        self.hist[idx, k % slots] = base
-        n_back = np.minimum(k, self.window)
-        p_past = self.hist[idx, (k - n_back) % slots]
-        self.hist_count[idx] = k + 1
-        vx, vy = average_velocity(base, p_past, n_back * self.dt_hl, self.alpha[idx])
-        v_avg = np.stack([vx, vy], axis=-1)
+        v_avg = self._average_velocity(idx, base)
         zeros = np.zeros(len(idx))
         self.obs[idx] = alip_observation(np.stack([base[:, 0] - pc[:, 0], zeros], -1),
                                          np.stack([zeros, L], -1), v_avg, self.v_des[idx], self.alpha[idx])
@@ -439,6 +304,7 @@ class TaskSpaceEnv(EnvBase):
         self.terms[idx, 2] = np.exp(-np.sum(L_com**2, axis=-1))
         info = self.info
         info["v_avg"][idx] = v_avg
+        info["v_des"][idx] = self.v_des[idx]
         info["base_pos"][idx] = base
         info["com_x"][idx, 0] = com[:, 0] - pc[:, 0]
         info["com_z"][idx, 0] = com[:, 2] - pc[:, 2]
@@ -446,26 +312,3 @@ class TaskSpaceEnv(EnvBase):
         info["episode_step"][idx, 0] = self.episode_step[idx]
         height = base[:, 2] - pc[:, 2]
         self.terminated[idx] = (r[:, 14] < 0.5) | (np.abs(pitch) >= cfg.pitch_limit) | (height < cfg.min_base_height)
-
-    def _output(self, reward: bool, action=None):
-        dev, f32 = self.device, torch.float32
-        n = self.cfg.num_worlds
-
-        def t(x):
-            return torch.as_tensor(np.asarray(x), dtype=f32, device=dev)
-
-        truncated = (self.episode_step >= self.cfg.episode_steps) | self.sim_failed
-        terminated = self.terminated & ~self.sim_failed
-        out = {
-            "observation": t(self.obs),
-            "reward_terms": TensorDict({k: t(self.terms[:, j:j + 1]) for j, k in enumerate(REWARD_TERMS)},
-                                       batch_size=[n], device=dev),
-            "info": TensorDict({k: t(v) for k, v in self.info.items()}, batch_size=[n], device=dev),
-            "terminated": torch.as_tensor(terminated, device=dev).reshape(n, 1),
-            "truncated": torch.as_tensor(truncated & ~terminated, device=dev).reshape(n, 1),
-        }
-        out["done"] = out["terminated"] | out["truncated"]
-        if reward:
-            out["reward"] = t(self.terms @ self.weights).reshape(n, 1)
-        return TensorDict(out, batch_size=[n], device=dev)
-

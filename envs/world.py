@@ -65,6 +65,7 @@ class World:
         self.push_window = (0.0, 0.0)  # [start, end) in s of world time
         self._ik_data = mujoco.MjData(model)  # scratch for stand_pose (an MjData costs ~1 ms)
         self._pose_cache = {}  # slope -> nominal stand pose (IK warm start)
+        self.on_step = None  # optional callable(MjData) after every tick of step() (recorders)
         self.set_slope(0.0)
 
     # ------------------------------------------------------------------ ground and pushes
@@ -99,6 +100,8 @@ class World:
         d.xfrc_applied[self.base_body, :3] = self.push_force if t0 <= d.time < t1 else 0.0
         mujoco.mj_step2(self.m, d)
         mujoco.mj_step1(self.m, d)
+        if self.on_step is not None:
+            self.on_step(d)
 
     # ------------------------------------------------------------------ contacts
     def foot_in_contact(self, leg: int) -> bool:

@@ -26,6 +26,8 @@ class Config:
     speed_resample_prob: float = 0.01  # training: per-HL-step probability of a new speed command
     eval_seed: int = 900_001  # env seed of the eval worlds; training uses seed * 100003 + iteration
     resume: str = ""  # RUN_DIR to continue exactly
+    env: str = ""  # registered env to train; "" = the recipe's robot (TaskSpaceEnv), "<robot>_e2e" = the
+    # end-to-end joint-PD baseline with the same PPO, collector and evaluation
 
 
 def presets(robot: str) -> dict:
@@ -38,24 +40,31 @@ def presets(robot: str) -> dict:
     }
 
 
-def main(robot: str, cfg: Config) -> dict:
-    """Train `robot`'s HL policy; returns the last iteration's metrics."""
-    env_kw = dict(slope_range_deg=(0.0, cfg.slope_max_deg), speed_reward_scale=cfg.speed_reward_scale)
-    env_fn = TrainingEnvFactory(robot, cfg.train.policy, num_worlds=cfg.num_worlds,
+def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
+    """Train `robot`'s HL policy (or, with cfg.env, another registered env of the same robot, such
+    as its end-to-end baseline); env_overrides go to that env's config. Returns the last
+    iteration's metrics."""
+    name = cfg.env or robot
+    if envs.make_config(name).robot != robot:
+        raise ValueError(f"env {name!r} is not a {robot} env; expected {robot!r} or {robot + '_e2e'!r}")
+    env_kw = dict(slope_range_deg=(0.0, cfg.slope_max_deg), speed_reward_scale=cfg.speed_reward_scale,
+                  **(env_overrides or {}))
+    env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds,
                                 speed_resample_prob=cfg.speed_resample_prob, **env_kw)
-    eval_env = TrainingEnvFactory(robot, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
+    eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
                                   **env_kw)()
     steps = eval_env.base_env.cfg.episode_steps
     run_dir = Path(cfg.resume or cfg.train.log.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    train_env_cfg = envs.make_config(robot, num_worlds=cfg.num_worlds, speed_resample_prob=cfg.speed_resample_prob,
+    train_env_cfg = envs.make_config(name, num_worlds=cfg.num_worlds, speed_resample_prob=cfg.speed_resample_prob,
                                      **env_kw)
     atomic_write_text(run_dir / "recipe.json", json.dumps(
-        {"robot": robot, "recipe": config_to_dict(cfg), "train_env": config_to_dict(train_env_cfg),
+        {"robot": robot, "env": name, "env_overrides": env_overrides or {}, "recipe": config_to_dict(cfg),
+         "train_env": config_to_dict(train_env_cfg),
          "eval_env": config_to_dict(eval_env.base_env.cfg)}, indent=2))
 
     def eval_fn(actor):
         r = evaluate_policy(eval_env, actor, steps, cfg.eval_seed)
-        return {k: r[k] for k in ("speed_rmse", "speed_rmse_settled", "falls", "return")}
+        return {k: r[k] for k in ("speed_rmse", "speed_rmse_settled", "speed_rmse_penalized", "falls", "return")}
 
     return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None)

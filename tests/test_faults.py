@@ -46,20 +46,22 @@ def test_controller_failure_is_counted_per_episode():
 
 def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int) -> dict:
     """Random, huge, NaN actions; extreme commands, slopes, pushes; injected divergences."""
-    env = make_env(name, num_worlds=worlds, low_level=low_level, speed_range=(-3.0, 3.0),
-                   speed_resample_prob=0.2, slope_range_deg=(-25.0, 25.0), episode_steps=120)
+    ll = {"low_level": low_level} if hasattr(make_config(name), "low_level") else {}  # joint-PD envs: none
+    env = make_env(name, num_worlds=worlds, speed_range=(-3.0, 3.0), speed_resample_prob=0.2,
+                   slope_range_deg=(-25.0, 25.0), episode_steps=120, **ll)
     rng = np.random.default_rng(seed)
     env.set_seed(seed)
     td = env.reset()
     low, high = env.action_spec.space.low[0].numpy(), env.action_spec.space.high[0].numpy()
+    na = len(low)
     n = {"steps": 0, "nan_rejected": 0, "clipped": 0, "clipped_expected": 0, "injected": 0, "sim_failure": 0,
          "done": 0, "pushes": 0}
     for _ in range(steps):
-        a = rng.normal(size=(worlds, 4)) * (high - low) + (high + low) / 2
-        a[rng.random((worlds, 4)) < 0.05] = 1e6 * rng.choice([-1, 1])
+        a = rng.normal(size=(worlds, na)) * (high - low) + (high + low) / 2
+        a[rng.random((worlds, na)) < 0.05] = 1e6 * rng.choice([-1, 1])
         if rng.random() < 0.03:  # a NaN/inf action: one clear error, nothing stepped
             bad = a.copy()
-            bad[rng.integers(worlds), rng.integers(4)] = rng.choice([np.nan, np.inf])
+            bad[rng.integers(worlds), rng.integers(na)] = rng.choice([np.nan, np.inf])
             td["action"] = torch.as_tensor(bad, dtype=torch.float32)
             with pytest.raises(ValueError, match="'action'"):
                 env.step(td)
@@ -92,7 +94,7 @@ def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int) -> dict
 @pytest.mark.parametrize("name", ALL_ENVS)
 def test_fuzz_registered_env(name):
     n = _fuzz(name, worlds=16, steps=220, low_level="fast", seed=len(name))
-    assert n["steps"] >= 3500  # 3 envs: > 10,000 world steps in all
+    assert n["steps"] >= 3500  # 5 envs: > 17,000 world steps in all
     assert n["clipped"] == n["clipped_expected"] > 0
     assert n["nan_rejected"] > 0 and n["injected"] > 0 and n["pushes"] > 0
     assert n["sim_failure"] >= n["injected"]

@@ -76,14 +76,21 @@ def settled_mask(v_cmd, settle_steps: int):
 def speed_rmse(obs, terminated, settle_steps: int = 0, axis: str = "x"):
     """RMSE of e_vx = v_avg - v_d (obs[..., 4]; axis "y": e_vy, obs[..., 5]) per world over the
     steps before its first fall, excluding the first `settle_steps` after each change of that
-    axis' command. obs (T, N, 9), terminated (T, N)."""
+    axis' command. obs (T, N, 9) (the TaskSpaceEnv observation), terminated (T, N)."""
     if axis not in ("x", "y"):
         raise ValueError(f"axis must be 'x' or 'y', got {axis!r}")
     col = 4 if axis == "x" else 5
+    return tracking_rmse(obs[..., col], obs[..., col + 2], terminated, settle_steps)
+
+
+def tracking_rmse(error, command, terminated, settle_steps: int = 0):
+    """Per-world RMSE of `error` (T, N) over the steps before each world's first fall, without
+    the first settle_steps after each change of `command` (T, N). Any env: e.g. error =
+    info/v_avg - info/v_des along x."""
     term = np.asarray(terminated, dtype=int)
     alive = (np.cumsum(term, axis=0) - term) == 0
-    use = alive & settled_mask(obs[..., col + 2], settle_steps)
-    e = obs[..., col]
+    use = alive & settled_mask(command, settle_steps)
+    e = np.asarray(error)
     return np.array([np.sqrt(np.mean(e[use[:, i], i] ** 2)) if use[:, i].any() else np.nan
                      for i in range(e.shape[1])])
 
@@ -92,10 +99,12 @@ def evaluate_policy(env, actor, n_steps: int, seed: int, settle_steps: int = 25)
     """Deterministic rollout of `actor` (mean action) in `env` (with InitTracker and primers).
 
     Returns mean episode return over worlds, falls (worlds that terminated), and, for envs with
-    the TaskSpaceEnv observation, the speed RMSE of e_vx = v_avg - v_d over the steps before each
+    info/v_avg and info/v_des, the speed RMSE of e_vx = v_avg - v_d over the steps before each
     world's first fall [m/s] (worst world): `speed_rmse` over every step, `speed_rmse_settled`
     without the first settle_steps (25 HL steps = 0.75 s) after each command change, where even
-    a perfect step in speed shows as error while the T-long average catches up.
+    a perfect step in speed shows as error while the T-long average catches up;
+    `speed_rmse_penalized` pools every step of every world, a fallen world counting as standing
+    still (e = -v_d) from its fall on (the measure that compares policies that fall).
     """
     from torchrl.envs import ExplorationType, set_exploration_type  # noqa: PLC0415
 
@@ -109,11 +118,18 @@ def evaluate_policy(env, actor, n_steps: int, seed: int, settle_steps: int = 25)
     reward = td["next", "reward"].squeeze(-1)
     out = {"return": float((reward * alive).sum(-1).mean()), "falls": int(term.any(-1).sum()),
            "worlds": int(term.shape[0])}
-    if "reward_terms" in td["next"].keys():
-        obs = td["next", "observation"].transpose(0, 1).numpy()  # (T, N, 9)
+    info = td["next"].get("info", None)
+    if info is not None and "v_des" in info.keys():  # TaskSpaceEnv and EndToEndEnv alike
+        v_cmd = info["v_des"][..., 0].transpose(0, 1).numpy()  # (T, N)
+        e = info["v_avg"][..., 0].transpose(0, 1).numpy() - v_cmd
         tm = term.transpose(0, 1).numpy()
-        out["speed_rmse"] = float(np.nanmax(speed_rmse(obs, tm)))
-        out["speed_rmse_settled"] = float(np.nanmax(speed_rmse(obs, tm, settle_steps)))
+        out["speed_rmse"] = float(np.nanmax(tracking_rmse(e, v_cmd, tm)))
+        settled = tracking_rmse(e, v_cmd, tm, settle_steps)
+        out["speed_rmse_settled"] = float(np.nanmax(settled)) if np.isfinite(settled).any() else float("nan")
+        # every step of every world; after its fall a world counts as standing still (e = -v_d),
+        # so an early faller cannot score a small RMSE over its few steps
+        fell = np.cumsum(tm.astype(int), axis=0) - tm.astype(int) > 0
+        out["speed_rmse_penalized"] = float(np.sqrt(np.mean(np.where(fell, -v_cmd, e) ** 2)))
     return out
 
 

@@ -127,8 +127,8 @@ def batch_metrics(data) -> dict:
             m[f"reward_terms/{k}"] = float(v.mean())
     if "info" in nxt.keys():
         info = nxt["info"]
-        if "v_avg" in info.keys():
-            m["speed_abs_err"] = float(nxt["observation"][..., 4].abs().mean())
+        if "v_avg" in info.keys() and "v_des" in info.keys():
+            m["speed_abs_err"] = float((info["v_avg"][..., 0] - info["v_des"][..., 0]).abs().mean())
         if "episode_step" in info.keys() and bool(done.any()):
             m["episode_length"] = float(info["episode_step"].squeeze(-1)[done].float().mean())
         for k in ("saturated", "clipped", "non_foot_contact"):

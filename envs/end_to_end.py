@@ -1,0 +1,270 @@
+"""EndToEndEnv: the joint-PD baseline in the style of Siekmann et al. 2020, natively batched.
+
+One env step is one policy step at the HL rate (33.3 Hz, `ticks_per_step` = 30 ticks of 1 ms):
+the action sets the motors' PD targets, and MuJoCo's own actuators run the PD at every 1 kHz
+tick (the motors are turned into position servos: force = kp (q* - q) - kd qd, clamped to the
+robot's torque limit; implicitfast integrates the damping implicitly). The reference gait (one
+cycle of the project's ALIP planner + FL walking, `envs/reference_gait.py`) is indexed by a gait
+clock phase phi that advances by dt / cycle_duration per step.
+
+TensorDict contract (batch_size [N]; float32; nj = number of motors: 4 RABBIT, 6 Walker2D):
+
+    action       (N, nj)  PD targets [rad], bounded to offset +/- action_half_range (offset: the
+                          reference's mean joint angles), intersected with the joint ranges
+    observation  (N, 5 + 2 nj + 3)  base height above the ground under it [m], torso pitch [rad],
+                          base vx, vz [m/s], pitch rate [rad/s], joint angles (nj) [rad], joint
+                          velocities (nj) [rad/s], sin(2 pi phi), cos(2 pi phi), speed command [m/s]
+    reward       (N, 1)  w . [r_orient, r_joint, r_vx]
+    reward_terms/{r_orient, r_joint, r_vx} (N, 1)  in [0, 1]:
+        r_orient = exp(-(pitch / sigma_pitch)^2): upright torso (Siekmann: orientation, 0.30)
+        r_joint  = exp(-mean_j (q_j - q_ref_j(phi))^2 / sigma_joint^2) (Siekmann: joints, 0.20)
+        r_vx     = exp(-((v_avg_x - vx_d) / sigma_v)^2), v_avg as in TaskSpaceEnv (Siekmann:
+                   forward speed, 0.20). Siekmann's lateral-speed (0.20), drift (0.05) and spring
+                   (0.05) terms have no planar counterpart; the default weights are his three
+                   planar ones rescaled to sum to 1 (0.3, 0.2, 0.2) / 0.7.
+    done, terminated, truncated (N, 1): as TaskSpaceEnv (|torso pitch| >= pitch_limit, base
+                          height above the lower foot's contact < min_base_height, non-finite
+                          state; truncated at episode_steps or a simulator failure)
+    info/v_avg (N, 2), info/v_des (N, 2), info/base_pos (N, 3), info/phase (N, 1) clock phase,
+    info/episode_step (N, 1), info/step_count (N, 1) touchdowns since reset (a foot seen in
+    contact at the end of a step after a step seen without), info/saturated (N, 1) motors at
+    their torque limit after the step, info/clipped (N, 1), info/non_foot_contact (N, 1) (at the
+    end of the step), info/sim_failure (N, 1)
+
+Speed commands, slopes, episode length, termination and the NaN-action error are those of
+TaskSpaceEnv (envs/base.py). Reset ("reference" init, Siekmann's): the reference state at a
+uniformly drawn clock phase, base x = 0, lowered or raised so the lower foot touches the ground,
+plus Gaussian joint-angle and velocity noise; "stand" init: TaskSpaceEnv's double-support stand
+pose (clock phase 0).
+"""
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from envs.base import WorldsEnv, validate_common
+from envs.reference_gait import load_reference
+from envs.robots import get_robot
+
+REWARD_TERMS = ("r_orient", "r_joint", "r_vx")
+INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "phase": 1, "episode_step": 1, "step_count": 1,
+             "saturated": 1, "clipped": 1, "non_foot_contact": 1, "sim_failure": 1}
+INITS = ("reference", "stand")
+# PD gains per motor (N m/rad, N m s/rad): Siekmann's Cassie hip/knee 100/10 for hips and knees
+# (RABBIT's 32 kg is Cassie's), his foot gain 50/5 for Walker2D's ankles
+DEFAULT_GAINS = {
+    "rabbit": ((100.0, 100.0, 100.0, 100.0), (10.0, 10.0, 10.0, 10.0)),
+    "walker2d": ((100.0, 100.0, 50.0, 100.0, 100.0, 50.0), (10.0, 10.0, 5.0, 10.0, 10.0, 5.0)),
+}
+
+
+@dataclass(frozen=True)
+class EndToEndConfig:
+    """Configuration of EndToEndEnv; build with `EndToEndConfig.for_robot(name, **overrides)`."""
+
+    robot: str
+    variant: str
+    kp: tuple[float, ...]  # N m/rad per motor (model actuator order)
+    kd: tuple[float, ...]  # N m s/rad per motor
+    pitch_limit: float  # rad
+    min_base_height: float  # m
+    num_worlds: int = 16
+    ticks_per_step: int = 30  # 1 ms ticks per policy step: 33.3 Hz
+    episode_steps: int = 300  # 9 s
+    action_half_range: float = 1.0  # rad about the reference's mean joint angles
+    reward_weights: tuple[float, float, float] = (0.3 / 0.7, 0.2 / 0.7, 0.2 / 0.7)
+    sigma_pitch: float = 0.2  # rad
+    sigma_joint: float = 0.3  # rad
+    speed_reward_scale: float = 1.0  # m/s, sigma_v of r_vx (as TaskSpaceEnv)
+    speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
+    speed_resample_prob: float = 0.01  # per step
+    speed_profile: tuple[tuple[float, float], ...] = ()
+    slope_range_deg: tuple[float, float] = (0.0, 0.0)
+    ground_friction: float = 0.0
+    physics_dt: float = 0.0
+    init: str = "reference"  # reference | stand
+    init_qpos_std: float = 0.02  # rad per joint ("reference" init)
+    init_qvel_std: float = 0.05  # rad/s per joint
+    reference_file: str = ""  # "" = envs/robots/<robot>/reference_gait.csv
+    extra: dict = field(default_factory=dict)  # reserved; must stay empty
+
+    @classmethod
+    def for_robot(cls, robot: str, **overrides) -> "EndToEndConfig":
+        r = get_robot(robot)
+        if robot not in DEFAULT_GAINS:
+            raise ValueError(f"no end-to-end defaults for robot {robot!r}; expected one of {sorted(DEFAULT_GAINS)}")
+        kp, kd = DEFAULT_GAINS[robot]
+        base = cls(robot=robot, variant=next(iter(r.variants)), kp=kp, kd=kd, pitch_limit=r.pitch_limit,
+                   min_base_height=r.min_base_height)
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(overrides) - names)
+        if unknown:
+            raise ValueError(f"unknown EndToEndConfig keys {unknown}; valid keys: {sorted(names)}")
+        return dataclasses.replace(base, **overrides)
+
+    def __post_init__(self):
+        validate_common(self)
+        if len(self.kp) != len(self.kd) or not all(k > 0 for k in self.kp) or not all(k >= 0 for k in self.kd):
+            raise ValueError(f"kp (> 0) and kd (>= 0) need one entry per motor, got kp={self.kp}, kd={self.kd}")
+        if self.init not in INITS:
+            raise ValueError(f"init must be one of {INITS}, got {self.init!r}")
+        if not self.action_half_range > 0:
+            raise ValueError(f"action_half_range must be > 0 rad, got {self.action_half_range}")
+        if len(self.reward_weights) != len(REWARD_TERMS):
+            raise ValueError(f"reward_weights needs {len(REWARD_TERMS)} entries {REWARD_TERMS}, "
+                             f"got {self.reward_weights}")
+        if not (self.sigma_pitch > 0 and self.sigma_joint > 0):
+            raise ValueError(f"sigma_pitch and sigma_joint must be > 0, got {self.sigma_pitch}, {self.sigma_joint}")
+
+
+class EndToEndEnv(WorldsEnv):
+    """Batched joint-PD env (see the module docstring for the TensorDict contract)."""
+
+    REWARD_TERMS = REWARD_TERMS
+    INFO_KEYS = INFO_KEYS
+
+    def __init__(self, cfg: EndToEndConfig, device: str = "cpu"):
+        from envs.robots import load_model  # noqa: PLC0415
+
+        model, robot = load_model(cfg.robot, cfg.variant)
+        self.reference = load_reference(cfg.robot, cfg.reference_file or None)
+        nu = model.nu
+        if len(cfg.kp) != nu:
+            raise ValueError(f"{cfg.robot} has {nu} motors; kp/kd have {len(cfg.kp)} entries")
+        self.joint_qpos = np.array([model.jnt_qposadr[model.actuator_trnid[a, 0]] for a in range(nu)])
+        self.joint_dof = np.array([model.jnt_dofadr[model.actuator_trnid[a, 0]] for a in range(nu)])
+        offset = self.reference.qpos[:, self.joint_qpos].mean(axis=0)
+        low, high = offset - cfg.action_half_range, offset + cfg.action_half_range
+        for a in range(nu):
+            j = model.actuator_trnid[a, 0]
+            if model.jnt_limited[j]:
+                low[a], high[a] = max(low[a], model.jnt_range[j, 0]), min(high[a], model.jnt_range[j, 1])
+        self.nj = nu
+        super().__init__(cfg, 5 + 2 * nu + 3, low, high, robot.step_duration, device)
+        self._make_servos()
+        self.phase = np.zeros(cfg.num_worlds)
+        self.contact = np.zeros((cfg.num_worlds, 2), dtype=bool)
+
+    def _make_servos(self):
+        """Motors -> PD position servos at the physics rate, force clamped to the torque limit."""
+        m, cfg = self.model, self.cfg
+        limit = np.array(self.task.torque_limit)
+        kp, kd = np.array(cfg.kp), np.array(cfg.kd)
+        m.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_FIXED
+        m.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
+        m.actuator_gainprm[:, :] = 0.0
+        m.actuator_biasprm[:, :] = 0.0
+        m.actuator_gainprm[:, 0] = kp
+        m.actuator_biasprm[:, 1] = -kp
+        m.actuator_biasprm[:, 2] = -kd
+        m.actuator_gear[:, 0] = 1.0
+        m.actuator_ctrllimited[:] = 1
+        m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1] = self.low, self.high
+        m.actuator_forcelimited[:] = 1
+        m.actuator_forcerange[:, 0], m.actuator_forcerange[:, 1] = -limit, limit
+        self._limit = limit
+
+    # ------------------------------------------------------------------ reset
+    def _reset(self, tensordict=None, **kwargs):
+        idx = np.flatnonzero(self._reset_mask(tensordict))
+        for i in idx:
+            self._reset_world(i)
+        self._observe(idx)
+        return self._output(reward=False)
+
+    def _reset_world(self, i):
+        cfg, rng, w = self.cfg, self._rng, self.worlds[i]
+        self._new_episode(i)
+        w.set_slope(self.alpha[i])
+        w.set_push(np.zeros(3), 0.0, 0.0)
+        d = w.d
+        d.time = 0.0
+        d.ctrl[:] = 0.0
+        if cfg.init == "reference":
+            self.phase[i] = rng.uniform()
+            q, v = self.reference.at(self.phase[i])
+            d.qpos[:], d.qvel[:] = q, v
+            d.qpos[0] = 0.0
+            d.qpos[self.joint_qpos] += cfg.init_qpos_std * rng.standard_normal(self.nj)
+            mujoco.mj_kinematics(self.model, d)
+            gap = min(w.contact_point(leg)[2] - w.ground_height(w.contact_point(leg)[0]) for leg in (0, 1))
+            d.qpos[1] -= gap  # the lower foot on the ground (any slope)
+        else:
+            self.phase[i] = 0.0
+            r = self.robot
+            d.qpos[:] = w.stand_pose(height=r.nominal_base_height, pitch=0.0, half_spread=r.stance_half_spread)
+            d.qvel[:] = 0.0
+        d.qvel[self.joint_dof] += cfg.init_qvel_std * rng.standard_normal(self.nj)
+        d.ctrl[:] = np.clip(d.qpos[self.joint_qpos], self.low, self.high)
+        w.forward()
+        self.contact[i] = (w.foot_in_contact(0), w.foot_in_contact(1))
+
+    # ------------------------------------------------------------------ step
+    def _step(self, tensordict):
+        action, n_clipped = self._checked_action(tensordict)
+        for i in range(self.cfg.num_worlds):
+            self._run_checked(i, self._pd_step, action[i])
+        self.info["clipped"][:, 0] = n_clipped
+        self.phase = (self.phase + self.dt_hl / self.reference.cycle_duration) % 1.0
+        self._advance_commands()
+        with np.errstate(invalid="ignore", over="ignore"):
+            self._observe(np.arange(self.cfg.num_worlds))
+        self._neutralize_failed()
+        return self._output(reward=True)
+
+    def _pd_step(self, i, target):
+        """ticks_per_step ticks with PD targets `target`: one C call unless a push is active
+        (World.step applies pushes tick by tick)."""
+        w = self.worlds[i]
+        d, m, n = w.d, self.model, self.cfg.ticks_per_step
+        d.ctrl[:] = target
+        t0, t1 = w.push_window
+        if t1 > t0 and d.time < t1 and d.time + n * w.dt > t0:
+            for _ in range(n):
+                w.step(target)
+        else:  # same as n World.step calls: step2, then n - 1 full steps, then step1 (invariant)
+            d.xfrc_applied[w.base_body, :3] = 0.0
+            mujoco.mj_step2(m, d)
+            if n > 1:
+                mujoco.mj_step(m, d, nstep=n - 1)
+            mujoco.mj_step1(m, d)
+        self.info["saturated"][i] = np.sum(np.abs(d.actuator_force) >= self._limit - 1e-9)
+        self.info["non_foot_contact"][i] = float(w.non_foot_contact())
+        now = (w.foot_in_contact(0), w.foot_in_contact(1))
+        self.info["step_count"][i] += sum(now[k] and not self.contact[i, k] for k in (0, 1))
+        self.contact[i] = now
+
+    def _observe(self, idx):
+        cfg = self.cfg
+        base = np.zeros((len(idx), 3))
+        low_foot = np.zeros((len(idx), 3))
+        for r, i in enumerate(idx):
+            w = self.worlds[i]
+            base[r] = w.base_pos()
+            pts = [w.contact_point(leg) for leg in (0, 1)]
+            low_foot[r] = min(pts, key=lambda p: p[2] - w.ground_height(p[0]))
+        qpos = np.stack([self.worlds[i].d.qpos for i in idx])
+        qvel = np.stack([self.worlds[i].d.qvel for i in idx])
+        pitch = np.array([self.worlds[i].torso_pitch() for i in idx])
+        v_avg = self._average_velocity(idx, base)
+        ph = 2 * np.pi * self.phase[idx]
+        ground = np.tan(self.alpha[idx]) * base[:, 0]
+        self.obs[idx] = np.concatenate([
+            (base[:, 2] - ground)[:, None], pitch[:, None], qvel[:, 0:3],
+            qpos[:, self.joint_qpos], qvel[:, self.joint_dof],
+            np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx, :1]], axis=1)
+        q_ref = self.reference.at(self.phase[idx])[0][:, self.joint_qpos]
+        self.terms[idx, 0] = np.exp(-(pitch / cfg.sigma_pitch) ** 2)
+        self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
+        self.terms[idx, 2] = np.exp(-((v_avg[:, 0] - self.v_des[idx, 0]) / cfg.speed_reward_scale) ** 2)
+        info = self.info
+        info["v_avg"][idx] = v_avg
+        info["v_des"][idx] = self.v_des[idx]
+        info["base_pos"][idx] = base
+        info["phase"][idx, 0] = self.phase[idx]
+        info["episode_step"][idx, 0] = self.episode_step[idx]
+        finite = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
+        height = base[:, 2] - low_foot[:, 2]
+        self.terminated[idx] = ~finite | (np.abs(pitch) >= cfg.pitch_limit) | (height < cfg.min_base_height)

@@ -1,0 +1,97 @@
+"""Record the end-to-end baseline's reference gait: one cycle of the ALIP planner + FL walking.
+
+    python recipes/make_reference_gait.py --robot rabbit      # 0.8 m/s (the paper's Digit speed)
+    python recipes/make_reference_gait.py --robot walker2d    # 0.5 m/s (the planner's top tested speed)
+
+One world starts from the nominal stand pose without noise and walks `seconds` at the command
+under the Python reference low level (1 kHz); every tick's qpos and qvel are recorded. The last
+complete cycle (touchdown onto the left leg to the next one, two steps) is resampled linearly to
+`samples` phases and written to envs/robots/<robot>/reference_gait.csv (or --out). The run is
+deterministic: rerunning it rewrites the same bytes (tests/test_end_to_end.py checks this).
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import tyro
+
+from envs import make_env
+from envs.reference_gait import reference_path, write_reference
+from tsl_rl.io import atomic_write_text
+from tsl_rl.planners import alip_planner_for
+
+SPEEDS = {"rabbit": 0.8, "walker2d": 0.5}  # m/s
+
+
+@dataclass
+class Config:
+    """Reference gait recording."""
+
+    robot: str = "rabbit"  # rabbit | walker2d
+    speed: float = 0.0  # m/s; 0 takes the robot's default (SPEEDS)
+    seconds: float = 6.0  # walking time; the last full cycle is kept
+    samples: int = 200  # phases per cycle
+    out: Path | None = None  # default: envs/robots/<robot>/reference_gait.csv
+
+
+def record(robot: str, speed: float, seconds: float, samples: int) -> str:
+    """CSV text of the reference (see envs/reference_gait.py)."""
+    if robot not in SPEEDS:
+        raise ValueError(f"unknown robot {robot!r} for a reference gait; expected one of {sorted(SPEEDS)}")
+    if not samples >= 10:
+        raise ValueError(f"samples must be >= 10, got {samples}")
+    speed = speed or SPEEDS[robot]
+    env = make_env(robot, num_worlds=1, low_level="reference", speed_range=(speed, speed), speed_resample_prob=0.0,
+                   init_height_std=0.0, init_pitch_std=0.0, init_spread_std=0.0, init_qvel_std=0.0)
+    env.set_seed(0)
+    td = env.reset()
+    world, gait = env.worlds[0], env.gaits[0]
+    ts, qs, vs, stance = [], [], [], []
+
+    def tick(d):
+        ts.append(d.time)
+        qs.append(d.qpos.copy())
+        vs.append(d.qvel.copy())
+        stance.append(gait.stance)
+
+    world.on_step = tick
+    planner = alip_planner_for(env)
+    for _ in range(int(round(seconds / env.dt_hl))):
+        td = env.step(planner(td))["next"]
+        if bool(td["done"].any()):
+            raise RuntimeError(f"{robot} fell at t = {ts[-1]:.2f} s while recording the reference at {speed} m/s")
+    world.on_step = None
+    t, q, v, st = np.array(ts), np.array(qs), np.array(vs), np.array(stance)
+    # touchdowns onto the left leg (stance 1 -> 0): the last two bound the kept cycle
+    starts = np.flatnonzero((st[1:] == 0) & (st[:-1] == 1)) + 1
+    if len(starts) < 2:
+        raise RuntimeError(f"{robot}: fewer than two left touchdowns in {seconds} s; record longer")
+    a, b = starts[-2], starts[-1]
+    duration = float(t[b] - t[a])
+    phase_t = t[a] + np.arange(samples) / samples * duration
+    qpos = np.stack([np.interp(phase_t, t[a:b + 1], q[a:b + 1, j]) for j in range(q.shape[1])], axis=1)
+    qvel = np.stack([np.interp(phase_t, t[a:b + 1], v[a:b + 1, j]) for j in range(v.shape[1])], axis=1)
+    x0 = q[a, 0]
+    qpos[:, 0] -= x0
+    measured = float((q[b, 0] - x0) / duration)
+    m = env.model
+    qpos_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+    if m.nq != m.njnt or m.nv != m.njnt:
+        raise ValueError(f"{robot}: reference gaits are for planar models of hinge/slide joints only")
+    return write_reference(robot, speed, measured, duration, qpos, qvel, qpos_names, qpos_names)
+
+
+def main(cfg: Config) -> Path:
+    out = cfg.out or reference_path(cfg.robot)
+    text = record(cfg.robot, cfg.speed, cfg.seconds, cfg.samples)
+    atomic_write_text(out, text)
+    meta = dict(line[2:].split("=", 1) for line in text.splitlines() if line.startswith("# "))
+    print(f"{cfg.robot}: cycle {float(meta['cycle_duration']):.3f} s, {float(meta['speed']):.3f} m/s "
+          f"(command {meta['speed_command']}) -> {out}")
+    return out
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))
