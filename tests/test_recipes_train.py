@@ -1,4 +1,5 @@
 import dataclasses
+import json
 import sys
 from pathlib import Path
 
@@ -28,3 +29,49 @@ def test_gym_ppo_smoke(tmp_path):
                                                             eval_every=2))
     m = gym_ppo.main(cfg)
     assert m["iteration"] == 2 and "eval/return" in m
+
+
+def test_end_to_end_trains_with_the_same_recipe(tmp_path):
+    cfg = task_space_ppo.presets("walker2d")["smoke"]
+    cfg = dataclasses.replace(cfg, env="walker2d_e2e", train=dataclasses.replace(
+        cfg.train, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path))))
+    m = task_space_ppo.main("walker2d", cfg, {"kp": (50.0,) * 6})
+    assert m["iteration"] == 2 and "reward_terms/r_joint" in m and "speed_abs_err" in m
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["env"] == "walker2d_e2e" and recipe["train_env"]["kp"] == [50.0] * 6
+    with pytest.raises(ValueError, match="not a rabbit env"):
+        task_space_ppo.main("rabbit", dataclasses.replace(cfg, env="walker2d_e2e"))
+
+
+def test_fig_sample_efficiency_smoke(tmp_path):
+    import fig_sample_efficiency as fig  # noqa: PLC0415
+
+    cfg = fig.Config(mode="run", seeds=(0, 1), iterations=2, num_worlds=2, steps_per_iter=20, eval_every=1,
+                     runs_root=tmp_path / "runs", out=tmp_path / "out", wandb=False)
+    out = fig.main(cfg)
+    assert {(r["method"], r["seed"]) for r in out["rows"]} == {(m, s) for m in fig.METHODS for s in (0, 1)}
+    assert all(r["samples"] in (40, 80) for r in out["rows"]) and len(out["reach"]) == 4
+    assert (tmp_path / "out" / "sample_efficiency_rabbit.png").stat().st_size > 1000
+    # a second run finds every run complete and trains nothing
+    before = (tmp_path / "runs" / "rabbit_end_to_end_s1" / "metrics.csv").read_text()
+    fig.main(cfg)
+    assert (tmp_path / "runs" / "rabbit_end_to_end_s1" / "metrics.csv").read_text() == before
+    tuned = fig.main(dataclasses.replace(cfg, mode="tune", tune_iterations=1))["tuning"]
+    assert {r["setting"] for r in tuned} == set(fig.SETTINGS)
+    with pytest.raises(ValueError, match="e2e_setting"):
+        fig.Config(e2e_setting="nope")
+
+
+def test_fig_rl_comparison_smoke(tmp_path):
+    import fig_rl_comparison as fig  # noqa: PLC0415
+
+    cfg = task_space_ppo.presets("rabbit")["smoke"]
+    cfg = dataclasses.replace(cfg, env="rabbit_e2e", train=dataclasses.replace(
+        cfg.train, iterations=1, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path / "e2e"))))
+    task_space_ppo.main("rabbit", cfg)
+    ck = next((tmp_path / "e2e" / "checkpoints").glob("iter_*.pt"))
+    out = fig.main(fig.Config(robot="rabbit", e2e_checkpoint=ck, worlds=1, out=tmp_path / "out", wandb=False))
+    hl = [r for r in out["table"] if r["method"] == "task_space"]
+    assert [r["v_cmd"] for r in hl] == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert hl[0]["falls"] == 0 and all(r["rmse"] < 0.2 for r in hl)  # the committed HL policy tracks
+    assert (tmp_path / "out" / "rl_comparison_rabbit.png").stat().st_size > 1000

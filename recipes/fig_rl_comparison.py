@@ -1,0 +1,144 @@
+r"""Paper figure "Comparison of speed tracking performance with SOTA RL-based approaches" for the
+planar robots: the task-space HL policy against the end-to-end joint-PD policy (Siekmann et al.
+2020 style) over one speed profile, with the per-speed variance of the instantaneous velocity.
+(The paper's HZD-RL curve is out of scope.)
+
+    python recipes/fig_rl_comparison.py --robot rabbit \
+        --hl-checkpoint results/rabbit_ppo/checkpoint_iter525.pt --e2e-checkpoint <e2e checkpoint>
+
+Both policies run deterministically on the same worlds' seed with the STAIRS profile (0 to 1 m/s
+in 0.25 m/s stairs held 3 s; `--profile sweep` for -1..1 m/s). Per commanded speed, after the
+first `settle_s` of its stair: mean of v_avg (the env's average over the last T), RMSE of
+v_avg - v_d, and the standard deviation of the instantaneous base velocity (finite difference of
+the base position over one HL step; its variance is the paper's "speed variance"), over the
+worlds alive there. Writes <out>/rl_comparison_<robot>.csv (per method x speed),
+..._trace.csv (v_d, v_avg, instantaneous v of world 0 per step) and .png; logs to W&B.
+"""
+
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import tyro  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from evaluate_policy import run_policy  # noqa: E402
+
+from envs import episode_steps_for  # noqa: E402
+from envs.scenarios import STAIRS, SWEEP  # noqa: E402
+from tsl_rl.evaluate import write_table  # noqa: E402
+from tsl_rl.io import atomic_write  # noqa: E402
+from tsl_rl.report import log_figure_run  # noqa: E402
+
+PROFILES = {"stairs": (STAIRS, 15.0), "sweep": (SWEEP, 9.0)}
+
+
+@dataclass
+class Config:
+    """HL vs end-to-end speed tracking."""
+
+    robot: str = "rabbit"
+    hl_checkpoint: Path = Path("results/rabbit_ppo/checkpoint_iter525.pt")
+    e2e_checkpoint: Path = Path("results/fig_sample_efficiency/rabbit_end_to_end_s0.pt")
+    profile: str = "stairs"  # stairs | sweep
+    worlds: int = 5
+    seed: int = 900_001
+    settle_s: float = 1.0  # s after each command change left out
+    out: Path = Path("results/fig_rl_comparison")
+    wandb: bool = True
+
+    def __post_init__(self):
+        if self.profile not in PROFILES:
+            raise ValueError(f"profile must be one of {sorted(PROFILES)}, got {self.profile!r}")
+        for p in (self.hl_checkpoint, self.e2e_checkpoint):
+            if not Path(p).exists():
+                raise FileNotFoundError(f"checkpoint {p} does not exist")
+
+
+def per_speed(logs: dict, dt: float, settle_s: float) -> tuple[list[dict], np.ndarray]:
+    """Per-speed rows and the instantaneous velocity (T, N) from a rollout's logs."""
+    v_cmd = logs["info/v_des"][..., 0]
+    v_avg = logs["info/v_avg"][..., 0]
+    x = logs["info/base_pos"][..., 0]
+    v_inst = np.diff(x, axis=0, prepend=x[:1]) / dt
+    term = logs["terminated"][..., 0].astype(int)
+    alive = (np.cumsum(term, axis=0) - term) == 0
+    t = np.arange(len(v_cmd)) * dt
+    change = np.r_[0, np.flatnonzero(np.diff(v_cmd[:, 0]) != 0) + 1]
+    since = t - t[change[np.searchsorted(change, np.arange(len(t)), side="right") - 1]]
+    rows = []
+    for v in sorted(set(np.round(v_cmd[:, 0], 6))):
+        use = (np.abs(v_cmd - v) < 1e-6) & alive & (since[:, None] >= settle_s) & (since[:, None] > 0)
+        use[0] = False  # no finite difference at the first step
+        n = int(use.sum())
+        rows.append({"v_cmd": float(v), "samples": n,
+                     "v_avg_mean": float(v_avg[use].mean()) if n else np.nan,
+                     "rmse": float(np.sqrt(np.mean((v_avg[use] - v) ** 2))) if n else np.nan,
+                     "v_inst_std": float(v_inst[use].std()) if n else np.nan,
+                     "v_inst_var": float(v_inst[use].var()) if n else np.nan})
+    return rows, v_inst
+
+
+def main(cfg: Config) -> dict:
+    profile, seconds = PROFILES[cfg.profile]
+    table, traces = [], {}
+    for method, name, ck in (("task_space", cfg.robot, cfg.hl_checkpoint),
+                             ("end_to_end", f"{cfg.robot}_e2e", cfg.e2e_checkpoint)):
+        steps = episode_steps_for(seconds, name)
+        logs, env, _ = run_policy(ck, name, cfg.worlds, cfg.seed, speed_profile=profile, episode_steps=steps)
+        rows, v_inst = per_speed(logs, env.dt_hl, cfg.settle_s)
+        falls = int(logs["terminated"][..., 0].any(0).sum())
+        for r in rows:
+            table.append({"method": method, "checkpoint": str(ck), "falls": falls, **r})
+        traces[method] = (env.dt_hl, logs["info/v_des"][:, 0, 0], logs["info/v_avg"][:, 0, 0], v_inst[:, 0])
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    stem = cfg.out / f"rl_comparison_{cfg.robot}"
+    write_table(stem.with_suffix(".csv"), table)
+    trace_rows = [{"method": m, "t": round(k * dt, 4), "v_des": float(vd[k]), "v_avg": float(va[k]),
+                   "v_inst": float(vi[k])} for m, (dt, vd, va, vi) in traces.items() for k in range(len(vd))]
+    write_table(Path(f"{stem}_trace.csv"), trace_rows)
+
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
+    colors = {"task_space": "tab:blue", "end_to_end": "tab:red"}
+    for m, (dt, vd, va, vi) in traces.items():
+        t = np.arange(len(vd)) * dt
+        axes[0].plot(t, vi, color=colors[m], alpha=0.25, lw=0.8)
+        axes[0].plot(t, va, color=colors[m], label=f"{m}: v_avg (thin: instantaneous)")
+    dt, vd = traces["task_space"][0], traces["task_space"][1]
+    axes[0].plot(np.arange(len(vd)) * dt, vd, "k--", label="command")
+    axes[0].set(xlabel="t [s]", ylabel="v_x [m/s]", title="world 0")
+    axes[0].legend(fontsize=7)
+    width = 0.1
+    for j, m in enumerate(colors):
+        rs = [r for r in table if r["method"] == m]
+        xs = np.array([r["v_cmd"] for r in rs])
+        axes[1].bar(xs + (j - 0.5) * width, [r["rmse"] for r in rs], width, color=colors[m], label=m)
+        axes[2].bar(xs + (j - 0.5) * width, [r["v_inst_var"] for r in rs], width, color=colors[m], label=m)
+    axes[1].set(xlabel="commanded v_x [m/s]", ylabel="RMSE of v_avg [m/s]", title="tracking error per speed")
+    axes[2].set(xlabel="commanded v_x [m/s]", ylabel="variance of instantaneous v [m^2/s^2]",
+                title="speed variance per speed")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[1].legend()
+    fig.suptitle(f"{cfg.robot}: task-space HL policy vs end-to-end joint-PD policy ({cfg.worlds} worlds, "
+                 f"falls: " + ", ".join(f"{m} {next(r['falls'] for r in table if r['method'] == m)}" for m in colors)
+                 + ")")
+    fig.tight_layout()
+    atomic_write(stem.with_suffix(".png"), lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+    for r in table:
+        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items() if k != "checkpoint"})
+    if cfg.wandb:
+        log_figure_run(f"rl_comparison_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, {},
+                       {"rl_comparison": stem.with_suffix(".png")},
+                       {"per_speed": stem.with_suffix(".csv")})
+    return {"table": table}
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))

@@ -1,0 +1,222 @@
+"""Paper figure "Comparison of sample efficiency": the task-space HL policy (TaskSpaceEnv + FL)
+against the end-to-end joint-PD baseline (EndToEndEnv), same PPO code, collector, budget and
+evaluation, several seeds each.
+
+    python recipes/fig_sample_efficiency.py --mode tune --robot rabbit     # baseline tuning sweep
+    python recipes/fig_sample_efficiency.py --mode run --robot rabbit --e2e-setting <best>
+    python recipes/fig_sample_efficiency.py --mode plot --robot rabbit     # figure from the runs only
+
+`tune` trains the end-to-end env once per SETTINGS entry for `tune_iterations` (seed 0) and ranks
+the settings by their last evaluation's fall-penalized speed RMSE (<out>/tuning_<robot>.csv).
+`run` trains (or resumes, or skips when complete) both methods for every seed, then plots. Every
+run uses the PPO settings of the committed task-space runs (gamma 0.95, lr 5e-4, sigma_v 0.5 m/s,
+command resampling 0.02 per step); evaluation every `eval_every` iterations on the SWEEP speed
+profile (-1..1 m/s), 5 worlds seeded apart from training, deterministic policy. Outputs:
+<out>/sample_efficiency_<robot>.csv (one row per run x evaluation), ..._reach.csv (samples each
+run needed to reach each RMSE threshold) and ..._<robot>.png (normalized return and penalized
+RMSE vs samples, RMSE vs wall time; mean and min-max over seeds), logged to W&B.
+"""
+
+import csv
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import tyro  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from task_space_ppo import Config as RunConfig  # noqa: E402
+from task_space_ppo import main as train_main  # noqa: E402
+
+from envs import make_config  # noqa: E402
+from tsl_rl.evaluate import write_table  # noqa: E402
+from tsl_rl.io import atomic_write  # noqa: E402
+from tsl_rl.policy import PolicyConfig  # noqa: E402
+from tsl_rl.ppo import PPOConfig  # noqa: E402
+from tsl_rl.report import log_figure_run  # noqa: E402
+from tsl_rl.train import LogConfig, TrainConfig  # noqa: E402
+
+# end-to-end knobs of the tuning sweep: (env overrides, policy std as a fraction of the action range)
+SETTINGS = {
+    "default": ({}, 0.1),  # kp 100 (ankles 50), std 0.1 x 2 rad = 0.2 rad, Siekmann's weights
+    "std_0.05": ({}, 0.05),  # std 0.1 rad (Siekmann: 0.13 rad)
+    "kp_x2": ({"kp_scale": 2.0}, 0.1),  # stiffer PD
+    "speed_weighted": ({"reward_weights": (0.2, 0.2, 0.6)}, 0.1),  # speed term carries 0.6
+}
+METHODS = ("task_space", "end_to_end")
+THRESHOLDS = (0.4, 0.3, 0.2, 0.15)  # m/s, fall-penalized speed RMSE (standing still on SWEEP: 0.49)
+
+
+@dataclass
+class Config:
+    """Sample-efficiency comparison."""
+
+    mode: str = "run"  # tune | run | plot
+    robot: str = "rabbit"  # rabbit | walker2d
+    seeds: tuple[int, ...] = (0, 1, 2)
+    methods: tuple[str, ...] = METHODS  # run mode: which methods this process trains
+    iterations: int = 105  # x (num_worlds x 300) samples: 105 x 9,600 = 1.01M
+    tune_iterations: int = 32  # 0.31M samples per tuning run
+    num_worlds: int = 32
+    steps_per_iter: int = 300
+    eval_every: int = 5
+    e2e_setting: str = "default"  # a SETTINGS key
+    runs_root: Path = Path("runs/sample_efficiency")
+    out: Path = Path("results/fig_sample_efficiency")
+    wandb: bool = True
+
+    def __post_init__(self):
+        if self.mode not in ("tune", "run", "plot"):
+            raise ValueError(f"mode must be tune, run or plot, got {self.mode!r}")
+        if self.e2e_setting not in SETTINGS:
+            raise ValueError(f"unknown e2e_setting {self.e2e_setting!r}; expected one of {sorted(SETTINGS)}")
+        if not self.seeds:
+            raise ValueError("need at least one seed")
+        if not set(self.methods) <= set(METHODS):
+            raise ValueError(f"methods must be among {METHODS}, got {self.methods}")
+
+
+def _e2e_overrides(robot: str, setting: str) -> tuple[dict, float]:
+    env_kw, std = SETTINGS[setting]
+    env_kw = dict(env_kw)
+    scale = env_kw.pop("kp_scale", 1.0)
+    if scale != 1.0:
+        base = make_config(f"{robot}_e2e")
+        env_kw.update(kp=tuple(scale * k for k in base.kp), kd=tuple(scale * k for k in base.kd))
+    return env_kw, std
+
+
+def train_one(cfg: Config, method: str, seed: int, run_dir: Path, iterations: int, setting: str = "default"):
+    """Train (or resume, or skip if complete) one run of `method`."""
+    env_kw, std = _e2e_overrides(cfg.robot, setting) if method == "end_to_end" else ({}, 0.1)
+    ckpts = sorted((run_dir / "checkpoints").glob("iter_*.pt"))
+    done_iters = int(ckpts[-1].stem.split("_")[1]) if ckpts else 0
+    if done_iters >= iterations:
+        return
+    tcfg = TrainConfig(seed=seed, iterations=iterations, steps_per_iter=cfg.steps_per_iter,
+                       ppo=PPOConfig(gamma=0.95, lr=5e-4), policy=PolicyConfig(std_fraction=std),
+                       log=LogConfig(run_dir=str(run_dir), eval_every=cfg.eval_every, progress=False,
+                                     wandb=cfg.wandb, wandb_project="tsl-rl-sample-efficiency"))
+    rcfg = RunConfig(train=tcfg, num_worlds=cfg.num_worlds, speed_reward_scale=0.5, speed_resample_prob=0.02,
+                     env=f"{cfg.robot}_e2e" if method == "end_to_end" else "",
+                     resume=str(run_dir) if ckpts else "")
+    train_main(cfg.robot, rcfg, env_kw)
+
+
+def _read(path: Path) -> list[dict]:
+    with path.open() as f:
+        return [{k: float(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
+
+
+def collect_rows(cfg: Config) -> list[dict]:
+    """One row per (method, seed, evaluation) from the run directories."""
+    rows = []
+    steps = make_config(cfg.robot).episode_steps
+    for method in METHODS:
+        for seed in cfg.seeds:
+            run = cfg.runs_root / f"{cfg.robot}_{method}_s{seed}"
+            if not (run / "eval.csv").exists():
+                continue
+            wall = {int(m["iteration"]): m["wall_s"] for m in _read(run / "metrics.csv")}
+            for e in _read(run / "eval.csv"):
+                it = int(e["iteration"])
+                rows.append({"method": method, "seed": seed, "iteration": it, "samples": int(e["frames"]),
+                             "wall_s": round(wall.get(it, np.nan), 1),
+                             "normalized_return": e["return"] / steps, "falls": int(e["falls"]),
+                             "speed_rmse_penalized": e.get("speed_rmse_penalized", np.nan),
+                             "speed_rmse_settled": e.get("speed_rmse_settled", np.nan)})
+    return rows
+
+
+def reach_table(rows: list[dict]) -> list[dict]:
+    """Samples at the first evaluation with penalized RMSE <= threshold, per method and seed."""
+    out = []
+    for method in METHODS:
+        for seed in sorted({r["seed"] for r in rows if r["method"] == method}):
+            rs = sorted((r for r in rows if r["method"] == method and r["seed"] == seed), key=lambda r: r["samples"])
+            row = {"method": method, "seed": seed, "best_rmse": round(min(r["speed_rmse_penalized"] for r in rs), 4),
+                   "samples_run": rs[-1]["samples"]}
+            for th in THRESHOLDS:
+                hit = [r["samples"] for r in rs if r["speed_rmse_penalized"] <= th]
+                row[f"samples_to_{th}"] = hit[0] if hit else ""
+            out.append(row)
+    return out
+
+
+def plot(cfg: Config, rows: list[dict], path: Path) -> None:
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    colors = {"task_space": "tab:blue", "end_to_end": "tab:red"}
+    for method in METHODS:
+        rs = [r for r in rows if r["method"] == method]
+        if not rs:
+            continue
+        seeds = sorted({r["seed"] for r in rs})
+        for ax, key, xkey in ((axes[0], "normalized_return", "samples"), (axes[1], "speed_rmse_penalized", "samples"),
+                              (axes[2], "speed_rmse_penalized", "wall_s")):
+            curves = [sorted((r[xkey], r[key]) for r in rs if r["seed"] == s) for s in seeds]
+            n = min(len(c) for c in curves)
+            x = np.mean([[p[0] for p in c[:n]] for c in curves], axis=0)
+            y = np.array([[p[1] for p in c[:n]] for c in curves])
+            x = x / 1e6 if xkey == "samples" else x / 60
+            ax.plot(x, y.mean(0), color=colors[method], label=f"{method} ({len(seeds)} seeds)")
+            ax.fill_between(x, y.min(0), y.max(0), color=colors[method], alpha=0.2)
+    axes[0].set(xlabel="samples [M]", ylabel="eval return / episode steps", title="normalized return")
+    axes[1].set(xlabel="samples [M]", ylabel="speed RMSE [m/s] (falls: v = 0)", title="speed tracking (SWEEP)")
+    axes[2].set(xlabel="wall time [min] (this machine)", ylabel="speed RMSE [m/s]", title="vs wall time")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[1].legend()
+    fig.suptitle(f"{cfg.robot}: sample efficiency, task-space HL vs end-to-end joint PD "
+                 f"(e2e setting '{cfg.e2e_setting}'; mean, min-max over seeds)")
+    fig.tight_layout()
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+
+
+def tune(cfg: Config) -> list[dict]:
+    table = []
+    for setting in SETTINGS:
+        run = cfg.runs_root / f"{cfg.robot}_tune_{setting}"
+        train_one(cfg, "end_to_end", 0, run, cfg.tune_iterations, setting)
+        last = _read(run / "eval.csv")[-1]
+        table.append({"setting": setting, "overrides": str(SETTINGS[setting]), "samples": int(last["frames"]),
+                      "speed_rmse_penalized": round(last["speed_rmse_penalized"], 4), "falls": int(last["falls"]),
+                      "normalized_return": round(last["return"] / make_config(cfg.robot).episode_steps, 4)})
+    table.sort(key=lambda r: r["speed_rmse_penalized"])
+    write_table(cfg.out / f"tuning_{cfg.robot}.csv", table)
+    print("\n".join(str(r) for r in table))
+    return table
+
+
+def main(cfg: Config) -> dict:
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    if cfg.mode == "tune":
+        return {"tuning": tune(cfg)}
+    if cfg.mode == "run":
+        for seed in cfg.seeds:
+            for method in cfg.methods:
+                run = cfg.runs_root / f"{cfg.robot}_{method}_s{seed}"
+                train_one(cfg, method, seed, run, cfg.iterations, cfg.e2e_setting)
+    rows = collect_rows(cfg)
+    if not rows:
+        raise FileNotFoundError(f"no runs under {cfg.runs_root} for {cfg.robot}; run with --mode run first")
+    stem = cfg.out / f"sample_efficiency_{cfg.robot}"
+    write_table(stem.with_suffix(".csv"), rows)
+    reach = reach_table(rows)
+    write_table(Path(f"{stem}_reach.csv"), reach)
+    plot(cfg, rows, stem.with_suffix(".png"))
+    print("\n".join(str(r) for r in reach))
+    if cfg.wandb:
+        log_figure_run(f"sample_efficiency_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, {},
+                       {"sample_efficiency": stem.with_suffix(".png")},
+                       {"runs": stem.with_suffix(".csv"), "reach": Path(f"{stem}_reach.csv")})
+    return {"rows": rows, "reach": reach}
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config))
