@@ -2,6 +2,8 @@
 average-velocity window, simulator-failure checks, config validation and the TensorDict output.
 Each env module's docstring holds its own contract."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import torch
@@ -15,6 +17,16 @@ from tsl_rl.observation import average_velocity
 
 SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
     "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"))
+
+
+def replace_checked(base, **overrides):
+    """dataclasses.replace(base, **overrides); an unknown key raises ValueError listing the valid
+    ones (no silent defaults for typos)."""
+    names = {f.name for f in dataclasses.fields(base)}
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise ValueError(f"unknown {type(base).__name__} keys {unknown}; valid keys: {sorted(names)}")
+    return dataclasses.replace(base, **overrides)
 
 
 def validate_common(cfg) -> None:

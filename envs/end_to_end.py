@@ -38,13 +38,12 @@ plus Gaussian joint-angle and velocity noise; "stand" init: TaskSpaceEnv's doubl
 pose (clock phase 0).
 """
 
-import dataclasses
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
-from envs.base import WorldsEnv, validate_common
+from envs.base import WorldsEnv, replace_checked, validate_common
 from envs.reference_gait import load_reference
 from envs.robots import get_robot
 
@@ -98,11 +97,7 @@ class EndToEndConfig:
         kp, kd = DEFAULT_GAINS[robot]
         base = cls(robot=robot, variant=next(iter(r.variants)), kp=kp, kd=kd, pitch_limit=r.pitch_limit,
                    min_base_height=r.min_base_height)
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise ValueError(f"unknown EndToEndConfig keys {unknown}; valid keys: {sorted(names)}")
-        return dataclasses.replace(base, **overrides)
+        return replace_checked(base, **overrides)
 
     def __post_init__(self):
         validate_common(self)

@@ -61,12 +61,11 @@ slope is drawn uniformly from slope_range_deg per episode. Partial resets (`_res
 only the masked worlds.
 """
 
-import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from envs.base import WorldsEnv, validate_common
+from envs.base import WorldsEnv, replace_checked, validate_common
 from envs.robots import get_robot
 from envs.world import World
 from tsl_rl.control.fast import FastLowLevel
@@ -129,11 +128,7 @@ class TaskSpaceConfig:
             pitch_limit=r.pitch_limit,
             min_base_height=r.min_base_height,
         )
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise ValueError(f"unknown TaskSpaceConfig keys {unknown}; valid keys: {sorted(names)}")
-        return dataclasses.replace(base, **overrides)
+        return replace_checked(base, **overrides)
 
     def __post_init__(self):
         validate_common(self)

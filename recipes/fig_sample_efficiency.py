@@ -179,15 +179,20 @@ def plot(cfg: Config, rows: list[dict], path: Path) -> None:
 
 
 def tune(cfg: Config) -> list[dict]:
+    """Train each SETTINGS entry (seed 0) and rank: fall-penalized speed RMSE of the last
+    evaluation (to 0.01 m/s), ties (policies that all still fall score about the standing-still
+    0.49) broken by the mean training episode length of the last 3 iterations (longer first)."""
     table = []
     for setting in SETTINGS:
         run = cfg.runs_root / f"{cfg.robot}_tune_{setting}"
         train_one(cfg, "end_to_end", 0, run, cfg.tune_iterations, setting)
         last = _read(run / "eval.csv")[-1]
+        lengths = [m["episode_length"] for m in _read(run / "metrics.csv")[-3:] if "episode_length" in m]
         table.append({"setting": setting, "overrides": str(SETTINGS[setting]), "samples": int(last["frames"]),
                       "speed_rmse_penalized": round(last["speed_rmse_penalized"], 4), "falls": int(last["falls"]),
-                      "normalized_return": round(last["return"] / make_config(cfg.robot).episode_steps, 4)})
-    table.sort(key=lambda r: r["speed_rmse_penalized"])
+                      "normalized_return": round(last["return"] / make_config(cfg.robot).episode_steps, 4),
+                      "train_episode_length": round(float(np.mean(lengths)), 1) if lengths else np.nan})
+    table.sort(key=lambda r: (round(r["speed_rmse_penalized"], 2), -r["train_episode_length"]))
     write_table(cfg.out / f"tuning_{cfg.robot}.csv", table)
     print("\n".join(str(r) for r in table))
     return table

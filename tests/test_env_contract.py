@@ -4,7 +4,7 @@ import torch
 from torchrl.envs import check_env_specs
 
 from envs import ALL_ENVS, make_config, make_env
-from envs.task_space import REWARD_TERMS, TaskSpaceConfig
+from envs.task_space import TaskSpaceConfig
 
 
 @pytest.mark.parametrize("name", ALL_ENVS)
@@ -26,11 +26,13 @@ def test_same_seed_same_rollout(name):
     assert torch.equal(a["action"], b["action"])
 
 
-def test_reward_terms_sum_to_reward():
-    env = make_env("rabbit", num_worlds=3)
+@pytest.mark.parametrize("name", ALL_ENVS)
+def test_reward_terms_sum_to_reward(name):
+    env = make_env(name, num_worlds=3)
     env.set_seed(0)
     td = env.rollout(4, break_when_any_done=False)
-    terms = torch.cat([td["next", "reward_terms", k] for k in REWARD_TERMS], dim=-1)
+    assert set(td["next", "reward_terms"].keys()) == set(env.REWARD_TERMS)
+    terms = torch.cat([td["next", "reward_terms", k] for k in env.REWARD_TERMS], dim=-1)
     w = torch.tensor(env.cfg.reward_weights, dtype=torch.float32)
     assert torch.allclose((terms * w).sum(-1, keepdim=True), td["next", "reward"], atol=1e-6)
 
