@@ -60,7 +60,7 @@ class Config:
     robot: str = "rabbit"  # rabbit | walker2d
     seeds: tuple[int, ...] = (0, 1, 2)
     methods: tuple[str, ...] = METHODS  # run mode: which methods this process trains
-    iterations: int = 105  # x (num_worlds x 300) samples: 105 x 9,600 = 1.01M
+    iterations: int = 120  # x (num_worlds x 300) samples: 120 x 9,600 = 1.15M
     tune_iterations: int = 32  # 0.31M samples per tuning run
     num_worlds: int = 32
     steps_per_iter: int = 300

@@ -116,6 +116,37 @@ def main(cfg: Config) -> str:
                          f"fig_force_push/force_push_{robot}.png", body, r)
 
     for robot in ("rabbit", "walker2d"):
+        reach = read(r / f"fig_sample_efficiency/sample_efficiency_{robot}_reach.csv")
+        body = ["not run"]
+        if reach:
+            body = ["| method | seed | samples run | best penalized RMSE [m/s] | samples to 0.4 / 0.3 / 0.2 m/s |",
+                    "|---|---|---|---|---|"]
+            for row in reach:
+                hits = " / ".join(row.get(f"samples_to_{t}", "") or "-" for t in ("0.4", "0.3", "0.2"))
+                body.append(f"| {row['method']} | {row['seed']} | {row['samples_run']} | {fnum(row['best_rmse'])} "
+                            f"| {hits} |")
+            tuning = read(r / f"fig_sample_efficiency/tuning_{robot}.csv")
+            if tuning:
+                body.append("")
+                body.append("End-to-end tuning sweep (seed 0, small budget; ranked): " + "; ".join(
+                    f"{t['setting']} {fnum(t['speed_rmse_penalized'])} m/s" for t in tuning) + ".")
+        lines += section(f"Sample efficiency, {robot} (paper Fig. 'Comparison of sample efficiency')",
+                         "the task-space method uses fewer data samples than the end-to-end approach "
+                         "(no numbers in the text). Penalized RMSE: SWEEP profile, a fallen world counts as "
+                         "standing still.", f"fig_sample_efficiency/sample_efficiency_{robot}.png", body, r)
+        rl = read(r / f"fig_rl_comparison/rl_comparison_{robot}.csv")
+        body = ["not run"]
+        if rl:
+            body = ["| method | v_d [m/s] | RMSE v_avg [m/s] | var of instantaneous v [m^2/s^2] | falls |",
+                    "|---|---|---|---|---|"]
+            body += [f"| {x['method']} | {x['v_cmd']} | {fnum(x['rmse'])} | {fnum(x['v_inst_var'], 4)} | "
+                     f"{x['falls']} |" for x in rl]
+        lines += section(f"HL policy vs end-to-end RL, {robot} (paper Fig. 'Comparison of speed tracking "
+                         "performance with SOTA RL-based approaches')",
+                         "the end-to-end policy tracks low speeds poorly, with a non-smooth gait and higher "
+                         "speed variance.", f"fig_rl_comparison/rl_comparison_{robot}.png", body, r)
+
+    for robot in ("rabbit", "walker2d"):
         png = f"fig_policy_actions/policy_actions_{robot}.png"
         lines += section(f"Policy actions, {robot} (paper Fig. 'Contribution of the policy actions')",
                          "when a steep change in desired velocity is commanded, the policy uses the torso "
