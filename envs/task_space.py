@@ -70,7 +70,7 @@ from envs.robots import get_robot
 from envs.world import World
 from tsl_rl.control.fast import FastLowLevel
 from tsl_rl.control.fl import FeedbackLinearization, FLConfig
-from tsl_rl.control.idqp import IDQPConfig, InverseDynamicsQP, model_friction
+from tsl_rl.control.idqp import IDQPConfig, InverseDynamicsQP, foot_half_length, model_friction
 from tsl_rl.gait import Gait, GaitConfig
 from tsl_rl.observation import OBS_DIM, alip_observation
 
@@ -151,7 +151,8 @@ class TaskSpaceEnv(WorldsEnv):
         if cfg.low_level == "idqp":
             w0 = self.worlds[0]
             mu = cfg.idqp.mu or model_friction(self.model, self.task, w0.floor_geom, w0.foot_geom)
-            self.controller = InverseDynamicsQP(self.model, self.task, cfg.fl.kp, cfg.fl.kd, cfg.idqp, mu)
+            sole = foot_half_length(self.model, w0.foot_geom) if self.task.flat_feet else 0.0
+            self.controller = InverseDynamicsQP(self.model, self.task, cfg.fl.kp, cfg.fl.kd, cfg.idqp, mu, sole)
         else:
             self.controller = FeedbackLinearization(self.model, self.task, cfg.fl)
         self.fast = None

@@ -15,7 +15,7 @@ class Recorder:
     """Wraps an LL controller; records raw torques and the modelled friction ratio per tick."""
 
     def __init__(self, ctrl):
-        self.ctrl, self.raw, self.ratio, self.u = ctrl, [], [], []
+        self.ctrl, self.raw, self.ratio, self.u, self.lam, self.fallback = ctrl, [], [], [], [], []
 
     def __getattr__(self, k):
         return getattr(self.ctrl, k)
@@ -23,15 +23,19 @@ class Recorder:
     def __call__(self, d, stance, normal, *refs):
         u, sat = self.ctrl(d, stance, normal, *refs)
         n = np.array([normal[0], normal[2]])
-        lam = self.ctrl.last_lambda
+        lam = self.ctrl.last_lambda[:2]  # force (x, z); flat feet append the moment
         self.ratio.append(abs(np.array([n[1], -n[0]]) @ lam) / max(n @ lam, 1e-9))
         self.raw.append(np.abs(self.ctrl.last_raw).max())
         self.u.append(np.abs(u).max())
+        self.lam.append(self.ctrl.last_lambda.copy())
+        self.fallback.append(self.ctrl.last_fallback)
         return u, sat
 
 
 @pytest.mark.parametrize("robot", ["rabbit", "walker2d"])
 def test_equals_fl_when_no_inequality_binds(robot):
+    """The same contact model as FL (a point force; no cop_constraint), so without binding limits
+    the same torques."""
     env = make_env(robot, num_worlds=1, low_level="idqp", speed_range=(0.3, 0.3), speed_resample_prob=0.0)
     fl = FeedbackLinearization(env.model, env.task, env.cfg.fl)
     td, planner = env.reset(), alip_planner_for(env)
@@ -45,6 +49,25 @@ def test_equals_fl_when_no_inequality_binds(robot):
         assert np.allclose(u_qp, fl.last_raw, atol=0.05), np.abs(u_qp - fl.last_raw).max()  # N m
         assert np.allclose(env.controller.last_lambda, fl.last_lambda, atol=0.5)  # N
     assert env.controller.n_fallbacks == 0
+
+
+def test_flat_foot_cop_stays_on_the_sole():
+    """Walker2D's flat feet with cop_constraint: the contact moment is a decision variable, its centre of pressure
+    bounded to the sole; the modelled CoP reaches the bound (the limit binds) and never passes it."""
+    qp = IDQPConfig(cop_constraint=True, max_iter=300, eps_abs=1e-5, eps_rel=1e-5)
+    env = make_env("walker2d", num_worlds=1, low_level="idqp", speed_range=(0.3, 0.3), speed_resample_prob=0.0,
+                   idqp=qp)
+    ctrl = env.controller
+    env.controller = rec = Recorder(ctrl)
+    cop = []
+    td, planner = env.reset(), alip_planner_for(env)
+    for _ in range(100):
+        td = env.step(planner(td))["next"]
+    assert ctrl.nc == 3 and len(rec.lam) == 3000
+    cop = [abs(lam[2]) / lam[1] for lam, fb in zip(rec.lam, rec.fallback, strict=True) if not fb]
+    assert len(cop) > 2990 and max(cop) <= ctrl.cop * (1 + 1e-4) and max(cop) > 0.99 * ctrl.cop
+    assert ctrl.n_fallbacks <= 0.001 * ctrl.n_solves
+    assert not bool(td["terminated"].any())
 
 
 @pytest.mark.parametrize("robot,speed", [("rabbit", -0.5), ("rabbit", 0.0), ("rabbit", 0.5),

@@ -1,15 +1,23 @@
 """Inverse-dynamics QP (ID-QP) low level for the planar robots (the basic formulation of Reher &
 Ames 2020), solved each tick with piqp's dense solver.
 
-Decision variables x = (qdd [nv], u [nu], lambda [2]); lambda is the stance contact force (world
-x, z) at the same contact point as FL's holonomic constraint (tsl_rl.control.fl):
+Decision variables x = (qdd [nv], u [nu], lambda [2 or 3]); lambda is the stance contact force
+(world x, z) at the same contact point as FL's holonomic constraint (tsl_rl.control.fl), plus,
+for flat feet with IDQPConfig.cop_constraint, the contact moment tau about +y at the sole midpoint:
 
     minimise   1/2 |J_y qdd + Jdot_y qdot - y_ddot*|^2_W + 1/2 (w_qdd |qdd|^2 + w_u |u|^2 + w_f |lambda|^2)
     subject to M qdd + h = B u + J_c^T lambda                 (dynamics, h = bias - passive)
-               J_c qdd + Jdot_c qdot = 0                      (stance contact holds)
+               J_c qdd + Jdot_c qdot = 0                      (stance contact holds; flat feet:
+                                                               position and foot pitch)
                -u_max <= u <= u_max                           (torque bounds)
                n . lambda >= f_min                            (unilateral normal force)
                |t . lambda| <= mu n . lambda                  (friction cone; exact in the plane)
+               |tau| <= margin l n . lambda                   (cop_constraint: centre of pressure
+                                                               within +/- l of the sole midpoint)
+
+With cop_constraint the stance-foot pitch is held by the contact constraint, so its output row gets no
+weight in the cost (FL tracks it with the ankle instead and never models the ground moment; a
+foot that would need more moment than its sole can give rolls on heel or toe).
 
 with y_ddot* the same PD law on the same outputs as FL, n the ground normal and t the tangent in
 the sagittal plane. Without active inequalities the optimum is FL's solution (the equalities
@@ -39,9 +47,14 @@ class IDQPConfig:
     w_u: float = 1e-6  # regularisation of torques [(N m)^-2]
     w_force: float = 1e-8  # regularisation of the contact force [N^-2]
     mu: float = 0.0  # friction coefficient; 0 = the model's (max of floor and foot geoms)
-    friction_margin: float = 0.9  # the cone uses margin * mu
+    friction_margin: float = 0.9  # the cone uses margin * mu; the CoP bound margin * l
     f_min: float = 1.0  # N, least normal force of the stance foot
     torque_scale: float = 1.0  # bounds are torque_scale * the actuator limits
+    # flat feet: model the contact moment with its centre-of-pressure bound (off: the paper's basic
+    # formulation, a point force at the sole midpoint and the stance foot pitch as an output).
+    # With it, some ticks near the CoP bound need a few hundred piqp iterations: 60 at 1e-7 fell
+    # back on 5 % of Walker2D's ticks, 300 at 1e-5 on 1 of 3,000 (ALIP planner, 0.3 m/s)
+    cop_constraint: bool = False
     eps_abs: float = 1e-7
     eps_rel: float = 1e-7
     max_iter: int = 60
@@ -61,10 +74,27 @@ def model_friction(model: mujoco.MjModel, task: PlanarTaskModel, floor_geom: int
     return float(min(max(model.geom_friction[floor_geom, 0], model.geom_friction[g, 0]) for g in foot_geom))
 
 
-class InverseDynamicsQP:
-    """ID-QP controller for one planar robot model; call like FeedbackLinearization."""
+def foot_half_length(model: mujoco.MjModel, foot_geom) -> float:
+    """Half the sole length [m] of flat feet: a capsule's half segment or a box's half x size
+    (the least over the feet)."""
+    sizes = []
+    for g in foot_geom:
+        kind = model.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            sizes.append(float(model.geom_size[g, 1]))
+        elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+            sizes.append(float(model.geom_size[g, 0]))
+        else:
+            raise ValueError(f"flat-foot geom {g} is neither a capsule nor a box (type {int(kind)})")
+    return min(sizes)
 
-    def __init__(self, model: mujoco.MjModel, task: PlanarTaskModel, kp, kd, cfg: IDQPConfig, mu: float):
+
+class InverseDynamicsQP:
+    """ID-QP controller for one planar robot model; call like FeedbackLinearization. Flat feet
+    need `sole_half_length` [m] > 0 (see foot_half_length)."""
+
+    def __init__(self, model: mujoco.MjModel, task: PlanarTaskModel, kp, kd, cfg: IDQPConfig, mu: float,
+                 sole_half_length: float = 0.0):
         n_y = task.n_outputs
         if len(kp) != n_y or len(kd) != n_y:
             raise ValueError(f"ID-QP needs {n_y} gains per PD vector, got kp={kp}, kd={kd}")
@@ -72,12 +102,19 @@ class InverseDynamicsQP:
             raise ValueError(f"IDQPConfig.output_weights needs {n_y} entries, got {cfg.output_weights}")
         if mu <= 0:
             raise ValueError(f"friction coefficient must be > 0, got {mu}")
+        flat = task.flat_feet and cfg.cop_constraint
+        if flat and not sole_half_length > 0:
+            raise ValueError(f"the CoP constraint needs sole_half_length > 0 m, got {sole_half_length}")
         self.m, self.task, self.cfg = model, task, cfg
         self.outputs = PlanarOutputs(model, task)
         nv, nu = model.nv, model.nu
-        self.nv, self.nu, self.nx = nv, nu, nv + nu + 2
+        self.nc = 3 if flat else 2  # contact rows: x, z (, foot pitch)
+        self.nv, self.nu, self.nx = nv, nu, nv + nu + self.nc
         self.kp, self.kd = np.asarray(kp, float), np.asarray(kd, float)
-        self.W = np.asarray(cfg.output_weights or (1.0,) * n_y, float)
+        self.W = np.asarray(cfg.output_weights or (1.0,) * n_y, float).copy()
+        if flat:
+            self.W[5] = 0.0  # stance foot pitch: held by the contact constraint
+        self.cop = cfg.friction_margin * sole_half_length
         self.mu = cfg.friction_margin * mu
         self.limit = cfg.torque_scale * np.asarray(task.torque_limit, float)
         nx = self.nx
@@ -85,14 +122,17 @@ class InverseDynamicsQP:
         for i, dof in enumerate(task.act_dof):
             self.B[dof, i] = 1.0
         self.M = np.zeros((nv, nv))
-        self.A = np.zeros((nv + 2, nx), order="F")
+        nc = self.nc
+        self.A = np.zeros((nv + nc, nx), order="F")
         self.A[:nv, nv:nv + nu] = -self.B
-        self.b = np.zeros(nv + 2)
+        self.b = np.zeros(nv + nc)
         self.P = np.zeros((nx, nx), order="F")
-        self.reg = np.concatenate([np.full(nv, cfg.w_qdd), np.full(nu, cfg.w_u), np.full(2, cfg.w_force)])
+        self.reg = np.concatenate([np.full(nv, cfg.w_qdd), np.full(nu, cfg.w_u), np.full(nc, cfg.w_force)])
         self.c = np.zeros(nx)
-        self.G = np.zeros((3, nx), order="F")
-        self.h_u = np.array([-cfg.f_min, 0.0, 0.0])
+        self.G = np.zeros((3 + 2 * (nc - 2), nx), order="F")
+        self.h_u = np.zeros(self.G.shape[0])
+        self.h_u[0] = -cfg.f_min
+        self.Jc = np.zeros((nc, nv))
         self.x_l = np.full(nx, -np.inf)
         self.x_u = np.full(nx, np.inf)
         self.x_l[nv:nv + nu], self.x_u[nv:nv + nu] = -self.limit, self.limit
@@ -100,7 +140,7 @@ class InverseDynamicsQP:
         self.n_solves = self.n_fallbacks = 0
         self.last_fallback = False
         self.last_raw = np.zeros(nu)
-        self.last_lambda = np.zeros(2)
+        self.last_lambda = np.zeros(nc)
 
     def _new_solver(self):
         s = piqp.DenseSolver()
@@ -115,7 +155,13 @@ class InverseDynamicsQP:
         """Torques (nu,) for the current state and references; second value: a torque bound is
         active (ID-QP never exceeds it)."""
         nv, nu = self.nv, self.nu
-        y, yd, Jy, Jdqd, Jc, Jcdqd = self.outputs.measure(d, stance, normal)
+        y, yd, Jy, Jdqd, Jc2, Jc2dqd = self.outputs.measure(d, stance, normal)
+        Jc = self.Jc
+        Jc[:2] = Jc2
+        Jcdqd = Jc2dqd
+        if self.nc == 3:  # stance foot pitch rate row of the outputs (index 5)
+            Jc[2] = Jy[5]
+            Jcdqd = np.append(Jc2dqd, Jdqd[5])
         mujoco.mj_fullM(self.m, d, self.M)
         a_star = np.asarray(ydd_d) + self.kd * (np.asarray(yd_d) - yd) + self.kp * (np.asarray(y_d) - y)
         r = a_star - Jdqd
@@ -135,9 +181,12 @@ class InverseDynamicsQP:
         n = np.array([normal[0], normal[2]])
         t = np.array([n[1], -n[0]])
         f = nv + nu
-        G[0, f:] = -n
-        G[1, f:] = t - self.mu * n
-        G[2, f:] = -t - self.mu * n
+        G[0, f:f + 2] = -n
+        G[1, f:f + 2] = t - self.mu * n
+        G[2, f:f + 2] = -t - self.mu * n
+        if self.nc == 3:  # |tau| <= cop n . f
+            G[3, f:f + 2], G[3, f + 2] = -self.cop * n, 1.0
+            G[4, f:f + 2], G[4, f + 2] = -self.cop * n, -1.0
         self.n_solves += 1
         try:
             if self.solver is None:
@@ -164,9 +213,10 @@ class InverseDynamicsQP:
     def _fallback(self, Jy, r, Jc, Jcdqd, d):
         """FL's torques (square KKT without inequalities, least squares) clipped to the limits."""
         nv, nu = self.nv, self.nu
-        K = np.zeros((nv + 2 + len(r), self.nx))
-        K[:nv + 2] = self.A
-        K[nv + 2:, :nv] = Jy
+        nc = self.nc
+        K = np.zeros((nv + nc + len(r), self.nx))
+        K[:nv + nc] = self.A
+        K[nv + nc:, :nv] = Jy
         rhs = np.concatenate([self.b, r])
         try:
             x = np.linalg.lstsq(K, rhs, rcond=None)[0]
