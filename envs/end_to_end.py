@@ -10,7 +10,10 @@ clock phase phi that advances by dt / cycle_duration per step.
 TensorDict contract (batch_size [N]; float32; nj = number of motors: 4 RABBIT, 6 Walker2D):
 
     action       (N, nj)  PD targets [rad], bounded to offset +/- action_half_range (offset: the
-                          reference's mean joint angles), intersected with the joint ranges
+                          reference's mean joint angles), intersected with the joint ranges; with
+                          action_residual, offsets [rad] in +/- action_half_range added to the
+                          reference's joint angles at the step's end phase (targets clipped to
+                          the joint ranges)
     observation  (N, 5 + 2 nj + 3)  base height above the ground under it [m], torso pitch [rad],
                           base vx, vz [m/s], pitch rate [rad/s], joint angles (nj) [rad], joint
                           velocities (nj) [rad/s], sin(2 pi phi), cos(2 pi phi), speed command [m/s]
@@ -72,7 +75,8 @@ class EndToEndConfig:
     num_worlds: int = 16
     ticks_per_step: int = 30  # 1 ms ticks per policy step: 33.3 Hz
     episode_steps: int = 300  # 9 s
-    action_half_range: float = 1.0  # rad about the reference's mean joint angles
+    action_half_range: float = 1.0  # rad about the reference's mean joint angles (or about the reference)
+    action_residual: bool = False  # targets = reference(phase) + action (Siekmann 2020: fixed offset)
     reward_weights: tuple[float, float, float] = (0.3 / 0.7, 0.2 / 0.7, 0.2 / 0.7)
     sigma_pitch: float = 0.2  # rad
     sigma_joint: float = 0.3  # rad
@@ -132,10 +136,14 @@ class EndToEndEnv(WorldsEnv):
         self.joint_dof = np.array([model.jnt_dofadr[model.actuator_trnid[a, 0]] for a in range(nu)])
         offset = self.reference.qpos[:, self.joint_qpos].mean(axis=0)
         low, high = offset - cfg.action_half_range, offset + cfg.action_half_range
+        self.q_low, self.q_high = np.full(nu, -np.inf), np.full(nu, np.inf)  # joint ranges
         for a in range(nu):
             j = model.actuator_trnid[a, 0]
             if model.jnt_limited[j]:
-                low[a], high[a] = max(low[a], model.jnt_range[j, 0]), min(high[a], model.jnt_range[j, 1])
+                self.q_low[a], self.q_high[a] = model.jnt_range[j]
+        low, high = np.maximum(low, self.q_low), np.minimum(high, self.q_high)
+        if cfg.action_residual:
+            low, high = np.full(nu, -cfg.action_half_range), np.full(nu, cfg.action_half_range)
         self.nj = nu
         super().__init__(cfg, 5 + 2 * nu + 3, low, high, robot.step_duration, device)
         self._make_servos()
@@ -156,7 +164,8 @@ class EndToEndEnv(WorldsEnv):
         m.actuator_biasprm[:, 2] = -kd
         m.actuator_gear[:, 0] = 1.0
         m.actuator_ctrllimited[:] = 1
-        m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1] = self.low, self.high
+        lo, hi = (self.q_low, self.q_high) if cfg.action_residual else (self.low, self.high)
+        m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1] = np.maximum(lo, -10.0), np.minimum(hi, 10.0)
         m.actuator_forcelimited[:] = 1
         m.actuator_forcerange[:, 0], m.actuator_forcerange[:, 1] = -limit, limit
         self._limit = limit
@@ -192,17 +201,22 @@ class EndToEndEnv(WorldsEnv):
             d.qpos[:] = w.stand_pose(height=r.nominal_base_height, pitch=0.0, half_spread=r.stance_half_spread)
             d.qvel[:] = 0.0
         d.qvel[self.joint_dof] += cfg.init_qvel_std * rng.standard_normal(self.nj)
-        d.ctrl[:] = np.clip(d.qpos[self.joint_qpos], self.low, self.high)
+        d.ctrl[:] = np.clip(d.qpos[self.joint_qpos], self.model.actuator_ctrlrange[:, 0],
+                            self.model.actuator_ctrlrange[:, 1])
         w.forward()
         self.contact[i] = (w.foot_in_contact(0), w.foot_in_contact(1))
 
     # ------------------------------------------------------------------ step
     def _step(self, tensordict):
         action, n_clipped = self._checked_action(tensordict)
+        next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration) % 1.0
+        target = action
+        if self.cfg.action_residual:
+            target = np.clip(self.reference.at(next_phase)[0][:, self.joint_qpos] + action, self.q_low, self.q_high)
         for i in range(self.cfg.num_worlds):
-            self._run_checked(i, self._pd_step, action[i])
+            self._run_checked(i, self._pd_step, target[i])
         self.info["clipped"][:, 0] = n_clipped
-        self.phase = (self.phase + self.dt_hl / self.reference.cycle_duration) % 1.0
+        self.phase = next_phase
         self._advance_commands()
         with np.errstate(invalid="ignore", over="ignore"):
             self._observe(np.arange(self.cfg.num_worlds))

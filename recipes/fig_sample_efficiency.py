@@ -47,6 +47,9 @@ SETTINGS = {
     "std_0.05": ({}, 0.05),  # std 0.1 rad (Siekmann: 0.13 rad)
     "kp_x2": ({"kp_scale": 2.0}, 0.1),  # stiffer PD
     "speed_weighted": ({"reward_weights": (0.2, 0.2, 0.6)}, 0.1),  # speed term carries 0.6
+    # residual on the reference: targets = reference(phase) + action in +/- 0.5 rad, std 0.1 rad
+    # (not Siekmann 2020's fixed offset; the zero action replays the reference gait)
+    "residual": ({"action_residual": True, "action_half_range": 0.5}, 0.1),
 }
 METHODS = ("task_space", "end_to_end")
 THRESHOLDS = (0.4, 0.3, 0.2, 0.15)  # m/s, fall-penalized speed RMSE (standing still on SWEEP: 0.49)
@@ -61,7 +64,7 @@ class Config:
     seeds: tuple[int, ...] = (0, 1, 2)
     methods: tuple[str, ...] = METHODS  # run mode: which methods this process trains
     iterations: int = 120  # x (num_worlds x 300) samples: 120 x 9,600 = 1.15M
-    tune_iterations: int = 32  # 0.31M samples per tuning run
+    tune_iterations: int = 24  # 0.23M samples per tuning run
     num_worlds: int = 32
     steps_per_iter: int = 300
     eval_every: int = 5
@@ -179,9 +182,10 @@ def plot(cfg: Config, rows: list[dict], path: Path) -> None:
 
 
 def tune(cfg: Config) -> list[dict]:
-    """Train each SETTINGS entry (seed 0) and rank: fall-penalized speed RMSE of the last
-    evaluation (to 0.01 m/s), ties (policies that all still fall score about the standing-still
-    0.49) broken by the mean training episode length of the last 3 iterations (longer first)."""
+    """Train each SETTINGS entry (seed 0) and rank: settings whose last evaluation had no fall by
+    fall-penalized speed RMSE, then the others by their mean training episode length over the
+    last 3 iterations (longer first): a policy that still falls must first learn to stay up, and
+    its penalized RMSE is then about the standing-still 0.49 m/s whatever it does."""
     table = []
     for setting in SETTINGS:
         run = cfg.runs_root / f"{cfg.robot}_tune_{setting}"
@@ -192,7 +196,8 @@ def tune(cfg: Config) -> list[dict]:
                       "speed_rmse_penalized": round(last["speed_rmse_penalized"], 4), "falls": int(last["falls"]),
                       "normalized_return": round(last["return"] / make_config(cfg.robot).episode_steps, 4),
                       "train_episode_length": round(float(np.mean(lengths)), 1) if lengths else np.nan})
-    table.sort(key=lambda r: (round(r["speed_rmse_penalized"], 2), -r["train_episode_length"]))
+    table.sort(key=lambda r: (r["falls"] > 0, r["speed_rmse_penalized"] if r["falls"] == 0 else 0.0,
+                              -r["train_episode_length"]))
     write_table(cfg.out / f"tuning_{cfg.robot}.csv", table)
     print("\n".join(str(r) for r in table))
     return table

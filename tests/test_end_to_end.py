@@ -117,3 +117,16 @@ def test_bad_end_to_end_config_rejected(overrides, match):
 def test_missing_reference_names_the_script(tmp_path):
     with pytest.raises(FileNotFoundError, match="make_reference_gait.py --robot rabbit"):
         make_env("rabbit_e2e", reference_file=str(tmp_path / "none.csv"))
+
+
+def test_residual_action_tracks_the_reference_at_zero():
+    env = make_env("rabbit_e2e", num_worlds=2, action_residual=True, action_half_range=0.5)
+    env.set_seed(0)
+    td = env.reset()
+    assert torch.equal(env.action_spec.space.high[0], torch.full((4,), 0.5))
+    phase = env.phase.copy()
+    td["action"] = torch.zeros(2, 4)
+    env.step(td)
+    nxt = (phase + env.dt_hl / env.reference.cycle_duration) % 1.0
+    q_ref = env.reference.at(nxt)[0][:, env.joint_qpos]
+    assert np.allclose([w.d.ctrl for w in env.worlds], q_ref, atol=1e-12)
