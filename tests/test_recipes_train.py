@@ -75,3 +75,29 @@ def test_fig_rl_comparison_smoke(tmp_path):
     assert [r["v_cmd"] for r in hl] == [0.0, 0.25, 0.5, 0.75, 1.0]
     assert hl[0]["falls"] == 0 and all(r["rmse"] < 0.2 for r in hl)  # the committed HL policy tracks
     assert (tmp_path / "out" / "rl_comparison_rabbit.png").stat().st_size > 1000
+
+
+def test_wandb_workspace_plots_only_logged_keys(tmp_path):
+    """Every key of the committed dashboard definition is logged by a short task-space run and a
+    short end-to-end run (train/<metrics.csv column>, eval/<eval.csv column>), and the workspace
+    builds offline."""
+    import csv  # noqa: PLC0415
+
+    from tsl_rl import dashboard  # noqa: PLC0415
+
+    logged = set()
+    for env in ("", "rabbit_e2e"):
+        cfg = task_space_ppo.presets("rabbit")["smoke"]
+        run = tmp_path / (env or "hl")
+        cfg = dataclasses.replace(cfg, env=env, train=dataclasses.replace(
+            cfg.train, log=dataclasses.replace(cfg.train.log, run_dir=str(run))))
+        task_space_ppo.main("rabbit", cfg)
+        for prefix, name in (("train", "metrics.csv"), ("eval", "eval.csv")):
+            with (run / name).open() as f:
+                logged |= {f"{prefix}/{k}" for k in next(csv.reader(f))}
+    defn = dashboard.load_definition()
+    keys = dashboard.metric_keys(defn)
+    assert keys <= logged, keys - logged
+    pytest.importorskip("wandb_workspaces")
+    view = dashboard.build_workspace(defn, "someone", "tsl-rl")._to_model()
+    assert len(view.model_dump_json()) > 1000
