@@ -35,7 +35,7 @@ from task_space_ppo import main as train_main  # noqa: E402
 
 from envs import make_config  # noqa: E402
 from tsl_rl.evaluate import write_table  # noqa: E402
-from tsl_rl.io import atomic_write  # noqa: E402
+from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.policy import PolicyConfig  # noqa: E402
 from tsl_rl.ppo import PPOConfig  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
@@ -52,7 +52,10 @@ SETTINGS = {
     "residual": ({"action_residual": True, "action_half_range": 0.5}, 0.1),
 }
 METHODS = ("task_space", "end_to_end")
-THRESHOLDS = (0.4, 0.3, 0.2, 0.15)  # m/s, fall-penalized speed RMSE (standing still on SWEEP: 0.49)
+# m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average
+# lags each command step, so even good policies stay near 0.2), and the settled RMSE (without the
+# 0.75 s after each change; counted only at evaluations without a fall)
+THRESHOLDS = {"speed_rmse_penalized": (0.4, 0.35, 0.3), "speed_rmse_settled": (0.3, 0.2, 0.15)}
 
 
 @dataclass
@@ -97,6 +100,9 @@ def _e2e_overrides(robot: str, setting: str) -> tuple[dict, float]:
 def train_one(cfg: Config, method: str, seed: int, run_dir: Path, iterations: int, setting: str = "default"):
     """Train (or resume, or skip if complete) one run of `method`."""
     env_kw, std = _e2e_overrides(cfg.robot, setting) if method == "end_to_end" else ({}, 0.1)
+    if method == "end_to_end":
+        run_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(run_dir / "e2e_setting.txt", setting + "\n")
     ckpts = sorted((run_dir / "checkpoints").glob("iter_*.pt"))
     done_iters = int(ckpts[-1].stem.split("_")[1]) if ckpts else 0
     if done_iters >= iterations:
@@ -137,45 +143,66 @@ def collect_rows(cfg: Config) -> list[dict]:
 
 
 def reach_table(rows: list[dict]) -> list[dict]:
-    """Samples at the first evaluation with penalized RMSE <= threshold, per method and seed."""
+    """Samples at the first evaluation at or below each THRESHOLDS entry, per method and seed
+    ("" = not reached within the run)."""
     out = []
     for method in METHODS:
         for seed in sorted({r["seed"] for r in rows if r["method"] == method}):
             rs = sorted((r for r in rows if r["method"] == method and r["seed"] == seed), key=lambda r: r["samples"])
-            row = {"method": method, "seed": seed, "best_rmse": round(min(r["speed_rmse_penalized"] for r in rs), 4),
-                   "samples_run": rs[-1]["samples"]}
-            for th in THRESHOLDS:
-                hit = [r["samples"] for r in rs if r["speed_rmse_penalized"] <= th]
-                row[f"samples_to_{th}"] = hit[0] if hit else ""
+            no_fall = [r for r in rs if r["falls"] == 0]
+            row = {"method": method, "seed": seed, "samples_run": rs[-1]["samples"],
+                   "best_penalized": round(min(r["speed_rmse_penalized"] for r in rs), 4),
+                   "best_settled_no_fall": round(min(r["speed_rmse_settled"] for r in no_fall), 4) if no_fall else "",
+                   "samples_to_no_fall": no_fall[0]["samples"] if no_fall else ""}
+            for key, ths in THRESHOLDS.items():
+                pool = no_fall if key == "speed_rmse_settled" else rs
+                for th in ths:
+                    hit = [r["samples"] for r in pool if r[key] <= th]
+                    row[f"{key.removeprefix('speed_rmse_')}_{th}"] = hit[0] if hit else ""
             out.append(row)
     return out
 
 
-def plot(cfg: Config, rows: list[dict], path: Path) -> None:
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
+    """2 x 2: normalized return, penalized RMSE and settled RMSE (evaluations without a fall) vs
+    samples, penalized RMSE vs wall time. Thin lines: seeds; thick: mean over the seeds that reached
+    that evaluation; band: their min-max."""
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8.5))
     colors = {"task_space": "tab:blue", "end_to_end": "tab:red"}
+    panels = ((axes[0, 0], "normalized_return", "samples"), (axes[0, 1], "speed_rmse_penalized", "samples"),
+              (axes[1, 0], "speed_rmse_settled", "samples"), (axes[1, 1], "speed_rmse_penalized", "wall_s"))
     for method in METHODS:
         rs = [r for r in rows if r["method"] == method]
-        if not rs:
-            continue
         seeds = sorted({r["seed"] for r in rs})
-        for ax, key, xkey in ((axes[0], "normalized_return", "samples"), (axes[1], "speed_rmse_penalized", "samples"),
-                              (axes[2], "speed_rmse_penalized", "wall_s")):
-            curves = [sorted((r[xkey], r[key]) for r in rs if r["seed"] == s) for s in seeds]
-            n = min(len(c) for c in curves)
-            x = np.mean([[p[0] for p in c[:n]] for c in curves], axis=0)
-            y = np.array([[p[1] for p in c[:n]] for c in curves])
-            x = x / 1e6 if xkey == "samples" else x / 60
-            ax.plot(x, y.mean(0), color=colors[method], label=f"{method} ({len(seeds)} seeds)")
-            ax.fill_between(x, y.min(0), y.max(0), color=colors[method], alpha=0.2)
-    axes[0].set(xlabel="samples [M]", ylabel="eval return / episode steps", title="normalized return")
-    axes[1].set(xlabel="samples [M]", ylabel="speed RMSE [m/s] (falls: v = 0)", title="speed tracking (SWEEP)")
-    axes[2].set(xlabel="wall time [min] (this machine)", ylabel="speed RMSE [m/s]", title="vs wall time")
-    for ax in axes:
+        for ax, key, xkey in panels:
+            by_it = {}
+            for s in seeds:
+                pts = sorted((r["iteration"], r[xkey], r[key] if key != "speed_rmse_settled" or r["falls"] == 0
+                              else np.nan) for r in rs if r["seed"] == s)
+                scale = 1e6 if xkey == "samples" else 60.0
+                ax.plot([p[1] / scale for p in pts], [p[2] for p in pts], color=colors[method], lw=0.7, alpha=0.5)
+                for it, x, y in pts:
+                    by_it.setdefault(it, []).append((x / scale, y))
+            its = sorted(by_it)
+            x = np.array([np.mean([p[0] for p in by_it[i]]) for i in its])
+            y = [np.array([p[1] for p in by_it[i]], dtype=float) for i in its]
+            mean = np.array([np.nanmean(v) if np.isfinite(v).any() else np.nan for v in y])
+            lo = np.array([np.nanmin(v) if np.isfinite(v).any() else np.nan for v in y])
+            hi = np.array([np.nanmax(v) if np.isfinite(v).any() else np.nan for v in y])
+            ax.plot(x, mean, color=colors[method], lw=2, label=f"{method} ({len(seeds)} seeds)")
+            ax.fill_between(x, lo, hi, color=colors[method], alpha=0.15)
+    axes[0, 0].set(xlabel="samples [M]", ylabel="eval return / episode steps (each env's own reward)",
+                   title="normalized return")
+    axes[0, 1].set(xlabel="samples [M]", ylabel="RMSE [m/s] (after a fall: v = 0)",
+                   title="speed tracking on SWEEP, fall-penalized")
+    axes[1, 0].set(xlabel="samples [M]", ylabel="RMSE [m/s]",
+                   title="settled speed RMSE (evaluations without a fall)")
+    axes[1, 1].set(xlabel="wall time [min] (this machine, 2 runs sharing 2 vCPUs)", ylabel="RMSE [m/s]",
+                   title="fall-penalized RMSE vs wall time")
+    for ax in axes.flat:
         ax.grid(alpha=0.3)
-    axes[1].legend()
-    fig.suptitle(f"{cfg.robot}: sample efficiency, task-space HL vs end-to-end joint PD "
-                 f"(e2e setting '{cfg.e2e_setting}'; mean, min-max over seeds)")
+    axes[0, 1].legend()
+    fig.suptitle(f"{cfg.robot}: sample efficiency, task-space HL (FL) vs end-to-end joint PD (setting '{setting}')")
     fig.tight_layout()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)
@@ -219,7 +246,8 @@ def main(cfg: Config) -> dict:
     write_table(stem.with_suffix(".csv"), rows)
     reach = reach_table(rows)
     write_table(Path(f"{stem}_reach.csv"), reach)
-    plot(cfg, rows, stem.with_suffix(".png"))
+    marks = {p.read_text().strip() for p in cfg.runs_root.glob(f"{cfg.robot}_end_to_end_s*/e2e_setting.txt")}
+    plot(cfg, rows, stem.with_suffix(".png"), ", ".join(sorted(marks)) or cfg.e2e_setting)
     print("\n".join(str(r) for r in reach))
     if cfg.wandb:
         log_figure_run(f"sample_efficiency_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, {},

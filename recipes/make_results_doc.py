@@ -119,12 +119,15 @@ def main(cfg: Config) -> str:
         reach = read(r / f"fig_sample_efficiency/sample_efficiency_{robot}_reach.csv")
         body = ["not run"]
         if reach:
-            body = ["| method | seed | samples run | best penalized RMSE [m/s] | samples to 0.4 / 0.3 / 0.2 m/s |",
-                    "|---|---|---|---|---|"]
+            body = ["| method | seed | samples run | first without a fall | best penalized RMSE [m/s] | "
+                    "samples to penalized 0.4 / 0.35 / 0.3 | best settled RMSE, no fall | "
+                    "samples to settled 0.3 / 0.2 / 0.15 |", "|---|---|---|---|---|---|---|---|"]
             for row in reach:
-                hits = " / ".join(row.get(f"samples_to_{t}", "") or "-" for t in ("0.4", "0.3", "0.2"))
-                body.append(f"| {row['method']} | {row['seed']} | {row['samples_run']} | {fnum(row['best_rmse'])} "
-                            f"| {hits} |")
+                pen = " / ".join(row.get(f"penalized_{t}", "") or "-" for t in ("0.4", "0.35", "0.3"))
+                sett = " / ".join(row.get(f"settled_{t}", "") or "-" for t in ("0.3", "0.2", "0.15"))
+                body.append(f"| {row['method']} | {row['seed']} | {row['samples_run']} | "
+                            f"{row['samples_to_no_fall'] or '-'} | {fnum(row['best_penalized'])} | {pen} | "
+                            f"{row['best_settled_no_fall'] or '-'} | {sett} |")
             tuning = read(r / f"fig_sample_efficiency/tuning_{robot}.csv")
             if tuning:
                 body.append("")
