@@ -50,6 +50,7 @@ class Config:
     seed: int = 900_001
     settle_s: float = 1.0  # s after each command change left out
     out: Path = Path("results/fig_rl_comparison")
+    tag: str = ""  # appended to the output names (e.g. the training budget of the pair)
     wandb: bool = True
 
     def __post_init__(self):
@@ -97,7 +98,7 @@ def main(cfg: Config) -> dict:
             table.append({"method": method, "checkpoint": str(ck), "falls": falls, **r})
         traces[method] = (env.dt_hl, logs["info/v_des"][:, 0, 0], logs["info/v_avg"][:, 0, 0], v_inst[:, 0])
     cfg.out.mkdir(parents=True, exist_ok=True)
-    stem = cfg.out / f"rl_comparison_{cfg.robot}"
+    stem = cfg.out / (f"rl_comparison_{cfg.robot}" + (f"_{cfg.tag}" if cfg.tag else ""))
     write_table(stem.with_suffix(".csv"), table)
     trace_rows = [{"method": m, "t": round(k * dt, 4), "v_des": float(vd[k]), "v_avg": float(va[k]),
                    "v_inst": float(vi[k])} for m, (dt, vd, va, vi) in traces.items() for k in range(len(vd))]
@@ -134,7 +135,7 @@ def main(cfg: Config) -> dict:
     for r in table:
         print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items() if k != "checkpoint"})
     if cfg.wandb:
-        log_figure_run(f"rl_comparison_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, {},
+        log_figure_run(stem.name, {k: str(v) for k, v in asdict(cfg).items()}, {},
                        {"rl_comparison": stem.with_suffix(".png")},
                        {"per_speed": stem.with_suffix(".csv")})
     return {"table": table}
