@@ -4,15 +4,16 @@ planar robots: the task-space HL policy against the end-to-end joint-PD policy (
 (The paper's HZD-RL curve is out of scope.)
 
     python recipes/fig_rl_comparison.py --robot rabbit \
-        --hl-checkpoint results/rabbit_ppo/checkpoint_iter525.pt --e2e-checkpoint <e2e checkpoint>
+        --hl-checkpoints <ckpt> [<ckpt> ...] --e2e-checkpoints <ckpt> [<ckpt> ...] [--tag <name>]
 
 Both policies run deterministically on the same worlds' seed with the STAIRS profile (0 to 1 m/s
 in 0.25 m/s stairs held 3 s; `--profile sweep` for -1..1 m/s). Per commanded speed, after the
 first `settle_s` of its stair: mean of v_avg (the env's average over the last T), RMSE of
 v_avg - v_d, and the standard deviation of the instantaneous base velocity (finite difference of
 the base position over one HL step; its variance is the paper's "speed variance"), over the
-worlds alive there. Writes <out>/rl_comparison_<robot>.csv (per method x speed),
-..._trace.csv (v_d, v_avg, instantaneous v of world 0 per step) and .png; logs to W&B.
+worlds alive there, pooled over the checkpoints of a method (e.g. one per training seed).
+Writes <out>/rl_comparison_<robot>[_<tag>].csv (per method x speed), ..._trace.csv (v_d, v_avg,
+instantaneous v of the first checkpoint's world 0 per step) and .png; logs to W&B.
 """
 
 import sys
@@ -43,8 +44,8 @@ class Config:
     """HL vs end-to-end speed tracking."""
 
     robot: str = "rabbit"
-    hl_checkpoint: Path = Path("results/rabbit_ppo/checkpoint_iter525.pt")
-    e2e_checkpoint: Path = Path("results/fig_sample_efficiency/rabbit_end_to_end_s0.pt")
+    hl_checkpoints: tuple[Path, ...] = (Path("results/rabbit_ppo/checkpoint_iter525.pt"),)
+    e2e_checkpoints: tuple[Path, ...] = (Path("results/fig_sample_efficiency/rabbit_end_to_end_s0_iter250.pt"),)
     profile: str = "stairs"  # stairs | sweep
     worlds: int = 5
     seed: int = 900_001
@@ -56,47 +57,61 @@ class Config:
     def __post_init__(self):
         if self.profile not in PROFILES:
             raise ValueError(f"profile must be one of {sorted(PROFILES)}, got {self.profile!r}")
-        for p in (self.hl_checkpoint, self.e2e_checkpoint):
+        if not self.hl_checkpoints or not self.e2e_checkpoints:
+            raise ValueError("need at least one checkpoint per method")
+        for p in (*self.hl_checkpoints, *self.e2e_checkpoints):
             if not Path(p).exists():
                 raise FileNotFoundError(f"checkpoint {p} does not exist")
 
 
-def per_speed(logs: dict, dt: float, settle_s: float) -> tuple[list[dict], np.ndarray]:
-    """Per-speed rows and the instantaneous velocity (T, N) from a rollout's logs."""
-    v_cmd = logs["info/v_des"][..., 0]
-    v_avg = logs["info/v_avg"][..., 0]
-    x = logs["info/base_pos"][..., 0]
-    v_inst = np.diff(x, axis=0, prepend=x[:1]) / dt
-    term = logs["terminated"][..., 0].astype(int)
-    alive = (np.cumsum(term, axis=0) - term) == 0
-    t = np.arange(len(v_cmd)) * dt
-    change = np.r_[0, np.flatnonzero(np.diff(v_cmd[:, 0]) != 0) + 1]
-    since = t - t[change[np.searchsorted(change, np.arange(len(t)), side="right") - 1]]
+def per_speed(runs: list[tuple[dict, float]], settle_s: float) -> list[dict]:
+    """Per-speed rows pooled over rollouts [(logs, dt), ...]: every world of every checkpoint,
+    after the first settle_s of each stair, before the world's fall."""
+    pooled = {}
+    for logs, dt in runs:
+        v_cmd = logs["info/v_des"][..., 0]
+        v_avg = logs["info/v_avg"][..., 0]
+        x = logs["info/base_pos"][..., 0]
+        v_inst = np.diff(x, axis=0, prepend=x[:1]) / dt
+        term = logs["terminated"][..., 0].astype(int)
+        alive = (np.cumsum(term, axis=0) - term) == 0
+        t = np.arange(len(v_cmd)) * dt
+        change = np.r_[0, np.flatnonzero(np.diff(v_cmd[:, 0]) != 0) + 1]
+        since = t - t[change[np.searchsorted(change, np.arange(len(t)), side="right") - 1]]
+        for v in sorted(set(np.round(v_cmd[:, 0], 6))):
+            use = (np.abs(v_cmd - v) < 1e-6) & alive & (since[:, None] >= settle_s) & (since[:, None] > 0)
+            use[0] = False  # no finite difference at the first step
+            acc = pooled.setdefault(float(v), ([], []))
+            acc[0].extend(v_avg[use])
+            acc[1].extend(v_inst[use])
     rows = []
-    for v in sorted(set(np.round(v_cmd[:, 0], 6))):
-        use = (np.abs(v_cmd - v) < 1e-6) & alive & (since[:, None] >= settle_s) & (since[:, None] > 0)
-        use[0] = False  # no finite difference at the first step
-        n = int(use.sum())
-        rows.append({"v_cmd": float(v), "samples": n,
-                     "v_avg_mean": float(v_avg[use].mean()) if n else np.nan,
-                     "rmse": float(np.sqrt(np.mean((v_avg[use] - v) ** 2))) if n else np.nan,
-                     "v_inst_std": float(v_inst[use].std()) if n else np.nan,
-                     "v_inst_var": float(v_inst[use].var()) if n else np.nan})
-    return rows, v_inst
+    for v, (va, vi) in sorted(pooled.items()):
+        va, vi = np.array(va), np.array(vi)
+        n = len(va)
+        rows.append({"v_cmd": v, "samples": n, "v_avg_mean": float(va.mean()) if n else np.nan,
+                     "rmse": float(np.sqrt(np.mean((va - v) ** 2))) if n else np.nan,
+                     "v_inst_std": float(vi.std()) if n else np.nan, "v_inst_var": float(vi.var()) if n else np.nan})
+    return rows
 
 
 def main(cfg: Config) -> dict:
     profile, seconds = PROFILES[cfg.profile]
     table, traces = [], {}
-    for method, name, ck in (("task_space", cfg.robot, cfg.hl_checkpoint),
-                             ("end_to_end", f"{cfg.robot}_e2e", cfg.e2e_checkpoint)):
+    for method, name, cks in (("task_space", cfg.robot, cfg.hl_checkpoints),
+                              ("end_to_end", f"{cfg.robot}_e2e", cfg.e2e_checkpoints)):
         steps = episode_steps_for(seconds, name)
-        logs, env, _ = run_policy(ck, name, cfg.worlds, cfg.seed, speed_profile=profile, episode_steps=steps)
-        rows, v_inst = per_speed(logs, env.dt_hl, cfg.settle_s)
-        falls = int(logs["terminated"][..., 0].any(0).sum())
-        for r in rows:
-            table.append({"method": method, "checkpoint": str(ck), "falls": falls, **r})
-        traces[method] = (env.dt_hl, logs["info/v_des"][:, 0, 0], logs["info/v_avg"][:, 0, 0], v_inst[:, 0])
+        runs, falls = [], 0
+        for ck in cks:
+            logs, env, _ = run_policy(ck, name, cfg.worlds, cfg.seed, speed_profile=profile, episode_steps=steps)
+            runs.append((logs, env.dt_hl))
+            falls += int(logs["terminated"][..., 0].any(0).sum())
+        for r in per_speed(runs, cfg.settle_s):
+            table.append({"method": method, "checkpoints": len(cks), "worlds": len(cks) * cfg.worlds,
+                          "falls": falls, **r})
+        logs, dt = runs[0]
+        x = logs["info/base_pos"][:, 0, 0]
+        traces[method] = (dt, logs["info/v_des"][:, 0, 0], logs["info/v_avg"][:, 0, 0],
+                          np.diff(x, prepend=x[:1]) / dt)
     cfg.out.mkdir(parents=True, exist_ok=True)
     stem = cfg.out / (f"rl_comparison_{cfg.robot}" + (f"_{cfg.tag}" if cfg.tag else ""))
     write_table(stem.with_suffix(".csv"), table)
@@ -126,14 +141,14 @@ def main(cfg: Config) -> dict:
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[1].legend()
-    fig.suptitle(f"{cfg.robot}: task-space HL policy vs end-to-end joint-PD policy ({cfg.worlds} worlds, "
-                 f"falls: " + ", ".join(f"{m} {next(r['falls'] for r in table if r['method'] == m)}" for m in colors)
-                 + ")")
+    fig.suptitle(f"{cfg.robot}: task-space HL vs end-to-end joint-PD ({len(cfg.hl_checkpoints)} / "
+                 f"{len(cfg.e2e_checkpoints)} checkpoints x {cfg.worlds} worlds; falls: "
+                 + ", ".join(f"{m} {next(r['falls'] for r in table if r['method'] == m)}" for m in colors) + ")")
     fig.tight_layout()
     atomic_write(stem.with_suffix(".png"), lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)
     for r in table:
-        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items() if k != "checkpoint"})
+        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()})
     if cfg.wandb:
         log_figure_run(stem.name, {k: str(v) for k, v in asdict(cfg).items()}, {},
                        {"rl_comparison": stem.with_suffix(".png")},

@@ -70,10 +70,13 @@ def test_fig_rl_comparison_smoke(tmp_path):
         cfg.train, iterations=1, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path / "e2e"))))
     task_space_ppo.main("rabbit", cfg)
     ck = next((tmp_path / "e2e" / "checkpoints").glob("iter_*.pt"))
-    out = fig.main(fig.Config(robot="rabbit", e2e_checkpoint=ck, worlds=1, out=tmp_path / "out", wandb=False))
+    out = fig.main(fig.Config(robot="rabbit", e2e_checkpoints=(ck, ck), worlds=1, out=tmp_path / "out",
+                              wandb=False))
     hl = [r for r in out["table"] if r["method"] == "task_space"]
     assert [r["v_cmd"] for r in hl] == [0.0, 0.25, 0.5, 0.75, 1.0]
     assert hl[0]["falls"] == 0 and all(r["rmse"] < 0.2 for r in hl)  # the committed HL policy tracks
+    e2e = [r for r in out["table"] if r["method"] == "end_to_end"]
+    assert e2e[0]["checkpoints"] == 2 and e2e[0]["worlds"] == 2
     assert (tmp_path / "out" / "rl_comparison_rabbit.png").stat().st_size > 1000
 
 
