@@ -9,6 +9,7 @@ without the 0.75 s after each command change) and falls; writes
 <name>_gait.csv (per world: tsl_rl.evaluate.gait_diagnostics; means printed as gait/*).
 """
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,15 +41,29 @@ class Config:
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
 
 
+def training_env_overrides(checkpoint) -> dict:
+    """The env overrides a checkpoint was trained with (e.g. the end-to-end baseline's PD gains),
+    from the recipe.json of its run: <checkpoint stem>.recipe.json beside a committed checkpoint,
+    else <run>/recipe.json for <run>/checkpoints/iter_*.pt; {} when there is none."""
+    p = Path(checkpoint)
+    for cand in (p.with_suffix(".recipe.json"), p.parent.parent / "recipe.json"):
+        if cand.is_file():
+            over = json.loads(cand.read_text()).get("env_overrides", {})
+            return {k: tuple(v) if isinstance(v, list) else v for k, v in over.items()}
+    return {}
+
+
 def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, **env_overrides):
     """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall).
 
-    env_overrides go to the env config (speed_profile, low_level, fl gains, slope ...);
+    The env gets the overrides the checkpoint was trained with (training_env_overrides), then
+    env_overrides (speed_profile, low_level, fl gains, slope ...);
     on_step(env) -> callable, if given, builds rollout's on_step hook from the TaskSpaceEnv.
     Returns (logs from tsl_rl.evaluate.rollout, the TaskSpaceEnv, the checkpoint dict)."""
     ck = ckpt_io.load(checkpoint)
     pcfg = PolicyConfig(**ck["config"]["policy"])
-    env = TrainingEnvFactory(robot, pcfg, num_worlds=worlds, **env_overrides)()
+    overrides = {**training_env_overrides(checkpoint), **env_overrides}
+    env = TrainingEnvFactory(robot, pcfg, num_worlds=worlds, **overrides)()
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=seed, stop_on_done=False,

@@ -131,8 +131,11 @@ def main(cfg: Config) -> str:
             tuning = read(r / f"fig_sample_efficiency/tuning_{robot}.csv")
             if tuning:
                 body.append("")
-                body.append("End-to-end tuning sweep (seed 0, small budget; ranked): " + "; ".join(
-                    f"{t['setting']} {fnum(t['speed_rmse_penalized'])} m/s" for t in tuning) + ".")
+                ranked = "; ".join(f"{t['setting']} (falls {t['falls']}, penalized RMSE "
+                                   f"{fnum(t['speed_rmse_penalized'])} m/s, episode length "
+                                   f"{t['train_episode_length']} steps)" for t in tuning)
+                body.append(f"End-to-end tuning sweep (seed 0, {tuning[0]['samples']} samples each; ranked: settings "
+                            f"without eval falls by penalized RMSE, the others by training episode length): {ranked}.")
         lines += section(f"Sample efficiency, {robot} (paper Fig. 'Comparison of sample efficiency')",
                          "the task-space method uses fewer data samples than the end-to-end approach "
                          "(no numbers in the text). Penalized RMSE: SWEEP profile, a fallen world counts as "

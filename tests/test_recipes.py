@@ -146,3 +146,16 @@ def test_make_results_doc_from_committed_csvs(tmp_path):
     text = doc.main(doc.Config(results=root / "results", out=tmp_path / "results.md"))
     assert text.startswith("# Results against the paper") and (tmp_path / "results.md").read_text() == text
     assert "| ideal | FL |" in text  # the committed ALIP-prediction table
+
+
+def test_evaluation_uses_the_training_env_overrides(tmp_path):
+    """A committed end-to-end checkpoint is evaluated with the PD gains it was trained with (from
+    the recipe.json beside it), not the env defaults."""
+    import evaluate_policy  # noqa: PLC0415
+
+    ck = Path("results/fig_sample_efficiency/rabbit_end_to_end_s0_iter250.pt")
+    over = evaluate_policy.training_env_overrides(ck)
+    assert over["kp"] == (200.0,) * 4 and over["kd"] == (20.0,) * 4
+    logs, env, _ = evaluate_policy.run_policy(ck, "rabbit_e2e", 1, 900_001, episode_steps=3)
+    assert env.cfg.kp == (200.0,) * 4 and np.allclose(env.model.actuator_gainprm[:, 0], 200.0)
+    assert evaluate_policy.training_env_overrides(tmp_path / "none.pt") == {}
