@@ -1,6 +1,6 @@
 """Collection throughput: the env alone vs collectors with the LSTM actor-critic policy.
 
-    python bench/bench_collect.py [--robot rabbit] [--worlds 32] [--steps 150]
+    python bench/bench_collect.py [--robot rabbit | rabbit_e2e | ...] [--worlds 32] [--steps 150]
 
 Rows: env.step loop with a fixed action (the env's own rate, TorchRL EnvBase included);
 Collector (single process) with the LSTM actor+critic (2x128 each) and random exploration;
@@ -27,19 +27,19 @@ from tsl_rl.policy import PolicyConfig, make_actor_critic
 def env_alone(robot, worlds, steps):
     env = make_env(robot, num_worlds=worlds)
     td = env.reset()
-    td["action"] = torch.zeros(worlds, 4)
-    td["action"][:, 0] = 0.1
+    mid = (env.action_spec.space.low + env.action_spec.space.high) / 2  # a fixed mid-range action
     t0 = time.perf_counter()
     for _ in range(steps):
+        td["action"] = mid.clone()
         td = env.step_and_maybe_reset(td)[1]
-        td["action"] = torch.zeros(worlds, 4)
     return worlds * steps / (time.perf_counter() - t0)
 
 
 def collector_rate(robot, worlds, steps, backend, workers):
     pcfg = PolicyConfig()
     factory = TrainingEnvFactory(robot, pcfg, num_worlds=worlds)
-    actor, critic = make_actor_critic(pcfg, 9, factory().action_spec)
+    probe = factory()
+    actor, critic = make_actor_critic(pcfg, probe.observation_spec["observation"].shape[-1], probe.action_spec)
     n = workers if backend != "single" else 1
     fpb = worlds * steps * n
     col = make_collector(CollectorConfig(backend=backend, workers=workers), factory,
