@@ -11,7 +11,7 @@ from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from envs.robots import load_model
+from envs.robots import get_robot, load_model
 from envs.world import World, task_model
 from tsl_rl.observation import average_velocity
 
@@ -64,10 +64,14 @@ class WorldsEnv(EnvBase):
     REWARD_TERMS: tuple[str, ...] = ()
     INFO_KEYS: dict[str, int] = {}
 
-    def __init__(self, cfg, obs_dim: int, action_low, action_high, window_s: float, device: str = "cpu"):
+    def __init__(self, cfg, obs_dim: int, action_low, action_high, window_s: float, device: str = "cpu",
+                 model=None):
+        """model: the robot's compiled MjModel if the subclass already built it (else compiled here)."""
         super().__init__(device=device, batch_size=torch.Size([cfg.num_worlds]))
         self.cfg = cfg
-        self.model, self.robot = load_model(cfg.robot, cfg.variant)
+        if model is None:
+            model = load_model(cfg.robot, cfg.variant)[0]
+        self.model, self.robot = model, get_robot(cfg.robot)
         if cfg.physics_dt > 0:  # e.g. 0.0005 with ticks_per_step=60 keeps the 33.3 Hz HL rate
             self.model.opt.timestep = cfg.physics_dt
         self.task = task_model(self.model, self.robot)

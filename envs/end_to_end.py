@@ -145,7 +145,7 @@ class EndToEndEnv(WorldsEnv):
         if cfg.action_residual:
             low, high = np.full(nu, -cfg.action_half_range), np.full(nu, cfg.action_half_range)
         self.nj = nu
-        super().__init__(cfg, 5 + 2 * nu + 3, low, high, robot.step_duration, device)
+        super().__init__(cfg, 5 + 2 * nu + 3, low, high, robot.step_duration, device, model=model)
         self._make_servos()
         self.phase = np.zeros(cfg.num_worlds)
         self.contact = np.zeros((cfg.num_worlds, 2), dtype=bool)
