@@ -48,7 +48,7 @@ import numpy as np
 
 from envs.base import WorldsEnv, replace_checked, validate_common
 from envs.reference_gait import load_reference
-from envs.robots import get_robot
+from envs.robots import get_robot, load_model
 
 REWARD_TERMS = ("r_orient", "r_joint", "r_vx")
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "phase": 1, "episode_step": 1, "step_count": 1,
@@ -125,8 +125,6 @@ class EndToEndEnv(WorldsEnv):
     INFO_KEYS = INFO_KEYS
 
     def __init__(self, cfg: EndToEndConfig, device: str = "cpu"):
-        from envs.robots import load_model  # noqa: PLC0415
-
         model, robot = load_model(cfg.robot, cfg.variant)
         self.reference = load_reference(cfg.robot, cfg.reference_file or None)
         nu = model.nu
