@@ -99,7 +99,7 @@ def _e2e_overrides(robot: str, setting: str) -> tuple[dict, float]:
 
 def train_one(cfg: Config, method: str, seed: int, run_dir: Path, iterations: int, setting: str = "default"):
     """Train (or resume, or skip if complete) one run of `method`."""
-    env_kw, std = _e2e_overrides(cfg.robot, setting) if method == "end_to_end" else ({}, 0.1)
+    env_kw, std = _e2e_overrides(cfg.robot, setting) if method == "end_to_end" else ({}, PolicyConfig().std_fraction)
     if method == "end_to_end":
         run_dir.mkdir(parents=True, exist_ok=True)
         atomic_write_text(run_dir / "e2e_setting.txt", setting + "\n")
