@@ -1,0 +1,106 @@
+"""One MuJoCo world of the 3D robot (Digit): the model, its pinocchio twin and TSID, a slope,
+pushes, 1 kHz stepping and the readout the planners and the 3D env use.
+
+Coordinates: world z up; the ground is a plane on a mocap body tilted by the slope alpha about +y
+(uphill toward +x), as in the planar worlds (envs/world.py). The TSID works on the pinocchio
+twin's state (tsl_rl.control.pin_model: quaternion x y z w, base velocity in the base frame);
+`state()` converts MuJoCo's.
+"""
+
+import mujoco
+import numpy as np
+
+from envs.robots.digit import constants as C
+from envs.robots.digit_model import XML_PATH, load_digit, nominal_qpos
+from tsl_rl.control.pin_model import PinTwin
+from tsl_rl.control.tsid import TaskSpaceID, TSIDConfig
+
+SIDE_NAMES = ("l", "r")
+
+
+def make_tsid(model: mujoco.MjModel, twin: PinTwin, cfg: TSIDConfig, posture_q: np.ndarray) -> TaskSpaceID:
+    """Digit's TSID: actuators in ctrl order with their MuJoCo limits, arms held at the posture,
+    toe pitch/roll through the toe-motor map, the foot box's sole size."""
+    names = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
+    toe_pairs = [(names.index(f"toe_pitch_{s}"), names.index(f"toe_roll_{s}")) for s in SIDE_NAMES]
+    arms = [f"{j}_{s}" for s in SIDE_NAMES for j in C.ARM_MOTORS]
+    half = C.FOOT_BOX["half"]  # box y is the sole's long axis
+    return TaskSpaceID(twin, cfg, names, model.actuator_ctrlrange[:, 1].copy(), posture_q,
+                       foot_frames=C.ROBOT.foot_sites, base_frame=C.ROBOT.base_site, arm_joints=arms,
+                       toe_pairs=toe_pairs, toe_map=C.TOE_MOTOR_MAP, toe_motor_limit=C.TOE_MOTOR_LIMIT,
+                       sole_half_size=(half[1], half[0]))
+
+
+class DigitWorld:
+    """Digit on a slope in one MjData, with its pinocchio twin."""
+
+    def __init__(self, model: mujoco.MjModel | None = None, twin: PinTwin | None = None):
+        self.m = model if model is not None else load_digit()
+        self.twin = twin if twin is not None else PinTwin(XML_PATH)
+        self.d = mujoco.MjData(self.m)
+        self.dt = float(self.m.opt.timestep)
+        self.robot = C.ROBOT
+        self.torso = self.m.body(C.ROBOT.torso_body).id
+        self.mass = float(self.m.body_subtreemass[self.torso])
+        self.sole = tuple(self.m.site(s).id for s in C.ROBOT.foot_sites)
+        self.foot_geom = tuple(self.m.geom(g).id for g in C.ROBOT.foot_geoms)
+        self.floor = self.m.geom("floor").id
+        self.push_force = np.zeros(3)
+        self.push_window = (0.0, 0.0)
+        self.set_slope(0.0)
+
+    def set_slope(self, alpha: float) -> None:
+        """Tilt the ground by alpha [rad] about +y (uphill toward +x)."""
+        self.alpha = float(alpha)
+        q = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), -self.alpha)
+        self.d.mocap_quat[0], self.d.mocap_pos[0] = q, 0.0
+        self.normal = np.array([-np.sin(self.alpha), 0.0, np.cos(self.alpha)])
+
+    def ground_height(self, x: float) -> float:
+        return float(x * np.tan(self.alpha))
+
+    def stand(self) -> None:
+        """Nominal pose on flat ground, soles touching it, at rest."""
+        mujoco.mj_resetData(self.m, self.d)
+        self.set_slope(self.alpha)
+        self.d.qpos[:] = nominal_qpos(self.m)
+        mujoco.mj_kinematics(self.m, self.d)
+        self.d.qpos[2] -= min(self.d.site_xpos[s][2] for s in self.sole)
+        mujoco.mj_forward(self.m, self.d)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) in the pinocchio twin's convention."""
+        return self.twin.state_from_mujoco(self.d.qpos, self.d.qvel)
+
+    def base_pos(self) -> np.ndarray:
+        return self.d.qpos[:3].copy()
+
+    def com(self) -> np.ndarray:
+        return self.d.subtree_com[self.torso].copy()
+
+    def sole_pos(self, side: int) -> np.ndarray:
+        return self.d.site_xpos[self.sole[side]].copy()
+
+    def foot_force(self, side: int) -> float:
+        """Normal force [N] of the floor on foot `side` (sum over its contacts)."""
+        total, f6 = 0.0, np.zeros(6)
+        for i in range(self.d.ncon):
+            c = self.d.contact[i]
+            if self.foot_geom[side] in (c.geom1, c.geom2) and self.floor in (c.geom1, c.geom2):
+                mujoco.mj_contactForce(self.m, self.d, i, f6)
+                total += f6[0]
+        return total
+
+    def set_push(self, force, start: float, duration: float) -> None:
+        """Apply `force` (3,) N at the torso CoM during [start, start + duration) s of world time."""
+        self.push_force = np.asarray(force, float)
+        self.push_window = (float(start), float(start) + float(duration))
+
+    def tick(self, tau: np.ndarray) -> None:
+        """One 1 kHz tick: torques, push, mj_step."""
+        t = self.d.time
+        active = self.push_window[0] <= t < self.push_window[1]
+        self.d.xfrc_applied[self.torso, :3] = self.push_force if active else 0.0
+        self.d.ctrl[:] = tau
+        mujoco.mj_step(self.m, self.d)

@@ -1,0 +1,144 @@
+"""Digit: the MJCF built from constants, its pinocchio twin, and TSID standing."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from envs.robots.digit import constants as C
+from envs.robots.digit_model import XML_PATH, build_xml, four_bar_tarsus, load_digit, nominal_qpos
+from envs.world3d import DigitWorld, make_tsid
+from tsl_rl.control.pin_model import PinTwin
+from tsl_rl.control.tsid import TSIDConfig, TSIDTargets
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_digit()
+
+
+@pytest.fixture(scope="module")
+def twin():
+    return PinTwin(XML_PATH)
+
+
+def test_committed_xml_is_what_the_builder_writes():
+    assert XML_PATH.read_text() == build_xml(), "run `python -m envs.robots.digit_model` and commit digit.xml"
+
+
+def test_mass_motors_and_limits(model):
+    assert abs(model.body_subtreemass[model.body("torso").id] - 47.93) < 1.0
+    assert abs(model.body_subtreemass[model.body("torso").id] - C.ROBOT.total_mass) < 0.01
+    assert model.nu == 20 and model.nv == 28
+    published = {"hip_roll": 126.68, "hip_yaw": 79.18, "hip_pitch": 216.93, "knee": 231.32,
+                 "shoulder_roll": 126.68, "shoulder_pitch": 126.68, "shoulder_yaw": 79.18, "elbow": 126.68}
+    for side in "lr":
+        for motor, limit in published.items():
+            assert model.actuator(f"{motor}_{side}").ctrlrange[1] == pytest.approx(limit)
+        # toe box = the pure-pitch / pure-roll capability of the two 41.98 N m toe motors
+        J = np.array(C.TOE_MOTOR_MAP)
+        for k, toe in enumerate(("toe_pitch", "toe_roll")):
+            unit = np.zeros(2)
+            unit[k] = 1.0
+            pure = C.TOE_MOTOR_LIMIT / np.abs(J.T @ unit).max()
+            assert model.actuator(f"{toe}_{side}").ctrlrange[1] == pytest.approx(pure, rel=0.01)
+    assert model.opt.timestep == 0.001
+
+
+def test_nominal_pose_stands_at_the_published_height(model):
+    d = mujoco.MjData(model)
+    d.qpos[:] = nominal_qpos(model)
+    mujoco.mj_forward(model, d)
+    soles = [d.site_xpos[model.site(s).id] for s in C.ROBOT.foot_sites]
+    # base 1.00 m in the Agility pose with its spring deflections; rigid springs here: 4.4 mm higher soles
+    base = 1.0 - min(s[2] for s in soles)
+    assert abs(base - C.ROBOT.nominal_base_height) < 0.006
+    for s, y in zip(soles, (0.131, -0.131), strict=True):
+        assert s[1] == pytest.approx(y, abs=0.002)
+    for site in C.ROBOT.foot_sites:  # soles flat (normal within 2 deg of up), x forward
+        R = d.site_xmat[model.site(site).id].reshape(3, 3)
+        assert R[2, 2] > np.cos(np.radians(2.0)) and R[0, 0] > 0.99
+    com = d.subtree_com[model.body("torso").id]
+    assert com[2] - (1.0 - base) == pytest.approx(0.956, abs=0.005)
+
+
+@pytest.mark.parametrize("side", ["l", "r"])
+def test_tarsus_follows_knee_as_the_four_bar_dictates(model, side):
+    """The reduced model's tarsus = -knee against the rigid achilles rod of the Agility linkage:
+    within 0.05 deg over the knee's range; and the simulated equality holds it."""
+    d = mujoco.MjData(model)
+    sign = 1.0 if side == "l" else -1.0
+    knee_adr = model.jnt_qposadr[model.joint(f"knee_{side}").id]
+    errors = []
+    for knee in np.radians(np.linspace(-60.0, 58.0, 12)):
+        d.qpos[:] = model.qpos0
+        d.qpos[knee_adr] = sign * knee
+        errors.append(four_bar_tarsus(model, d, side) + sign * knee)
+    assert np.degrees(np.max(np.abs(errors))) < 0.05
+    w = DigitWorld(model)
+    w.stand()
+    for _ in range(200):  # no control: the robot sags and the knees move
+        w.tick(np.zeros(model.nu))
+    tarsus = w.d.qpos[model.jnt_qposadr[model.joint(f"tarsus_{side}").id]]
+    assert abs(tarsus + w.d.qpos[knee_adr]) < 2e-3
+
+
+def test_pinocchio_twin_agrees_with_mujoco(model, twin):
+    d = mujoco.MjData(model)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        q = nominal_qpos(model)
+        q[:3] += rng.normal(0, 0.1, 3)
+        quat = rng.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+        q[7:] = rng.uniform(model.jnt_range[1:, 0], model.jnt_range[1:, 1])
+        d.qpos[:], d.qvel[:] = q, rng.normal(size=model.nv)
+        mujoco.mj_forward(model, d)
+        qp, vp = twin.state_from_mujoco(d.qpos, d.qvel)
+        T = twin.mujoco_velocity_map(qp, model.nv)
+        M = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, d, M)
+        Mp = pin.crba(twin.model, twin.data, qp)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        assert np.allclose(T.T @ M @ T, Mp, atol=1e-10)
+        pin.centerOfMass(twin.model, twin.data, qp)
+        assert np.allclose(twin.data.com[0], d.subtree_com[model.body("torso").id], atol=1e-12)
+        pin.computeJointJacobians(twin.model, twin.data, qp)
+        pin.updateFramePlacements(twin.model, twin.data)
+        for site in C.ROBOT.foot_sites + ("base",):
+            fid = twin.frame_id(site)
+            Jp = pin.getFrameJacobian(twin.model, twin.data, fid, pin.LOCAL_WORLD_ALIGNED)
+            jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+            mujoco.mj_jacSite(model, d, jp, jr, model.site(site).id)
+            assert np.allclose(np.vstack([jp, jr]) @ T, Jp, atol=1e-12)
+            assert np.allclose(twin.data.oMf[fid].translation, d.site_xpos[model.site(site).id], atol=1e-12)
+        # bias forces (gravity, Coriolis; MuJoCo's in the twin's coordinates: + M Tdot v)
+        Tdv = np.zeros(model.nv)
+        Tdv[:3] = T[:3, :3] @ np.cross(vp[3:6], vp[:3])
+        h = pin.nonLinearEffects(twin.model, twin.data, qp, vp)
+        assert np.allclose(T.T @ (d.qfrc_bias + M @ Tdv), h, atol=1e-9)
+        # coupling constraint rows = MuJoCo's equality rows
+        eq = d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        assert eq.sum() == 2
+        assert np.allclose(d.efc_J.reshape(d.nefc, model.nv)[eq] @ T, twin.J_eq, atol=1e-12)
+    assert np.allclose(twin.J_eq @ twin.G, 0.0)
+
+
+def test_tsid_stands_ten_seconds_and_recovers_from_a_push(model, twin):
+    w = DigitWorld(model, twin)
+    w.stand()
+    ctl = make_tsid(model, twin, TSIDConfig(), w.state()[0])
+    z0, com0 = w.d.qpos[2], w.com()[:2]
+    targets = TSIDTargets(torso_rpy=np.zeros(3), base_height=z0, com_xy=com0)
+    w.set_push([20.0, 0.0, 0.0], start=3.0, duration=0.2)  # N at the torso, s
+    peak = 0.0
+    for k in range(int(10.0 / w.dt)):
+        tau, _ = ctl(*w.state(), "double", targets)
+        w.tick(tau)
+        peak = max(peak, np.linalg.norm(w.com()[:2] - com0))
+        if k * w.dt > 0.1:  # after the soles (1.5 deg off flat in the nominal pose) settled
+            assert w.foot_force(0) > 20 and w.foot_force(1) > 20, k  # both feet stay loaded
+    assert ctl.n_fallbacks == 0
+    assert w.foot_force(0) + w.foot_force(1) == pytest.approx(w.mass * 9.80665, rel=0.02)
+    assert 1e-3 < peak < 0.05  # the push moved the CoM, and it came back
+    assert np.linalg.norm(w.com()[:2] - com0) < 2e-3 and abs(w.d.qpos[2] - z0) < 2e-3

@@ -1,0 +1,316 @@
+"""Task-space inverse dynamics (TSID) for a 3D biped with flat feet (Digit), after Del Prete et al.
+2015 / Reher & Ames 2020: one QP per tick on a pinocchio twin (tsl_rl.control.pin_model), solved
+with piqp's dense solver.
+
+Reduced coordinates: the twin's joint couplings (Digit's tarsus = -knee) are eliminated, v = G nu,
+so the QP never carries their constraint forces. Every non-base reduced coordinate must be
+actuated (one motor each). Decision variables x = (nudot [nr], w [6 per stance foot]) with w the
+contact wrench at the sole site in world axes (force, moment about the site):
+
+    minimise   sum_k W_k |J_k G nudot + Jdot_k v - a*_k|^2 + reg |x|^2
+    subject to M_r[base] nudot + h_r[base] = J_c,r[:, base]^T w          (floating-base dynamics)
+               J_c G nudot + Jdot_c v = 0                                 (stance soles do not move)
+               tau = M_r[act] nudot + h_r[act] - J_c,r[:, act]^T w       (eliminated)
+               |tau_i| <= limit_i, toe pairs |T^T (tau_pitch, tau_roll)| <= motor limit
+               in the sole frame: f_z >= f_min, |f_x|, |f_y| <= mu f_z,
+               |m_x| <= half_width f_z, |m_y| <= half_length f_z, |m_z| <= mu half_width f_z
+
+with M_r = G^T M G, h_r = G^T h, J_r = J G. Tasks k (PD + feed-forward accelerations a*):
+torso orientation (3, world axes), base height (1), centre of mass x-y (2; weight com_xy, for
+standing), swing sole position (3) and orientation (3), joint posture (nr - 6; arms strongly,
+legs weakly). A solve that fails or returns non-finite values falls back to gravity-compensating
+joint PD torques toward the posture reference, clipped (counted in n_fallbacks); it never raises.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import piqp
+
+from tsl_rl.control.pin_model import PinTwin
+
+STANCE_MODES = ("left", "right", "double")
+
+
+@dataclass(frozen=True)
+class TSIDConfig:
+    """Gains [1/s^2, 1/s], weights and contact limits of the TSID."""
+
+    kp_torso: float = 400.0
+    kd_torso: float = 40.0
+    kp_height: float = 400.0
+    kd_height: float = 40.0
+    kp_com: float = 100.0
+    kd_com: float = 20.0
+    kp_swing: float = 900.0
+    kd_swing: float = 60.0
+    kp_posture: float = 100.0
+    kd_posture: float = 20.0
+    w_torso: float = 1.0
+    w_height: float = 1.0
+    w_com_xy: float = 1.0  # 0 while walking (the HL policy places the feet instead)
+    w_swing: float = 1.0
+    w_arm_posture: float = 1e-1
+    w_leg_posture: float = 1e-4
+    w_reg: float = 1e-7  # regularisation of nudot and w
+    mu: float = 0.7  # floor friction (the Digit floor's 0.7, priority over the feet)
+    friction_margin: float = 0.8  # cone, CoP and torsion bounds use margin x the true values
+    f_min: float = 5.0  # N, least normal force of a stance foot
+    eps_abs: float = 1e-6
+    eps_rel: float = 1e-6
+    max_iter: int = 200  # typical solves take 10-25 iterations; 1 in 10^4 standing ticks needed 123
+
+    def __post_init__(self):
+        gains = (self.kp_torso, self.kd_torso, self.kp_height, self.kd_height, self.kp_com, self.kd_com,
+                 self.kp_swing, self.kd_swing, self.kp_posture, self.kd_posture)
+        weights = (self.w_torso, self.w_height, self.w_com_xy, self.w_swing, self.w_arm_posture,
+                   self.w_leg_posture, self.w_reg)
+        if min(gains) < 0 or min(weights) < 0:
+            raise ValueError(f"TSIDConfig gains and weights must be >= 0, got {self}")
+        if self.mu <= 0 or not 0 < self.friction_margin <= 1 or self.f_min < 0:
+            raise ValueError(f"TSIDConfig: need mu > 0, 0 < friction_margin <= 1, f_min >= 0; got mu={self.mu}, "
+                             f"friction_margin={self.friction_margin}, f_min={self.f_min}")
+
+
+@dataclass
+class TSIDTargets:
+    """References of one tick (world frame, m, rad, s)."""
+
+    torso_rpy: np.ndarray  # (3,) roll, pitch, yaw of the torso (intrinsic z-y-x: R = Rz Ry Rx)
+    base_height: float  # z of the base site
+    com_xy: np.ndarray | None = None  # (2,), tracked with weight w_com_xy
+    swing_pos: np.ndarray | None = None  # (3,) sole centre of the swing foot
+    swing_vel: np.ndarray | None = None
+    swing_acc: np.ndarray | None = None
+    swing_rot: np.ndarray | None = None  # (3, 3) sole orientation of the swing foot
+    base_height_rate: float = 0.0
+
+
+def rpy_matrix(rpy) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return pin.rpy.rpyToMatrix(float(rpy[0]), float(rpy[1]), float(rpy[2]))
+
+
+class TaskSpaceID:
+    """TSID for the robot of `twin`.
+
+    actuated_joints: joint names in actuator (ctrl) order; torque_limit: (nu,) N m; posture: (nq,)
+    pinocchio configuration whose joint angles are the posture reference; toe_pairs: (pitch, roll)
+    actuator indices whose torques pass through `toe_map` (2x2, d(pitch, roll)/d(motor A, B)) to
+    motors limited to `toe_motor_limit`; sole_half_size: (half length x, half width y) of the sole.
+    """
+
+    def __init__(self, twin: PinTwin, cfg: TSIDConfig, actuated_joints, torque_limit, posture: np.ndarray,
+                 foot_frames=("sole_l", "sole_r"), base_frame: str = "base", arm_joints=(), toe_pairs=(),
+                 toe_map=None, toe_motor_limit: float = 0.0, sole_half_size=(0.1, 0.04)):
+        self.twin, self.cfg = twin, cfg
+        model = twin.model
+        self.nv, self.G = model.nv, twin.G
+        self.nr = self.G.shape[1]
+        free = list(twin.free_v)
+        if free[:6] != list(range(6)):
+            raise ValueError("TSID expects a free-flyer base at v[0:6]")
+        self.act_r = []  # reduced index of each actuator
+        for name in actuated_joints:
+            if not model.existJointName(name):
+                raise ValueError(f"actuated joint {name!r} not in the pinocchio model")
+            vi = int(model.joints[model.getJointId(name)].idx_v)
+            if vi not in free:
+                raise ValueError(f"actuated joint {name!r} is a coupled (dependent) joint")
+            self.act_r.append(free.index(vi))
+        if sorted(self.act_r) != list(range(6, self.nr)):
+            raise ValueError(f"every non-base reduced coordinate needs one actuator; got {list(actuated_joints)}")
+        self.nu = len(self.act_r)
+        self.limit = np.asarray(torque_limit, float)
+        if self.limit.shape != (self.nu,) or np.any(self.limit <= 0):
+            raise ValueError(f"torque_limit needs {self.nu} positive entries, got {torque_limit}")
+        self.feet = tuple(twin.frame_id(f) for f in foot_frames)
+        self.base = twin.frame_id(base_frame)
+        self.posture = np.asarray(posture, float)
+        self.posture_v = np.zeros(self.nr)  # reduced joint reference (rad)
+        for k, vi in enumerate(free[6:], start=6):
+            jid = next(j for j in range(1, model.njoints) if model.joints[j].idx_v == vi)
+            self.posture_v[k] = self.posture[model.joints[jid].idx_q]
+        arm_r = set()
+        for name in arm_joints:
+            arm_r.add(free.index(int(model.joints[model.getJointId(name)].idx_v)))
+        self.w_posture = np.array([cfg.w_arm_posture if k in arm_r else cfg.w_leg_posture for k in range(6, self.nr)])
+        self.toe_pairs = [tuple(p) for p in toe_pairs]
+        self.toe_T = np.asarray(toe_map, float).T if toe_pairs else np.zeros((2, 2))
+        self.toe_motor_limit = float(toe_motor_limit)
+        hx, hy = sole_half_size
+        self.mu = cfg.friction_margin * cfg.mu
+        self.cop = (cfg.friction_margin * hx, cfg.friction_margin * hy)
+        self.solvers = {}
+        self.n_solves = self.n_fallbacks = 0
+        self.last_fallback = False
+        self.last_wrench = np.zeros(12)
+        self.a0 = np.zeros(self.nv)
+
+    # ------------------------------------------------------------------ kinematics
+    def _measure(self, q, v):
+        model, data = self.twin.model, self.twin.data
+        pin.computeAllTerms(model, data, q, v)  # M (upper), nle, joint Jacobians, com, Jcom
+        pin.forwardKinematics(model, data, q, v, self.a0)  # accelerations with qdd = 0: Jdot v
+        pin.updateFramePlacements(model, data)
+        pin.centerOfMass(model, data, q, v, self.a0)
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+
+        def frame(fid):
+            J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            a = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            return J, np.concatenate([a.linear, a.angular])
+
+        return M, data.nle.copy(), frame
+
+    # ------------------------------------------------------------------ QP
+    def _solver(self, mode, P, c, A, b, Gi, h):
+        s = self.solvers.get(mode)
+        if s is None:
+            s = piqp.DenseSolver()
+            st = s.settings
+            st.verbose, st.compute_timings = False, False
+            st.eps_abs, st.eps_rel, st.max_iter = self.cfg.eps_abs, self.cfg.eps_rel, self.cfg.max_iter
+            s.setup(P, c, A, b, Gi, None, h, None, None)
+            self.solvers[mode] = s
+        else:
+            s.update(P=P, c=c, A=A, b=b, G=Gi, h_u=h)
+        return s
+
+    def __call__(self, q, v, stance: str, targets: TSIDTargets):
+        """Torques (nu,) in actuator order for pinocchio state (q, v); second value: a torque
+        bound is active."""
+        if stance not in STANCE_MODES:
+            raise ValueError(f"stance must be one of {STANCE_MODES}, got {stance!r}")
+        cfg, G, nr = self.cfg, self.G, self.nr
+        M, h, frame = self._measure(q, v)
+        data = self.twin.data
+        Mr, hr = G.T @ M @ G, G.T @ h
+        stance_feet = {"left": (0,), "right": (1,), "double": (0, 1)}[stance]
+        nst = len(stance_feet)
+        nx = nr + 6 * nst
+        rows_J, rows_r, rows_w = [], [], []
+
+        def task(J, r, w):
+            rows_J.append(J @ G)
+            rows_r.append(r)
+            rows_w.append(np.broadcast_to(w, (len(r),)))
+
+        Jb, ab = frame(self.base)
+        Rb = data.oMf[self.base].rotation
+        omega = (Jb[3:] @ v)
+        e_rot = pin.log3(rpy_matrix(targets.torso_rpy) @ Rb.T)
+        task(Jb[3:], cfg.kp_torso * e_rot - cfg.kd_torso * omega - ab[3:], cfg.w_torso)
+        z, zd = data.oMf[self.base].translation[2], Jb[2] @ v
+        task(Jb[2:3], np.array([cfg.kp_height * (targets.base_height - z)
+                                + cfg.kd_height * (targets.base_height_rate - zd) - ab[2]]), cfg.w_height)
+        if targets.com_xy is not None and cfg.w_com_xy > 0:
+            com, vcom, acom = data.com[0], data.vcom[0], data.acom[0]
+            task(data.Jcom[:2], cfg.kp_com * (np.asarray(targets.com_xy) - com[:2]) - cfg.kd_com * vcom[:2]
+                 - acom[:2], cfg.w_com_xy)
+        if stance != "double" and targets.swing_pos is not None:
+            sw = self.feet[1 if stance == "left" else 0]
+            Js, asw = frame(sw)
+            pos, rot = data.oMf[sw].translation, data.oMf[sw].rotation
+            vs = Js @ v
+            vel = np.zeros(3) if targets.swing_vel is None else targets.swing_vel
+            acc = np.zeros(3) if targets.swing_acc is None else targets.swing_acc
+            task(Js[:3], acc + cfg.kp_swing * (targets.swing_pos - pos) + cfg.kd_swing * (vel - vs[:3]) - asw[:3],
+                 cfg.w_swing)
+            R_d = rot if targets.swing_rot is None else targets.swing_rot
+            task(Js[3:], cfg.kp_swing * pin.log3(R_d @ rot.T) - cfg.kd_swing * vs[3:] - asw[3:], cfg.w_swing)
+        # joint posture (reduced coordinates 6:)
+        qr = np.zeros(nr)
+        for k, vi in enumerate(self.twin.free_v[6:], start=6):
+            qr[k] = q[self._q_index(vi)]
+        vr = v[self.twin.free_v]
+        Jp = np.zeros((nr - 6, self.nv))
+        Jp[np.arange(nr - 6), self.twin.free_v[6:]] = 1.0
+        rows_J.append(Jp @ G)
+        rows_r.append(cfg.kp_posture * (self.posture_v[6:] - qr[6:]) - cfg.kd_posture * vr[6:])
+        rows_w.append(self.w_posture)
+        J_all = np.vstack(rows_J)
+        r_all = np.concatenate(rows_r)
+        W = np.concatenate(rows_w)
+        P = np.zeros((nx, nx))
+        P[:nr, :nr] = J_all.T @ (W[:, None] * J_all)
+        P[np.diag_indices(nx)] += cfg.w_reg
+        c = np.zeros(nx)
+        c[:nr] = -(J_all.T @ (W * r_all))
+        # equalities: base dynamics and stance contacts
+        Jc = np.zeros((6 * nst, self.nv))
+        acc_c = np.zeros(6 * nst)
+        for i, f in enumerate(stance_feet):
+            Jf, af = frame(self.feet[f])
+            Jc[6 * i:6 * i + 6], acc_c[6 * i:6 * i + 6] = Jf, af
+        Jcr = Jc @ G
+        A = np.zeros((6 + 6 * nst, nx))
+        A[:6, :nr] = Mr[:6]
+        A[:6, nr:] = -Jcr[:, :6].T
+        A[6:, :nr] = Jcr
+        b = np.concatenate([-hr[:6], -acc_c])
+        # torques tau = At x + bt, in actuator order
+        act = np.asarray(self.act_r)
+        At = np.zeros((self.nu, nx))
+        At[:, :nr] = Mr[act]
+        At[:, nr:] = -Jcr[:, act].T
+        bt = hr[act]
+        ineq_G, ineq_h = [At, -At], [self.limit - bt, self.limit + bt]
+        for ip, ir in self.toe_pairs:  # motor torques T^T (tau_p, tau_r)
+            Tm = self.toe_T @ np.vstack([At[ip], At[ir]])
+            tb = self.toe_T @ np.array([bt[ip], bt[ir]])
+            ineq_G += [Tm, -Tm]
+            ineq_h += [self.toe_motor_limit - tb, self.toe_motor_limit + tb]
+        mu, (cx, cy) = self.mu, self.cop
+        for i, f in enumerate(stance_feet):
+            R = data.oMf[self.feet[f]].rotation
+            # local wrench = blockdiag(R^T, R^T) w; rows C (local) -> C blockdiag(R^T, R^T)
+            C = np.zeros((11, 6))
+            C[0, 2] = -1.0  # -fz <= -f_min
+            C[1, [0, 2]] = (1.0, -mu)
+            C[2, [0, 2]] = (-1.0, -mu)
+            C[3, [1, 2]] = (1.0, -mu)
+            C[4, [1, 2]] = (-1.0, -mu)
+            C[5, [3, 2]] = (1.0, -cy)  # m_x = p_y f_z
+            C[6, [3, 2]] = (-1.0, -cy)
+            C[7, [4, 2]] = (1.0, -cx)  # m_y = -p_x f_z
+            C[8, [4, 2]] = (-1.0, -cx)
+            C[9, [5, 2]] = (1.0, -mu * cy)
+            C[10, [5, 2]] = (-1.0, -mu * cy)
+            Rt = np.zeros((6, 6))
+            Rt[:3, :3] = Rt[3:, 3:] = R.T
+            row = np.zeros((11, nx))
+            row[:, nr + 6 * i:nr + 6 * i + 6] = C @ Rt
+            hrow = np.zeros(11)
+            hrow[0] = -cfg.f_min
+            ineq_G.append(row)
+            ineq_h.append(hrow)
+        Gi, hi = np.vstack(ineq_G), np.concatenate(ineq_h)
+        self.n_solves += 1
+        ok = False
+        try:
+            s = self._solver(stance, np.asfortranarray(P), c, np.asfortranarray(A), b, np.asfortranarray(Gi), hi)
+            ok = s.solve() == piqp.PIQP_SOLVED and bool(np.all(np.isfinite(s.result.x)))
+        except (RuntimeError, ValueError):
+            self.solvers.pop(stance, None)
+        self.last_fallback = not ok
+        if ok:
+            x = s.result.x
+            tau = At @ x + bt
+            self.last_wrench[:] = 0.0
+            for i, f in enumerate(stance_feet):
+                self.last_wrench[6 * f:6 * f + 6] = x[nr + 6 * i:nr + 6 * i + 6]
+        else:
+            self.n_fallbacks += 1
+            tau = hr[act] + cfg.kp_posture * (self.posture_v[act] - qr[act]) - cfg.kd_posture * vr[act]
+            tau = np.nan_to_num(tau)
+        tau = np.clip(tau, -self.limit, self.limit)
+        saturated = bool(np.any(np.abs(tau) >= self.limit * (1 - 1e-6)))
+        return tau, saturated
+
+    def _q_index(self, vi: int) -> int:
+        model = self.twin.model
+        if not hasattr(self, "_qidx"):
+            self._qidx = {int(model.joints[j].idx_v): int(model.joints[j].idx_q) for j in range(2, model.njoints)}
+        return self._qidx[vi]
