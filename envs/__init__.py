@@ -3,6 +3,7 @@
 REGISTRY maps an env name to (env class, default config); `make_env(name, **overrides)` builds it.
 """
 
+from envs.digit_env import DigitConfig, DigitEnv
 from envs.end_to_end import EndToEndConfig, EndToEndEnv
 from envs.task_space import TaskSpaceConfig, TaskSpaceEnv
 
@@ -13,6 +14,8 @@ REGISTRY = {
     # the end-to-end joint-PD baseline (Siekmann et al. 2020 style)
     "rabbit_e2e": (EndToEndEnv, lambda **kw: EndToEndConfig.for_robot("rabbit", **kw)),
     "walker2d_e2e": (EndToEndEnv, lambda **kw: EndToEndConfig.for_robot("walker2d", **kw)),
+    # the 3D robot: TSID low level, mirrored lateral quantities (envs/digit_env.py)
+    "digit": (DigitEnv, lambda **kw: DigitConfig.for_robot("digit", **kw)),
 }
 ALL_ENVS = tuple(REGISTRY)
 
@@ -36,6 +39,10 @@ def hl_period(name: str, **overrides) -> float:
     from envs.robots import load_model  # noqa: PLC0415
 
     cfg = make_config(name, **overrides)
+    if cfg.robot == "digit":
+        from envs.robots.digit.constants import ROBOT  # noqa: PLC0415
+
+        return cfg.ticks_per_step * (cfg.physics_dt or ROBOT.physics_dt)
     dt = cfg.physics_dt or float(load_model(cfg.robot, cfg.variant)[0].opt.timestep)
     return cfg.ticks_per_step * dt
 

@@ -69,14 +69,8 @@ class WorldsEnv(EnvBase):
         """model: the robot's compiled MjModel if the subclass already built it (else compiled here)."""
         super().__init__(device=device, batch_size=torch.Size([cfg.num_worlds]))
         self.cfg = cfg
-        if model is None:
-            model = load_model(cfg.robot, cfg.variant)[0]
-        self.model, self.robot = model, get_robot(cfg.robot)
-        if cfg.physics_dt > 0:  # e.g. 0.0005 with ticks_per_step=60 keeps the 33.3 Hz HL rate
-            self.model.opt.timestep = cfg.physics_dt
-        self.task = task_model(self.model, self.robot)
         n = cfg.num_worlds
-        self.worlds = [World(self.model, self.robot, self.task) for _ in range(n)]
+        self.model, self.robot, self.task, self.worlds = self._build_worlds(cfg, model)
         if cfg.ground_friction > 0:
             w0 = self.worlds[0]
             self.model.geom_friction[[w0.floor_geom, *w0.foot_geom], 0] = cfg.ground_friction
@@ -98,6 +92,16 @@ class WorldsEnv(EnvBase):
         self.sim_failed = np.zeros(n, dtype=bool)
         self.sim_failures = 0  # over the env's life
         self._make_specs(n, obs_dim)
+
+    def _build_worlds(self, cfg, model):
+        """(model, robot constants, task model, worlds) of a planar robot; the 3D env overrides."""
+        if model is None:
+            model = load_model(cfg.robot, cfg.variant)[0]
+        robot = get_robot(cfg.robot)
+        if cfg.physics_dt > 0:  # e.g. 0.0005 with ticks_per_step=60 keeps the 33.3 Hz HL rate
+            model.opt.timestep = cfg.physics_dt
+        task = task_model(model, robot)
+        return model, robot, task, [World(model, robot, task) for _ in range(cfg.num_worlds)]
 
     def _make_specs(self, n, obs_dim):
         f32, dev = torch.float32, self.device
@@ -139,39 +143,43 @@ class WorldsEnv(EnvBase):
 
     # ------------------------------------------------------------------ speed commands
     def _sample_speed(self):
+        """(v_x, v_y) [m/s]: v_x uniform in speed_range; v_y uniform in the config's
+        speed_range_y where it has one wider than a point (3D), else 0 (and no draw)."""
         lo, hi = self.cfg.speed_range
-        return self._rng.uniform(lo, hi)
+        vx = self._rng.uniform(lo, hi)
+        lo_y, hi_y = getattr(self.cfg, "speed_range_y", (0.0, 0.0))
+        return (vx, self._rng.uniform(lo_y, hi_y) if hi_y > lo_y else lo_y)
 
     def _profile_speed(self, t):
-        v = self.cfg.speed_profile[0][1]
-        for t_k, v_k in self.cfg.speed_profile:
-            if t >= t_k - 1e-9:
-                v = v_k
-        return v
+        """(v_x, v_y) of speed_profile at t [s]: entries (t, v_x) or (t, v_x, v_y), piecewise constant."""
+        v = self.cfg.speed_profile[0][1:]
+        for entry in self.cfg.speed_profile:
+            if t >= entry[0] - 1e-9:
+                v = entry[1:]
+        return (float(v[0]), float(v[1]) if len(v) > 1 else 0.0)
 
     def _new_episode(self, i) -> float:
-        """Slope and speed command of world i's new episode (drawn in this order); returns v."""
+        """Slope and speed command of world i's new episode (drawn in this order); returns v_x."""
         self.alpha[i] = np.deg2rad(self._rng.uniform(*self.cfg.slope_range_deg))
-        v = self._profile_speed(0.0) if self.cfg.speed_profile else self._sample_speed()
-        self.v_des[i] = (v, 0.0)
+        self.v_des[i] = self._profile_speed(0.0) if self.cfg.speed_profile else self._sample_speed()
         self.hist_count[i] = 0
         self.episode_step[i] = 0
         for arr in self.info.values():
             arr[i] = 0.0
         self.terminated[i] = False
         self.sim_failed[i] = False
-        return v
+        return float(self.v_des[i, 0])
 
     def _advance_commands(self):
         cfg, n = self.cfg, self.cfg.num_worlds
         self.episode_step += 1
         if cfg.speed_profile:  # speed command schedule
             for i in range(n):
-                self.v_des[i, 0] = self._profile_speed(self.episode_step[i] * self.dt_hl)
+                self.v_des[i] = self._profile_speed(self.episode_step[i] * self.dt_hl)
         elif cfg.speed_resample_prob > 0:
             change = self._rng.random(n) < cfg.speed_resample_prob
             for i in np.flatnonzero(change):
-                self.v_des[i, 0] = self._sample_speed()
+                self.v_des[i] = self._sample_speed()
 
     def _average_velocity(self, idx, base) -> np.ndarray:
         """(len(idx), 2) average base velocity over the last `window` HL steps (fewer right after

@@ -44,7 +44,7 @@ class DigitWorld:
         self.mass = float(self.m.body_subtreemass[self.torso])
         self.sole = tuple(self.m.site(s).id for s in C.ROBOT.foot_sites)
         self.foot_geom = tuple(self.m.geom(g).id for g in C.ROBOT.foot_geoms)
-        self.floor = self.m.geom("floor").id
+        self.floor_geom = self.m.geom("floor").id
         self.push_force = np.zeros(3)
         self.push_window = (0.0, 0.0)
         self.set_slope(0.0)
@@ -87,10 +87,19 @@ class DigitWorld:
         total, f6 = 0.0, np.zeros(6)
         for i in range(self.d.ncon):
             c = self.d.contact[i]
-            if self.foot_geom[side] in (c.geom1, c.geom2) and self.floor in (c.geom1, c.geom2):
+            if self.foot_geom[side] in (c.geom1, c.geom2) and self.floor_geom in (c.geom1, c.geom2):
                 mujoco.mj_contactForce(self.m, self.d, i, f6)
                 total += f6[0]
         return total
+
+    def non_foot_contact(self) -> int:
+        """1 if a geom other than the feet touches the floor."""
+        for i in range(self.d.ncon):
+            c = self.d.contact[i]
+            other = c.geom2 if c.geom1 == self.floor_geom else c.geom1 if c.geom2 == self.floor_geom else -1
+            if other >= 0 and other not in self.foot_geom:
+                return 1
+        return 0
 
     def set_push(self, force, start: float, duration: float) -> None:
         """Apply `force` (3,) N at the torso CoM during [start, start + duration) s of world time."""

@@ -142,3 +142,38 @@ def test_tsid_stands_ten_seconds_and_recovers_from_a_push(model, twin):
     assert w.foot_force(0) + w.foot_force(1) == pytest.approx(w.mass * 9.80665, rel=0.02)
     assert 1e-3 < peak < 0.05  # the push moved the CoM, and it came back
     assert np.linalg.norm(w.com()[:2] - com0) < 2e-3 and abs(w.d.qpos[2] - z0) < 2e-3
+
+
+def _walk(vx, vy, seconds=9.0):
+    from envs import make_env  # noqa: PLC0415
+    from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415
+
+    env = make_env("digit", num_worlds=1, speed_profile=((0.0, vx, vy),), slope_range_deg=(0.0, 0.0))
+    planner = alip3d_planner_for(env)
+    env.set_seed(0)
+    td = env.reset()
+    base, gap, steps = [], [], int(round(seconds / env.dt_hl))
+    for _ in range(steps):
+        td = env.step(planner(td))["next"]
+        assert not td["terminated"].any()
+        base.append(td["info", "base_pos"][0].numpy().astype(float))
+        w = env.worlds[0]
+        gap.append(w.sole_pos(0)[1] - w.sole_pos(1)[1])
+        stance = int(td["info", "stance"][0, 0])
+        sign = -1.0 if stance == 1 else 1.0  # mirrored observation of the right stance
+        obs, rel = td["observation"][0].numpy(), td["info", "com_rel"][0].numpy()
+        assert obs[1] == pytest.approx(sign * rel[1], abs=1e-5) and obs[0] == pytest.approx(rel[0], abs=1e-5)
+        assert obs[7] == pytest.approx(sign * vy, abs=1e-6)
+    return env, td, np.array(base), np.array(gap)
+
+
+@pytest.mark.parametrize("vx,vy", [(0.5, 0.0), (0.8, 0.0), (0.0, 0.3), (-0.3, 0.0)])
+def test_alip_planner_walks_digit_nine_seconds(vx, vy):
+    """Acceptance: 9 s without a fall, |v_avg - v_d| < 0.15 m/s over the last 5 s, legs never cross."""
+    env, td, base, gap = _walk(vx, vy)
+    k = int(round(5.0 / env.dt_hl))
+    v = (base[-1, :2] - base[-1 - k, :2]) / (k * env.dt_hl)
+    assert np.linalg.norm(v - np.array([vx, vy])) < 0.15, v
+    assert int(td["info", "step_count"][0, 0]) >= 18  # ~0.4 s steps
+    assert gap.min() > 0.1  # the left sole stays left of the right one
+    assert int(td["info", "ll_fallback_episode"][0, 0]) <= 10  # of 9,000 TSID solves

@@ -44,7 +44,7 @@ def test_controller_failure_is_counted_per_episode():
     assert td["info", "ll_fallback_episode"].view(-1).tolist() == [ticks] * 2
 
 
-def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int) -> dict:
+def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int, inject_prob: float = 0.005) -> dict:
     """Random, huge, NaN actions; extreme commands, slopes, pushes; injected divergences."""
     ll = {"low_level": low_level} if hasattr(make_config(name), "low_level") else {}  # joint-PD envs: none
     env = make_env(name, num_worlds=worlds, speed_range=(-3.0, 3.0), speed_resample_prob=0.2,
@@ -70,7 +70,7 @@ def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int) -> dict
             w = env.worlds[i]
             w.set_push(rng.uniform(-3000, 3000, 3) * np.array([1, 0, 1]), w.d.time, rng.uniform(0.05, 1.0))
             n["pushes"] += 1
-        inject = rng.random(worlds) < 0.005
+        inject = rng.random(worlds) < inject_prob
         for i in np.flatnonzero(inject):
             env.worlds[i].d.qvel[:] = rng.choice([np.nan, 1e30])
         a32 = torch.as_tensor(a, dtype=torch.float32)
@@ -93,8 +93,12 @@ def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int) -> dict
 
 @pytest.mark.parametrize("name", ALL_ENVS)
 def test_fuzz_registered_env(name):
-    n = _fuzz(name, worlds=16, steps=220, low_level="fast", seed=len(name))
-    assert n["steps"] >= 3500  # 5 envs: > 17,000 world steps in all
+    if name == "digit":  # 30 TSID solves per world step: a smaller, denser fuzz
+        n = _fuzz(name, worlds=4, steps=60, low_level="fast", seed=len(name), inject_prob=0.03)
+        assert n["steps"] == 240
+    else:
+        n = _fuzz(name, worlds=16, steps=220, low_level="fast", seed=len(name))
+        assert n["steps"] >= 3500  # 5 planar envs: > 17,000 world steps in all
     assert n["clipped"] == n["clipped_expected"] > 0
     assert n["nan_rejected"] > 0 and n["injected"] > 0 and n["pushes"] > 0
     assert n["sim_failure"] >= n["injected"]

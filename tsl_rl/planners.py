@@ -78,3 +78,92 @@ def alip_planner_for(env) -> ALIPPlanner:
     return ALIPPlanner(ALIPPlannerConfig(
         mass=float(env.model.body_subtreemass[env.task.torso_body]), height=gait.nominal_height,
         step_duration=gait.step_duration, action_low=env.cfg.action_low, action_high=env.cfg.action_high))
+
+
+@dataclass(frozen=True)
+class ALIP3DPlannerConfig:
+    """3D ALIP model (CoM state) and planner gains for the mirrored 3D env (envs/digit_env.py)."""
+
+    mass: float  # kg
+    height: float  # m, H: CoM height above the contact
+    step_duration: float  # s
+    step_width: float  # m, lateral foot separation of the periodic gait at v_y = 0
+    action_low: tuple[float, ...]
+    action_high: tuple[float, ...]
+    integral_gain: float = 0.5  # per touchdown, as ALIPPlannerConfig's, sagittal and lateral
+    integral_limit: float = 30.0  # kg m^2/s
+    accel_limit: float = 0.5  # m/s^2: the planner's speed reference follows commands at most this fast
+    min_width: float = 0.12  # m, landing at least this far beside the stance contact (predicted)
+    hl_period: float = 0.03  # s
+
+
+class ALIP3DPlanner:
+    """Sagittal and lateral one-step-ahead ALIP foot placement (Gong & Grizzle 2021) on the
+    mirrored observation (left stance: the right foot swings, p_sw_y < 0).
+
+    Lateral: L~ = -L^x (so that L~ = m H y_dot like the sagittal L^y = m H x_dot); the periodic
+    gait of step width W ends a right stance with L~ = +m H w (W/2) tanh(w T/2) (CoM moving
+    left, toward the coming left stance) and a left stance with its negative, plus the sagittal
+    formula's periodic L for v_y. Integrals of the speed errors (world frame) are added to both
+    desired L at each touchdown. Reads observation, info/phase, info/step_count,
+    info/episode_step and info/stance; writes `action` (N, 4).
+    """
+
+    def __init__(self, cfg: ALIP3DPlannerConfig):
+        self.cfg = cfg
+        self.low, self.high = np.asarray(cfg.action_low), np.asarray(cfg.action_high)
+        self.state = None  # per world: L_int_x, L_int_y (world), last steps, v_ref x, v_ref y (world)
+
+    def __call__(self, td):
+        cfg = self.cfg
+        obs = td.get("observation").cpu().numpy().astype(float)
+        info = td.get("info")
+        phase = info.get("phase").cpu().numpy()[:, 0].astype(float)
+        steps = info.get("step_count").cpu().numpy()[:, 0].astype(float)
+        new_ep = info.get("episode_step").cpu().numpy()[:, 0] == 0
+        sign = np.where(info.get("stance").cpu().numpy()[:, 0] > 0.5, -1.0, 1.0)  # mirror factor
+        n = obs.shape[0]
+        if self.state is None or self.state.shape[0] != n:
+            self.state = np.zeros((n, 5))
+        st = self.state
+        st[new_ep] = 0.0
+        m, H, T = cfg.mass, cfg.height, cfg.step_duration
+        x, y, Lx, Ly = obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3]
+        e_vx, e_vy = obs[:, 4], sign * obs[:, 5]  # world frame
+        vd_x, vd_y = obs[:, 6], sign * obs[:, 7]
+        touched = steps > st[:, 2]
+        # speed errors against the rate-limited reference (not the raw command: no wind-up
+        # while the reference ramps)
+        ex, ey = e_vx + vd_x - st[:, 3], e_vy + vd_y - st[:, 4]
+        st[touched, 0] -= cfg.integral_gain * m * H * ex[touched]
+        st[touched, 1] -= cfg.integral_gain * m * H * ey[touched]
+        st[:, :2] = np.clip(st[:, :2], -cfg.integral_limit, cfg.integral_limit)
+        st[:, 2] = steps
+        dv = cfg.accel_limit * cfg.hl_period
+        st[:, 3] += np.clip(vd_x - st[:, 3], -dv, dv)
+        st[:, 4] += np.clip(vd_y - st[:, 4], -dv, dv)
+        t_rem = np.maximum(T * (1.0 - phase), 0.0)
+        w = alip.omega(H)
+        xT, LyT = alip.propagate(x, Ly, t_rem, m, H)
+        yT, LtT = alip.propagate(y, -Lx, t_rem, m, H)
+        L_des_x = alip.periodic_L(st[:, 3], T, m, H) + st[:, 0]
+        # mirrored frame: the right foot lands next; its stance ends with L~ > 0 at v_y = 0
+        L_des_y = (m * H * w * (cfg.step_width / 2) * np.tanh(w * T / 2)
+                   + sign * (alip.periodic_L(st[:, 4], T, m, H) + st[:, 1]))
+        ux = alip.foot_placement(LyT, L_des_x, T, m, H)
+        uy = alip.foot_placement(LtT, L_des_y, T, m, H)
+        uy = np.minimum(uy, -yT - cfg.min_width)  # land min_width right of the stance contact
+        action = np.zeros((n, 4))
+        action[:, 0], action[:, 1] = ux, uy
+        action = np.clip(action, self.low, self.high)
+        td.set("action", torch.as_tensor(action, dtype=torch.float32, device=td.device))
+        return td
+
+
+def alip3d_planner_for(env) -> ALIP3DPlanner:
+    """ALIP3DPlanner for a DigitEnv-like env."""
+    gait = env.cfg.gait
+    return ALIP3DPlanner(ALIP3DPlannerConfig(
+        mass=env.worlds[0].mass, height=env.alip_height, step_duration=gait.step_duration,
+        step_width=env.stance_width, action_low=env.cfg.action_low, action_high=env.cfg.action_high,
+        hl_period=env.dt_hl))

@@ -19,7 +19,8 @@ with M_r = G^T M G, h_r = G^T h, J_r = J G. Tasks k (PD + feed-forward accelerat
 torso orientation (3, world axes), base height (1), centre of mass x-y (2; weight com_xy, for
 standing), swing sole position (3) and orientation (3), joint posture (nr - 6; arms strongly,
 legs weakly). A solve that fails or returns non-finite values falls back to gravity-compensating
-joint PD torques toward the posture reference, clipped (counted in n_fallbacks); it never raises.
+joint PD torques toward the posture reference, clipped (counted in n_fallbacks); a non-finite
+state gets zero torque (also counted); it never raises.
 """
 
 from dataclasses import dataclass
@@ -56,6 +57,11 @@ class TSIDConfig:
     w_reg: float = 1e-7  # regularisation of nudot and w
     mu: float = 0.7  # floor friction (the Digit floor's 0.7, priority over the feet)
     friction_margin: float = 0.8  # cone, CoP and torsion bounds use margin x the true values
+    # single support: centre of pressure within +/- (along, across) m of the sole centre. A
+    # near-line foot keeps the stance ankle torque small, as the ALIP planner assumes: with the
+    # whole sole (the QP then moves the CoP freely) Digit's ALIP walking widened its steps until
+    # it fell at -0.3 and 0.8 m/s; with (0.03, 0.015) it walked all test speeds
+    single_support_cop: tuple[float, float] = (0.03, 0.015)
     f_min: float = 5.0  # N, least normal force of a stance foot
     eps_abs: float = 1e-6
     eps_rel: float = 1e-6
@@ -84,6 +90,7 @@ class TSIDTargets:
     swing_vel: np.ndarray | None = None
     swing_acc: np.ndarray | None = None
     swing_rot: np.ndarray | None = None  # (3, 3) sole orientation of the swing foot
+    swing_xy_from_com: bool = False  # swing x, y (and rates) relative to the CoM; z stays world
     base_height_rate: float = 0.0
 
 
@@ -184,6 +191,11 @@ class TaskSpaceID:
         if stance not in STANCE_MODES:
             raise ValueError(f"stance must be one of {STANCE_MODES}, got {stance!r}")
         cfg, G, nr = self.cfg, self.G, self.nr
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):  # a diverged simulation: zero torque
+            self.n_solves += 1
+            self.n_fallbacks += 1
+            self.last_fallback = True
+            return np.zeros(self.nu), False
         M, h, frame = self._measure(q, v)
         data = self.twin.data
         Mr, hr = G.T @ M @ G, G.T @ h
@@ -212,8 +224,14 @@ class TaskSpaceID:
         if stance != "double" and targets.swing_pos is not None:
             sw = self.feet[1 if stance == "left" else 0]
             Js, asw = frame(sw)
-            pos, rot = data.oMf[sw].translation, data.oMf[sw].rotation
+            pos, rot = data.oMf[sw].translation.copy(), data.oMf[sw].rotation
             vs = Js @ v
+            if targets.swing_xy_from_com:
+                Js, asw, vs = Js.copy(), asw.copy(), vs.copy()
+                Js[:2] -= data.Jcom[:2]
+                asw[:2] -= data.acom[0][:2]
+                vs[:2] -= data.vcom[0][:2]
+                pos[:2] -= data.com[0][:2]
             vel = np.zeros(3) if targets.swing_vel is None else targets.swing_vel
             acc = np.zeros(3) if targets.swing_acc is None else targets.swing_acc
             task(Js[:3], acc + cfg.kp_swing * (targets.swing_pos - pos) + cfg.kd_swing * (vel - vs[:3]) - asw[:3],
@@ -262,7 +280,7 @@ class TaskSpaceID:
             tb = self.toe_T @ np.array([bt[ip], bt[ir]])
             ineq_G += [Tm, -Tm]
             ineq_h += [self.toe_motor_limit - tb, self.toe_motor_limit + tb]
-        mu, (cx, cy) = self.mu, self.cop
+        mu, (cx, cy) = self.mu, self.cop if stance == "double" else cfg.single_support_cop
         for i, f in enumerate(stance_feet):
             R = data.oMf[self.feet[f]].rotation
             # local wrench = blockdiag(R^T, R^T) w; rows C (local) -> C blockdiag(R^T, R^T)
