@@ -1,6 +1,9 @@
 """TaskSpaceEnv HL steps/s with the FL low level vs physics alone replaying the same trajectory.
 
-    python bench/bench_task_space.py [--robots rabbit walker2d] [--worlds 16] [--steps 150]
+    python bench/bench_task_space.py [--robots rabbit walker2d digit] [--worlds 16] [--steps 150]
+
+Digit (envs/digit_env.py) has one low level, "tsid" (3D ALIP planner at 0.5 m/s, Python gait,
+pinocchio + piqp TSID); its row also gives the TSID call alone in us per tick.
 
 The env runs the ALIP planner (planner time included). The reference (Python) low level runs
 once with every world's torques recorded per tick; physics alone then replays those torques
@@ -24,24 +27,46 @@ import torch
 import torchrl
 
 from envs import make_env
-from tsl_rl.planners import alip_planner_for
+from tsl_rl.planners import alip3d_planner_for, alip_planner_for
 
 
 def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = False):
-    env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_resample_prob=0.0,
-                   low_level=low_level)
+    if robot == "digit":
+        env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_range_y=(0.0, 0.0),
+                       speed_resample_prob=0.0, slope_range_deg=(0.0, 0.0))
+    else:
+        env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_resample_prob=0.0,
+                       low_level=low_level)
     env.set_seed(0)
     td = env.reset()
     init = [(w.d.qpos.copy(), w.d.qvel.copy(), w.d.mocap_quat.copy()) for w in env.worlds]
     ctrls = [[] for _ in env.worlds]
+    step_name = "tick" if robot == "digit" else "step"
     if record:
         for i, w in enumerate(env.worlds):
-            def rec(u, _orig=w.step, _log=ctrls[i]):
+            orig = getattr(w, step_name)
+
+            def rec(u, _orig=orig, _log=ctrls[i]):
                 _log.append(np.array(u))
                 _orig(u)
 
-            w.step = rec
-    planner = alip_planner_for(env)
+            setattr(w, step_name, rec)
+    env.controller_time = 0.0
+    if robot == "digit":  # time the TSID calls alone
+        ctl = env.controller
+
+        class _Timed:
+            def __getattr__(self, name):
+                return getattr(ctl, name)
+
+            def __call__(self, *args):
+                t = time.perf_counter()
+                out = ctl(*args)
+                env.controller_time += time.perf_counter() - t
+                return out
+
+        env.controller = _Timed()
+    planner = alip3d_planner_for(env) if robot == "digit" else alip_planner_for(env)
     t0 = time.perf_counter()
     with torch.no_grad():
         for _ in range(steps):
@@ -67,6 +92,15 @@ def replay(m, init, ctrls) -> tuple[float, list]:
 
 def bench(robot: str, worlds: int, steps: int, low_levels) -> list[dict]:
     """Rows per low level; "fast" is compared with the replay of the reference FL torques."""
+    if robot == "digit":
+        env, init, ctrls, t_env = run_env(robot, worlds, steps, "tsid", record=True)
+        t_ph, datas = replay(env.model, init, ctrls)
+        ticks = worlds * steps * env.cfg.ticks_per_step
+        drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, env.worlds, strict=True))
+        return [{"robot": robot, "low_level": "tsid", "worlds": worlds, "env_hl_per_s": worlds * steps / t_env,
+                 "physics_hl_per_s": worlds * steps / t_ph, "ratio": t_ph / t_env, "replay_drift_m": drift,
+                 "ll_us_per_tick": 1e6 * (t_env - t_ph) / ticks,
+                 "controller_us_per_tick": 1e6 * env.controller_time / ticks}]
     env, init, ctrls, t_ref = run_env(robot, worlds, steps, "reference", record=True)
     t_phys, datas = replay(env.model, init, ctrls)
     runs = {"reference": (t_ref, env, t_phys, datas)}
@@ -100,20 +134,21 @@ def main():
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     rows = [row for r in a.robots for row in bench(r, a.worlds, a.steps, a.low_levels)]
     head = ("| date | commit | machine | mujoco | torchrl | robot | low level | worlds | env HL steps/s "
-            "| physics HL steps/s | ratio | replay drift m | non-physics us/tick |")
+            "| physics HL steps/s | ratio | replay drift m | non-physics us/tick | controller alone us/tick |")
     lines = []
     for r in rows:
         lines.append(f"| {time.strftime('%Y-%m-%d')} | {commit} | {platform.processor() or platform.machine()} "
                      f"{torch.get_num_threads()}thr | {mujoco.__version__} | {torchrl.__version__} | {r['robot']} | "
                      f"{r['low_level']} | "
                      f"{r['worlds']} | {r['env_hl_per_s']:.0f} | {r['physics_hl_per_s']:.0f} | {r['ratio']:.3f} | "
-                     f"{r['replay_drift_m']:.1e} | {r['ll_us_per_tick']:.1f} |")
+                     f"{r['replay_drift_m']:.1e} | {r['ll_us_per_tick']:.1f} | "
+                     f"{r.get('controller_us_per_tick', float('nan')):.1f} |")
     print(head)
     print("\n".join(lines))
     out = Path(__file__).parent / "results_task_space.md"
     if not out.exists() or head not in out.read_text():
         with out.open("a") as f:
-            f.write("\n" + head + "\n|" + "---|" * 13 + "\n")
+            f.write("\n" + head + "\n|" + "---|" * 14 + "\n")
     with out.open("a") as f:
         f.write("\n".join(lines) + "\n")
 

@@ -7,6 +7,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
 
+import digit_ppo  # noqa: E402
 import gym_ppo  # noqa: E402
 import task_space_ppo  # noqa: E402
 
@@ -20,6 +21,21 @@ def test_task_space_ppo_smoke(robot, tmp_path):
     assert m["iteration"] == 2 and m["frames"] == 2 * 2 * 40
     assert (tmp_path / "eval.csv").read_text().count("\n") == 2
     assert len(list((tmp_path / "checkpoints").glob("iter_*.pt"))) == 1
+
+
+def test_digit_ppo_smoke(tmp_path):
+    """recipes/digit_ppo.py: one PPO iteration on the 3D TSID env, 256-unit preset shape kept
+    for 'default', an evaluation episode, a checkpoint."""
+    presets = digit_ppo.digit_presets()
+    assert presets["default"].train.policy.hidden == 256 and presets["default"].slope_max_deg == 10.0
+    cfg = presets["smoke"]
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(
+        cfg.train, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path))))
+    m = task_space_ppo.main("digit", cfg)
+    assert m["iteration"] == 1 and m["frames"] == 2 * 8
+    assert (tmp_path / "eval.csv").read_text().count("\n") == 2
+    assert len(list((tmp_path / "checkpoints").glob("iter_*.pt"))) == 1
+    assert json.loads((tmp_path / "recipe.json").read_text())["env"] == "digit"
 
 
 def test_gym_ppo_smoke(tmp_path):
