@@ -1,6 +1,7 @@
 """ALIP planner + FL low level walking at a commanded speed (the walking-core check).
 
     python recipes/alip_walk.py --robot rabbit --speed 0.5
+    python recipes/alip_walk.py --robot digit --speed 0.5 --speed-y 0.0 --worlds 1   # 3D ALIP + TSID
 
 Prints a tracking summary and writes <out>/alip_walk_<robot>_<speed>.{csv,png}: commanded vs
 actual average speed (v_avg over the last T, from the env) of each world.
@@ -15,7 +16,7 @@ import tyro
 from envs import make_env
 from tsl_rl.evaluate import rollout, speed_tracking
 from tsl_rl.io import atomic_write_text
-from tsl_rl.planners import alip_planner_for
+from tsl_rl.planners import alip3d_planner_for, alip_planner_for
 from tsl_rl.plots import speed_plot
 
 
@@ -23,43 +24,57 @@ from tsl_rl.plots import speed_plot
 class Config:
     """ALIP walking run."""
 
-    robot: str = "rabbit"  # registered env name: rabbit, rabbit_real, walker2d
+    robot: str = "rabbit"  # registered env name: rabbit, rabbit_real, walker2d, digit
     speed: float = 0.5  # commanded speed [m/s], constant
+    speed_y: float = 0.0  # lateral command [m/s] (digit only)
     slope_deg: float = 0.0  # ground slope [deg]
     worlds: int = 5  # worlds (initial states) simulated together
     steps: int = 300  # HL steps (300 = 9 s)
     seed: int = 0
-    low_level: str = "fast"  # fast (C FL), reference (Python FL) or idqp
+    low_level: str = "fast"  # fast (C FL), reference (Python FL) or idqp; digit: always TSID
     out: Path = Path("results/alip_walk")
 
 
 def main(cfg: Config) -> dict:
-    env = make_env(cfg.robot, num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed),
-                   speed_resample_prob=0.0, slope_range_deg=(cfg.slope_deg, cfg.slope_deg), low_level=cfg.low_level)
-    logs = rollout(env, alip_planner_for(env), cfg.steps, seed=cfg.seed)
+    common = dict(num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0,
+                  slope_range_deg=(cfg.slope_deg, cfg.slope_deg))
+    if cfg.robot == "digit":
+        env = make_env("digit", speed_range_y=(cfg.speed_y, cfg.speed_y), **common)
+        planner, low_level = alip3d_planner_for(env), "tsid"
+    else:
+        if cfg.speed_y != 0.0:
+            raise ValueError(f"speed_y is for the 3D robot; {cfg.robot} is planar (got {cfg.speed_y})")
+        env = make_env(cfg.robot, low_level=cfg.low_level, **common)
+        planner, low_level = alip_planner_for(env), cfg.low_level
+    logs = rollout(env, planner, cfg.steps, seed=cfg.seed)
     n = len(logs["done"])
     t = np.arange(1, n + 1) * env.dt_hl
     v = logs["info/v_avg"][:, :, 0]
     fell = logs["terminated"][-1, :, 0]
     summary = {"robot": cfg.robot, "speed": cfg.speed, "slope_deg": cfg.slope_deg, "hl_steps": n,
                "falls": int(fell.sum()), "touchdowns": logs["info/step_count"][-1, :, 0].tolist(),
-               "max_slip_mm": float(1000 * logs["info/slip"][-1].max()),
+               "max_slip_mm": float(1000 * logs["info/slip"][-1].max()) if "info/slip" in logs else float("nan"),
                "saturated_ticks": int(logs["info/saturated"].sum()),
                "non_foot_contact_ticks": int(logs["info/non_foot_contact"].sum()),
-               "low_level": cfg.low_level, "ll_fallback_ticks": int(logs["info/ll_fallback"].sum()),
+               "low_level": low_level, "ll_fallback_ticks": int(logs["info/ll_fallback"].sum()),
                "ll_ticks": int(logs["done"].size * env.cfg.ticks_per_step)}
     if n * env.dt_hl > 5.0 + env.window * env.dt_hl:
         st = speed_tracking(logs, env.dt_hl, env.window, np.deg2rad(cfg.slope_deg), cfg.speed)
         summary["mean_abs_speed_err_last5s"] = st["mean_abs_err"].round(4).tolist()
         summary["mean_speed_last5s"] = st["mean_speed"].round(4).tolist()
+    if cfg.robot == "digit":
+        v_y = logs["info/v_avg"][:, :, 1]
+        summary["mean_lateral_speed_last5s"] = v_y[-int(round(5.0 / env.dt_hl)):].mean(0).round(4).tolist()
     for k, val in summary.items():
         print(f"{k:>26}: {val}")
-    stem = f"alip_walk_{cfg.robot}_{cfg.speed:+.2f}" + ("" if cfg.low_level == "fast" else f"_{cfg.low_level}")
+    stem = f"alip_walk_{cfg.robot}_{cfg.speed:+.2f}" + ("" if low_level == "fast" else f"_{low_level}")
+    if cfg.robot == "digit":
+        stem += f"_vy{cfg.speed_y:+.2f}"
     header = "t_s,v_cmd," + ",".join(f"v_avg_{i}" for i in range(v.shape[1]))
     rows = [",".join(f"{x:.5f}" for x in (t[k], logs["observation"][k, 0, 6], *v[k])) for k in range(n)]
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
     speed_plot(t, logs["observation"][:, 0, 6], v, cfg.out / f"{stem}.png",
-               f"ALIP planner + {cfg.low_level} LL, {cfg.robot}, v_d = {cfg.speed} m/s, slope {cfg.slope_deg} deg")
+               f"ALIP planner + {low_level} LL, {cfg.robot}, v_d = {cfg.speed} m/s, slope {cfg.slope_deg} deg")
     print(f"wrote {cfg.out / stem}.csv and .png")
     return summary
 

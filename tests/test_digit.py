@@ -144,11 +144,11 @@ def test_tsid_stands_ten_seconds_and_recovers_from_a_push(model, twin):
     assert np.linalg.norm(w.com()[:2] - com0) < 2e-3 and abs(w.d.qpos[2] - z0) < 2e-3
 
 
-def _walk(vx, vy, seconds=9.0):
+def _walk(vx, vy, seconds=9.0, slope_deg=0.0):
     from envs import make_env  # noqa: PLC0415
     from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415
 
-    env = make_env("digit", num_worlds=1, speed_profile=((0.0, vx, vy),), slope_range_deg=(0.0, 0.0))
+    env = make_env("digit", num_worlds=1, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope_deg, slope_deg))
     planner = alip3d_planner_for(env)
     env.set_seed(0)
     td = env.reset()
@@ -177,3 +177,13 @@ def test_alip_planner_walks_digit_nine_seconds(vx, vy):
     assert int(td["info", "step_count"][0, 0]) >= 18  # ~0.4 s steps
     assert gap.min() > 0.1  # the left sole stays left of the right one
     assert int(td["info", "ll_fallback_episode"][0, 0]) <= 10  # of 9,000 TSID solves
+
+
+def test_alip_planner_walks_digit_up_a_ten_degree_slope():
+    """The training range's steepest slope (10 deg uphill) at 0.5 m/s: no fall, speed along
+    the slope within 0.1 m/s (measured 0.46)."""
+    env, td, base, gap = _walk(0.5, 0.0, slope_deg=10.0)
+    k = int(round(5.0 / env.dt_hl))
+    d = base[-1] - base[-1 - k]
+    along = (d[0] * np.cos(np.radians(10.0)) + d[2] * np.sin(np.radians(10.0))) / (k * env.dt_hl)
+    assert abs(along - 0.5) < 0.1 and gap.min() > 0.1

@@ -2,6 +2,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
 
@@ -14,6 +15,15 @@ def test_alip_walk_smoke(tmp_path):
     csv = (tmp_path / "alip_walk_walker2d_+0.25.csv").read_text().splitlines()
     assert csv[0].startswith("t_s,v_cmd") and len(csv) == 21
     assert (tmp_path / "alip_walk_walker2d_+0.25.png").stat().st_size > 1000
+
+
+def test_alip_walk_digit_smoke(tmp_path):
+    summary = alip_walk.main(alip_walk.Config(robot="digit", speed=0.3, speed_y=0.1, worlds=1, steps=20,
+                                              out=tmp_path))
+    assert summary["falls"] == 0 and summary["low_level"] == "tsid" and summary["touchdowns"][0] >= 1
+    assert (tmp_path / "alip_walk_digit_+0.30_tsid_vy+0.10.png").stat().st_size > 1000
+    with pytest.raises(ValueError, match="speed_y is for the 3D robot"):
+        alip_walk.main(alip_walk.Config(robot="rabbit", speed_y=0.1, out=tmp_path))
 
 
 def test_fig_alip_prediction_smoke(tmp_path):
