@@ -70,6 +70,8 @@ def main(cfg: Config) -> dict:
     stem = f"alip_walk_{cfg.robot}_{cfg.speed:+.2f}" + ("" if low_level == "fast" else f"_{low_level}")
     if cfg.robot == "digit":
         stem += f"_vy{cfg.speed_y:+.2f}"
+    if cfg.slope_deg != 0.0:
+        stem += f"_slope{cfg.slope_deg:+.1f}"
     header = "t_s,v_cmd," + ",".join(f"v_avg_{i}" for i in range(v.shape[1]))
     rows = [",".join(f"{x:.5f}" for x in (t[k], logs["observation"][k, 0, 6], *v[k])) for k in range(n)]
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
