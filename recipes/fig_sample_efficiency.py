@@ -174,6 +174,9 @@ def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
     for method in METHODS:
         rs = [r for r in rows if r["method"] == method]
         seeds = sorted({r["seed"] for r in rs})
+        longest = max((r["samples"] for r in rs), default=0)
+        n_full = sum(1 for s in seeds if max(r["samples"] for r in rs if r["seed"] == s) >= longest)
+        label = f"{method} ({len(seeds)} seeds" + ("" if n_full == len(seeds) else f", {n_full} to the end") + ")"
         for ax, key, xkey in panels:
             by_it = {}
             for s in seeds:
@@ -189,7 +192,7 @@ def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
             mean = np.array([np.nanmean(v) if np.isfinite(v).any() else np.nan for v in y])
             lo = np.array([np.nanmin(v) if np.isfinite(v).any() else np.nan for v in y])
             hi = np.array([np.nanmax(v) if np.isfinite(v).any() else np.nan for v in y])
-            ax.plot(x, mean, color=colors[method], lw=2, label=f"{method} ({len(seeds)} seeds)")
+            ax.plot(x, mean, color=colors[method], lw=2, label=label)
             ax.fill_between(x, lo, hi, color=colors[method], alpha=0.15)
     axes[0, 0].set(xlabel="samples [M]", ylabel="eval return / episode steps (each env's own reward)",
                    title="normalized return")
