@@ -142,6 +142,7 @@ class DigitEnv(WorldsEnv):
 
     # ------------------------------------------------------------------ reset
     def _reset(self, tensordict=None, **kwargs):
+        self.controller.reset()  # solver state must not carry over resets (exact resume)
         for i in np.flatnonzero(self._reset_mask(tensordict)):
             self._reset_world(i)
         return self._output(reward=False)

@@ -1,18 +1,25 @@
 """Train Digit's HL policy from scratch: LSTM PPO (2 x 256 units, the paper's Digit size) over the
-3D task-space env with the TSID low level (envs/digit_env.py).
+3D task-space env with the TSID low level (envs/digit_env.py). The project's main job.
 
-    python recipes/digit_ppo.py default --train.log.run-dir runs/digit_ppo
-    python recipes/digit_ppo.py default --resume runs/digit_ppo        # continue exactly
-    python recipes/digit_ppo.py smoke                                   # about a minute
+    python recipes/digit_ppo.py                                   # train here: multiprocess collector
+                                                                  # sized to the cores, offline W&B,
+                                                                  # progress bar, checkpoints
+    python recipes/digit_ppo.py --preset quick                    # start to finish in a few minutes
+    python recipes/digit_ppo.py --resume runs/digit_ppo           # continue a run exactly
+    python recipes/digit_ppo.py --collector ray --ray-address auto --workers 32   # on a Ray cluster
+    python recipes/digit_ppo.py --help                            # every field (tyro)
 
 Training draws (v_x, v_y) from [-1.0, 1.5] x [-0.5, 0.5] m/s and slopes from [0, 10] deg (the
-paper's ranges). Evaluation runs the SWEEP v_x profile at v_y = 0 on flat ground. One Digit world
-step costs ~30 TSID solves (~0.5-1 ms each on this machine): budget ~30 HL steps/s per core, so
-long runs belong on a cluster (cluster/README.md). See recipes/task_space_ppo.py for the shared
-config.
+paper's ranges). Periodic evaluation runs the SWEEP v_x profile at v_y = 0 on flat ground with
+seeds never used for training. One Digit world step costs 30 TSID solves (~0.5-1 ms each on this
+machine, ~30 HL steps/s per core), so long runs belong on a cluster (cluster/README.md). The
+shared config and main are recipes/task_space_ppo.py's.
 """
 
+import argparse
 import dataclasses
+import os
+import sys
 
 import tyro
 from task_space_ppo import Config, main
@@ -21,19 +28,53 @@ from tsl_rl.collect import CollectorConfig
 from tsl_rl.policy import PolicyConfig
 from tsl_rl.train import LogConfig, TrainConfig
 
+PRESETS = ("default", "quick", "smoke")
 
-def digit_presets() -> dict:
-    """'default' (the long run) and 'smoke' (tests)."""
+
+def digit_preset(name: str) -> Config:
+    """'default' (the long run, multiprocess over the cores), 'quick' (a few minutes: 2
+    iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke' (tests)."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; expected one of {PRESETS}")
     policy = PolicyConfig(hidden=256)
-    default = Config(train=TrainConfig(iterations=1000, policy=policy, log=LogConfig(run_dir="runs/digit_ppo")),
-                     num_worlds=8, eval_worlds=2, slope_max_deg=10.0)
-    smoke = Config(train=TrainConfig(iterations=1, steps_per_iter=8, policy=dataclasses.replace(policy, hidden=32),
-                                     collector=CollectorConfig(),
-                                     log=LogConfig(run_dir="runs/digit_smoke", eval_every=1, wandb=False,
-                                                   progress=False)),
-                   num_worlds=2, eval_worlds=1, slope_max_deg=10.0)
-    return {"default": default, "smoke": smoke}
+    cores = os.cpu_count() or 1
+    if name == "default":
+        return Config(train=TrainConfig(iterations=1000, steps_per_iter=150, policy=policy,
+                                        collector=CollectorConfig(backend="multiprocess", workers=max(1, cores)),
+                                        log=LogConfig(run_dir="runs/digit_ppo")),
+                      num_worlds=8, eval_worlds=2, slope_max_deg=10.0)
+    if name == "quick":
+        return Config(train=TrainConfig(iterations=2, steps_per_iter=30, policy=policy,
+                                        log=LogConfig(run_dir="runs/digit_quick", eval_every=2)),
+                      num_worlds=4, eval_worlds=1, slope_max_deg=10.0)
+    return Config(train=TrainConfig(iterations=1, steps_per_iter=8, policy=dataclasses.replace(policy, hidden=32),
+                                    log=LogConfig(run_dir="runs/digit_smoke", eval_every=1, wandb=False,
+                                                  progress=False)),
+                  num_worlds=2, eval_worlds=1, slope_max_deg=10.0)
+
+
+def parse(argv) -> Config:
+    """--preset, --collector, --ray-address and --workers, then tyro overrides of every Config
+    field on top of the preset (e.g. --train.ppo.lr 1e-4, --resume RUN_DIR)."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--preset", default="default", choices=PRESETS)
+    p.add_argument("--collector", choices=("single", "multiprocess", "ray"))
+    p.add_argument("--ray-address", default=None)
+    p.add_argument("--workers", type=int, default=None)
+    known, rest = p.parse_known_args(argv)
+    cfg = digit_preset(known.preset)
+    col = cfg.train.collector
+    if known.collector:
+        col = dataclasses.replace(col, backend=known.collector)
+    if known.ray_address is not None:
+        col = dataclasses.replace(col, backend="ray", ray_address=known.ray_address)
+    if known.workers is not None:
+        col = dataclasses.replace(col, workers=known.workers)
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, collector=col))
+    return tyro.cli(Config, default=cfg, args=rest,
+                    description=__doc__ + "\nPreset options: --preset {default,quick,smoke}, --collector "
+                    "{single,multiprocess,ray}, --ray-address ADDR, --workers N.")
 
 
 if __name__ == "__main__":
-    main("digit", tyro.extras.overridable_config_cli({k: (k, v) for k, v in digit_presets().items()}))
+    main("digit", parse(sys.argv[1:]))

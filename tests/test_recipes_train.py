@@ -23,19 +23,56 @@ def test_task_space_ppo_smoke(robot, tmp_path):
     assert len(list((tmp_path / "checkpoints").glob("iter_*.pt"))) == 1
 
 
-def test_digit_ppo_smoke(tmp_path):
-    """recipes/digit_ppo.py: one PPO iteration on the 3D TSID env, 256-unit preset shape kept
-    for 'default', an evaluation episode, a checkpoint."""
-    presets = digit_ppo.digit_presets()
-    assert presets["default"].train.policy.hidden == 256 and presets["default"].slope_max_deg == 10.0
-    cfg = presets["smoke"]
-    cfg = dataclasses.replace(cfg, train=dataclasses.replace(
-        cfg.train, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path))))
-    m = task_space_ppo.main("digit", cfg)
+def _digit_cfg(tmp_path, iterations, **log):
+    cfg = digit_ppo.digit_preset("smoke")
+    return dataclasses.replace(cfg, train=dataclasses.replace(
+        cfg.train, iterations=iterations, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path), **log)))
+
+
+def test_digit_ppo_smoke_and_cli(tmp_path):
+    """recipes/digit_ppo.py: one PPO iteration on the 3D TSID env, an evaluation episode, a
+    checkpoint; the CLI maps --preset / --collector / --ray-address / --workers and tyro overrides."""
+    default = digit_ppo.parse([])
+    assert default.train.policy.hidden == 256 and default.slope_max_deg == 10.0
+    assert default.train.collector.backend == "multiprocess" and default.train.log.progress
+    assert default.train.log.wandb and not default.train.log.wandb_online  # offline W&B
+    ray = digit_ppo.parse(["--ray-address", "10.0.0.1:6379", "--workers", "32", "--train.ppo.lr", "1e-4"])
+    assert (ray.train.collector.backend, ray.train.collector.ray_address, ray.train.collector.workers) == \
+        ("ray", "10.0.0.1:6379", 32) and ray.train.ppo.lr == 1e-4
+    assert digit_ppo.parse(["--preset", "quick", "--resume", "runs/x"]).resume == "runs/x"
+    with pytest.raises(ValueError, match="unknown preset"):
+        digit_ppo.digit_preset("huge")
+    m = task_space_ppo.main("digit", _digit_cfg(tmp_path, 1))
     assert m["iteration"] == 1 and m["frames"] == 2 * 8
     assert (tmp_path / "eval.csv").read_text().count("\n") == 2
     assert len(list((tmp_path / "checkpoints").glob("iter_*.pt"))) == 1
     assert json.loads((tmp_path / "recipe.json").read_text())["env"] == "digit"
+
+
+def test_digit_ppo_resume_continues_exactly(tmp_path):
+    log = dict(checkpoint_every=1, eval_every=0)
+    full = task_space_ppo.main("digit", _digit_cfg(tmp_path / "full", 3, **log))
+    task_space_ppo.main("digit", _digit_cfg(tmp_path / "cut", 2, **log))
+    cut = dataclasses.replace(_digit_cfg(tmp_path / "cut", 3, **log), resume=str(tmp_path / "cut"))
+    resumed = task_space_ppo.main("digit", cut)
+    assert resumed["iteration"] == 3
+    for k in ("loss_objective", "loss_critic", "reward_mean", "kl_approx"):
+        assert resumed[k] == full[k], (k, resumed[k], full[k])
+
+
+def test_digit_ppo_quick_preset_runs_start_to_finish(tmp_path):
+    """README's main-job command, `python recipes/digit_ppo.py --preset quick` (W&B offline)."""
+    import subprocess  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    root = Path(__file__).resolve().parents[1]
+    t0 = time.time()
+    res = subprocess.run([sys.executable, "recipes/digit_ppo.py", "--preset", "quick", "--train.log.run-dir",
+                          str(tmp_path), "--train.log.no-progress"], cwd=root, capture_output=True, timeout=600)
+    assert res.returncode == 0, res.stderr.decode()[-2000:]
+    assert time.time() - t0 < 300
+    assert (tmp_path / "eval.csv").read_text().count("\n") == 2
+    assert list((tmp_path / "wandb").glob("offline-run-*"))
 
 
 def test_gym_ppo_smoke(tmp_path):

@@ -155,6 +155,12 @@ class TaskSpaceID:
         self.last_wrench = np.zeros(12)
         self.a0 = np.zeros(self.nv)
 
+    def reset(self) -> None:
+        """Forget the solvers (piqp's `update` keeps state from earlier solves, which changes
+        later solutions at the tolerance level): envs call this on reset, so a run resumed from
+        a checkpoint steps exactly as the uninterrupted one."""
+        self.solvers = {}
+
     # ------------------------------------------------------------------ kinematics
     def _measure(self, q, v):
         model, data = self.twin.model, self.twin.data
