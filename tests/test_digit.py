@@ -161,6 +161,15 @@ def _walk(vx, vy, seconds=9.0, slope_deg=0.0):
         gap.append(w.sole_pos(0)[1] - w.sole_pos(1)[1])
         stance = int(td["info", "stance"][0, 0])
         sign = -1.0 if stance == 1 else 1.0  # mirrored observation of the right stance
+        # the last TSID solve's stance wrench respects the single-support cone and CoP bounds
+        ctl, cfg = env.controller, env.cfg.tsid
+        R = w.d.site_xmat[w.sole[stance]].reshape(3, 3)
+        f, m = R.T @ ctl.last_wrench[6 * stance:6 * stance + 3], R.T @ ctl.last_wrench[6 * stance + 3:6 * stance + 6]
+        if not ctl.last_fallback:
+            (cx, cy), mu = cfg.single_support_cop, cfg.friction_margin * cfg.mu
+            tol = 1e-3 * f[2] + 1e-4
+            assert f[2] >= cfg.f_min - tol and np.all(np.abs(f[:2]) <= mu * f[2] + tol)
+            assert abs(m[0]) <= cy * f[2] + tol and abs(m[1]) <= cx * f[2] + tol
         obs, rel = td["observation"][0].numpy(), td["info", "com_rel"][0].numpy()
         assert obs[1] == pytest.approx(sign * rel[1], abs=1e-5) and obs[0] == pytest.approx(rel[0], abs=1e-5)
         assert obs[7] == pytest.approx(sign * vy, abs=1e-6)

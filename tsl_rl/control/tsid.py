@@ -154,6 +154,12 @@ class TaskSpaceID:
         self.last_fallback = False
         self.last_wrench = np.zeros(12)
         self.a0 = np.zeros(self.nv)
+        self._act = np.asarray(self.act_r)
+        self._qr = np.array([self._q_index(vi) for vi in twin.free_v[6:]])  # q index of each reduced joint
+        self._post_diag = (np.arange(6, self.nr), np.arange(6, self.nr))
+        self._diag = {n: np.diag_indices(n) for n in (self.nr + 6, self.nr + 12)}
+        self._Jt, self._rt, self._wt = np.zeros((12, self.nv)), np.zeros(12), np.zeros(12)
+        self._modes = {}
 
     def reset(self) -> None:
         """Forget the solvers (piqp's `update` keeps state from earlier solves, which changes
@@ -191,130 +197,144 @@ class TaskSpaceID:
             s.update(P=P, c=c, A=A, b=b, G=Gi, h_u=h)
         return s
 
+    def _mode(self, stance: str) -> dict:
+        """Preallocated QP arrays and constant rows of one stance mode."""
+        if stance in self._modes:
+            return self._modes[stance]
+        cfg, nr, nu = self.cfg, self.nr, self.nu
+        feet = {"left": (0,), "right": (1,), "double": (0, 1)}[stance]
+        nst = len(feet)
+        nx = nr + 6 * nst
+        mu, (cx, cy) = self.mu, self.cop if stance == "double" else cfg.single_support_cop
+        C = np.zeros((11, 6))  # wrench cone in the sole frame, rows C w_local <= h
+        C[0, 2] = -1.0  # -fz <= -f_min
+        C[1, [0, 2]] = (1.0, -mu)
+        C[2, [0, 2]] = (-1.0, -mu)
+        C[3, [1, 2]] = (1.0, -mu)
+        C[4, [1, 2]] = (-1.0, -mu)
+        C[5, [3, 2]] = (1.0, -cy)  # m_x = p_y f_z
+        C[6, [3, 2]] = (-1.0, -cy)
+        C[7, [4, 2]] = (1.0, -cx)  # m_y = -p_x f_z
+        C[8, [4, 2]] = (-1.0, -cx)
+        C[9, [5, 2]] = (1.0, -mu * cy)
+        C[10, [5, 2]] = (-1.0, -mu * cy)
+        n_toe = 4 * len(self.toe_pairs)
+        n_ineq = 2 * nu + n_toe + 11 * nst
+        h = np.zeros(n_ineq)
+        for i in range(nst):
+            h[2 * nu + n_toe + 11 * i] = -cfg.f_min
+        mode = dict(feet=feet, nst=nst, nx=nx, C=C, n_toe=n_toe,
+                    P=np.zeros((nx, nx), order="F"), c=np.zeros(nx), A=np.zeros((6 + 6 * nst, nx), order="F"),
+                    b=np.zeros(6 + 6 * nst), Gi=np.zeros((n_ineq, nx), order="F"), h=h,
+                    At=np.zeros((nu, nx)), Jc=np.zeros((6 * nst, self.nv)), acc_c=np.zeros(6 * nst))
+        self._modes[stance] = mode
+        return mode
+
     def __call__(self, q, v, stance: str, targets: TSIDTargets):
         """Torques (nu,) in actuator order for pinocchio state (q, v); second value: a torque
         bound is active."""
         if stance not in STANCE_MODES:
             raise ValueError(f"stance must be one of {STANCE_MODES}, got {stance!r}")
-        cfg, G, nr = self.cfg, self.G, self.nr
+        cfg, G, nr, nu = self.cfg, self.G, self.nr, self.nu
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):  # a diverged simulation: zero torque
             self.n_solves += 1
             self.n_fallbacks += 1
             self.last_fallback = True
-            return np.zeros(self.nu), False
+            return np.zeros(nu), False
+        md = self._mode(stance)
+        nx = md["nx"]
         M, h, frame = self._measure(q, v)
         data = self.twin.data
-        Mr, hr = G.T @ M @ G, G.T @ h
-        stance_feet = {"left": (0,), "right": (1,), "double": (0, 1)}[stance]
-        nst = len(stance_feet)
-        nx = nr + 6 * nst
-        rows_J, rows_r, rows_w = [], [], []
-
-        def task(J, r, w):
-            rows_J.append(J @ G)
-            rows_r.append(r)
-            rows_w.append(np.broadcast_to(w, (len(r),)))
-
+        MG = M @ G
+        Mr, hr = G.T @ MG, G.T @ h
+        # tasks other than posture: rows of J (full coordinates), reference r, weight w
+        Jt, rt, wt = self._Jt, self._rt, self._wt
         Jb, ab = frame(self.base)
         Rb = data.oMf[self.base].rotation
-        omega = (Jb[3:] @ v)
-        e_rot = pin.log3(rpy_matrix(targets.torso_rpy) @ Rb.T)
-        task(Jb[3:], cfg.kp_torso * e_rot - cfg.kd_torso * omega - ab[3:], cfg.w_torso)
-        z, zd = data.oMf[self.base].translation[2], Jb[2] @ v
-        task(Jb[2:3], np.array([cfg.kp_height * (targets.base_height - z)
-                                + cfg.kd_height * (targets.base_height_rate - zd) - ab[2]]), cfg.w_height)
+        Jt[0:3] = Jb[3:]
+        rt[0:3] = cfg.kp_torso * pin.log3(rpy_matrix(targets.torso_rpy) @ Rb.T) - cfg.kd_torso * (Jb[3:] @ v) - ab[3:]
+        wt[0:3] = cfg.w_torso
+        Jt[3] = Jb[2]
+        rt[3] = (cfg.kp_height * (targets.base_height - data.oMf[self.base].translation[2])
+                 + cfg.kd_height * (targets.base_height_rate - Jb[2] @ v) - ab[2])
+        wt[3] = cfg.w_height
+        n = 4
         if targets.com_xy is not None and cfg.w_com_xy > 0:
-            com, vcom, acom = data.com[0], data.vcom[0], data.acom[0]
-            task(data.Jcom[:2], cfg.kp_com * (np.asarray(targets.com_xy) - com[:2]) - cfg.kd_com * vcom[:2]
-                 - acom[:2], cfg.w_com_xy)
+            Jt[n:n + 2] = data.Jcom[:2]
+            rt[n:n + 2] = (cfg.kp_com * (np.asarray(targets.com_xy) - data.com[0][:2]) - cfg.kd_com * data.vcom[0][:2]
+                           - data.acom[0][:2])
+            wt[n:n + 2] = cfg.w_com_xy
+            n += 2
         if stance != "double" and targets.swing_pos is not None:
             sw = self.feet[1 if stance == "left" else 0]
             Js, asw = frame(sw)
             pos, rot = data.oMf[sw].translation.copy(), data.oMf[sw].rotation
+            Js = Js.copy()
             vs = Js @ v
             if targets.swing_xy_from_com:
-                Js, asw, vs = Js.copy(), asw.copy(), vs.copy()
                 Js[:2] -= data.Jcom[:2]
                 asw[:2] -= data.acom[0][:2]
                 vs[:2] -= data.vcom[0][:2]
                 pos[:2] -= data.com[0][:2]
             vel = np.zeros(3) if targets.swing_vel is None else targets.swing_vel
             acc = np.zeros(3) if targets.swing_acc is None else targets.swing_acc
-            task(Js[:3], acc + cfg.kp_swing * (targets.swing_pos - pos) + cfg.kd_swing * (vel - vs[:3]) - asw[:3],
-                 cfg.w_swing)
+            Jt[n:n + 6] = Js
+            rt[n:n + 3] = acc + cfg.kp_swing * (targets.swing_pos - pos) + cfg.kd_swing * (vel - vs[:3]) - asw[:3]
             R_d = rot if targets.swing_rot is None else targets.swing_rot
-            task(Js[3:], cfg.kp_swing * pin.log3(R_d @ rot.T) - cfg.kd_swing * vs[3:] - asw[3:], cfg.w_swing)
-        # joint posture (reduced coordinates 6:)
-        qr = np.zeros(nr)
-        for k, vi in enumerate(self.twin.free_v[6:], start=6):
-            qr[k] = q[self._q_index(vi)]
-        vr = v[self.twin.free_v]
-        Jp = np.zeros((nr - 6, self.nv))
-        Jp[np.arange(nr - 6), self.twin.free_v[6:]] = 1.0
-        rows_J.append(Jp @ G)
-        rows_r.append(cfg.kp_posture * (self.posture_v[6:] - qr[6:]) - cfg.kd_posture * vr[6:])
-        rows_w.append(self.w_posture)
-        J_all = np.vstack(rows_J)
-        r_all = np.concatenate(rows_r)
-        W = np.concatenate(rows_w)
-        P = np.zeros((nx, nx))
-        P[:nr, :nr] = J_all.T @ (W[:, None] * J_all)
-        P[np.diag_indices(nx)] += cfg.w_reg
-        c = np.zeros(nx)
-        c[:nr] = -(J_all.T @ (W * r_all))
+            rt[n + 3:n + 6] = cfg.kp_swing * pin.log3(R_d @ rot.T) - cfg.kd_swing * vs[3:] - asw[3:]
+            wt[n:n + 6] = cfg.w_swing
+            n += 6
+        Jr = Jt[:n] @ G
+        WJ = wt[:n, None] * Jr
+        P, c = md["P"], md["c"]
+        P[:] = 0.0
+        P[:nr, :nr] = Jr.T @ WJ
+        c[:] = 0.0
+        c[:nr] = -(WJ.T @ rt[:n])
+        # joint posture: reduced coordinates 6: (their Jacobian is the identity)
+        qr = q[self._qr]
+        vr = v[self.twin.free_v[6:]]
+        r_post = cfg.kp_posture * (self.posture_v[6:] - qr) - cfg.kd_posture * vr
+        P[self._post_diag] += self.w_posture
+        c[6:nr] -= self.w_posture * r_post
+        P[self._diag[nx]] += cfg.w_reg
         # equalities: base dynamics and stance contacts
-        Jc = np.zeros((6 * nst, self.nv))
-        acc_c = np.zeros(6 * nst)
-        for i, f in enumerate(stance_feet):
+        Jc, acc_c = md["Jc"], md["acc_c"]
+        for i, f in enumerate(md["feet"]):
             Jf, af = frame(self.feet[f])
             Jc[6 * i:6 * i + 6], acc_c[6 * i:6 * i + 6] = Jf, af
         Jcr = Jc @ G
-        A = np.zeros((6 + 6 * nst, nx))
+        A, b = md["A"], md["b"]
         A[:6, :nr] = Mr[:6]
         A[:6, nr:] = -Jcr[:, :6].T
         A[6:, :nr] = Jcr
-        b = np.concatenate([-hr[:6], -acc_c])
-        # torques tau = At x + bt, in actuator order
-        act = np.asarray(self.act_r)
-        At = np.zeros((self.nu, nx))
+        b[:6], b[6:] = -hr[:6], -acc_c
+        # torques tau = At x + bt (actuator order); inequality rows
+        act = self._act
+        At, Gi, hi = md["At"], md["Gi"], md["h"]
         At[:, :nr] = Mr[act]
         At[:, nr:] = -Jcr[:, act].T
         bt = hr[act]
-        ineq_G, ineq_h = [At, -At], [self.limit - bt, self.limit + bt]
+        Gi[:nu], Gi[nu:2 * nu] = At, -At
+        hi[:nu], hi[nu:2 * nu] = self.limit - bt, self.limit + bt
+        k = 2 * nu
         for ip, ir in self.toe_pairs:  # motor torques T^T (tau_p, tau_r)
-            Tm = self.toe_T @ np.vstack([At[ip], At[ir]])
-            tb = self.toe_T @ np.array([bt[ip], bt[ir]])
-            ineq_G += [Tm, -Tm]
-            ineq_h += [self.toe_motor_limit - tb, self.toe_motor_limit + tb]
-        mu, (cx, cy) = self.mu, self.cop if stance == "double" else cfg.single_support_cop
-        for i, f in enumerate(stance_feet):
+            Tm = self.toe_T @ At[[ip, ir]]
+            tb = self.toe_T @ bt[[ip, ir]]
+            Gi[k:k + 2], Gi[k + 2:k + 4] = Tm, -Tm
+            hi[k:k + 2], hi[k + 2:k + 4] = self.toe_motor_limit - tb, self.toe_motor_limit + tb
+            k += 4
+        C = md["C"]
+        for i, f in enumerate(md["feet"]):  # local wrench = blockdiag(R^T, R^T) w
             R = data.oMf[self.feet[f]].rotation
-            # local wrench = blockdiag(R^T, R^T) w; rows C (local) -> C blockdiag(R^T, R^T)
-            C = np.zeros((11, 6))
-            C[0, 2] = -1.0  # -fz <= -f_min
-            C[1, [0, 2]] = (1.0, -mu)
-            C[2, [0, 2]] = (-1.0, -mu)
-            C[3, [1, 2]] = (1.0, -mu)
-            C[4, [1, 2]] = (-1.0, -mu)
-            C[5, [3, 2]] = (1.0, -cy)  # m_x = p_y f_z
-            C[6, [3, 2]] = (-1.0, -cy)
-            C[7, [4, 2]] = (1.0, -cx)  # m_y = -p_x f_z
-            C[8, [4, 2]] = (-1.0, -cx)
-            C[9, [5, 2]] = (1.0, -mu * cy)
-            C[10, [5, 2]] = (-1.0, -mu * cy)
-            Rt = np.zeros((6, 6))
-            Rt[:3, :3] = Rt[3:, 3:] = R.T
-            row = np.zeros((11, nx))
-            row[:, nr + 6 * i:nr + 6 * i + 6] = C @ Rt
-            hrow = np.zeros(11)
-            hrow[0] = -cfg.f_min
-            ineq_G.append(row)
-            ineq_h.append(hrow)
-        Gi, hi = np.vstack(ineq_G), np.concatenate(ineq_h)
+            col = nr + 6 * i
+            Gi[k:k + 11, col:col + 3] = C[:, :3] @ R.T
+            Gi[k:k + 11, col + 3:col + 6] = C[:, 3:] @ R.T
+            k += 11
         self.n_solves += 1
         ok = False
         try:
-            s = self._solver(stance, np.asfortranarray(P), c, np.asfortranarray(A), b, np.asfortranarray(Gi), hi)
+            s = self._solver(stance, P, c, A, b, Gi, hi)
             ok = s.solve() == piqp.PIQP_SOLVED and bool(np.all(np.isfinite(s.result.x)))
         except (RuntimeError, ValueError):
             self.solvers.pop(stance, None)
@@ -323,11 +343,12 @@ class TaskSpaceID:
             x = s.result.x
             tau = At @ x + bt
             self.last_wrench[:] = 0.0
-            for i, f in enumerate(stance_feet):
+            for i, f in enumerate(md["feet"]):
                 self.last_wrench[6 * f:6 * f + 6] = x[nr + 6 * i:nr + 6 * i + 6]
         else:
             self.n_fallbacks += 1
-            tau = hr[act] + cfg.kp_posture * (self.posture_v[act] - qr[act]) - cfg.kd_posture * vr[act]
+            tau = bt + cfg.kp_posture * (self.posture_v[act] - q[self._qr[act - 6]]) \
+                - cfg.kd_posture * v[self.twin.free_v[act]]
             tau = np.nan_to_num(tau)
         tau = np.clip(tau, -self.limit, self.limit)
         saturated = bool(np.any(np.abs(tau) >= self.limit * (1 - 1e-6)))
