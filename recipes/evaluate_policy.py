@@ -7,6 +7,9 @@ Prints speed RMSE (e_vx = v_avg - v_d over each world's episode until a fall; al
 without the 0.75 s after each command change) and falls; writes
 <out>/<name>.csv (time, command, every world's v_avg, world 0's actions), .png, and
 <name>_gait.csv (per world: tsl_rl.evaluate.gait_diagnostics; means printed as gait/*).
+With --dump, also <name>_trajectory.npz: every LL tick (states, torques, task-space references
+and actuals, contacts) and the HL logs, schema in envs/trajectory.py (the planar envs then run
+the reference Python low level, the same rollout as the fast one).
 """
 
 import json
@@ -17,8 +20,10 @@ import numpy as np
 import tyro
 from torchrl.envs import ExplorationType, set_exploration_type
 
+import envs
 from envs import TrainingEnvFactory
 from envs.scenarios import SWEEP
+from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.evaluate import gait_diagnostics, mean_ci95, rollout, speed_rmse, write_table
 from tsl_rl.io import atomic_write_text
@@ -39,6 +44,7 @@ class Config:
     low_level: str = "fast"  # evaluate under another LL ("reference", "idqp") without retraining
     out: Path = Path("results/eval")
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
+    dump: bool = False  # write <out>/<name>_trajectory.npz (envs/trajectory.py)
 
 
 def training_env_overrides(checkpoint) -> dict:
@@ -72,8 +78,16 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, **e
 
 
 def main(cfg: Config) -> dict:
+    over = {}
+    if hasattr(envs.make_config(cfg.robot), "low_level"):  # planar task-space envs
+        over["low_level"] = "reference" if cfg.dump and cfg.low_level == "fast" else cfg.low_level
+    recorder = {}
+
+    def attach(base_env):
+        recorder["rec"] = TrajectoryRecorder(base_env)
+
     logs, base_env, ck = run_policy(cfg.checkpoint, cfg.robot, cfg.worlds, cfg.seed, speed_profile=SWEEP,
-                                    low_level=cfg.low_level)
+                                    on_step=attach if cfg.dump else None, **over)
     term = logs["terminated"][..., 0]
     e = logs["observation"][..., 4]
     rmse = speed_rmse(logs["observation"], term)
@@ -102,6 +116,9 @@ def main(cfg: Config) -> dict:
     header = "t_s,v_cmd," + ",".join(f"v_avg_{i}" for i in range(cfg.worlds)) + "," + ",".join(names)
     rows = [",".join(f"{x:.5f}" for x in (t[k], logs["observation"][k, 0, 6], *v[k], *a[k])) for k in range(n)]
     write_table(cfg.out / f"{stem}_gait.csv", gait)
+    if cfg.dump:
+        summary["trajectory"] = str(recorder["rec"].save(cfg.out / f"{stem}_trajectory.npz", logs))
+        print(f"wrote {summary['trajectory']}")
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
     tracking_and_actions_plot(t, logs["observation"][:, 0, 6], v, a, names, cfg.out / f"{stem}.png",
                               f"{cfg.robot}: policy {cfg.checkpoint.stem} ({ck['frames']} samples), "
