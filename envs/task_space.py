@@ -37,6 +37,9 @@ TensorDict contract (batch_size [N]; every float is float32 on the env's device)
     info/ll_fallback (N, 1)  LL ticks of this HL step where the ID-QP solve failed and the
                              documented fallback torque was used (always 0 for FL)
     info/ll_fallback_episode (N, 1)  the same, summed since reset
+    info/dr_mass_scale, info/dr_friction, info/dr_torque_scale (N, 1)  this episode's domain
+                             randomization draws (total mass / nominal, friction scale, mean
+                             torque scale; 1 when cfg.randomization is off; envs/randomization.py)
     info/sim_failure (N, 1)  1 if the simulator failed in this HL step: non-finite qpos, qvel or
                              qacc, or a MuJoCo warning (bad qpos/qvel/qacc, which make MuJoCo reset
                              the data, contact or constraint buffer full); the episode then ends
@@ -66,6 +69,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from envs.base import WorldsEnv, replace_checked, validate_common
+from envs.randomization import RandomizationConfig, Randomizer
 from envs.robots import get_robot
 from envs.world import World
 from tsl_rl.control.fast import FastLowLevel
@@ -78,7 +82,8 @@ LOW_LEVELS = ("fast", "reference", "idqp")
 REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "L_com": 1, "phase": 1, "step_count": 1,
              "episode_step": 1, "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
-             "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1}
+             "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
+             "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
 
 
 @dataclass(frozen=True)
@@ -111,6 +116,7 @@ class TaskSpaceConfig:
     init_pitch_std: float = 0.03  # rad
     init_spread_std: float = 0.01  # m
     init_qvel_std: float = 0.02  # rad/s or m/s per joint
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
     extra: dict = field(default_factory=dict)  # reserved; must stay empty
 
     @classmethod
@@ -136,6 +142,9 @@ class TaskSpaceConfig:
             raise ValueError("action_low and action_high must have 4 entries")
         if self.low_level not in LOW_LEVELS:
             raise ValueError(f"low_level must be one of {LOW_LEVELS}, got {self.low_level!r}")
+        if self.randomization.enabled and self.randomization.delay_ticks[1] > 0 and self.low_level == "fast":
+            raise ValueError("randomization.delay_ticks > 0 needs a Python low level ('reference' or 'idqp'): "
+                             "the fast C path has no torque queue")
 
 
 class TaskSpaceEnv(WorldsEnv):
@@ -160,6 +169,14 @@ class TaskSpaceEnv(WorldsEnv):
             w0 = self.worlds[0]
             self.fast = FastLowLevel(self.model, self.task, cfg.gait, cfg.fl, w0.floor_geom, w0.foot_geom)
             self.fast_state = [None] * n
+        self.randomizer = None
+        if cfg.randomization.enabled:  # every world simulates its own model copy (envs/randomization.py)
+            w0 = self.worlds[0]
+            self.randomizer = Randomizer(cfg.randomization, self.model, [w0.floor_geom, *w0.foot_geom], OBS_DIM)
+            for w in self.worlds:
+                w.m = self.randomizer.model_copy()
+        self.delay = np.zeros(n, dtype=int)  # actuation delay [ticks] of each world's episode
+        self.torque_queue = [[] for _ in range(n)]
         self.prev_action = np.zeros((n, 4))
         self.stance_start = np.zeros((n, 3))  # stance contact point at its touchdown
         self._ro = np.zeros((n, World.READOUT))  # per-world state readout (World.readout layout)
@@ -173,6 +190,12 @@ class TaskSpaceEnv(WorldsEnv):
     def _reset_world(self, i):
         cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
         v = self._new_episode(i)
+        dr = {"mass_scale": 1.0, "friction": 1.0, "torque_scale": 1.0, "delay": 0}
+        if self.randomizer is not None:
+            dr = self.randomizer.apply(w.m, w.d, rng)
+        for key in ("mass_scale", "friction", "torque_scale"):
+            self.info[f"dr_{key}"][i] = dr[key]
+        self.delay[i], self.torque_queue[i] = dr["delay"], []
         w.set_slope(self.alpha[i])
         w.set_push(np.zeros(3), 0.0, 0.0)
         d = w.d
@@ -224,7 +247,7 @@ class TaskSpaceEnv(WorldsEnv):
         w, s = self.worlds[i], self.fast_state[i]
         s.push_force[:] = w.push_force.tolist()
         s.push_t0, s.push_t1 = w.push_window
-        out = self.fast.hl_step(w.d, s, action, self.cfg.ticks_per_step)
+        out = self.fast.hl_step(w.d, s, action, self.cfg.ticks_per_step, model=w.m)
         self.info["saturated"][i] = out.saturated
         self.info["non_foot_contact"][i] = out.non_foot
         self.info["slip"][i] = s.slip_max
@@ -245,6 +268,10 @@ class TaskSpaceEnv(WorldsEnv):
             u, sat = ctrl(w.d, g.stance, w.normal, y, yd, ydd)
             saturated += sat
             fallback += ctrl.last_fallback
+            if self.delay[i]:  # the motors get the torque of `delay` ticks ago (zero at first)
+                q = self.torque_queue[i]
+                q.append(u)
+                u = q.pop(0) if len(q) > self.delay[i] else np.zeros_like(u)
             w.step(u)
             non_foot += w.non_foot_contact()
         self.info["saturated"][i] = saturated
@@ -283,7 +310,7 @@ class TaskSpaceEnv(WorldsEnv):
         for i in idx:
             stance, phase, n_steps = self._gait_status(i)
             if self.fast is not None:
-                self.fast.readout(self.worlds[i].d, self.fast_state[i], ro[i])
+                self.fast.readout(self.worlds[i].d, self.fast_state[i], ro[i], model=self.worlds[i].m)
             else:
                 self.worlds[i].readout(stance, ro[i])
             self.info["phase"][i] = phase
@@ -294,6 +321,8 @@ class TaskSpaceEnv(WorldsEnv):
         zeros = np.zeros(len(idx))
         self.obs[idx] = alip_observation(np.stack([base[:, 0] - pc[:, 0], zeros], -1),
                                          np.stack([zeros, L], -1), v_avg, self.v_des[idx], self.alpha[idx])
+        if self.randomizer is not None:
+            self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
         err = (v_avg - self.v_des[idx]) / cfg.speed_reward_scale
         self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
         self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)

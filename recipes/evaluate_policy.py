@@ -22,6 +22,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 
 import envs
 from envs import TrainingEnvFactory
+from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
@@ -45,6 +46,7 @@ class Config:
     out: Path = Path("results/eval")
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
     dump: bool = False  # write <out>/<name>_trajectory.npz (envs/trajectory.py)
+    randomize: bool = False  # evaluate under domain randomization (envs/randomization.py defaults)
 
 
 def training_env_overrides(checkpoint) -> dict:
@@ -78,7 +80,7 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, **e
 
 
 def main(cfg: Config) -> dict:
-    over = {}
+    over = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     if hasattr(envs.make_config(cfg.robot), "low_level"):  # planar task-space envs
         over["low_level"] = "reference" if cfg.dump and cfg.low_level == "fast" else cfg.low_level
     recorder = {}
@@ -92,7 +94,8 @@ def main(cfg: Config) -> dict:
     e = logs["observation"][..., 4]
     rmse = speed_rmse(logs["observation"], term)
     settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
-    summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "iteration": ck["iteration"],
+    summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "randomized": cfg.randomize,
+               "iteration": ck["iteration"],
                "frames": ck["frames"],
                "wall_min": ck.get("wall_s", float("nan")) / 60, "falls": int(term.any(0).sum()),
                "speed_rmse_per_world": np.round(rmse, 4).tolist(), "speed_rmse_max": float(np.nanmax(rmse)),
@@ -104,6 +107,9 @@ def main(cfg: Config) -> dict:
     for key in ("step_length_mean_m", "step_duration_mean_s", "max_slip_m", "saturated_tick_fraction",
                 "speed_var_settled"):
         summary[f"gait/{key}"] = float(np.nanmean([g[key] for g in gait]))
+    if cfg.randomize:
+        for key in ("dr_mass_scale", "dr_friction", "dr_torque_scale"):
+            summary[key] = np.round(logs[f"info/{key}"][0, :, 0], 4).tolist()
     for k, v in summary.items():
         print(f"{k:>22}: {v}")
     dt = base_env.dt_hl

@@ -2,6 +2,7 @@
 
     python recipes/rabbit_ppo.py default --train.log.run-dir runs/rabbit_ppo
     python recipes/rabbit_ppo.py default --resume runs/rabbit_ppo      # continue exactly
+    python recipes/rabbit_ppo.py randomized                             # under domain randomization
     python recipes/rabbit_ppo.py smoke                                  # seconds
 
 Every train.log.eval_every iterations the deterministic policy runs the SWEEP speed profile

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import envs
 from envs import TrainingEnvFactory
+from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from tsl_rl.evaluate import evaluate_policy
 from tsl_rl.io import atomic_write_text
@@ -28,12 +29,15 @@ class Config:
     resume: str = ""  # RUN_DIR to continue exactly
     env: str = ""  # registered env to train; "" = the recipe's robot (TaskSpaceEnv), "<robot>_e2e" = the
     # end-to-end joint-PD baseline with the same PPO, collector and evaluation
+    randomize: bool = False  # train under domain randomization (envs/randomization.py defaults); eval stays nominal
 
 
 def presets(robot: str) -> dict:
     """Named configs: 'default' (the long run) and 'smoke' (seconds, for tests)."""
     return {
         "default": Config(train=TrainConfig(iterations=1000, log=LogConfig(run_dir=f"runs/{robot}_ppo"))),
+        "randomized": Config(train=TrainConfig(iterations=1000, log=LogConfig(run_dir=f"runs/{robot}_ppo_dr")),
+                             randomize=True),
         "smoke": Config(train=TrainConfig(iterations=2, steps_per_iter=40, log=LogConfig(
             run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
             num_worlds=2),
@@ -49,15 +53,16 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         raise ValueError(f"env {name!r} is not a {robot} env; expected {robot!r} or {robot + '_e2e'!r}")
     env_kw = dict(slope_range_deg=(0.0, cfg.slope_max_deg), speed_reward_scale=cfg.speed_reward_scale,
                   **(env_overrides or {}))
+    train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds,
-                                speed_resample_prob=cfg.speed_resample_prob, **env_kw)
+                                speed_resample_prob=cfg.speed_resample_prob, **env_kw, **train_kw)
     eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
                                   **env_kw)()
     steps = eval_env.base_env.cfg.episode_steps
     run_dir = Path(cfg.resume or cfg.train.log.run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     train_env_cfg = envs.make_config(name, num_worlds=cfg.num_worlds, speed_resample_prob=cfg.speed_resample_prob,
-                                     **env_kw)
+                                     **env_kw, **train_kw)
     atomic_write_text(run_dir / "recipe.json", json.dumps(
         {"robot": robot, "env": name, "env_overrides": env_overrides or {}, "recipe": config_to_dict(cfg),
          "train_env": config_to_dict(train_env_cfg),

@@ -138,18 +138,21 @@ class FastLowLevel:
         s.stance, s.n_steps, s.n_scuffs = g.stance, g.n_steps, g.n_scuffs
         return s
 
-    def hl_step(self, d: mujoco.MjData, state: TslGait, command, n_ticks: int) -> TslOut:
-        """Run one HL step of n_ticks for data d (post-mj_step1 state) from `state`."""
+    def hl_step(self, d: mujoco.MjData, state: TslGait, command, n_ticks: int, model=None) -> TslOut:
+        """Run one HL step of n_ticks for data d (post-mj_step1 state) from `state`; `model`: the
+        world's own MjModel (domain randomization; same structure), else the one given at init."""
         self._cmd[:] = [float(c) for c in command]
-        rc = self.lib.tsl_hl_step(self._m, d._address, ctypes.byref(self.params), ctypes.byref(state),
+        m = self._m if model is None else model._address
+        rc = self.lib.tsl_hl_step(m, d._address, ctypes.byref(self.params), ctypes.byref(state),
                                   self._cmd, n_ticks, ctypes.byref(self.out))
         if rc != 0:
             raise RuntimeError(f"tsl_hl_step failed with code {rc} (model too large for the C buffers?)")
         return self.out
 
-    def readout(self, d: mujoco.MjData, state: TslGait, out: np.ndarray) -> None:
+    def readout(self, d: mujoco.MjData, state: TslGait, out: np.ndarray, model=None) -> None:
         """Fill out (15,) float64 with the post-step readout (layout of World.readout)."""
-        self.lib.tsl_readout(self._m, d._address, ctypes.byref(self.params), ctypes.byref(state),
+        m = self._m if model is None else model._address
+        self.lib.tsl_readout(m, d._address, ctypes.byref(self.params), ctypes.byref(state),
                              out.ctypes.data)
 
     def torque(self, d: mujoco.MjData, state: TslGait, y, yd, ydd):
