@@ -157,3 +157,14 @@ def test_wandb_workspace_plots_only_logged_keys(tmp_path):
     pytest.importorskip("wandb_workspaces")
     view = dashboard.build_workspace(defn, "someone", "tsl-rl")._to_model()
     assert len(view.model_dump_json()) > 1000
+
+
+def test_randomized_training_preset_logs_its_dynamics(tmp_path):
+    assert task_space_ppo.presets("rabbit")["randomized"].randomize
+    cfg = dataclasses.replace(task_space_ppo.presets("rabbit")["smoke"], randomize=True)
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(
+        cfg.train, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path))))
+    m = task_space_ppo.main("rabbit", cfg)
+    assert m["info/dr_mass_scale"] != 1.0  # logged per iteration (mean over the batch)
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["train_env"]["randomization"]["enabled"] and not recipe["eval_env"]["randomization"]["enabled"]

@@ -131,8 +131,8 @@ def batch_metrics(data) -> dict:
             m["speed_abs_err"] = float((info["v_avg"][..., 0] - info["v_des"][..., 0]).abs().mean())
         if "episode_step" in info.keys() and bool(done.any()):
             m["episode_length"] = float(info["episode_step"].squeeze(-1)[done].float().mean())
-        for k in ("saturated", "clipped", "non_foot_contact"):
-            if k in info.keys():
+        for k in ("saturated", "clipped", "non_foot_contact", "dr_mass_scale", "dr_friction", "dr_torque_scale"):
+            if k in info.keys():  # dr_*: domain randomization draws (1 when off)
                 m[f"info/{k}"] = float(info[k].mean())
         for k in ("sim_failure", "ll_fallback"):  # faults: totals over the batch
             if k in info.keys():
