@@ -1,21 +1,37 @@
 """Simulated worlds and their TorchRL EnvBase wrappers.
 
-REGISTRY maps an env name to (env class, default config); `make_env(name, **overrides)` builds it.
+REGISTRY maps an env name to ("module:EnvClass", default config factory); `make_env(name,
+**overrides)` builds it. Importing `envs` imports neither torch nor TorchRL (the env classes load
+on first use), so a deployment loop can use the numpy cores (envs/task_space_core.py).
 """
 
-from envs.digit_env import DigitConfig, DigitEnv
-from envs.end_to_end import EndToEndConfig, EndToEndEnv
-from envs.task_space import TaskSpaceConfig, TaskSpaceEnv
+import importlib
+
+from envs.task_space_core import TaskSpaceConfig
+
+
+def _e2e_config(robot, **kw):
+    from envs.end_to_end import EndToEndConfig  # noqa: PLC0415  (imports TorchRL)
+
+    return EndToEndConfig.for_robot(robot, **kw)
+
+
+def _digit_config(**kw):
+    from envs.digit_env import DigitConfig  # noqa: PLC0415  (imports TorchRL and pinocchio)
+
+    return DigitConfig.for_robot("digit", **kw)
+
 
 REGISTRY = {
-    "rabbit": (TaskSpaceEnv, lambda **kw: TaskSpaceConfig.for_robot("rabbit", **kw)),
-    "rabbit_real": (TaskSpaceEnv, lambda **kw: TaskSpaceConfig.for_robot("rabbit", variant="real", **kw)),
-    "walker2d": (TaskSpaceEnv, lambda **kw: TaskSpaceConfig.for_robot("walker2d", **kw)),
+    "rabbit": ("envs.task_space:TaskSpaceEnv", lambda **kw: TaskSpaceConfig.for_robot("rabbit", **kw)),
+    "rabbit_real": ("envs.task_space:TaskSpaceEnv",
+                    lambda **kw: TaskSpaceConfig.for_robot("rabbit", variant="real", **kw)),
+    "walker2d": ("envs.task_space:TaskSpaceEnv", lambda **kw: TaskSpaceConfig.for_robot("walker2d", **kw)),
     # the end-to-end joint-PD baseline (Siekmann et al. 2020 style)
-    "rabbit_e2e": (EndToEndEnv, lambda **kw: EndToEndConfig.for_robot("rabbit", **kw)),
-    "walker2d_e2e": (EndToEndEnv, lambda **kw: EndToEndConfig.for_robot("walker2d", **kw)),
+    "rabbit_e2e": ("envs.end_to_end:EndToEndEnv", lambda **kw: _e2e_config("rabbit", **kw)),
+    "walker2d_e2e": ("envs.end_to_end:EndToEndEnv", lambda **kw: _e2e_config("walker2d", **kw)),
     # the 3D robot: TSID low level, mirrored lateral quantities (envs/digit_env.py)
-    "digit": (DigitEnv, lambda **kw: DigitConfig.for_robot("digit", **kw)),
+    "digit": ("envs.digit_env:DigitEnv", _digit_config),
 }
 ALL_ENVS = tuple(REGISTRY)
 
@@ -30,7 +46,15 @@ def make_config(name: str, **overrides):
 def make_env(name: str, device: str = "cpu", **overrides):
     """Build registered env `name`; overrides go to its config."""
     cfg = make_config(name, **overrides)  # raises for an unknown name
-    return REGISTRY[name][0](cfg, device=device)
+    return env_class(name)(cfg, device=device)
+
+
+def env_class(name: str):
+    """The EnvBase class of registered env `name` (imported on first use)."""
+    if name not in REGISTRY:
+        raise ValueError(f"unknown env {name!r}; expected one of {list(REGISTRY)}")
+    module, cls = REGISTRY[name][0].split(":")
+    return getattr(importlib.import_module(module), cls)
 
 
 def hl_period(name: str, **overrides) -> float:

@@ -48,3 +48,43 @@ def test_exported_digit_actor_matches_native(tmp_path):
     ckpt = sorted((tmp_path / "run" / "checkpoints").glob("iter_*.pt"))[-1]
     out = export_policy.main(export_policy.Config(checkpoint=ckpt, robot="digit", out=tmp_path, check_steps=20))
     assert out["max_abs_err"]["torchscript"] < 1e-5 and out["max_abs_err"]["onnx"] < 1e-5
+
+
+def test_runtime_loop_without_torchrl_matches_native_rollout(tmp_path):
+    """recipes/run_exported.py drives the numpy core from the ONNX file: the same actions as the
+    native actor on the TorchRL env (same seed), and the loop's process never imports torch."""
+    pytest.importorskip("onnxruntime")
+    import subprocess  # noqa: PLC0415
+
+    import numpy as np  # noqa: PLC0415
+    import run_exported  # noqa: PLC0415
+    import torch  # noqa: PLC0415
+    from torchrl.envs import ExplorationType, set_exploration_type  # noqa: PLC0415
+
+    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+    from tsl_rl.policy import PolicyConfig  # noqa: PLC0415
+    from tsl_rl.train import load_actor  # noqa: PLC0415
+
+    out = export_policy.main(export_policy.Config(checkpoint=CKPT, robot="rabbit", out=tmp_path, check_steps=2))
+    onnx = out["paths"]["onnx"]
+    cfg = run_exported.Config(onnx=onnx, robot="rabbit", worlds=2, steps=60, speed=0.5)
+    loop = run_exported.run(cfg)
+    pcfg = PolicyConfig(**ckpt_io.load(CKPT)["config"]["policy"])
+    env = TrainingEnvFactory("rabbit", pcfg, num_worlds=2, speed_range=(0.5, 0.5), speed_resample_prob=0.0)()
+    actor, _ = load_actor(str(CKPT), 9, env.base_env.action_spec)
+    env.set_seed(cfg.seed)
+    td = env.reset()
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        for k in range(cfg.steps):
+            td = actor(td)
+            assert np.abs(td["action"].numpy() - loop["actions"][k]).max() < 1e-4, k
+            td = env.step(td)["next"]
+    assert loop["falls"] == 0
+    probe = ("import runpy, sys; sys.argv = ['run_exported.py', '--onnx', sys.argv[1], '--steps', '5']; "
+             "runpy.run_path('recipes/run_exported.py', run_name='__main__'); "
+             "bad = [m for m in ('torch', 'torchrl', 'tensordict') if m in sys.modules]; "
+             "assert not bad, bad")
+    root = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, "-c", probe, str(onnx)], cwd=root, capture_output=True, timeout=300)
+    assert res.returncode == 0, res.stderr.decode()[-2000:]

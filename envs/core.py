@@ -1,0 +1,194 @@
+"""The numpy core every world env shares (no torch, no TorchRL): N MuJoCo worlds of one robot,
+speed commands, the average-velocity window, simulator-failure checks and config validation.
+envs/base.py's WorldsEnv puts TorchRL's EnvBase (specs, TensorDicts) on top; a deployment loop can
+drive a core alone (recipes/run_exported.py)."""
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from envs.robots import get_robot, load_model
+from envs.world import World, task_model
+from tsl_rl.observation import average_velocity
+
+SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
+    "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"))
+
+
+def replace_checked(base, **overrides):
+    """dataclasses.replace(base, **overrides); an unknown key raises ValueError listing the valid
+    ones (no silent defaults for typos)."""
+    names = {f.name for f in dataclasses.fields(base)}
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise ValueError(f"unknown {type(base).__name__} keys {unknown}; valid keys: {sorted(names)}")
+    return dataclasses.replace(base, **overrides)
+
+
+def validate_common(cfg) -> None:
+    """Checks of the fields every world env config has; ValueError names the field and value."""
+    if cfg.num_worlds < 1:
+        raise ValueError(f"num_worlds must be >= 1, got {cfg.num_worlds}")
+    if cfg.ticks_per_step < 1 or cfg.episode_steps < 1:
+        raise ValueError(f"ticks_per_step and episode_steps must be >= 1, got "
+                         f"{cfg.ticks_per_step}, {cfg.episode_steps}")
+    for name in ("speed_range", "slope_range_deg"):
+        value = getattr(cfg, name)
+        if len(value) != 2 or not all(np.isfinite(value)):
+            raise ValueError(f"{name} must be (low, high) with finite entries, got {value!r}")
+    if cfg.speed_range[0] > cfg.speed_range[1]:
+        raise ValueError(f"speed_range must be (low, high) with low <= high, got {cfg.speed_range}")
+    if cfg.slope_range_deg[0] > cfg.slope_range_deg[1]:
+        raise ValueError(f"slope_range_deg must be (low, high), got {cfg.slope_range_deg}")
+    if cfg.physics_dt < 0 or cfg.physics_dt > 0.005:
+        raise ValueError(f"physics_dt must be in (0, 0.005] s (0 keeps the model's), got {cfg.physics_dt}")
+    if cfg.ground_friction < 0:
+        raise ValueError(f"ground_friction must be >= 0 (0 keeps the model's), got {cfg.ground_friction}")
+    if not cfg.speed_reward_scale > 0:
+        raise ValueError(f"speed_reward_scale must be > 0 m/s, got {cfg.speed_reward_scale}")
+    if not 0 <= cfg.speed_resample_prob <= 1:
+        raise ValueError(f"speed_resample_prob must be in [0, 1], got {cfg.speed_resample_prob}")
+    if cfg.extra:
+        raise ValueError(f"unknown {type(cfg).__name__} extra keys {sorted(cfg.extra)}")
+
+
+
+class WorldsCore:
+    """Numpy state of cfg.num_worlds worlds. Subclasses set REWARD_TERMS and INFO_KEYS and fill
+    self.obs, self.terms, self.info, self.terminated. Speed commands: `_new_episode(i)` at reset,
+    `_advance_commands()` after a step."""
+
+    REWARD_TERMS: tuple[str, ...] = ()
+    INFO_KEYS: dict[str, int] = {}
+
+    def _init_core(self, cfg, obs_dim: int, action_low, action_high, window_s: float, model=None):
+        """model: the robot's compiled MjModel if the subclass already built it (else compiled here)."""
+        self.cfg = cfg
+        n = cfg.num_worlds
+        self.model, self.robot, self.task, self.worlds = self._build_worlds(cfg, model)
+        if cfg.ground_friction > 0:
+            w0 = self.worlds[0]
+            self.model.geom_friction[[w0.floor_geom, *w0.foot_geom], 0] = cfg.ground_friction
+        self.dt_hl = cfg.ticks_per_step * float(self.model.opt.timestep)
+        self.window = max(1, round(window_s / self.dt_hl))  # HL steps of the v_avg window
+        self.low = np.asarray(action_low, dtype=float)
+        self.high = np.asarray(action_high, dtype=float)
+        self.weights = np.asarray(cfg.reward_weights, dtype=float)
+        self._rng = np.random.default_rng(0)
+        self.v_des = np.zeros((n, 2))
+        self.alpha = np.zeros(n)
+        self.hist = np.zeros((n, self.window + 1, 3))  # ring buffer of base positions
+        self.hist_count = np.zeros(n, dtype=int)
+        self.episode_step = np.zeros(n, dtype=int)
+        self.obs = np.zeros((n, obs_dim))
+        self.terms = np.zeros((n, len(self.REWARD_TERMS)))
+        self.info = {k: np.zeros((n, d)) for k, d in self.INFO_KEYS.items()}
+        self.terminated = np.zeros(n, dtype=bool)
+        self.sim_failed = np.zeros(n, dtype=bool)
+        self.sim_failures = 0  # over the env's life
+
+    def _build_worlds(self, cfg, model):
+        """(model, robot constants, task model, worlds) of a planar robot; the 3D env overrides."""
+        if model is None:
+            model = load_model(cfg.robot, cfg.variant)[0]
+        robot = get_robot(cfg.robot)
+        if cfg.physics_dt > 0:  # e.g. 0.0005 with ticks_per_step=60 keeps the 33.3 Hz HL rate
+            model.opt.timestep = cfg.physics_dt
+        task = task_model(model, robot)
+        return model, robot, task, [World(model, robot, task) for _ in range(cfg.num_worlds)]
+
+    def _set_seed(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def _clip_action(self, action: np.ndarray, key: str = "action") -> tuple[np.ndarray, np.ndarray]:
+        """(clipped action, entries clipped per world); NaN or inf raises naming the worlds."""
+        action = np.asarray(action, dtype=float)
+        if not np.all(np.isfinite(action)):
+            bad = np.flatnonzero(~np.all(np.isfinite(action), axis=-1)).tolist()
+            raise ValueError(f"{type(self).__name__}: key {key!r} holds NaN or inf in worlds {bad}")
+        clipped = np.clip(action, self.low, self.high)
+        return clipped, np.sum(np.abs(clipped - action) > 1e-7, axis=-1)
+
+    # ------------------------------------------------------------------ speed commands
+    def _sample_speed(self):
+        """(v_x, v_y) [m/s]: v_x uniform in speed_range; v_y uniform in the config's
+        speed_range_y where it has one wider than a point (3D), else 0 (and no draw)."""
+        lo, hi = self.cfg.speed_range
+        vx = self._rng.uniform(lo, hi)
+        lo_y, hi_y = getattr(self.cfg, "speed_range_y", (0.0, 0.0))
+        return (vx, self._rng.uniform(lo_y, hi_y) if hi_y > lo_y else lo_y)
+
+    def _profile_speed(self, t):
+        """(v_x, v_y) of speed_profile at t [s]: entries (t, v_x) or (t, v_x, v_y), piecewise constant."""
+        v = self.cfg.speed_profile[0][1:]
+        for entry in self.cfg.speed_profile:
+            if t >= entry[0] - 1e-9:
+                v = entry[1:]
+        return (float(v[0]), float(v[1]) if len(v) > 1 else 0.0)
+
+    def _new_episode(self, i) -> float:
+        """Slope and speed command of world i's new episode (drawn in this order); returns v_x."""
+        self.alpha[i] = np.deg2rad(self._rng.uniform(*self.cfg.slope_range_deg))
+        self.v_des[i] = self._profile_speed(0.0) if self.cfg.speed_profile else self._sample_speed()
+        self.hist_count[i] = 0
+        self.episode_step[i] = 0
+        for arr in self.info.values():
+            arr[i] = 0.0
+        self.terminated[i] = False
+        self.sim_failed[i] = False
+        return float(self.v_des[i, 0])
+
+    def _advance_commands(self):
+        cfg, n = self.cfg, self.cfg.num_worlds
+        self.episode_step += 1
+        if cfg.speed_profile:  # speed command schedule
+            for i in range(n):
+                self.v_des[i] = self._profile_speed(self.episode_step[i] * self.dt_hl)
+        elif cfg.speed_resample_prob > 0:
+            change = self._rng.random(n) < cfg.speed_resample_prob
+            for i in np.flatnonzero(change):
+                self.v_des[i] = self._sample_speed()
+
+    def _average_velocity(self, idx, base) -> np.ndarray:
+        """(len(idx), 2) average base velocity over the last `window` HL steps (fewer right after
+        reset), along the slope and lateral [m/s]; pushes `base` (len(idx), 3) into the buffer."""
+        k, slots = self.hist_count[idx], self.window + 1
+        self.hist[idx, k % slots] = base
+        n_back = np.minimum(k, self.window)
+        p_past = self.hist[idx, (k - n_back) % slots]
+        self.hist_count[idx] = k + 1
+        vx, vy = average_velocity(base, p_past, n_back * self.dt_hl, self.alpha[idx])
+        return np.stack([vx, vy], axis=-1)
+
+    # ------------------------------------------------------------------ simulator failures
+    def _run_checked(self, i, hl_step, *args) -> None:
+        """hl_step(i, *args) on world i, then flag it if the simulator failed (non-finite state or
+        a MuJoCo warning; the counters are zeroed first: MuJoCo's own reset zeroes them too)."""
+        d = self.worlds[i].d
+        for w in SIM_WARNINGS:
+            d.warning[w].number = 0
+        hl_step(i, *args)
+        failed = (any(d.warning[w].number for w in SIM_WARNINGS)
+                  or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.qacc).all()))
+        self.sim_failed[i] = failed
+        self.info["sim_failure"][i] = float(failed)
+
+    def _neutralize_failed(self, keep=("sim_failure", "episode_step")) -> None:
+        """Finite, neutral outputs for worlds whose simulator failed (they end as truncated)."""
+        bad = self.sim_failed
+        self.sim_failures += int(bad.sum())
+        if bad.any():
+            self.obs[bad] = 0.0
+            self.terms[bad] = 0.0
+            self.terminated[bad] = False
+            for k in self.info:
+                if k not in keep:
+                    self.info[k][bad] = np.nan_to_num(self.info[k][bad], nan=0.0, posinf=0.0, neginf=0.0)
+
+    def _done_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(terminated, truncated) per world: a fall ends as terminated; the episode length or a
+        simulator failure as truncated (never both)."""
+        truncated = (self.episode_step >= self.cfg.episode_steps) | self.sim_failed
+        terminated = self.terminated & ~self.sim_failed
+        return terminated, truncated & ~terminated

@@ -1,0 +1,296 @@
+"""The numpy core of TaskSpaceEnv (no torch, no TorchRL): config, worlds, gaits, low levels and
+the HL step. envs/task_space.py's TaskSpaceEnv (whose docstring holds the TensorDict contract)
+adds TorchRL's EnvBase; `TaskSpaceCore(cfg)` alone serves deployment loops (recipes/run_exported.py)
+through reset_np / step_np with the same numbers.
+"""
+
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from envs.core import WorldsCore, replace_checked, validate_common
+from envs.randomization import RandomizationConfig, Randomizer
+from envs.robots import get_robot
+from envs.world import World
+from tsl_rl.control.fast import FastLowLevel
+from tsl_rl.control.fl import FeedbackLinearization, FLConfig
+from tsl_rl.control.idqp import IDQPConfig, InverseDynamicsQP, foot_half_length, model_friction
+from tsl_rl.gait import Gait, GaitConfig
+from tsl_rl.observation import OBS_DIM, alip_observation
+
+LOW_LEVELS = ("fast", "reference", "idqp")
+REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
+INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "L_com": 1, "phase": 1, "step_count": 1,
+             "episode_step": 1, "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
+             "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
+             "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
+
+
+@dataclass(frozen=True)
+class TaskSpaceConfig:
+    """Configuration of TaskSpaceEnv. Build with `TaskSpaceConfig.for_robot(name, **overrides)`
+    so robot-specific defaults come from the robot's constants."""
+
+    robot: str
+    variant: str
+    gait: GaitConfig
+    fl: FLConfig
+    action_low: tuple[float, ...]
+    action_high: tuple[float, ...]
+    pitch_limit: float  # rad
+    min_base_height: float  # m
+    num_worlds: int = 16
+    low_level: str = "fast"  # "fast": C gait + FL; "reference": Python gait + FL; "idqp": Python gait + ID-QP
+    idqp: IDQPConfig = field(default_factory=IDQPConfig)  # used when low_level == "idqp"
+    ticks_per_step: int = 30  # LL ticks (1 ms) per HL step: 33.3 Hz HL
+    episode_steps: int = 300  # HL steps per episode (9 s)
+    reward_weights: tuple[float, float, float, float] = (0.6, 0.0, 0.2, 0.2)  # paper, planar
+    speed_reward_scale: float = 1.0  # m/s, width sigma_v of r_vx, r_vy (paper: 1)
+    speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
+    speed_resample_prob: float = 0.01  # per HL step (mean 3 s between changes)
+    speed_profile: tuple[tuple[float, float], ...] = ()  # ((t s, v m/s), ...) overrides sampling
+    slope_range_deg: tuple[float, float] = (0.0, 0.0)
+    ground_friction: float = 0.0  # sliding friction of floor and feet; 0 keeps the model's
+    physics_dt: float = 0.0  # s, MuJoCo timestep (= LL tick); 0 keeps the model's 1 ms
+    init_height_std: float = 0.01  # m
+    init_pitch_std: float = 0.03  # rad
+    init_spread_std: float = 0.01  # m
+    init_qvel_std: float = 0.02  # rad/s or m/s per joint
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
+    extra: dict = field(default_factory=dict)  # reserved; must stay empty
+
+    @classmethod
+    def for_robot(cls, robot: str, **overrides) -> "TaskSpaceConfig":
+        """Defaults of `robot` (see envs/robots/<robot>/constants.py) with `overrides`."""
+        r = get_robot(robot)
+        base = cls(
+            robot=robot,
+            variant=next(iter(r.variants)),
+            gait=GaitConfig(step_duration=r.step_duration, swing_clearance=r.swing_clearance,
+                            nominal_height=r.nominal_base_height, foot_pitch_outputs=r.flat_feet),
+            fl=FLConfig(kp=r.fl_kp, kd=r.fl_kd),
+            action_low=r.action_low,
+            action_high=r.action_high,
+            pitch_limit=r.pitch_limit,
+            min_base_height=r.min_base_height,
+        )
+        return replace_checked(base, **overrides)
+
+    def __post_init__(self):
+        validate_common(self)
+        if len(self.action_low) != 4 or len(self.action_high) != 4:
+            raise ValueError("action_low and action_high must have 4 entries")
+        if self.low_level not in LOW_LEVELS:
+            raise ValueError(f"low_level must be one of {LOW_LEVELS}, got {self.low_level!r}")
+        if self.randomization.enabled and self.randomization.delay_ticks[1] > 0 and self.low_level == "fast":
+            raise ValueError("randomization.delay_ticks > 0 needs a Python low level ('reference' or 'idqp'): "
+                             "the fast C path has no torque queue")
+
+
+class TaskSpaceCore(WorldsCore):
+    """Batched HL task-space worlds as numpy arrays (TaskSpaceEnv's contract, without TensorDicts)."""
+
+    REWARD_TERMS = REWARD_TERMS
+    INFO_KEYS = INFO_KEYS
+
+    def __init__(self, cfg: TaskSpaceConfig):
+        """The numpy core alone (no TorchRL): reset_np / step_np. TaskSpaceEnv wraps it for TorchRL."""
+        self._init_core(cfg, OBS_DIM, cfg.action_low, cfg.action_high, cfg.gait.step_duration)
+        self._init_task_space()
+
+    def _init_task_space(self):
+        cfg = self.cfg
+        n = cfg.num_worlds
+        self.gaits = [Gait(cfg.gait) for _ in range(n)]
+        if cfg.low_level == "idqp":
+            w0 = self.worlds[0]
+            mu = cfg.idqp.mu or model_friction(self.model, self.task, w0.floor_geom, w0.foot_geom)
+            sole = foot_half_length(self.model, w0.foot_geom) if self.task.flat_feet else 0.0
+            self.controller = InverseDynamicsQP(self.model, self.task, cfg.fl.kp, cfg.fl.kd, cfg.idqp, mu, sole)
+        else:
+            self.controller = FeedbackLinearization(self.model, self.task, cfg.fl)
+        self.fast = None
+        if cfg.low_level == "fast":
+            w0 = self.worlds[0]
+            self.fast = FastLowLevel(self.model, self.task, cfg.gait, cfg.fl, w0.floor_geom, w0.foot_geom)
+            self.fast_state = [None] * n
+        self.randomizer = None
+        if cfg.randomization.enabled:  # every world simulates its own model copy (envs/randomization.py)
+            w0 = self.worlds[0]
+            self.randomizer = Randomizer(cfg.randomization, self.model, [w0.floor_geom, *w0.foot_geom], OBS_DIM)
+            for w in self.worlds:
+                w.m = self.randomizer.model_copy()
+        self.delay = np.zeros(n, dtype=int)  # actuation delay [ticks] of each world's episode
+        self.torque_queue = [[] for _ in range(n)]
+        self.prev_action = np.zeros((n, 4))
+        self.stance_start = np.zeros((n, 3))  # stance contact point at its touchdown
+        self._ro = np.zeros((n, World.READOUT))  # per-world state readout (World.readout layout)
+
+    def _reset_world(self, i):
+        cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
+        v = self._new_episode(i)
+        dr = {"mass_scale": 1.0, "friction": 1.0, "torque_scale": 1.0, "delay": 0}
+        if self.randomizer is not None:
+            dr = self.randomizer.apply(w.m, w.d, rng)
+        for key in ("mass_scale", "friction", "torque_scale"):
+            self.info[f"dr_{key}"][i] = dr[key]
+        self.delay[i], self.torque_queue[i] = dr["delay"], []
+        w.set_slope(self.alpha[i])
+        w.set_push(np.zeros(3), 0.0, 0.0)
+        d = w.d
+        d.time = 0.0
+        d.qvel[:] = 0.0
+        d.qpos[:] = w.stand_pose(
+            height=cfg.gait.nominal_height + cfg.init_height_std * rng.standard_normal(),
+            pitch=cfg.init_pitch_std * rng.standard_normal(),
+            half_spread=self.robot.stance_half_spread + cfg.init_spread_std * rng.standard_normal())
+        d.qvel[3:] = cfg.init_qvel_std * rng.standard_normal(self.model.nv - 3)
+        w.forward()
+        stance = 0 if v >= 0 else 1  # rear leg (left is behind) w.r.t. the command
+        p_sw, v_sw = self._rel_foot(i, 1 - stance)
+        a0 = np.clip(np.array([p_sw[0], 0.0, 0.0, 0.0]), self.low, self.high)
+        g.reset(stance, p_sw, v_sw, w.torso_pitch(), self._height(i, stance), self.alpha[i], a0)
+        self.prev_action[i] = a0
+        self.stance_start[i] = w.contact_point(stance)
+        if self.fast is not None:
+            self.fast_state[i] = FastLowLevel.state_from_gait(g, w.normal, self.stance_start[i])
+        self._observe(np.array([i]))
+
+    # ------------------------------------------------------------------ helpers
+    def _height(self, i, stance):
+        w = self.worlds[i]
+        return float(w.base_pos()[2] - w.contact_point(stance)[2])
+
+    def _rel_foot(self, i, leg):
+        """(x, z) position and velocity of leg's contact point relative to the base."""
+        w = self.worlds[i]
+        pc, pb = w.contact_point(leg), w.base_pos()
+        p = pc - pb
+        v = w.point_velocity(pc, self.task.foot_body[leg]) - w.point_velocity(pb, self.task.torso_body)
+        return (p[0], p[2]), (v[0], v[2])
+
+    # ------------------------------------------------------------------ numpy API (no TorchRL)
+    def seed_np(self, seed: int | None) -> None:
+        self._set_seed(seed)
+
+    def reset_np(self, mask=None) -> np.ndarray:
+        """Reset the worlds in `mask` (all by default); returns the observation (N, 9)."""
+        idx = np.arange(self.cfg.num_worlds) if mask is None else np.flatnonzero(mask)
+        for i in idx:
+            self._reset_world(i)
+        return self.obs.copy()
+
+    def step_np(self, action):
+        """One HL step from an (N, 4) action; returns (observation, reward, terminated, truncated,
+        info) as numpy arrays, the same values TaskSpaceEnv puts in its TensorDict."""
+        clipped, n_clipped = self._clip_action(action)
+        self._step_core(clipped, n_clipped)
+        terminated, truncated = self._done_arrays()
+        return (self.obs.copy(), self.terms @ self.weights, terminated, truncated,
+                {k: v.copy() for k, v in self.info.items()})
+
+    def _step_core(self, clipped, n_clipped):
+        hl_step = self._hl_step_fast if self.fast is not None else self._hl_step_reference
+        for i in range(self.cfg.num_worlds):
+            self._run_checked(i, hl_step, clipped[i])
+        self.info["clipped"][:, 0] = n_clipped
+        self.info["ll_fallback_episode"] += self.info["ll_fallback"]
+        with np.errstate(invalid="ignore", over="ignore"):
+            self._after_hl_step(clipped)
+        self._neutralize_failed(keep=("sim_failure", "episode_step", "ll_fallback", "ll_fallback_episode"))
+
+    def _hl_step_fast(self, i, action):
+        w, s = self.worlds[i], self.fast_state[i]
+        s.push_force[:] = w.push_force.tolist()
+        s.push_t0, s.push_t1 = w.push_window
+        out = self.fast.hl_step(w.d, s, action, self.cfg.ticks_per_step, model=w.m)
+        self.info["saturated"][i] = out.saturated
+        self.info["non_foot_contact"][i] = out.non_foot
+        self.info["slip"][i] = s.slip_max
+        self.info["L_touchdown"][i] = s.L_td
+
+    def _hl_step_reference(self, i, action):
+        cfg, w, g, ctrl = self.cfg, self.worlds[i], self.gaits[i], self.controller
+        g.set_command(action, w.point_velocity(w.base_pos(), self.task.torso_body)[0])
+        td_min, dt = cfg.gait.touchdown_min_phase, w.dt
+        saturated = non_foot = fallback = 0
+        for _ in range(cfg.ticks_per_step):
+            if w.foot_in_contact(g.swing):
+                if g.phase >= td_min:
+                    self._touchdown(i)
+                else:
+                    g.n_scuffs += 1
+            y, yd, ydd = g.advance(dt)
+            u, sat = ctrl(w.d, g.stance, w.normal, y, yd, ydd)
+            saturated += sat
+            fallback += ctrl.last_fallback
+            if self.delay[i]:  # the motors get the torque of `delay` ticks ago (zero at first)
+                q = self.torque_queue[i]
+                q.append(u)
+                u = q.pop(0) if len(q) > self.delay[i] else np.zeros_like(u)
+            w.step(u)
+            non_foot += w.non_foot_contact()
+        self.info["saturated"][i] = saturated
+        self.info["non_foot_contact"][i] = non_foot
+        self.info["ll_fallback"][i] = fallback
+
+    def _gait_status(self, i):
+        """(stance leg, phase, touchdowns) of world i on either low-level path."""
+        if self.fast is not None:
+            s = self.fast_state[i]
+            return s.stance, s.t / self.cfg.gait.step_duration, s.n_steps
+        g = self.gaits[i]
+        return g.stance, g.phase, g.n_steps
+
+    def _after_hl_step(self, action):
+        self._advance_commands()
+        self._observe(np.arange(self.cfg.num_worlds))
+        self.terms[:, 3] = np.exp(-np.sum((action - self.prev_action) ** 2, axis=-1))
+        self.prev_action[:] = action
+
+    def _touchdown(self, i):
+        w, g = self.worlds[i], self.gaits[i]
+        old_stance = g.stance
+        slip = np.linalg.norm((w.contact_point(old_stance) - self.stance_start[i])[[0, 2]])
+        self.info["slip"][i] = max(self.info["slip"][i, 0], slip)
+        p_sw, v_sw = self._rel_foot(i, old_stance)
+        g.touchdown(p_sw, v_sw)
+        pc = w.contact_point(g.stance)
+        self.stance_start[i] = pc
+        self.info["L_touchdown"][i] = w.angular_momentum(pc)[0][1]
+
+    def _observe(self, idx):
+        """Observation, reward terms, info and termination of worlds idx (1-d index array)."""
+        cfg = self.cfg
+        ro = self._ro
+        for i in idx:
+            stance, phase, n_steps = self._gait_status(i)
+            if self.fast is not None:
+                self.fast.readout(self.worlds[i].d, self.fast_state[i], ro[i], model=self.worlds[i].m)
+            else:
+                self.worlds[i].readout(stance, ro[i])
+            self.info["phase"][i] = phase
+            self.info["step_count"][i] = n_steps
+        r = ro[idx]
+        base, pc, L, L_com, com, pitch = r[:, 0:3], r[:, 3:6], r[:, 6], r[:, 7:10], r[:, 10:13], r[:, 13]
+        v_avg = self._average_velocity(idx, base)
+        zeros = np.zeros(len(idx))
+        self.obs[idx] = alip_observation(np.stack([base[:, 0] - pc[:, 0], zeros], -1),
+                                         np.stack([zeros, L], -1), v_avg, self.v_des[idx], self.alpha[idx])
+        if self.randomizer is not None:
+            self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
+        err = (v_avg - self.v_des[idx]) / cfg.speed_reward_scale
+        self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
+        self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
+        self.terms[idx, 2] = np.exp(-np.sum(L_com**2, axis=-1))
+        info = self.info
+        info["v_avg"][idx] = v_avg
+        info["v_des"][idx] = self.v_des[idx]
+        info["base_pos"][idx] = base
+        info["com_x"][idx, 0] = com[:, 0] - pc[:, 0]
+        info["com_z"][idx, 0] = com[:, 2] - pc[:, 2]
+        info["L_com"][idx, 0] = L_com[:, 1]
+        info["episode_step"][idx, 0] = self.episode_step[idx]
+        height = base[:, 2] - pc[:, 2]
+        self.terminated[idx] = (r[:, 14] < 0.5) | (np.abs(pitch) >= cfg.pitch_limit) | (height < cfg.min_base_height)
