@@ -14,6 +14,7 @@ import numpy as np
 import tyro
 
 from envs import make_env
+from tsl_rl.control.idqp import FLAT_FOOT_IDQP
 from tsl_rl.evaluate import rollout, speed_tracking
 from tsl_rl.io import atomic_write_text
 from tsl_rl.planners import alip3d_planner_for, alip_planner_for
@@ -32,6 +33,8 @@ class Config:
     steps: int = 300  # HL steps (300 = 9 s)
     seed: int = 0
     low_level: str = "fast"  # fast (C FL), reference (Python FL) or idqp; digit: always TSID
+    idqp_flat_foot: bool = False  # idqp with tsl_rl.control.idqp.FLAT_FOOT_IDQP (flat-foot wrench, 1 cm CoP)
+    integral_gain: float = 0.0  # ALIP planner speed-integral gain; 0 keeps ALIPPlannerConfig's
     out: Path = Path("results/alip_walk")
 
 
@@ -44,8 +47,13 @@ def main(cfg: Config) -> dict:
     else:
         if cfg.speed_y != 0.0:
             raise ValueError(f"speed_y is for the 3D robot; {cfg.robot} is planar (got {cfg.speed_y})")
+        if cfg.idqp_flat_foot:
+            if cfg.low_level != "idqp":
+                raise ValueError(f"idqp_flat_foot needs low_level 'idqp', got {cfg.low_level!r}")
+            common["idqp"] = FLAT_FOOT_IDQP
         env = make_env(cfg.robot, low_level=cfg.low_level, **common)
-        planner, low_level = alip_planner_for(env), cfg.low_level
+        gain = {"integral_gain": cfg.integral_gain} if cfg.integral_gain > 0 else {}
+        planner, low_level = alip_planner_for(env, **gain), cfg.low_level + ("_flatfoot" if cfg.idqp_flat_foot else "")
     logs = rollout(env, planner, cfg.steps, seed=cfg.seed)
     n = len(logs["done"])
     t = np.arange(1, n + 1) * env.dt_hl

@@ -6,7 +6,7 @@ import pytest
 
 from envs import make_env
 from tsl_rl.control.fl import FeedbackLinearization
-from tsl_rl.control.idqp import IDQPConfig
+from tsl_rl.control.idqp import FLAT_FOOT_IDQP, IDQPConfig
 from tsl_rl.evaluate import rollout, speed_tracking
 from tsl_rl.planners import alip_planner_for
 
@@ -83,6 +83,19 @@ def test_idqp_walks_under_alip(robot, speed):
     assert np.all(err < 0.05), err
     ticks = 300 * env.cfg.ticks_per_step * env.cfg.num_worlds
     assert logs["info/ll_fallback"].sum() < 1e-3 * ticks
+
+
+@pytest.mark.parametrize("robot,speed", [("walker2d", -0.5), ("walker2d", 0.5), ("rabbit", -0.5)])
+def test_flat_foot_idqp_walks_under_alip(robot, speed):
+    """The one formulation for both acceptance items (FLAT_FOOT_IDQP, ALIP integral gain 0.3):
+    the walking-core criteria under the ALIP planner (the FL-policy half is in test_slow.py)."""
+    env = make_env(robot, num_worlds=2, low_level="idqp", idqp=FLAT_FOOT_IDQP, speed_range=(speed, speed),
+                   speed_resample_prob=0.0)
+    logs = rollout(env, alip_planner_for(env, integral_gain=0.3), 300, seed=0)
+    assert not logs["terminated"].any() and logs["info/non_foot_contact"].sum() == 0
+    err = speed_tracking(logs, env.dt_hl, env.window, 0.0, speed)["mean_abs_err"]
+    assert np.all(err < 0.05), err
+    assert logs["info/ll_fallback"].sum() < 1e-3 * 300 * env.cfg.ticks_per_step * env.cfg.num_worlds
 
 
 def _alip_run(low_level, speed, **kw):

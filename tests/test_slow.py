@@ -21,3 +21,24 @@ def test_pendulum_reaches_return(tmp_path):
     m = gym_ppo.main(cfg)
     assert m["frames"] == 240_000
     assert m["eval/return"] > -800, m["eval/return"]
+
+
+@pytest.mark.slow
+def test_fl_trained_walker_policy_tracks_sweep_under_flat_foot_idqp():
+    """The policy half of FLAT_FOOT_IDQP's acceptance: the FL-trained Walker2D policy (iter 735)
+    on SWEEP, 5 worlds: no fall, RMSE <= 1.5 x its FL RMSE (measured 0.263 vs 0.223)."""
+    import numpy as np  # noqa: PLC0415
+    from evaluate_policy import run_policy  # noqa: PLC0415
+
+    from envs.scenarios import SWEEP  # noqa: PLC0415
+    from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: PLC0415
+    from tsl_rl.evaluate import speed_rmse  # noqa: PLC0415
+
+    ck = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkpoint_iter735.pt"
+    rmse = {}
+    for name, over in (("fl", dict(low_level="fast")), ("idqp", dict(low_level="idqp", idqp=FLAT_FOOT_IDQP))):
+        logs, _, _ = run_policy(ck, "walker2d", 5, 900_001, speed_profile=SWEEP, **over)
+        term = logs["terminated"][..., 0]
+        assert not term.any(), name
+        rmse[name] = float(np.nanmax(speed_rmse(logs["observation"], term)))
+    assert rmse["idqp"] <= 1.5 * rmse["fl"], rmse

@@ -72,12 +72,14 @@ class ALIPPlanner:
         return td
 
 
-def alip_planner_for(env) -> ALIPPlanner:
-    """ALIPPlanner for a TaskSpaceEnv-like env (mass from its model, H and T from its gait)."""
+def alip_planner_for(env, **overrides) -> ALIPPlanner:
+    """ALIPPlanner for a TaskSpaceEnv-like env (mass from its model, H and T from its gait);
+    overrides: other ALIPPlannerConfig fields (e.g. integral_gain)."""
     gait = env.cfg.gait
     return ALIPPlanner(ALIPPlannerConfig(
         mass=float(env.model.body_subtreemass[env.task.torso_body]), height=gait.nominal_height,
-        step_duration=gait.step_duration, action_low=env.cfg.action_low, action_high=env.cfg.action_high))
+        step_duration=gait.step_duration, action_low=env.cfg.action_low, action_high=env.cfg.action_high,
+        **overrides))
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,13 @@ With cop_constraint the stance-foot pitch is held by the contact constraint, so 
 weight in the cost (FL tracks it with the ankle instead and never models the ground moment; a
 foot that would need more moment than its sole can give rolls on heel or toe).
 
+FLAT_FOOT_IDQP is the flat-foot formulation with a 1 cm CoP bound: a nearly line-like foot keeps
+the ankle moment small (the ALIP planner assumes none) while the contact constraint still holds
+the foot flat. Measured on Walker2D (results/walking_core.md, session 4): ALIP planner (integral
+gain 0.3) -0.5..0.5 m/s within 0.038 m/s, and the FL-trained policy on SWEEP without a fall at
+1.18x its FL RMSE; the whole sole (cop_bound 0) tracked -0.5 m/s at 0.134 m/s, and a 2 mm bound
+let the policy fall once.
+
 with y_ddot* the same PD law on the same outputs as FL, n the ground normal and t the tangent in
 the sagittal plane. Without active inequalities the optimum is FL's solution (the equalities
 leave exactly n_outputs free directions) up to the small regularisation.
@@ -55,6 +62,7 @@ class IDQPConfig:
     # With it, some ticks near the CoP bound need a few hundred piqp iterations: 60 at 1e-7 fell
     # back on 5 % of Walker2D's ticks, 300 at 1e-5 on 1 of 3,000 (ALIP planner, 0.3 m/s)
     cop_constraint: bool = False
+    cop_bound: float = 0.0  # m, |CoP - sole midpoint| bound; 0 = friction_margin x the sole half length
     eps_abs: float = 1e-7
     eps_rel: float = 1e-7
     max_iter: int = 60
@@ -65,8 +73,13 @@ class IDQPConfig:
         if self.mu < 0 or not 0 < self.friction_margin <= 1 or self.f_min < 0:
             raise ValueError(f"IDQPConfig: need mu >= 0, 0 < friction_margin <= 1, f_min >= 0; got mu={self.mu}, "
                              f"friction_margin={self.friction_margin}, f_min={self.f_min}")
+        if self.cop_bound < 0:
+            raise ValueError(f"IDQPConfig.cop_bound must be >= 0 m, got {self.cop_bound}")
         if not 0 < self.torque_scale <= 1:
             raise ValueError(f"IDQPConfig.torque_scale must be in (0, 1], got {self.torque_scale}")
+
+
+FLAT_FOOT_IDQP = IDQPConfig(cop_constraint=True, cop_bound=0.01, max_iter=300, eps_abs=1e-5, eps_rel=1e-5)
 
 
 def model_friction(model: mujoco.MjModel, task: PlanarTaskModel, floor_geom: int, foot_geom) -> float:
@@ -114,7 +127,7 @@ class InverseDynamicsQP:
         self.W = np.asarray(cfg.output_weights or (1.0,) * n_y, float).copy()
         if flat:
             self.W[5] = 0.0  # stance foot pitch: held by the contact constraint
-        self.cop = cfg.friction_margin * sole_half_length
+        self.cop = cfg.cop_bound or cfg.friction_margin * sole_half_length
         self.mu = cfg.friction_margin * mu
         self.limit = cfg.torque_scale * np.asarray(task.torque_limit, float)
         nx = self.nx
