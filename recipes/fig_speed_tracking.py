@@ -7,7 +7,9 @@ each with two gain sets, on speed profiles of envs/scenarios.py: SWEEP (0.5 m/s 
     python recipes/fig_speed_tracking.py --worlds 1 --seconds 1 --no-wandb ...   # smoke
 
 Gain sets: "high" = the robot's FL gains (envs/robots/<robot>/constants.py), "low" = kp / 4 and
-kd / 2 (same damping ratio, half the bandwidth). Labels: <R|W>-<FL|IDQP>-<high|low>.
+kd / 2 (same damping ratio, half the bandwidth). Labels: <R|W>-<FL|IDQP>-<high|low>. ID-QP is
+tsl_rl.control.idqp.FLAT_FOOT_IDQP (flat feet: contact wrench with a 1 cm CoP bound; RABBIT's
+point feet: its point-force ID-QP); --no-idqp-flat-foot runs the point-force formulation on both.
 Writes per profile <out>/speed_tracking_<profile>.csv (time, command, world 0's v_avg per
 condition) and .png, and speed_tracking_rmse.csv (per profile and condition: RMSE of the worst
 world, settled RMSE, falls, fallbacks), and logs them to W&B.
@@ -28,7 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
 from envs import episode_steps_for, make_config, scenarios  # noqa: E402
-from tsl_rl.control.fl import FLConfig  # noqa: E402
+from tsl_rl.control.fl import FLConfig
+from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: E402
 from tsl_rl.evaluate import speed_rmse, until_fall, write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
@@ -54,6 +57,8 @@ class Config:
     wandb: bool = True
     wandb_online: bool = False
     profiles: tuple[str, ...] = ("SWEEP", "AGGRESSIVE")  # names in envs/scenarios.py
+    idqp_flat_foot: bool = True  # IDQP = tsl_rl.control.idqp.FLAT_FOOT_IDQP (flat feet: 1 cm CoP bound);
+    # False: the point-force formulation (IDQPConfig defaults)
 
     def __post_init__(self):
         if len(self.checkpoints) != len(self.robots):
@@ -87,6 +92,8 @@ def evaluate(cfg: Config, profile_name: str):
                 label = f"{robot[0].upper()}-{ctrl}-{gname}"
                 over = dict(speed_profile=getattr(scenarios, profile_name), low_level=CONTROLLERS[ctrl],
                             fl=gains(robot, gname))
+                if ctrl == "IDQP" and cfg.idqp_flat_foot:
+                    over["idqp"] = FLAT_FOOT_IDQP
                 if cfg.seconds:
                     over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
                 logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, **over)
