@@ -196,3 +196,24 @@ def test_alip_planner_walks_digit_up_a_ten_degree_slope():
     d = base[-1] - base[-1 - k]
     along = (d[0] * np.cos(np.radians(10.0)) + d[2] * np.sin(np.radians(10.0))) / (k * env.dt_hl)
     assert abs(along - 0.5) < 0.1 and gap.min() > 0.1
+
+
+def test_digit_walks_through_pushes():
+    """Pushes in the 3D env (DigitWorld.set_push at the torso): 0.2 s of 60 N forward, then 40 N
+    sideways, at 0.5 m/s under the ALIP planner: no fall, speed recovered."""
+    from envs import make_env  # noqa: PLC0415
+    from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415
+
+    env = make_env("digit", num_worlds=1, speed_profile=((0.0, 0.5, 0.0),), slope_range_deg=(0.0, 0.0))
+    planner = alip3d_planner_for(env)
+    env.set_seed(0)
+    td = env.reset()
+    w = env.worlds[0]
+    for k in range(300):
+        if k == 100:
+            w.set_push([60.0, 0.0, 0.0], w.d.time, 0.2)
+        if k == 200:
+            w.set_push([0.0, 40.0, 0.0], w.d.time, 0.2)
+        td = env.step(planner(td))["next"]
+        assert not td["terminated"].any(), k
+    assert abs(float(td["info", "v_avg"][0, 0]) - 0.5) < 0.15
