@@ -20,6 +20,16 @@ import torch
 from tsl_rl import alip
 
 
+def _planner_inputs(td):
+    """(observation (N, 9), phase (N,), touchdowns (N,), episode step (N,)) as numpy from the
+    env's TensorDict."""
+    info = td.get("info")
+    return (td.get("observation").cpu().numpy().astype(float),
+            info.get("phase").cpu().numpy()[:, 0].astype(float),
+            info.get("step_count").cpu().numpy()[:, 0].astype(float),
+            info.get("episode_step").cpu().numpy()[:, 0])
+
+
 @dataclass(frozen=True)
 class ALIPPlannerConfig:
     """ALIP model and planner gains."""
@@ -44,11 +54,7 @@ class ALIPPlanner:
 
     def __call__(self, td):
         cfg = self.cfg
-        obs = td.get("observation").cpu().numpy().astype(float)
-        info = td.get("info")
-        phase = info.get("phase").cpu().numpy()[:, 0].astype(float)
-        steps = info.get("step_count").cpu().numpy()[:, 0].astype(float)
-        ep = info.get("episode_step").cpu().numpy()[:, 0]
+        obs, phase, steps, ep = _planner_inputs(td)
         n = obs.shape[0]
         if self.L_int is None or self.L_int.shape[0] != n:
             self.L_int, self.last_steps = np.zeros(n), np.zeros(n)
@@ -118,12 +124,9 @@ class ALIP3DPlanner:
 
     def __call__(self, td):
         cfg = self.cfg
-        obs = td.get("observation").cpu().numpy().astype(float)
-        info = td.get("info")
-        phase = info.get("phase").cpu().numpy()[:, 0].astype(float)
-        steps = info.get("step_count").cpu().numpy()[:, 0].astype(float)
-        new_ep = info.get("episode_step").cpu().numpy()[:, 0] == 0
-        sign = np.where(info.get("stance").cpu().numpy()[:, 0] > 0.5, -1.0, 1.0)  # mirror factor
+        obs, phase, steps, ep = _planner_inputs(td)
+        new_ep = ep == 0
+        sign = np.where(td.get("info").get("stance").cpu().numpy()[:, 0] > 0.5, -1.0, 1.0)  # mirror factor
         n = obs.shape[0]
         if self.state is None or self.state.shape[0] != n:
             self.state = np.zeros((n, 5))
