@@ -46,7 +46,9 @@ def main(cfg: Config) -> dict:
     eval_env = env_fn()
 
     def eval_fn(actor):
-        return evaluate_policy(eval_env, actor, cfg.train.steps_per_iter, seed=12345)
+        r = evaluate_policy(eval_env, actor, cfg.train.steps_per_iter, seed=12345)
+        r["table/episodes"] = r.pop("per_world")  # one row per env: a W&B table
+        return r
 
     return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None)
 

@@ -6,6 +6,9 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mujoco
+import numpy as np
+
 import envs
 from envs import TrainingEnvFactory
 from envs.randomization import RandomizationConfig
@@ -30,6 +33,32 @@ class Config:
     env: str = ""  # registered env to train; "" = the recipe's robot (TaskSpaceEnv), "<robot>_e2e" = the
     # end-to-end joint-PD baseline with the same PPO, collector and evaluation
     randomize: bool = False  # train under domain randomization (envs/randomization.py defaults); eval stays nominal
+    eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
+
+
+class EvalVideo:
+    """TorchRL rollout callback rendering eval world 0 every other HL step (offscreen; frames
+    stays empty where no OpenGL backend exists)."""
+
+    def __init__(self, base_env, height: int = 240, width: int = 320):
+        from play import RenderingUnavailable, make_renderer  # noqa: PLC0415
+
+        self.env, self.frames, self.k = base_env, [], 0
+        try:
+            self.renderer = make_renderer(base_env.model, height, width)
+        except RenderingUnavailable:
+            self.renderer = None
+        self.cam = mujoco.MjvCamera()
+        self.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        w0 = base_env.worlds[0]
+        self.cam.trackbodyid = w0.torso if hasattr(w0, "torso") else base_env.task.torso_body
+        self.cam.distance, self.cam.azimuth, self.cam.elevation = 3.0, 90.0, -10.0
+
+    def __call__(self, env, td):
+        if self.renderer is not None and self.k % 2 == 0:
+            self.renderer.update_scene(self.env.worlds[0].d, camera=self.cam)
+            self.frames.append(self.renderer.render().copy())
+        self.k += 1
 
 
 def presets(robot: str) -> dict:
@@ -69,7 +98,12 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
          "eval_env": config_to_dict(eval_env.base_env.cfg)}, indent=2))
 
     def eval_fn(actor):
-        r = evaluate_policy(eval_env, actor, steps, cfg.eval_seed)
-        return {k: r[k] for k in ("speed_rmse", "speed_rmse_settled", "speed_rmse_penalized", "falls", "return")}
+        video = EvalVideo(eval_env.base_env) if cfg.eval_video and cfg.train.log.wandb else None
+        r = evaluate_policy(eval_env, actor, steps, cfg.eval_seed, callback=video)
+        out = {k: r[k] for k in ("speed_rmse", "speed_rmse_settled", "speed_rmse_penalized", "falls", "return")}
+        out["table/eval"] = r["per_world"]  # one row per eval world (W&B table)
+        if video is not None and video.frames:
+            out["video/eval_world0"] = np.stack(video.frames)
+        return out
 
     return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None)

@@ -168,3 +168,26 @@ def test_randomized_training_preset_logs_its_dynamics(tmp_path):
     assert m["info/dr_mass_scale"] != 1.0  # logged per iteration (mean over the batch)
     recipe = json.loads((tmp_path / "recipe.json").read_text())
     assert recipe["train_env"]["randomization"]["enabled"] and not recipe["eval_env"]["randomization"]["enabled"]
+
+
+def test_offline_wandb_run_holds_scalars_tables_and_video(tmp_path):
+    """A short training with W&B on (offline): the run directory holds the scalars (history), the
+    eval table and, where an OpenGL backend exists, the eval video (also kept as a GIF)."""
+    cfg = task_space_ppo.presets("rabbit")["smoke"]
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, log=dataclasses.replace(
+        cfg.train.log, run_dir=str(tmp_path), wandb=True)))
+    task_space_ppo.main("rabbit", cfg)
+    run = next((tmp_path / "wandb").glob("offline-run-*"))
+    history = next(run.glob("*.wandb")).read_bytes()  # the records `wandb sync` uploads
+    for key in (b"train/reward_mean", b"train/reward_terms/r_vx", b"eval/speed_rmse", b"eval/falls"):
+        assert key in history, key
+    tables = list((run / "files" / "media" / "table" / "eval").glob("eval_*.table.json"))
+    assert tables and json.loads(tables[0].read_text())["columns"][:3] == ["world", "return", "fell"]
+    from play import RenderingUnavailable, make_renderer  # noqa: PLC0415
+
+    try:
+        make_renderer(__import__("mujoco").MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
+    except RenderingUnavailable:
+        pytest.skip("no OpenGL backend: the eval video is skipped (scalars and tables checked)")
+    assert list((tmp_path / "videos").glob("eval_world0_*.gif"))
+    assert list((run / "files" / "media" / "videos" / "eval").glob("eval_world0_*.gif"))

@@ -3,9 +3,11 @@ key and a bounded continuous action.
 
 `train(cfg, env_fn, eval_fn)`: env_fn builds the (transformed) training env — it must carry
 InitTracker and the policy's recurrent-state primers (see `training_env`); eval_fn(actor)
-returns a dict of evaluation metrics. A run directory holds config.json, metrics.csv (every
-scalar of every iteration), eval.csv, checkpoints/ (atomic, every `checkpoint_every`
-iterations and at the end) and the offline W&B run. `resume=RUN_DIR` continues exactly: batches
+returns a dict of evaluation metrics, plus optional "table/<name>" (list of row dicts) and
+"video/<name>" (uint8 frames (T, H, W, 3)) entries, which go to W&B only (not eval.csv). A run
+directory holds config.json, metrics.csv (every scalar of every iteration), eval.csv,
+checkpoints/ (atomic, every `checkpoint_every` iterations and at the end), videos/ and the offline
+W&B run. `resume=RUN_DIR` continues exactly: batches
 depend only on weights and the per-iteration seed, and the torch RNG state is checkpointed.
 """
 
@@ -26,7 +28,7 @@ from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, check_workers, make_collector
-from tsl_rl.io import atomic_write_text
+from tsl_rl.io import atomic_write, atomic_write_text
 from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, std_log
 from tsl_rl.ppo import PPO, PPOConfig
 
@@ -229,11 +231,13 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
                 logger.log_scalar(f"train/{k}", v, step=frames)
         if eval_fn is not None and cfg.log.eval_every and (it % cfg.log.eval_every == 0 or it == cfg.iterations):
             ev = {"iteration": it, "frames": frames, **eval_fn(actor)}
+            rich = {k: ev.pop(k) for k in [k for k in ev if k.startswith(("table/", "video/"))]}
             eval_csv.write(ev)
             m.update({f"eval/{k}": v for k, v in ev.items()})
             if logger is not None:
                 for k, v in ev.items():
                     logger.log_scalar(f"eval/{k}", v, step=frames)
+                _log_rich(logger, rich, frames, run_dir)
         if it % cfg.log.checkpoint_every == 0 or it == cfg.iterations:
             _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo, m["wall_s"])
         done_it, done_frames = it, frames
@@ -268,6 +272,29 @@ def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo,
           "config": config_to_dict(cfg)}
     ckpt_io.save(run_dir / "checkpoints" / f"iter_{it:06d}.pt", ck)
     ckpt_io.prune(run_dir / "checkpoints", cfg.log.keep_checkpoints)
+
+
+def _log_rich(logger, rich: dict, frames: int, run_dir: Path) -> None:
+    """eval_fn's "table/<name>" (list of row dicts) as W&B tables and "video/<name>" (uint8
+    (T, H, W, 3) frames, one per 2 HL steps: 16.7 Hz) as W&B videos, kept as
+    <run_dir>/videos/<name>_<frames>.gif (a GIF written with PIL: wandb's own encoder needs moviepy)."""
+    import wandb  # noqa: PLC0415
+    from PIL import Image  # noqa: PLC0415  (matplotlib's dependency)
+
+    for key, value in rich.items():
+        if key.startswith("table/") and value:
+            cols = list(value[0])
+            table = wandb.Table(columns=cols, data=[[row[c] for c in cols] for row in value])
+            logger.experiment.log({f"eval/{key[6:]}": table, "frames": frames})
+        elif key.startswith("video/") and value is not None and len(value):
+            images = [Image.fromarray(f) for f in np.asarray(value, dtype=np.uint8)]
+            path = run_dir / "videos" / f"{key[6:]}_{frames}.gif"
+
+            def write(tmp, imgs=images):
+                imgs[0].save(tmp, format="GIF", save_all=True, append_images=imgs[1:], duration=60, loop=0)
+
+            atomic_write(path, write)
+            logger.experiment.log({f"eval/{key[6:]}": wandb.Video(str(path), format="gif"), "frames": frames})
 
 
 def _make_logger(cfg: TrainConfig, run_dir: Path):
