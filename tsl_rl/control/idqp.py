@@ -19,12 +19,12 @@ With cop_constraint the stance-foot pitch is held by the contact constraint, so 
 weight in the cost (FL tracks it with the ankle instead and never models the ground moment; a
 foot that would need more moment than its sole can give rolls on heel or toe).
 
-FLAT_FOOT_IDQP is the flat-foot formulation with a 1 cm CoP bound: a nearly line-like foot keeps
-the ankle moment small (the ALIP planner assumes none) while the contact constraint still holds
-the foot flat. Measured on Walker2D (results/walking_core.md, session 4): ALIP planner (integral
-gain 0.3) -0.5..0.5 m/s within 0.038 m/s, and the FL-trained policy on SWEEP without a fall at
-1.18x its FL RMSE; the whole sole (cop_bound 0) tracked -0.5 m/s at 0.134 m/s, and a 2 mm bound
-let the policy fall once.
+FLAT_FOOT_IDQP is the flat-foot formulation with a 2 cm CoP bound: a near-line foot keeps the
+ankle moment small (the ALIP planner assumes none) while the contact constraint still holds the
+foot flat. Measured on Walker2D (results/walking_core.md, session 4): the ALIP planner (integral
+gain 0.3) walks -0.5..0.5 m/s within 0.044 m/s, and the FL-trained policy tracks SWEEP without a
+fall at 1.18-1.30x its FL RMSE with both gain sets; the whole sole (cop_bound 0) tracked -0.5 m/s
+at 0.134 m/s, and bounds of 2-5 mm let the policy fall once.
 
 with y_ddot* the same PD law on the same outputs as FL, n the ground normal and t the tangent in
 the sagittal plane. Without active inequalities the optimum is FL's solution (the equalities
@@ -79,7 +79,7 @@ class IDQPConfig:
             raise ValueError(f"IDQPConfig.torque_scale must be in (0, 1], got {self.torque_scale}")
 
 
-FLAT_FOOT_IDQP = IDQPConfig(cop_constraint=True, cop_bound=0.01, max_iter=300, eps_abs=1e-5, eps_rel=1e-5)
+FLAT_FOOT_IDQP = IDQPConfig(cop_constraint=True, cop_bound=0.02, max_iter=300, eps_abs=1e-5, eps_rel=1e-5)
 
 
 def model_friction(model: mujoco.MjModel, task: PlanarTaskModel, floor_geom: int, foot_geom) -> float:
