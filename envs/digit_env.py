@@ -265,7 +265,7 @@ class DigitEnv(WorldsEnv):
             self.info["step_count"][i] = self.gaits[i].n_steps
             self.info["stance"][i] = st
             self._L[i] = L
-            roll, pitch = _roll_pitch(w.d.qpos[3:7])
+            roll, pitch, _ = torso_rpy(w.d.qpos[3:7])
             height = base[k, 2] - pc[2]
             self.terminated[i] = (not np.all(np.isfinite(w.d.qpos))) or abs(pitch) >= cfg.pitch_limit \
                 or abs(roll) >= cfg.pitch_limit or height < cfg.min_base_height
@@ -293,12 +293,13 @@ def _slope_rotation(alpha: float) -> np.ndarray:
     return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
 
 
-def _roll_pitch(quat) -> tuple[float, float]:
-    """Roll and pitch [rad] of a w x y z quaternion (R = Rz Ry Rx)."""
+def torso_rpy(quat) -> tuple[float, float, float]:
+    """Roll, pitch, yaw [rad] of a w x y z quaternion (R = Rz(yaw) Ry(pitch) Rx(roll))."""
     w, x, y, z = quat
     roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    return float(roll), float(pitch)
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return float(roll), float(pitch), float(yaw)
 
 
 def _tilt_about(w: DigitWorld, alpha: float) -> None:

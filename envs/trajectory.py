@@ -104,13 +104,11 @@ class TrajectoryRecorder:
 
     @staticmethod
     def _digit_actual(w, stance: int) -> np.ndarray:
-        qw, qx, qy, qz = w.d.qpos[3:7]
-        roll = np.arctan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
-        pitch = np.arcsin(np.clip(2 * (qw * qy - qz * qx), -1.0, 1.0))
-        yaw = np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+        from envs.digit_env import torso_rpy  # noqa: PLC0415  (imports pinocchio and TorchRL)
+
         sw = w.sole_pos(1 - stance)
         com = w.com()
-        return np.array([roll, pitch, yaw, w.d.qpos[2], sw[0] - com[0], sw[1] - com[1], sw[2]])
+        return np.array([*torso_rpy(w.d.qpos[3:7]), w.d.qpos[2], sw[0] - com[0], sw[1] - com[1], sw[2]])
 
     def schema(self) -> dict:
         return {"format": "tsl-rl trajectory dump v1 (see envs/trajectory.py)", "outputs": list(self.outputs),

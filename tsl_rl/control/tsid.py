@@ -135,10 +135,10 @@ class TaskSpaceID:
         self.feet = tuple(twin.frame_id(f) for f in foot_frames)
         self.base = twin.frame_id(base_frame)
         self.posture = np.asarray(posture, float)
+        q_of_v = {int(model.joints[j].idx_v): int(model.joints[j].idx_q) for j in range(2, model.njoints)}
+        self._qr = np.array([q_of_v[vi] for vi in free[6:]])  # q index of each reduced joint
         self.posture_v = np.zeros(self.nr)  # reduced joint reference (rad)
-        for k, vi in enumerate(free[6:], start=6):
-            jid = next(j for j in range(1, model.njoints) if model.joints[j].idx_v == vi)
-            self.posture_v[k] = self.posture[model.joints[jid].idx_q]
+        self.posture_v[6:] = self.posture[self._qr]
         arm_r = set()
         for name in arm_joints:
             arm_r.add(free.index(int(model.joints[model.getJointId(name)].idx_v)))
@@ -155,7 +155,6 @@ class TaskSpaceID:
         self.last_wrench = np.zeros(12)
         self.a0 = np.zeros(self.nv)
         self._act = np.asarray(self.act_r)
-        self._qr = np.array([self._q_index(vi) for vi in twin.free_v[6:]])  # q index of each reduced joint
         self._post_diag = (np.arange(6, self.nr), np.arange(6, self.nr))
         self._diag = {n: np.diag_indices(n) for n in (self.nr + 6, self.nr + 12)}
         self._Jt, self._rt, self._wt = np.zeros((12, self.nv)), np.zeros(12), np.zeros(12)
@@ -353,9 +352,3 @@ class TaskSpaceID:
         tau = np.clip(tau, -self.limit, self.limit)
         saturated = bool(np.any(np.abs(tau) >= self.limit * (1 - 1e-6)))
         return tau, saturated
-
-    def _q_index(self, vi: int) -> int:
-        model = self.twin.model
-        if not hasattr(self, "_qidx"):
-            self._qidx = {int(model.joints[j].idx_v): int(model.joints[j].idx_q) for j in range(2, model.njoints)}
-        return self._qidx[vi]
