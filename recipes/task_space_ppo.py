@@ -3,6 +3,7 @@ and main. Trains the HL policy from scratch (no ALIP residual, no warm start) on
 task-space env, evaluating on the SWEEP speed profile with seeds never used for training."""
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,22 +38,30 @@ class Config:
 
 
 class EvalVideo:
-    """TorchRL rollout callback rendering eval world 0 every other HL step (offscreen; frames
-    stays empty where no OpenGL backend exists)."""
+    """TorchRL rollout callback rendering eval world 0 every other HL step (offscreen). The
+    renderer is made once, and only with an offscreen backend (MUJOCO_GL egl / osmesa) or a
+    display: without one, GLFW's failed initialisation, repeated at a later evaluation, aborted
+    the process (libc++abi recursive initialization). `frames` stays empty when there is none."""
 
     def __init__(self, base_env, height: int = 240, width: int = 320):
         from play import RenderingUnavailable, make_renderer  # noqa: PLC0415
 
-        self.env, self.frames, self.k = base_env, [], 0
-        try:
-            self.renderer = make_renderer(base_env.model, height, width)
-        except RenderingUnavailable:
-            self.renderer = None
+        self.env, self.frames, self.k, self.renderer = base_env, [], 0, None
+        if os.environ.get("MUJOCO_GL") in ("egl", "osmesa") or os.environ.get("DISPLAY"):
+            try:
+                self.renderer = make_renderer(base_env.model, height, width)
+            except RenderingUnavailable:
+                self.renderer = None
         self.cam = mujoco.MjvCamera()
         self.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         w0 = base_env.worlds[0]
         self.cam.trackbodyid = w0.torso if hasattr(w0, "torso") else base_env.task.torso_body
         self.cam.distance, self.cam.azimuth, self.cam.elevation = 3.0, 90.0, -10.0
+
+    def start(self):
+        """Forget the last evaluation's frames; returns self (the callback)."""
+        self.frames, self.k = [], 0
+        return self
 
     def __call__(self, env, td):
         if self.renderer is not None and self.k % 2 == 0:
@@ -97,8 +106,10 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
          "train_env": config_to_dict(train_env_cfg),
          "eval_env": config_to_dict(eval_env.base_env.cfg)}, indent=2))
 
+    video_maker = EvalVideo(eval_env.base_env) if cfg.eval_video and cfg.train.log.wandb else None
+
     def eval_fn(actor):
-        video = EvalVideo(eval_env.base_env) if cfg.eval_video and cfg.train.log.wandb else None
+        video = video_maker.start() if video_maker is not None else None
         r = evaluate_policy(eval_env, actor, steps, cfg.eval_seed, callback=video)
         out = {k: r[k] for k in ("speed_rmse", "speed_rmse_settled", "speed_rmse_penalized", "falls", "return")}
         out["table/eval"] = r["per_world"]  # one row per eval world (W&B table)
