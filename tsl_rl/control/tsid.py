@@ -159,6 +159,7 @@ class TaskSpaceID:
         self._diag = {n: np.diag_indices(n) for n in (self.nr + 6, self.nr + 12)}
         self._Jt, self._rt, self._wt = np.zeros((12, self.nv)), np.zeros(12), np.zeros(12)
         self._modes = {}
+        self._lower = np.tril_indices(self.nv, -1)
 
     def reset(self) -> None:
         """Forget the solvers (piqp's `update` keeps state from earlier solves, which changes
@@ -173,7 +174,8 @@ class TaskSpaceID:
         pin.forwardKinematics(model, data, q, v, self.a0)  # accelerations with qdd = 0: Jdot v
         pin.updateFramePlacements(model, data)
         pin.centerOfMass(model, data, q, v, self.a0)
-        M = np.triu(data.M) + np.triu(data.M, 1).T
+        M = data.M.copy()  # crba fills the upper triangle; mirror it (indices made once)
+        M[self._lower] = M.T[self._lower]
 
         def frame(fid):
             J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
