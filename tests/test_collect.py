@@ -1,3 +1,5 @@
+import csv
+import dataclasses
 import os
 
 import pytest
@@ -99,6 +101,37 @@ def test_resume_reproduces_uninterrupted_run(tmp_path):
     assert resumed["iteration"] == 3
     for k in ("loss_objective", "loss_critic", "reward_mean", "kl_approx"):
         assert resumed[k] == full[k], (k, resumed[k], full[k])
+
+
+def test_lr_schedule_is_applied_and_survives_a_resume(tmp_path):
+    """Annealed from iteration 2 to lr_final at the last (3rd) iteration: the logged lr follows
+    PPOConfig.lr_at, a resume at 2 continues exactly, and the resumed metrics.csv (written by a run
+    whose rows had no `lr` column yet) widens its header instead of dropping the new scalar."""
+    ppo = PPOConfig(epochs=2, segment_length=6, minibatch_segments=2, lr=1e-3, lr_final=1e-4, lr_anneal_start=2)
+    assert [ppo.lr_at(i, 3) for i in (1, 2, 3)] == pytest.approx([1e-3, 1e-3, 1e-4])
+    assert abs(PPOConfig(lr=1e-3, lr_final=1e-4, lr_anneal_start=1).lr_at(6, 11) - 5.5e-4) < 1e-12
+    with pytest.raises(ValueError, match="lr_final"):
+        PPOConfig(lr=1e-4, lr_final=1e-3)
+
+    def cfg(run, iterations):
+        return dataclasses.replace(_resume_cfg(tmp_path / run, iterations), ppo=ppo)
+
+    full = train(cfg("full", 3), _factory())
+    train(cfg("cut", 2), _factory())
+    csv_path = tmp_path / "cut" / "metrics.csv"
+    rows = list(csv.DictReader(csv_path.open()))
+    with csv_path.open("w", newline="") as f:  # as if written before the lr column existed
+        w = csv.DictWriter(f, fieldnames=[k for k in rows[0] if k != "lr"], extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    resumed = train(cfg("cut", 3), _factory(), resume=str(tmp_path / "cut"))
+    assert full["lr"] == resumed["lr"] == pytest.approx(1e-4)
+    for k in ("loss_objective", "loss_critic", "kl_approx"):
+        assert resumed[k] == full[k], (k, resumed[k], full[k])
+    rows = list(csv.DictReader(csv_path.open()))
+    assert [r["iteration"] for r in rows] == ["1", "2", "3"]
+    assert [r["lr"] for r in rows][-1] != "" and float(rows[-1]["lr"]) == pytest.approx(1e-4)
+    assert rows[0]["lr"] == "" and rows[0]["loss_objective"] != ""
 
 
 class _KillWorkerOnce:

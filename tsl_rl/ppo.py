@@ -23,6 +23,10 @@ class PPOConfig:
     segment_length: int = 50  # HL steps per training sequence (1.5 s)
     minibatch_segments: int = 64  # sequences per minibatch (3200 samples)
     lr: float = 3e-4  # roadrunner Digit, LearningHumanoidWalking
+    # linear decay of the learning rate from `lr` at iteration `lr_anneal_start` to `lr_final` at
+    # the run's last iteration (Schulman et al. 2017 anneal theirs to 0); lr_final <= 0: constant
+    lr_final: float = 0.0
+    lr_anneal_start: int = 0
     adam_eps: float = 1e-6  # RSS-2020, roadrunner
     max_grad_norm: float = 0.5  # per network (LearningHumanoidWalking; apex: 0.05 with lr 1e-4)
     entropy_coeff: float = 0.0  # fixed std: the entropy is constant (RSS-2020, apex: 0)
@@ -37,6 +41,17 @@ class PPOConfig:
             raise ValueError("epochs, segment_length and minibatch_segments must be >= 1")
         if self.lr <= 0:
             raise ValueError(f"lr must be > 0, got {self.lr}")
+        if self.lr_final > self.lr:
+            raise ValueError(f"lr_final must be <= lr ({self.lr}) for a decay, got {self.lr_final}")
+        if self.lr_anneal_start < 0:
+            raise ValueError(f"lr_anneal_start must be >= 0 (an iteration), got {self.lr_anneal_start}")
+
+    def lr_at(self, iteration: int, iterations: int) -> float:
+        """Learning rate of `iteration` (1-based) in a run of `iterations`."""
+        if self.lr_final <= 0 or iteration <= self.lr_anneal_start:
+            return self.lr
+        frac = min(1.0, (iteration - self.lr_anneal_start) / max(1, iterations - self.lr_anneal_start))
+        return self.lr + frac * (self.lr_final - self.lr)
 
 
 class PPO:
@@ -54,6 +69,10 @@ class PPO:
         # actor and critic gradients are clipped separately: with one global norm, a large early
         # value loss scaled the policy gradient down to nothing (KL ~1e-4 per update)
         self.actor_params, self.critic_params = list(actor.parameters()), list(critic.parameters())
+
+    def set_lr(self, lr: float) -> None:
+        for g in self.optim.param_groups:
+            g["lr"] = lr
 
     def update(self, data) -> dict:
         """PPO epochs over `data` ([rows, T] with time last). Returns mean metrics."""

@@ -107,6 +107,15 @@ class _CSV:
         new = self.fields is None
         if new:
             self.fields = list(row)
+        elif extra := [k for k in row if k not in self.fields]:  # a new scalar (e.g. after a resume
+            with self.path.open() as f:                          # with newer code): widen the header
+                old = list(csv.DictReader(f))
+            self.fields = self.fields + extra
+            buf = io.StringIO()
+            w = csv.DictWriter(buf, fieldnames=self.fields)
+            w.writeheader()
+            w.writerows(old)
+            atomic_write_text(self.path, buf.getvalue())
         with self.path.open("a", newline="") as f:
             w = csv.DictWriter(f, fieldnames=self.fields, extrasaction="ignore")
             if new:
@@ -217,7 +226,10 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
         m = batch_metrics(data)
         t1 = time.perf_counter()
         torch.set_num_threads(cfg.learner_threads)
+        lr = cfg.ppo.lr_at(it, cfg.iterations)  # from the config each iteration, also after a resume
+        ppo.set_lr(lr)
         m.update(ppo.update(data))
+        m["lr"] = lr
         torch.set_num_threads(cfg.threads)
         for norm in normalizers(actor, critic):  # after the epochs: log-probs stay consistent
             norm.update(data["observation"])
