@@ -3,9 +3,11 @@
     python bench/bench_collect.py [--robot rabbit | rabbit_e2e | ...] [--worlds 32] [--steps 150]
 
 Rows: env.step loop with a fixed action (the env's own rate, TorchRL EnvBase included);
-Collector (single process) with the LSTM actor+critic (2x128 each) and random exploration;
-MultiSyncCollector and RayCollector with 2 workers each holding one batched env. ratio =
-samples/s / the env's own samples/s. Appends rows to bench/results_collect.md.
+Collector (single process) with the LSTM actor+critic (2x128 each) and random exploration, once
+as TorchRL's module chain (TensorDictSequential(actor, critic)) and once as the trainer's fused
+tsl_rl.policy.RolloutPolicy (same numbers); MultiSyncCollector and RayCollector with 2 workers
+each holding one batched env, with the RolloutPolicy. ratio = samples/s / the env's own
+samples/s. Appends rows to bench/results_collect.md.
 """
 
 import argparse
@@ -21,7 +23,7 @@ from tensordict.nn import TensorDictSequential
 
 from envs import TrainingEnvFactory, make_env
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.policy import PolicyConfig, make_actor_critic
+from tsl_rl.policy import PolicyConfig, make_actor_critic, rollout_policy
 
 
 def env_alone(robot, worlds, steps):
@@ -35,15 +37,16 @@ def env_alone(robot, worlds, steps):
     return worlds * steps / (time.perf_counter() - t0)
 
 
-def collector_rate(robot, worlds, steps, backend, workers):
+def collector_rate(robot, worlds, steps, backend, workers, fused=True):
     pcfg = PolicyConfig()
     factory = TrainingEnvFactory(robot, pcfg, num_worlds=worlds)
     probe = factory()
     actor, critic = make_actor_critic(pcfg, probe.observation_spec["observation"].shape[-1], probe.action_spec)
     n = workers if backend != "single" else 1
     fpb = worlds * steps * n
-    col = make_collector(CollectorConfig(backend=backend, workers=workers), factory,
-                         TensorDictSequential(actor, critic), frames_per_batch=fpb, total_frames=fpb * 3)
+    policy = rollout_policy(actor, critic) if fused else TensorDictSequential(actor, critic)
+    col = make_collector(CollectorConfig(backend=backend, workers=workers), factory, policy,
+                         frames_per_batch=fpb, total_frames=fpb * 3)
     it = iter(col)
     next(it)  # warm-up batch (worker start-up)
     t0 = time.perf_counter()
@@ -63,7 +66,9 @@ def main():
     os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     base = env_alone(a.robot, a.worlds, a.steps)
     rows = [("env alone (fixed action)", 1, base)]
-    rows.append(("Collector + LSTM policy", 1, collector_rate(a.robot, a.worlds, a.steps, "single", 1)))
+    rows.append(("Collector + LSTM (TorchRL module chain)", 1,
+                 collector_rate(a.robot, a.worlds, a.steps, "single", 1, fused=False)))
+    rows.append(("Collector + LSTM (RolloutPolicy)", 1, collector_rate(a.robot, a.worlds, a.steps, "single", 1)))
     rows.append(("MultiSyncCollector + LSTM", 2, collector_rate(a.robot, a.worlds, a.steps, "multiprocess", 2)))
     rows.append(("RayCollector + LSTM", 2, collector_rate(a.robot, a.worlds, a.steps, "ray", 2)))
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()

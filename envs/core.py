@@ -104,6 +104,10 @@ class WorldsCore:
     def _clip_action(self, action: np.ndarray, key: str = "action") -> tuple[np.ndarray, np.ndarray]:
         """(clipped action, entries clipped per world); NaN or inf raises naming the worlds."""
         action = np.asarray(action, dtype=float)
+        want = (self.cfg.num_worlds, len(self.low))
+        if action.shape != want:
+            raise ValueError(f"{type(self).__name__}: key {key!r} has shape {action.shape}; expected {want} "
+                             f"(num_worlds, action dim)")
         if not np.all(np.isfinite(action)):
             bad = np.flatnonzero(~np.all(np.isfinite(action), axis=-1)).tolist()
             raise ValueError(f"{type(self).__name__}: key {key!r} holds NaN or inf in worlds {bad}")

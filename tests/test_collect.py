@@ -5,11 +5,12 @@ import os
 import pytest
 import torch
 from tensordict.nn import TensorDictSequential
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.modules import set_recurrent_mode
 
 from envs import TrainingEnvFactory
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers
+from tsl_rl.policy import PolicyConfig, RolloutPolicy, make_actor_critic, normalizers, rollout_policy
 from tsl_rl.ppo import PPO, PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, train
 
@@ -26,9 +27,9 @@ def _actor_critic():
     return make_actor_critic(POLICY, 9, env.action_spec)
 
 
-def _batch(backend: str, workers: int):
+def _batch(backend: str, workers: int, fused: bool = True):
     actor, critic = _actor_critic()
-    policy = TensorDictSequential(actor, critic)
+    policy = rollout_policy(actor, critic) if fused else TensorDictSequential(actor, critic)
     cfg = CollectorConfig(backend=backend, workers=workers)
     n = workers if backend != "single" else 1
     col = make_collector(cfg, _factory(), policy, frames_per_batch=2 * T * n, total_frames=2 * T * n * 10)
@@ -60,10 +61,46 @@ def test_backends_yield_identical_structure(ray_local):
     assert _structure(single) == _structure(multi) == _structure(ray_b)
 
 
-def test_ray_workers_get_weights_and_shared_normalization(ray_local):
+def test_rollout_policy_is_the_torchrl_modules_step():
+    """The fused collection policy gives bit-identical outputs to TensorDictSequential(actor,
+    critic) in every exploration mode (sampled actions included, from the same RNG state), with
+    recurrent states reset exactly where is_init is set; and a collected batch is the same."""
     actor, critic = _actor_critic()
-    policy = TensorDictSequential(actor, critic)
-    col = make_collector(CollectorConfig(backend="ray", workers=2), _factory(), policy,
+    for norm in normalizers(actor, critic):
+        norm.update(torch.randn(200, 9) * 2 + 0.5)
+    ref, fast = TensorDictSequential(actor, critic), rollout_policy(actor, critic)
+    td = _factory()().reset()
+    for k in ("rs_h_a", "rs_c_a", "rs_h_c", "rs_c_c"):
+        td[k] = torch.randn_like(td[k])
+    td["is_init"][0] = False  # world 0 carries its state, world 1 starts an episode
+    for mode in (ExplorationType.RANDOM, ExplorationType.DETERMINISTIC, None):
+        outs = []
+        for pol in (ref, fast):
+            torch.manual_seed(5)
+            with torch.no_grad(), set_exploration_type(mode):
+                outs.append(pol(td.clone()))
+        a, b = outs
+        assert set(a.keys(True, True)) - set(b.keys(True, True)) == {"obs_n_a", "emb_a", "obs_n_c", "emb_c"}
+        for k in b.keys(True, True):
+            assert torch.equal(a[k], b[k]), (mode, k)
+        assert torch.equal(b["action"], b["loc"]) == (mode is not ExplorationType.RANDOM)
+    assert isinstance(rollout_policy(*make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9,
+                                                        _factory()().action_spec)), TensorDictSequential)
+    with pytest.raises(ValueError, match="LSTMModule"):
+        RolloutPolicy(*make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9, _factory()().action_spec))
+    batches = []
+    for fused in (False, True):
+        torch.manual_seed(11)
+        batches.append(_batch("single", 1, fused=fused))
+    for k in ("action", "action_log_prob", "state_value", "observation", ("next", "reward"), ("next", "rs_h_c")):
+        assert torch.equal(batches[0][k], batches[1][k]), k
+
+
+@pytest.mark.parametrize("backend", ["ray", "multiprocess"])
+def test_workers_get_weights_and_shared_normalization(backend, ray_local):
+    actor, critic = _actor_critic()
+    policy = rollout_policy(actor, critic)  # what train() collects with
+    col = make_collector(CollectorConfig(backend=backend, workers=2), _factory(), policy,
                          frames_per_batch=2 * 2 * T, total_frames=2 * 2 * T * 10)
     ppo = PPO(PPOConfig(epochs=1, segment_length=T, minibatch_segments=4), actor, critic)
     it = iter(col)
@@ -81,10 +118,9 @@ def test_ray_workers_get_weights_and_shared_normalization(ray_local):
     # every worker normalized with the driver's current statistics and acted with its weights
     norm_a = normalizers(actor, critic)[0]
     assert norm_a.count > 0
-    assert torch.allclose(data["obs_n_a"], norm_a(data["observation"]), atol=1e-5)
-    with torch.no_grad(), set_recurrent_mode(True):
-        loc = actor(data.clone().exclude("loc", "scale", "action"))["loc"]
-    assert torch.allclose(loc, data["loc"], atol=1e-4)
+    with torch.no_grad(), set_recurrent_mode(True):  # the driver's actor, normalizer included
+        again = actor(data.clone().exclude("loc", "scale", "action"))
+    assert torch.allclose(again["loc"], data["loc"], atol=1e-4)
 
 
 def _resume_cfg(tmp_path, iterations):

@@ -13,8 +13,9 @@ import math
 from dataclasses import dataclass
 
 import torch
-from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictSequential
+from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torch import nn
+from torchrl.envs.utils import ExplorationType, exploration_type
 from torchrl.modules import MLP, IndependentNormal, LSTMModule, ProbabilisticActor, ValueOperator
 from torchrl.modules.utils import get_primers_from_module
 
@@ -124,6 +125,77 @@ def make_actor_critic(cfg: PolicyConfig, obs_dim: int, action_spec):
         head[0].weight.mul_(0.01)
         head[0].bias.zero_()
     return actor, critic
+
+
+class RolloutPolicy(TensorDictModuleBase):
+    """Collection-time step of make_actor_critic's recurrent actor and critic in one module.
+
+    Same keys and numbers as TensorDictSequential(actor, critic) on one step ("loc", "scale",
+    "action", "action_log_prob", "state_value", ("next", "rs_*")), minus the intermediate keys
+    ("obs_n_*", "emb_*") that the loss recomputes anyway. It runs the same parameters (the actor
+    and critic are its submodules, so weight updates and checkpoints see them), without the ~10
+    TensorDict module calls, reshapes and key look-ups per step that cost several times the
+    LSTM itself (bench/README.md). Recurrent states are zeroed where "is_init" is set, as
+    LSTMModule does outside recurrent mode; exploration follows tensordict's interaction type
+    (random: loc + scale * N(0, 1), as rsample draws it; unset or deterministic/mode/mean: loc).
+    """
+
+    def __init__(self, actor, critic):
+        super().__init__()
+        self.actor, self.critic = actor, critic
+        lstms = [[m for m in net.modules() if isinstance(m, LSTMModule)] for net in (actor, critic)]
+        if any(len(x) != 1 for x in lstms):
+            raise ValueError("RolloutPolicy needs one LSTMModule in each of actor and critic (PolicyConfig.recurrent)")
+        heads = [m for m in actor.modules() if isinstance(m, nn.Sequential) and len(m) == 3
+                 and isinstance(m[2], AddStateIndependentNormalScale)]
+        values = [m for m in critic.modules() if isinstance(m, ValueOperator)]
+        if len(heads) != 1 or len(values) != 1:
+            raise ValueError("RolloutPolicy expects the actor and critic of make_actor_critic")
+        norm_a, norm_c = normalizers(actor, critic)
+        self._parts = (norm_a, lstms[0][0], heads[0], norm_c, lstms[1][0], values[0].module)  # not re-registered
+        self.in_keys = ["observation", "is_init", "rs_h_a", "rs_c_a", "rs_h_c", "rs_c_c"]
+        self.out_keys = ["loc", "scale", "action", "action_log_prob", "state_value",
+                         *[("next", k) for k in ("rs_h_a", "rs_c_a", "rs_h_c", "rs_c_c")]]
+
+    @staticmethod
+    def _lstm_step(module, x, h, c, reset):
+        h = torch.where(reset, 0.0, h).transpose(0, 1).contiguous()  # (layers, B, H)
+        c = torch.where(reset, 0.0, c).transpose(0, 1).contiguous()
+        y, (h, c) = module.lstm(x.unsqueeze(1), (h, c))
+        return y[:, 0], h.transpose(0, 1), c.transpose(0, 1)
+
+    def forward(self, tensordict):
+        norm_a, lstm_a, head, norm_c, lstm_c, value = self._parts
+        shape = tensordict.batch_size
+        obs = tensordict.get("observation")
+        x = obs.reshape(-1, obs.shape[-1])
+        reset = tensordict.get("is_init").reshape(-1, 1, 1)
+
+        def state(key):
+            t = tensordict.get(key)
+            return t.reshape(-1, *t.shape[-2:])
+
+        emb_a, ha, ca = self._lstm_step(lstm_a, norm_a(x), state("rs_h_a"), state("rs_c_a"), reset)
+        emb_c, hc, cc = self._lstm_step(lstm_c, norm_c(x), state("rs_h_c"), state("rs_c_c"), reset)
+        loc, scale = head(emb_a)
+        if exploration_type() == ExplorationType.RANDOM:
+            action = loc + torch.empty_like(loc).normal_() * scale
+        else:
+            action = loc
+        log_prob = (-((action - loc) ** 2) / (2 * scale**2) - scale.log() - 0.5 * math.log(2 * math.pi)).sum(-1)
+        out = {"loc": loc, "scale": scale, "action": action, "action_log_prob": log_prob,
+               "state_value": value(emb_c), ("next", "rs_h_a"): ha, ("next", "rs_c_a"): ca,
+               ("next", "rs_h_c"): hc, ("next", "rs_c_c"): cc}
+        for k, v in out.items():
+            tensordict.set(k, v.reshape(*shape, *v.shape[1:]))
+        return tensordict
+
+
+def rollout_policy(actor, critic):
+    """The collectors' policy: RolloutPolicy for recurrent nets, else the TorchRL modules in a row."""
+    if any(isinstance(m, LSTMModule) for m in actor.modules()):
+        return RolloutPolicy(actor, critic)
+    return TensorDictSequential(actor, critic)
 
 
 def normalizers(actor, critic) -> list[RunningNorm]:

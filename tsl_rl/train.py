@@ -23,13 +23,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from tensordict.nn import TensorDictSequential
 from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, check_workers, make_collector
 from tsl_rl.io import atomic_write, atomic_write_text
-from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, std_log
+from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, rollout_policy, std_log
 from tsl_rl.ppo import PPO, PPOConfig
 
 
@@ -176,7 +175,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
         ppo.optim.load_state_dict(ck["optim"])
         start, frames, rng_state = ck["iteration"], ck["frames"], ck["torch_rng"]
         wall0 = ck.get("wall_s", 0.0)
-    policy = TensorDictSequential(actor, critic)  # critic inside: its recurrent state is tracked
+    policy = rollout_policy(actor, critic)  # critic inside: its recurrent state is tracked
     fpb = rows * cfg.steps_per_iter * (cfg.collector.workers if cfg.collector.backend != "single" else 1)
     collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
     logger = _make_logger(cfg, run_dir) if cfg.log.wandb else None
