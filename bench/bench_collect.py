@@ -11,6 +11,7 @@ samples/s. Appends rows to bench/results_collect.md.
 """
 
 import argparse
+import functools
 import os
 import platform
 import subprocess
@@ -26,18 +27,21 @@ from tsl_rl.collect import CollectorConfig, make_collector
 from tsl_rl.policy import PolicyConfig, make_actor_critic, rollout_policy
 
 
-def env_alone(robot, worlds, steps):
+def env_alone(robot, worlds, steps, repeats):
     env = make_env(robot, num_worlds=worlds)
     td = env.reset()
     mid = (env.action_spec.space.low + env.action_spec.space.high) / 2  # a fixed mid-range action
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        td["action"] = mid.clone()
-        td = env.step_and_maybe_reset(td)[1]
-    return worlds * steps / (time.perf_counter() - t0)
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            td["action"] = mid.clone()
+            td = env.step_and_maybe_reset(td)[1]
+        rates.append(worlds * steps / (time.perf_counter() - t0))
+    return max(rates)
 
 
-def collector_rate(robot, worlds, steps, backend, workers, fused=True):
+def collector_rate(robot, worlds, steps, backend, workers, repeats, fused=True):
     pcfg = PolicyConfig()
     factory = TrainingEnvFactory(robot, pcfg, num_worlds=worlds)
     probe = factory()
@@ -46,14 +50,16 @@ def collector_rate(robot, worlds, steps, backend, workers, fused=True):
     fpb = worlds * steps * n
     policy = rollout_policy(actor, critic) if fused else TensorDictSequential(actor, critic)
     col = make_collector(CollectorConfig(backend=backend, workers=workers), factory, policy,
-                         frames_per_batch=fpb, total_frames=fpb * 3)
+                         frames_per_batch=fpb, total_frames=fpb * (repeats + 2))
     it = iter(col)
     next(it)  # warm-up batch (worker start-up)
-    t0 = time.perf_counter()
-    data = next(it)
-    rate = data.numel() / (time.perf_counter() - t0)
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        data = next(it)
+        rates.append(data.numel() / (time.perf_counter() - t0))
     col.shutdown()
-    return rate
+    return max(rates)
 
 
 def main():
@@ -61,16 +67,19 @@ def main():
     p.add_argument("--robot", default="rabbit")
     p.add_argument("--worlds", type=int, default=32)
     p.add_argument("--steps", type=int, default=150)
+    p.add_argument("--repeats", type=int, default=3, help="batches timed per row; the best is reported "
+                   "(the least disturbed on a shared machine)")
     a = p.parse_args()
     torch.set_num_threads(1)
     os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
-    base = env_alone(a.robot, a.worlds, a.steps)
+    base = env_alone(a.robot, a.worlds, a.steps, a.repeats)
     rows = [("env alone (fixed action)", 1, base)]
     rows.append(("Collector + LSTM (TorchRL module chain)", 1,
-                 collector_rate(a.robot, a.worlds, a.steps, "single", 1, fused=False)))
-    rows.append(("Collector + LSTM (RolloutPolicy)", 1, collector_rate(a.robot, a.worlds, a.steps, "single", 1)))
-    rows.append(("MultiSyncCollector + LSTM", 2, collector_rate(a.robot, a.worlds, a.steps, "multiprocess", 2)))
-    rows.append(("RayCollector + LSTM", 2, collector_rate(a.robot, a.worlds, a.steps, "ray", 2)))
+                 collector_rate(a.robot, a.worlds, a.steps, "single", 1, a.repeats, fused=False)))
+    rate = functools.partial(collector_rate, a.robot, a.worlds, a.steps, repeats=a.repeats)
+    rows.append(("Collector + LSTM (RolloutPolicy)", 1, rate("single", 1)))
+    rows.append(("MultiSyncCollector + LSTM", 2, rate("multiprocess", 2)))
+    rows.append(("RayCollector + LSTM", 2, rate("ray", 2)))
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     lines = [f"| {time.strftime('%Y-%m-%d')} | {commit} | {platform.machine()} {os.cpu_count()}cpu | "
              f"{torchrl.__version__} | {a.robot} x{a.worlds} | {name} | {w} | {r:.0f} | {r / base:.2f} |"

@@ -92,8 +92,30 @@ def test_rollout_policy_is_the_torchrl_modules_step():
     for fused in (False, True):
         torch.manual_seed(11)
         batches.append(_batch("single", 1, fused=fused))
-    for k in ("action", "action_log_prob", "state_value", "observation", ("next", "reward"), ("next", "rs_h_c")):
+    for k in ("action", "action_log_prob", "state_value", "observation", ("next", "reward"), "rs_h_c"):
         assert torch.equal(batches[0][k], batches[1][k]), k
+    for b in batches:  # the ("next", ...) copies of the recurrent states are dropped (DropNextKeys)
+        assert "rs_h_a" not in b["next"].keys() and "rs_c_c" not in b["next"].keys()
+
+
+def test_gae_never_reads_the_next_recurrent_states():
+    """What DropNextKeys relies on: advantages and value targets are the same to the bit with and
+    without ("next", rs_*), truncations inside the rows included."""
+    from torchrl.collectors import Collector
+
+    actor, critic = _actor_critic()
+    factory = TrainingEnvFactory("rabbit", POLICY, num_worlds=3, episode_steps=20)
+    col = Collector(factory, rollout_policy(actor, critic), frames_per_batch=3 * 70, total_frames=3 * 70)
+    data = next(iter(col))
+    col.shutdown()
+    assert data["next", "truncated"].sum() >= 3 and "rs_h_c" in data["next"].keys()
+    ppo = PPO(PPOConfig(), actor, critic, shifted_budget=5)
+    full, dropped = data.clone(), data.clone().exclude(*[("next", k) for k in ("rs_h_a", "rs_c_a", "rs_h_c", "rs_c_c")])
+    with torch.no_grad(), set_recurrent_mode(True):
+        ppo.gae(full)
+        ppo.gae(dropped)
+    assert torch.equal(full["advantage"], dropped["advantage"])
+    assert torch.equal(full["value_target"], dropped["value_target"])
 
 
 @pytest.mark.parametrize("backend", ["ray", "multiprocess"])

@@ -4,6 +4,11 @@ collection. In the learning code Ray appears only here.
 Every backend resets its envs at the start of each batch (reset_at_each_iter), so a batch is a
 function of the policy weights and the seed given with `set_seed` only: resumed runs reproduce
 uninterrupted ones exactly. Batches are reshaped by the trainer to [rows, T].
+
+The ("next", ...) copies of the keys the policy writes under "next" (its recurrent states) are
+dropped from every batch (DropNextKeys; in Ray's workers before the transfer): they equal the
+root keys of the following step, the loss and GAE never read them (the advantages are the same
+to the bit), and with 2 x 128-unit LSTMs they were half of a batch's bytes.
 """
 
 import os
@@ -50,9 +55,20 @@ def _init_ray(cfg: CollectorConfig):
                      runtime_env=runtime_env, log_to_driver=False, object_store_memory=300 * 2**20)
 
 
+class DropNextKeys:
+    """Collector postproc: the batch without the given ("next", ...) keys (picklable, for workers)."""
+
+    def __init__(self, keys):
+        self.keys = tuple(keys)
+
+    def __call__(self, batch):
+        return batch.exclude(*self.keys) if self.keys else batch
+
+
 def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, total_frames: int):
     """Collector yielding batches of `frames_per_batch` frames (summed over workers)."""
-    common = dict(frames_per_batch=frames_per_batch, total_frames=total_frames)
+    drop = DropNextKeys(k for k in getattr(policy, "out_keys", ()) if isinstance(k, tuple) and k[0] == "next")
+    common = dict(frames_per_batch=frames_per_batch, total_frames=total_frames, postproc=drop)
     if cfg.backend == "single":
         return Collector(env_fn, policy, reset_at_each_iter=True, **common)
     if cfg.backend == "multiprocess":
@@ -69,7 +85,7 @@ def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, 
     # see cluster/README.md.
     updater = _ObjectStoreWeights(policy_weights=TensorDict.from_module(policy).data.lock_())
     col = RayCollector([env_fn] * cfg.workers, policy, num_collectors=cfg.workers, sync=True,
-                       collector_class=Collector, collector_kwargs={"reset_at_each_iter": True},
+                       collector_class=Collector, collector_kwargs={"reset_at_each_iter": True, "postproc": drop},
                        weight_updater=updater,
                        remote_configs={"num_cpus": cfg.ray_cpus_per_worker, "num_gpus": 0,
                                        "memory": cfg.ray_memory_mb * 2**20,
