@@ -22,6 +22,12 @@ def _digit_config(**kw):
     return DigitConfig.for_robot("digit", **kw)
 
 
+def _digit_e2e_config(**kw):
+    from envs.digit_end_to_end import DigitEndToEndConfig  # noqa: PLC0415  (imports TorchRL)
+
+    return DigitEndToEndConfig.for_robot("digit", **kw)
+
+
 REGISTRY = {
     "rabbit": ("envs.task_space:TaskSpaceEnv", lambda **kw: TaskSpaceConfig.for_robot("rabbit", **kw)),
     "rabbit_real": ("envs.task_space:TaskSpaceEnv",
@@ -32,6 +38,7 @@ REGISTRY = {
     "walker2d_e2e": ("envs.end_to_end:EndToEndEnv", lambda **kw: _e2e_config("walker2d", **kw)),
     # the 3D robot: TSID low level, mirrored lateral quantities (envs/digit_env.py)
     "digit": ("envs.digit_env:DigitEnv", _digit_config),
+    "digit_e2e": ("envs.digit_end_to_end:DigitEndToEndEnv", _digit_e2e_config),
 }
 ALL_ENVS = tuple(REGISTRY)
 

@@ -118,6 +118,26 @@ class EndToEndConfig:
             raise ValueError(f"sigma_pitch and sigma_joint must be > 0, got {self.sigma_pitch}, {self.sigma_joint}")
 
 
+def make_position_servos(m: mujoco.MjModel, kp, kd, limit, ctrl_low, ctrl_high) -> np.ndarray:
+    """Turn every motor of `m` into a PD position servo run by MuJoCo at each tick: force = kp (ctrl
+    - q) - kd qd, clamped to +/- limit (N m), ctrl (the target, rad) limited to [ctrl_low, ctrl_high]
+    (within +/- 10 rad); implicitfast integrates the damping implicitly. Returns the limits."""
+    limit = np.asarray(limit, float)
+    m.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_FIXED
+    m.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
+    m.actuator_gainprm[:, :] = 0.0
+    m.actuator_biasprm[:, :] = 0.0
+    m.actuator_gainprm[:, 0] = kp
+    m.actuator_biasprm[:, 1] = -np.asarray(kp, float)
+    m.actuator_biasprm[:, 2] = -np.asarray(kd, float)
+    m.actuator_gear[:, 0] = 1.0
+    m.actuator_ctrllimited[:] = 1
+    m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1] = np.maximum(ctrl_low, -10.0), np.minimum(ctrl_high, 10.0)
+    m.actuator_forcelimited[:] = 1
+    m.actuator_forcerange[:, 0], m.actuator_forcerange[:, 1] = -limit, limit
+    return limit
+
+
 class EndToEndEnv(WorldsEnv):
     """Batched joint-PD env (see the module docstring for the TensorDict contract)."""
 
@@ -150,23 +170,8 @@ class EndToEndEnv(WorldsEnv):
 
     def _make_servos(self):
         """Motors -> PD position servos at the physics rate, force clamped to the torque limit."""
-        m, cfg = self.model, self.cfg
-        limit = np.array(self.task.torque_limit)
-        kp, kd = np.array(cfg.kp), np.array(cfg.kd)
-        m.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_FIXED
-        m.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
-        m.actuator_gainprm[:, :] = 0.0
-        m.actuator_biasprm[:, :] = 0.0
-        m.actuator_gainprm[:, 0] = kp
-        m.actuator_biasprm[:, 1] = -kp
-        m.actuator_biasprm[:, 2] = -kd
-        m.actuator_gear[:, 0] = 1.0
-        m.actuator_ctrllimited[:] = 1
-        lo, hi = (self.q_low, self.q_high) if cfg.action_residual else (self.low, self.high)
-        m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1] = np.maximum(lo, -10.0), np.minimum(hi, 10.0)
-        m.actuator_forcelimited[:] = 1
-        m.actuator_forcerange[:, 0], m.actuator_forcerange[:, 1] = -limit, limit
-        self._limit = limit
+        lo, hi = (self.q_low, self.q_high) if self.cfg.action_residual else (self.low, self.high)
+        self._limit = make_position_servos(self.model, self.cfg.kp, self.cfg.kd, self.task.torque_limit, lo, hi)
 
     # ------------------------------------------------------------------ reset
     def _reset(self, tensordict=None, **kwargs):

@@ -47,6 +47,7 @@ class DigitWorld:
         self.floor_geom = self.m.geom("floor").id
         self.push_force = np.zeros(3)
         self.push_window = (0.0, 0.0)
+        self.on_step = None  # optional callable(MjData) after every tick (recorders)
         self.set_slope(0.0)
 
     def set_slope(self, alpha: float) -> None:
@@ -113,3 +114,5 @@ class DigitWorld:
         self.d.xfrc_applied[self.torso, :3] = self.push_force if active else 0.0
         self.d.ctrl[:] = tau
         mujoco.mj_step(self.m, self.d)
+        if self.on_step is not None:
+            self.on_step(self.d)

@@ -7,6 +7,7 @@
     python recipes/digit_ppo.py --preset quick                    # start to finish in a few minutes
     python recipes/digit_ppo.py --resume runs/digit_ppo           # continue a run exactly
     python recipes/digit_ppo.py --collector ray --ray-address auto --workers 32   # on a Ray cluster
+    python recipes/digit_ppo.py --env digit_e2e                   # the end-to-end joint-PD baseline
     python recipes/digit_ppo.py --help                            # every field (tyro)
 
 Training draws (v_x, v_y) from [-1.0, 1.5] x [-0.5, 0.5] m/s and slopes from [0, 10] deg (the

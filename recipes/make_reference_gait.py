@@ -1,13 +1,17 @@
-"""Record the end-to-end baseline's reference gait: one cycle of the ALIP planner + FL walking.
+"""Record the end-to-end baseline's reference gait: one cycle of the ALIP planner + LL walking.
 
     python recipes/make_reference_gait.py --robot rabbit      # 0.8 m/s (the paper's Digit speed)
     python recipes/make_reference_gait.py --robot walker2d    # 0.5 m/s (the planner's top tested speed)
+    python recipes/make_reference_gait.py --robot digit       # 0.8 m/s forward (the paper's reference)
 
 One world starts from the nominal stand pose without noise and walks `seconds` at the command
-under the Python reference low level (1 kHz); every tick's qpos and qvel are recorded. The last
-complete cycle (touchdown onto the left leg to the next one, two steps) is resampled linearly to
-`samples` phases and written to envs/robots/<robot>/reference_gait.csv (or --out). The run is
-deterministic: rerunning it rewrites the same bytes (tests/test_end_to_end.py checks this).
+under the Python reference low level (1 kHz; Digit: the 3D ALIP planner + TSID); every tick's
+qpos and qvel are recorded. The last complete cycle (touchdown onto the left leg to the next
+one, two steps) is resampled linearly to `samples` phases and written to
+envs/robots/<robot>/reference_gait.csv (or --out); base x is made relative to the cycle start
+(Digit: base y relative to its mean over the cycle, the quaternion renormalised after the
+resampling). The run is deterministic: rerunning it rewrites the same bytes
+(tests/test_end_to_end.py checks this).
 """
 
 from dataclasses import dataclass
@@ -20,16 +24,16 @@ import tyro
 from envs import make_env
 from envs.reference_gait import reference_path, write_reference
 from tsl_rl.io import atomic_write_text
-from tsl_rl.planners import alip_planner_for
+from tsl_rl.planners import alip3d_planner_for, alip_planner_for
 
-SPEEDS = {"rabbit": 0.8, "walker2d": 0.5}  # m/s
+SPEEDS = {"rabbit": 0.8, "walker2d": 0.5, "digit": 0.8}  # m/s
 
 
 @dataclass
 class Config:
     """Reference gait recording."""
 
-    robot: str = "rabbit"  # rabbit | walker2d
+    robot: str = "rabbit"  # rabbit | walker2d | digit
     speed: float = 0.0  # m/s; 0 takes the robot's default (SPEEDS)
     seconds: float = 6.0  # walking time; the last full cycle is kept
     samples: int = 200  # phases per cycle
@@ -43,27 +47,42 @@ def record(robot: str, speed: float, seconds: float, samples: int) -> str:
     if not samples >= 10:
         raise ValueError(f"samples must be >= 10, got {samples}")
     speed = speed or SPEEDS[robot]
-    env = make_env(robot, num_worlds=1, low_level="reference", speed_range=(speed, speed), speed_resample_prob=0.0,
-                   init_height_std=0.0, init_pitch_std=0.0, init_spread_std=0.0, init_qvel_std=0.0)
+    if robot == "digit":
+        env = make_env("digit", num_worlds=1, speed_profile=((0.0, speed, 0.0),), slope_range_deg=(0.0, 0.0),
+                       init_qvel_std=0.0)
+        planner = alip3d_planner_for(env)
+
+        def stance():
+            return int(env.stance[0])
+    else:
+        env = make_env(robot, num_worlds=1, low_level="reference", speed_range=(speed, speed),
+                       speed_resample_prob=0.0, init_height_std=0.0, init_pitch_std=0.0, init_spread_std=0.0,
+                       init_qvel_std=0.0)
+        planner = alip_planner_for(env)
+        m = env.model
+        if m.nq != m.njnt or m.nv != m.njnt:
+            raise ValueError(f"{robot}: planar reference gaits are for models of hinge/slide joints only")
+
+        def stance():
+            return env.gaits[0].stance
     env.set_seed(0)
     td = env.reset()
-    world, gait = env.worlds[0], env.gaits[0]
-    ts, qs, vs, stance = [], [], [], []
+    world = env.worlds[0]
+    ts, qs, vs, st = [], [], [], []
 
     def tick(d):
         ts.append(d.time)
         qs.append(d.qpos.copy())
         vs.append(d.qvel.copy())
-        stance.append(gait.stance)
+        st.append(stance())
 
     world.on_step = tick
-    planner = alip_planner_for(env)
     for _ in range(int(round(seconds / env.dt_hl))):
         td = env.step(planner(td))["next"]
         if bool(td["done"].any()):
             raise RuntimeError(f"{robot} fell at t = {ts[-1]:.2f} s while recording the reference at {speed} m/s")
     world.on_step = None
-    t, q, v, st = np.array(ts), np.array(qs), np.array(vs), np.array(stance)
+    t, q, v, st = np.array(ts), np.array(qs), np.array(vs), np.array(st)
     # touchdowns onto the left leg (stance 1 -> 0): the last two bound the kept cycle
     starts = np.flatnonzero((st[1:] == 0) & (st[:-1] == 1)) + 1
     if len(starts) < 2:
@@ -76,11 +95,28 @@ def record(robot: str, speed: float, seconds: float, samples: int) -> str:
     x0 = q[a, 0]
     qpos[:, 0] -= x0
     measured = float((q[b, 0] - x0) / duration)
-    m = env.model
-    qpos_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
-    if m.nq != m.njnt or m.nv != m.njnt:
-        raise ValueError(f"{robot}: reference gaits are for planar models of hinge/slide joints only")
-    return write_reference(robot, speed, measured, duration, qpos, qvel, qpos_names, qpos_names)
+    qpos_names, qvel_names = _coordinate_names(env.model)
+    if robot == "digit":
+        qpos[:, 1] -= qpos[:, 1].mean()
+        qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    return write_reference(robot, speed, measured, duration, qpos, qvel, qpos_names, qvel_names)
+
+
+def _coordinate_names(m: mujoco.MjModel) -> tuple[list[str], list[str]]:
+    """Names of the qpos and qvel entries: a hinge or slide joint's name; a free joint's
+    x y z qw qx qy qz and vx vy vz wx wy wz after its name."""
+    qn, vn = [], []
+    for j in range(m.njnt):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        if m.jnt_type[j] == int(mujoco.mjtJoint.mjJNT_FREE):
+            qn += [f"{name}_{c}" for c in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+            vn += [f"{name}_{c}" for c in ("vx", "vy", "vz", "wx", "wy", "wz")]
+        elif m.jnt_type[j] in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
+            qn.append(name)
+            vn.append(name)
+        else:
+            raise ValueError(f"joint {name!r}: reference gaits support free, hinge and slide joints")
+    return qn, vn
 
 
 def main(cfg: Config) -> Path:

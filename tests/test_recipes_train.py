@@ -49,6 +49,17 @@ def test_digit_ppo_smoke_and_cli(tmp_path):
     assert json.loads((tmp_path / "recipe.json").read_text())["env"] == "digit"
 
 
+def test_digit_ppo_trains_the_end_to_end_baseline(tmp_path):
+    """`recipes/digit_ppo.py --env digit_e2e`: the same PPO, collector and SWEEP evaluation on
+    Digit's joint-PD env (20 motor targets, 55-d observation)."""
+    cli = digit_ppo.parse(["--preset", "smoke", "--env", "digit_e2e"])
+    cfg = dataclasses.replace(cli, train=_digit_cfg(tmp_path, 1).train)
+    m = task_space_ppo.main("digit", cfg)
+    assert m["iteration"] == 1 and (tmp_path / "eval.csv").read_text().count("\n") == 2
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["env"] == "digit_e2e" and len(recipe["train_env"]["reward_weights"]) == 4
+
+
 def test_digit_ppo_resume_continues_exactly(tmp_path):
     log = dict(checkpoint_every=1, eval_every=0)
     full = task_space_ppo.main("digit", _digit_cfg(tmp_path / "full", 3, **log))

@@ -1,0 +1,295 @@
+"""DigitEndToEndEnv: the joint-PD baseline in the style of Siekmann et al. 2020 for the 3D robot,
+natively batched (the planar robots' twin is envs/end_to_end.py; this one shares its servo model,
+reward shapes and clock, with Digit's 3D state, lateral commands and floating base).
+
+One env step is one policy step at the HL rate (33.3 Hz, `ticks_per_step` = 30 ticks of 1 ms): the
+action sets the 20 motors' PD targets and MuJoCo's actuators run the PD at every tick (position
+servos, force clamped to the motor's torque limit: envs.end_to_end.make_position_servos). The
+reference gait is one cycle of Digit walking forward at 0.8 m/s under the project's 3D ALIP
+planner + TSID (`python recipes/make_reference_gait.py --robot digit`), indexed by a clock phase
+phi that advances by dt / cycle_duration per step. No pinocchio, no QP: a step costs the physics.
+
+TensorDict contract (batch_size [N]; float32; nj = 20 motors in actuator order):
+
+    action       (N, 20)  PD targets [rad], bounded to offset +/- action_half_range (offset: the
+                          reference's mean motor angles), intersected with the joint ranges; with
+                          action_residual, offsets in +/- action_half_range added to the
+                          reference's angles at the step's end phase (clipped to the joint ranges)
+    observation  (N, 55)  base height above the ground under it [m], base quaternion (w x y z),
+                          base linear velocity (world) [m/s], base angular velocity (base frame)
+                          [rad/s], motor joint angles (20) [rad] and velocities (20) [rad/s],
+                          sin(2 pi phi), cos(2 pi phi), speed command (v_x, v_y) [m/s]
+    reward       (N, 1)  w . [r_orient, r_joint, r_vx, r_vy], each in [0, 1]:
+        r_orient = exp(-(roll^2 + pitch^2 + yaw^2) / sigma_orient^2) (Siekmann: orientation, 0.30)
+        r_joint  = exp(-mean_j (q_j - q_ref_j(phi))^2 / sigma_joint^2) over the motors (joints, 0.20)
+        r_vx, r_vy = exp(-((v_avg - v_d) / sigma_v)^2) per axis, v_avg as in DigitEnv (forward
+                   speed 0.20; his lateral term exp(-|v_y|) 0.20 becomes tracking of the commanded
+                   v_y). His drift (0.05) and spring (0.05) terms are left out (v_y tracking covers
+                   the drift; the reduced model's springs are rigid): weights (0.3, 0.2, 0.2, 0.2) / 0.9
+    done, terminated, truncated (N, 1): as DigitEnv (|torso roll| or |pitch| >= pitch_limit, base
+                          height above the lower sole < min_base_height, non-finite state;
+                          truncated at episode_steps or a simulator failure)
+    info/v_avg (N, 2), info/v_des (N, 2), info/base_pos (N, 3), info/phase (N, 1) clock phase,
+    info/episode_step, info/step_count (touchdowns since reset: a foot in contact at the end of a
+    step after a step without), info/saturated (motors at their torque limit after the step),
+    info/clipped, info/non_foot_contact, info/sim_failure (N, 1)
+
+Commands (v_x, v_y) from speed_range x speed_range_y (or speed_profile entries (t, v_x, v_y)),
+slopes from slope_range_deg, pushes, episode length and the NaN/shape action errors are DigitEnv's.
+Reset ("reference" init, Siekmann's): the reference state at a uniformly drawn clock phase, base at
+x = 0 (the reference's lateral sway kept), lowered or raised so the lower sole touches the ground
+(on a slope: the ground under it), motor-angle and velocity noise, tarsus = -knee restored; "stand":
+DigitEnv's nominal stand (clock phase 0).
+"""
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from envs.base import WorldsEnv, replace_checked, validate_common
+from envs.digit_env import DigitConfig, _tilt_about, torso_rpy
+from envs.end_to_end import INITS, make_position_servos
+from envs.reference_gait import load_reference
+from envs.robots.digit import constants as C
+from envs.robots.digit_model import SIDES, load_digit
+from envs.world3d import DigitWorld
+
+REWARD_TERMS = ("r_orient", "r_joint", "r_vx", "r_vy")
+INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "phase": 1, "episode_step": 1, "step_count": 1,
+             "saturated": 1, "clipped": 1, "non_foot_contact": 1, "sim_failure": 1}
+OBS_DIM = 1 + 4 + 3 + 3 + 2 * 20 + 2 + 2
+# PD gains per motor: kp = torque limit / GAIN_ERROR_RAD (a target GAIN_ERROR_RAD away saturates the
+# motor), kd = kp / 10. Siekmann's Cassie gains (hip 100, knee 96, foot 50 N m/rad) let Digit's
+# knees sag ~0.6 rad while standing (the TSID's standing knee torque is 59 N m per leg, twice that
+# in single support; the reduced model has no leg springs), and the stand collapsed in 0.7 s.
+GAIN_ERROR_RAD = 0.25
+
+
+def default_gains(model: mujoco.MjModel) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(kp [N m/rad], kd [N m s/rad]) in actuator order."""
+    kp = model.actuator_ctrlrange[:, 1] / GAIN_ERROR_RAD
+    return tuple(float(k) for k in kp), tuple(float(k) / 10.0 for k in kp)
+
+
+@dataclass(frozen=True)
+class DigitEndToEndConfig:
+    """Configuration of DigitEndToEndEnv (`DigitEndToEndConfig.for_robot("digit", **overrides)`)."""
+
+    robot: str = "digit"
+    kp: tuple[float, ...] = ()  # N m/rad per motor in actuator order; () = default_gains
+    kd: tuple[float, ...] = ()
+    pitch_limit: float = C.ROBOT.pitch_limit  # rad (also applied to roll)
+    min_base_height: float = C.ROBOT.min_base_height  # m
+    num_worlds: int = 8
+    ticks_per_step: int = 30
+    episode_steps: int = 300
+    action_half_range: float = 1.0  # rad about the reference's mean motor angles (or about the reference)
+    action_residual: bool = False
+    reward_weights: tuple[float, ...] = (0.3 / 0.9, 0.2 / 0.9, 0.2 / 0.9, 0.2 / 0.9)
+    sigma_orient: float = 0.2  # rad
+    sigma_joint: float = 0.3  # rad
+    speed_reward_scale: float = 1.0  # m/s, sigma_v
+    speed_range: tuple[float, float] = C.ROBOT.speed_range_x
+    speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
+    speed_resample_prob: float = 0.01
+    speed_profile: tuple[tuple[float, ...], ...] = ()  # ((t s, v_x, v_y m/s), ...)
+    slope_range_deg: tuple[float, float] = (0.0, 10.0)  # DigitEnv's training range
+    ground_friction: float = 0.0
+    physics_dt: float = 0.0
+    init: str = "reference"  # reference | stand
+    init_qpos_std: float = 0.02  # rad per motor ("reference" init)
+    init_qvel_std: float = 0.05  # rad/s per motor
+    reference_file: str = ""  # "" = envs/robots/digit/reference_gait.csv
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def for_robot(cls, robot: str = "digit", **overrides) -> "DigitEndToEndConfig":
+        if robot != "digit":
+            raise ValueError(f"DigitEndToEndConfig is for robot 'digit', got {robot!r}")
+        return replace_checked(cls(), **overrides)
+
+    def __post_init__(self):
+        validate_common(self)
+        if len(self.kp) != len(self.kd) or not all(k > 0 for k in self.kp) or not all(k >= 0 for k in self.kd):
+            raise ValueError(f"kp (> 0) and kd (>= 0) need one entry per motor (or both empty), got kp={self.kp}, "
+                             f"kd={self.kd}")
+        if self.init not in INITS:
+            raise ValueError(f"init must be one of {INITS}, got {self.init!r}")
+        if not self.action_half_range > 0:
+            raise ValueError(f"action_half_range must be > 0 rad, got {self.action_half_range}")
+        if len(self.reward_weights) != len(REWARD_TERMS):
+            raise ValueError(f"reward_weights needs {len(REWARD_TERMS)} entries {REWARD_TERMS}, "
+                             f"got {self.reward_weights}")
+        if not (self.sigma_orient > 0 and self.sigma_joint > 0):
+            raise ValueError(f"sigma_orient and sigma_joint must be > 0, got {self.sigma_orient}, {self.sigma_joint}")
+        if len(self.speed_range_y) != 2 or self.speed_range_y[0] > self.speed_range_y[1]:
+            raise ValueError(f"speed_range_y must be (low, high) with low <= high, got {self.speed_range_y}")
+        if self.physics_dt not in (0.0, C.ROBOT.physics_dt):
+            raise ValueError(f"Digit runs at the model's {C.ROBOT.physics_dt} s step; got physics_dt {self.physics_dt}")
+
+
+class DigitEndToEndEnv(WorldsEnv):
+    """Batched joint-PD env for Digit (see the module docstring for the TensorDict contract)."""
+
+    REWARD_TERMS = REWARD_TERMS
+    INFO_KEYS = INFO_KEYS
+
+    def __init__(self, cfg: DigitEndToEndConfig, device: str = "cpu"):
+        model = load_digit()
+        self.reference = load_reference("digit", cfg.reference_file or None)
+        nu = model.nu
+        kp, kd = (cfg.kp, cfg.kd) if cfg.kp else default_gains(model)
+        if len(kp) != nu:
+            raise ValueError(f"digit has {nu} motors; kp/kd have {len(kp)} entries")
+        self.joint_qpos = np.array([model.jnt_qposadr[model.actuator_trnid[a, 0]] for a in range(nu)])
+        self.joint_dof = np.array([model.jnt_dofadr[model.actuator_trnid[a, 0]] for a in range(nu)])
+        if self.reference.qpos.shape[1] != model.nq:
+            raise ValueError(f"reference gait has {self.reference.qpos.shape[1]} qpos entries, the model {model.nq}; "
+                             "regenerate it with `python recipes/make_reference_gait.py --robot digit`")
+        self.q_low, self.q_high = np.full(nu, -np.inf), np.full(nu, np.inf)
+        for a in range(nu):
+            j = model.actuator_trnid[a, 0]
+            if model.jnt_limited[j]:
+                self.q_low[a], self.q_high[a] = model.jnt_range[j]
+        offset = self.reference.qpos[:, self.joint_qpos].mean(axis=0)
+        low = np.maximum(offset - cfg.action_half_range, self.q_low)
+        high = np.minimum(offset + cfg.action_half_range, self.q_high)
+        if cfg.action_residual:
+            low, high = np.full(nu, -cfg.action_half_range), np.full(nu, cfg.action_half_range)
+        limit = model.actuator_ctrlrange[:, 1].copy()  # the motor torque limits of the TSID model
+        lo, hi = (self.q_low, self.q_high) if cfg.action_residual else (low, high)
+        self._limit = make_position_servos(model, kp, kd, limit, lo, hi)
+        self.nj = nu
+        # tarsus = -knee (the joint equality); restored after noise on the knee
+        adr = {j: model.jnt_qposadr[model.joint(j).id] for s in SIDES for j in (f"tarsus_{s}", f"knee_{s}")}
+        self._coupled = [(adr[f"tarsus_{s}"], adr[f"knee_{s}"]) for s in SIDES]
+        # v_avg over DigitEnv's window (a stride), so both methods are judged by the same speed
+        super().__init__(cfg, OBS_DIM, low, high, 2 * DigitConfig().gait.step_duration, device, model=model)
+        self.phase = np.zeros(cfg.num_worlds)
+        self.contact = np.zeros((cfg.num_worlds, 2), dtype=bool)
+
+    def _build_worlds(self, cfg, model):
+        model = model if model is not None else load_digit()
+        return model, C.ROBOT, None, [DigitWorld(model, twin=_NO_TWIN) for _ in range(cfg.num_worlds)]
+
+    # ------------------------------------------------------------------ reset
+    def _reset(self, tensordict=None, **kwargs):
+        idx = np.flatnonzero(self._reset_mask(tensordict))
+        for i in idx:
+            self._reset_world(i)
+        self._observe(idx)
+        return self._output(reward=False)
+
+    def _reset_world(self, i):
+        cfg, rng, w = self.cfg, self._rng, self.worlds[i]
+        self._new_episode(i)
+        w.set_push(np.zeros(3), 0.0, 0.0)
+        if cfg.init == "reference":
+            w.set_slope(self.alpha[i])
+            mujoco.mj_resetData(w.m, w.d)
+            w.set_slope(self.alpha[i])
+            self.phase[i] = rng.uniform()
+            q, v = self.reference.at(self.phase[i])
+            d = w.d
+            d.qpos[:], d.qvel[:] = q, v
+            d.qpos[0] = 0.0
+            d.qpos[3:7] /= np.linalg.norm(d.qpos[3:7])
+            d.qpos[self.joint_qpos] += cfg.init_qpos_std * rng.standard_normal(self.nj)
+            for tarsus, knee in self._coupled:
+                d.qpos[tarsus] = -d.qpos[knee]
+            mujoco.mj_kinematics(w.m, d)
+            gap = min(w.d.site_xpos[s][2] - w.ground_height(w.d.site_xpos[s][0]) for s in w.sole)
+            d.qpos[2] -= gap
+        else:
+            self.phase[i] = 0.0
+            w.set_slope(0.0)
+            w.stand()
+            if self.alpha[i] != 0.0:
+                _tilt_about(w, self.alpha[i])
+            w.set_slope(self.alpha[i])
+        d = w.d
+        d.qvel[self.joint_dof] += cfg.init_qvel_std * rng.standard_normal(self.nj)
+        d.ctrl[:] = np.clip(d.qpos[self.joint_qpos], self.model.actuator_ctrlrange[:, 0],
+                            self.model.actuator_ctrlrange[:, 1])
+        mujoco.mj_forward(w.m, d)
+        self.contact[i] = (w.foot_force(0) > 0.0, w.foot_force(1) > 0.0)
+
+    # ------------------------------------------------------------------ step
+    def _step(self, tensordict):
+        action, n_clipped = self._checked_action(tensordict)
+        next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration) % 1.0
+        target = action
+        if self.cfg.action_residual:
+            target = np.clip(self.reference.at(next_phase)[0][:, self.joint_qpos] + action, self.q_low, self.q_high)
+        for i in range(self.cfg.num_worlds):
+            self._run_checked(i, self._pd_step, target[i])
+        self.info["clipped"][:, 0] = n_clipped
+        self.phase = next_phase
+        self._advance_commands()
+        with np.errstate(invalid="ignore", over="ignore"):
+            self._observe(np.arange(self.cfg.num_worlds))
+        self._neutralize_failed()
+        return self._output(reward=True)
+
+    def _pd_step(self, i, target):
+        """ticks_per_step ticks with PD targets `target`: one C call unless a push is active."""
+        w = self.worlds[i]
+        d, m, n = w.d, self.model, self.cfg.ticks_per_step
+        t0, t1 = w.push_window
+        if t1 > t0 and d.time < t1 and d.time + n * w.dt > t0:
+            for _ in range(n):
+                w.tick(target)  # applies the push tick by tick
+        else:
+            d.ctrl[:] = target
+            d.xfrc_applied[w.torso, :3] = 0.0
+            mujoco.mj_step(m, d, nstep=n)
+        self.info["saturated"][i] = np.sum(np.abs(d.actuator_force) >= self._limit - 1e-9)
+        self.info["non_foot_contact"][i] = float(w.non_foot_contact())
+        now = (w.foot_force(0) > 0.0, w.foot_force(1) > 0.0)
+        self.info["step_count"][i] += sum(now[k] and not self.contact[i, k] for k in (0, 1))
+        self.contact[i] = now
+
+    def _observe(self, idx):
+        cfg = self.cfg
+        n = len(idx)
+        base, rpy, low_sole = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)
+        qpos = np.stack([self.worlds[i].d.qpos for i in idx])
+        qvel = np.stack([self.worlds[i].d.qvel for i in idx])
+        for r, i in enumerate(idx):
+            w = self.worlds[i]
+            base[r] = w.base_pos()
+            rpy[r] = torso_rpy(w.d.qpos[3:7])
+            low_sole[r] = min(w.d.site_xpos[s][2] for s in w.sole)
+        v_avg = self._average_velocity(idx, base)
+        ph = 2 * np.pi * self.phase[idx]
+        ground = np.tan(self.alpha[idx]) * base[:, 0]
+        self.obs[idx] = np.concatenate([
+            (base[:, 2] - ground)[:, None], qpos[:, 3:7], qvel[:, 0:3], qvel[:, 3:6],
+            qpos[:, self.joint_qpos], qvel[:, self.joint_dof],
+            np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx]], axis=1)
+        q_ref = self.reference.at(self.phase[idx])[0][:, self.joint_qpos]
+        err = (v_avg - self.v_des[idx]) / cfg.speed_reward_scale
+        self.terms[idx, 0] = np.exp(-np.sum(rpy**2, axis=1) / cfg.sigma_orient**2)
+        self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
+        self.terms[idx, 2] = np.exp(-err[:, 0] ** 2)
+        self.terms[idx, 3] = np.exp(-err[:, 1] ** 2)
+        info = self.info
+        info["v_avg"][idx] = v_avg
+        info["v_des"][idx] = self.v_des[idx]
+        info["base_pos"][idx] = base
+        info["phase"][idx, 0] = self.phase[idx]
+        info["episode_step"][idx, 0] = self.episode_step[idx]
+        finite = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
+        tilt = np.maximum(np.abs(rpy[:, 0]), np.abs(rpy[:, 1]))
+        self.terminated[idx] = ~finite | (tilt >= cfg.pitch_limit) | (base[:, 2] - low_sole < cfg.min_base_height)
+
+
+class _NoTwin:
+    """Stands in for DigitWorld's pinocchio twin: the joint-PD env never asks for the TSID state."""
+
+    def state_from_mujoco(self, qpos, qvel):
+        raise RuntimeError("DigitEndToEndEnv has no pinocchio twin")
+
+
+_NO_TWIN = _NoTwin()

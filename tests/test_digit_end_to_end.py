@@ -1,0 +1,138 @@
+"""DigitEndToEndEnv (Digit's joint-PD baseline) and its reference gait. The generic contract
+tests (specs, seeding, reward sums, fuzzing) run over it through ALL_ENVS in test_env_contract.py
+and test_faults.py."""
+
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from envs import make_env
+from envs.digit_end_to_end import OBS_DIM, REWARD_TERMS, default_gains
+from envs.digit_env import torso_rpy
+from envs.reference_gait import load_reference, reference_path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
+
+
+def test_digit_reference_gait_regenerates_bit_identically(tmp_path):
+    import make_reference_gait  # noqa: PLC0415
+
+    out = make_reference_gait.main(make_reference_gait.Config(robot="digit", out=tmp_path / "ref.csv"))
+    assert out.read_bytes() == reference_path("digit").read_bytes()
+
+
+def test_digit_reference_is_one_forward_walking_cycle():
+    ref = load_reference("digit")
+    assert ref.speed_command == 0.8 and abs(ref.speed - 0.8) < 0.06  # measured over the cycle
+    assert 0.7 < ref.cycle_duration < 0.9  # two steps of ~0.4 s
+    q_end, _ = ref.at(1.0 - 1e-9)
+    assert np.max(np.abs(q_end[7:] - ref.qpos[0, 7:])) < 0.05  # periodic joint angles
+    assert abs(q_end[0] - ref.speed * ref.cycle_duration) < 1e-2
+    assert np.allclose(np.linalg.norm(ref.qpos[:, 3:7], axis=1), 1.0, atol=1e-9)
+    y = ref.qpos[:, 1]  # lateral sway about 0 (made relative to its mean), one period per cycle
+    assert abs(y.mean()) < 1e-9 and 0.005 < y.max() < 0.06 and np.sum(np.diff(np.sign(y)) != 0) <= 3
+    yaw = [torso_rpy(q)[2] for q in ref.qpos[:, 3:7]]
+    assert np.max(np.abs(yaw)) < 0.1  # walks straight
+
+
+def test_observation_layout_and_reward_terms():
+    env = make_env("digit_e2e", num_worlds=2, slope_range_deg=(0.0, 0.0))
+    env.set_seed(0)
+    td = env.rollout(4, break_when_any_done=False)
+    assert abs(sum(env.cfg.reward_weights) - 1.0) < 1e-9 and env.REWARD_TERMS == REWARD_TERMS
+    obs = td["next", "observation"][:, -1].numpy()
+    assert obs.shape == (2, OBS_DIM) == (2, 55)
+    for i, w in enumerate(env.worlds):
+        d = w.d
+        assert obs[i, 0] == pytest.approx(d.qpos[2], abs=1e-6)  # flat ground
+        assert np.allclose(obs[i, 1:5], d.qpos[3:7], atol=1e-6)
+        assert np.allclose(obs[i, 5:11], d.qvel[0:6], atol=1e-4)
+        assert np.allclose(obs[i, 11:31], d.qpos[env.joint_qpos], atol=1e-6)
+        assert np.allclose(obs[i, 31:51], d.qvel[env.joint_dof], atol=1e-4)
+        ph = 2 * np.pi * env.phase[i]
+        assert np.allclose(obs[i, 51:53], [np.sin(ph), np.cos(ph)], atol=1e-6)
+        assert np.allclose(obs[i, 53:55], env.v_des[i], atol=1e-6)
+        roll, pitch, yaw = torso_rpy(d.qpos[3:7])
+        r_orient = td["next", "reward_terms", "r_orient"][i, -1].item()
+        assert r_orient == pytest.approx(np.exp(-(roll**2 + pitch**2 + yaw**2) / 0.2**2), abs=1e-5)
+
+
+def test_pd_servos_at_the_physics_rate_with_the_motor_limits():
+    env = make_env("digit_e2e", num_worlds=1, slope_range_deg=(0.0, 0.0))
+    env.set_seed(1)
+    td = env.reset()
+    d, m = env.worlds[0].d, env.model
+    kp, kd = default_gains(mujoco.MjModel.from_xml_path(str(Path(__file__).resolve().parents[1]
+                                                             / "envs/robots/digit/digit.xml")))
+    limit = env._limit
+    target = env.action_spec.space.high[0].numpy().astype(float)  # far targets: some motors saturate
+    q0, v0 = d.qpos[env.joint_qpos].copy(), d.qvel[env.joint_dof].copy()
+    expect = np.clip(np.array(kp) * (target - q0) - np.array(kd) * v0, -limit, limit)
+    d2 = mujoco.MjData(m)
+    d2.qpos[:], d2.qvel[:], d2.ctrl[:] = d.qpos, d.qvel, target
+    mujoco.mj_forward(m, d2)
+    assert np.allclose(d2.actuator_force, expect, atol=1e-9)
+    assert np.any(np.abs(expect) == limit)  # the clamp was exercised
+    td["action"] = torch.as_tensor(target, dtype=torch.float32)[None]
+    out = env.step(td)["next"]
+    assert out["info", "saturated"].item() == np.sum(np.abs(d.actuator_force) >= limit - 1e-9)
+    assert d.time == pytest.approx(30 * 0.001)
+
+
+def test_reference_init_on_the_ground_at_random_phases():
+    env = make_env("digit_e2e", num_worlds=6, init_qvel_std=0.0, init_qpos_std=0.0, slope_range_deg=(5.0, 5.0))
+    env.set_seed(3)
+    env.reset()
+    assert len(set(np.round(env.phase, 6))) == 6
+    q_ref = env.reference.at(env.phase)[0]
+    for i, w in enumerate(env.worlds):
+        gaps = [w.d.site_xpos[s][2] - w.ground_height(w.d.site_xpos[s][0]) for s in w.sole]
+        assert min(gaps) == pytest.approx(0.0, abs=1e-9) and max(gaps) < 0.2
+        assert np.allclose(w.d.qpos[env.joint_qpos], q_ref[i, env.joint_qpos], atol=1e-12)  # the reference's
+        for tarsus, knee in env._coupled:  # the equality restored (the recorded one holds to ~1e-3 rad)
+            assert w.d.qpos[tarsus] == -w.d.qpos[knee]
+
+
+def test_push_path_equals_the_single_call_path():
+    """With a zero push the tick-by-tick path (taken while a push window is open) gives the same
+    state as the one-call mj_step(nstep=30) path, to the bit."""
+    states = []
+    for push in (False, True):
+        env = make_env("digit_e2e", num_worlds=1, slope_range_deg=(0.0, 0.0))
+        env.set_seed(2)
+        td = env.reset()
+        if push:
+            env.worlds[0].set_push(np.zeros(3), 0.0, 10.0)
+        for _ in range(3):
+            td["action"] = env.action_spec.space.low.clone() * 0.5 + env.action_spec.space.high * 0.5
+            td = env.step(td)["next"]
+        states.append((env.worlds[0].d.qpos.copy(), env.worlds[0].d.qvel.copy()))
+    assert np.array_equal(states[0][0], states[1][0]) and np.array_equal(states[0][1], states[1][1])
+
+
+def test_residual_action_at_zero_tracks_the_reference():
+    env = make_env("digit_e2e", num_worlds=2, action_residual=True, action_half_range=0.3, slope_range_deg=(0.0, 0.0))
+    env.set_seed(0)
+    td = env.reset()
+    phase = env.phase.copy()
+    td["action"] = torch.zeros(2, 20)
+    env.step(td)
+    nxt = (phase + env.dt_hl / env.reference.cycle_duration) % 1.0
+    assert np.allclose([w.d.ctrl for w in env.worlds], env.reference.at(nxt)[0][:, env.joint_qpos], atol=1e-12)
+
+
+@pytest.mark.parametrize("overrides,match", [
+    (dict(kp=(1.0,) * 4, kd=(1.0,) * 4), "20 motors"),
+    (dict(kp=(1.0,) * 20), "kp"),
+    (dict(init="random"), "init must be one of"),
+    (dict(speed_range_y=(0.5, -0.5)), "speed_range_y"),
+    (dict(physics_dt=0.002), "physics_dt"),
+    (dict(low_level="tsid"), "unknown DigitEndToEndConfig keys"),
+])
+def test_bad_digit_end_to_end_config_rejected(overrides, match):
+    with pytest.raises(ValueError, match=match):
+        make_env("digit_e2e", **overrides)
