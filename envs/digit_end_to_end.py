@@ -47,9 +47,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.base import WorldsEnv, replace_checked, validate_common
+from envs.base import WorldsEnv, replace_checked
 from envs.digit_env import DigitConfig, _tilt_about, torso_rpy
-from envs.end_to_end import INITS, make_position_servos
+from envs.end_to_end import JointPDSteps, make_position_servos, validate_joint_pd
 from envs.reference_gait import load_reference
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import SIDES, load_digit
@@ -110,17 +110,7 @@ class DigitEndToEndConfig:
         return replace_checked(cls(), **overrides)
 
     def __post_init__(self):
-        validate_common(self)
-        if len(self.kp) != len(self.kd) or not all(k > 0 for k in self.kp) or not all(k >= 0 for k in self.kd):
-            raise ValueError(f"kp (> 0) and kd (>= 0) need one entry per motor (or both empty), got kp={self.kp}, "
-                             f"kd={self.kd}")
-        if self.init not in INITS:
-            raise ValueError(f"init must be one of {INITS}, got {self.init!r}")
-        if not self.action_half_range > 0:
-            raise ValueError(f"action_half_range must be > 0 rad, got {self.action_half_range}")
-        if len(self.reward_weights) != len(REWARD_TERMS):
-            raise ValueError(f"reward_weights needs {len(REWARD_TERMS)} entries {REWARD_TERMS}, "
-                             f"got {self.reward_weights}")
+        validate_joint_pd(self, REWARD_TERMS)  # kp = kd = () takes default_gains
         if not (self.sigma_orient > 0 and self.sigma_joint > 0):
             raise ValueError(f"sigma_orient and sigma_joint must be > 0, got {self.sigma_orient}, {self.sigma_joint}")
         if len(self.speed_range_y) != 2 or self.speed_range_y[0] > self.speed_range_y[1]:
@@ -129,7 +119,7 @@ class DigitEndToEndConfig:
             raise ValueError(f"Digit runs at the model's {C.ROBOT.physics_dt} s step; got physics_dt {self.physics_dt}")
 
 
-class DigitEndToEndEnv(WorldsEnv):
+class DigitEndToEndEnv(JointPDSteps, WorldsEnv):
     """Batched joint-PD env for Digit (see the module docstring for the TensorDict contract)."""
 
     REWARD_TERMS = REWARD_TERMS
@@ -142,21 +132,10 @@ class DigitEndToEndEnv(WorldsEnv):
         kp, kd = (cfg.kp, cfg.kd) if cfg.kp else default_gains(model)
         if len(kp) != nu:
             raise ValueError(f"digit has {nu} motors; kp/kd have {len(kp)} entries")
-        self.joint_qpos = np.array([model.jnt_qposadr[model.actuator_trnid[a, 0]] for a in range(nu)])
-        self.joint_dof = np.array([model.jnt_dofadr[model.actuator_trnid[a, 0]] for a in range(nu)])
         if self.reference.qpos.shape[1] != model.nq:
             raise ValueError(f"reference gait has {self.reference.qpos.shape[1]} qpos entries, the model {model.nq}; "
                              "regenerate it with `python recipes/make_reference_gait.py --robot digit`")
-        self.q_low, self.q_high = np.full(nu, -np.inf), np.full(nu, np.inf)
-        for a in range(nu):
-            j = model.actuator_trnid[a, 0]
-            if model.jnt_limited[j]:
-                self.q_low[a], self.q_high[a] = model.jnt_range[j]
-        offset = self.reference.qpos[:, self.joint_qpos].mean(axis=0)
-        low = np.maximum(offset - cfg.action_half_range, self.q_low)
-        high = np.minimum(offset + cfg.action_half_range, self.q_high)
-        if cfg.action_residual:
-            low, high = np.full(nu, -cfg.action_half_range), np.full(nu, cfg.action_half_range)
+        low, high = self._pd_action_bounds(model, cfg)
         limit = model.actuator_ctrlrange[:, 1].copy()  # the motor torque limits of the TSID model
         lo, hi = (self.q_low, self.q_high) if cfg.action_residual else (low, high)
         self._limit = make_position_servos(model, kp, kd, limit, lo, hi)
@@ -174,13 +153,6 @@ class DigitEndToEndEnv(WorldsEnv):
         return model, C.ROBOT, None, [DigitWorld(model, twin=_NO_TWIN) for _ in range(cfg.num_worlds)]
 
     # ------------------------------------------------------------------ reset
-    def _reset(self, tensordict=None, **kwargs):
-        idx = np.flatnonzero(self._reset_mask(tensordict))
-        for i in idx:
-            self._reset_world(i)
-        self._observe(idx)
-        return self._output(reward=False)
-
     def _reset_world(self, i):
         cfg, rng, w = self.cfg, self._rng, self.worlds[i]
         self._new_episode(i)
@@ -216,22 +188,6 @@ class DigitEndToEndEnv(WorldsEnv):
         self.contact[i] = (w.foot_force(0) > 0.0, w.foot_force(1) > 0.0)
 
     # ------------------------------------------------------------------ step
-    def _step(self, tensordict):
-        action, n_clipped = self._checked_action(tensordict)
-        next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration) % 1.0
-        target = action
-        if self.cfg.action_residual:
-            target = np.clip(self.reference.at(next_phase)[0][:, self.joint_qpos] + action, self.q_low, self.q_high)
-        for i in range(self.cfg.num_worlds):
-            self._run_checked(i, self._pd_step, target[i])
-        self.info["clipped"][:, 0] = n_clipped
-        self.phase = next_phase
-        self._advance_commands()
-        with np.errstate(invalid="ignore", over="ignore"):
-            self._observe(np.arange(self.cfg.num_worlds))
-        self._neutralize_failed()
-        return self._output(reward=True)
-
     def _pd_step(self, i, target):
         """ticks_per_step ticks with PD targets `target`: one C call unless a push is active."""
         w = self.worlds[i]
@@ -274,12 +230,7 @@ class DigitEndToEndEnv(WorldsEnv):
         self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
         self.terms[idx, 2] = np.exp(-err[:, 0] ** 2)
         self.terms[idx, 3] = np.exp(-err[:, 1] ** 2)
-        info = self.info
-        info["v_avg"][idx] = v_avg
-        info["v_des"][idx] = self.v_des[idx]
-        info["base_pos"][idx] = base
-        info["phase"][idx, 0] = self.phase[idx]
-        info["episode_step"][idx, 0] = self.episode_step[idx]
+        self._episode_info(idx, v_avg, base)
         finite = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
         tilt = np.maximum(np.abs(rpy[:, 0]), np.abs(rpy[:, 1]))
         self.terminated[idx] = ~finite | (tilt >= cfg.pitch_limit) | (base[:, 2] - low_sole < cfg.min_base_height)

@@ -62,6 +62,19 @@ DEFAULT_GAINS = {
 }
 
 
+def validate_joint_pd(cfg, reward_terms) -> None:
+    """Checks every joint-PD env config shares (ValueError naming the field and value)."""
+    validate_common(cfg)
+    if len(cfg.kp) != len(cfg.kd) or not all(k > 0 for k in cfg.kp) or not all(k >= 0 for k in cfg.kd):
+        raise ValueError(f"kp (> 0) and kd (>= 0) need one entry per motor, got kp={cfg.kp}, kd={cfg.kd}")
+    if cfg.init not in INITS:
+        raise ValueError(f"init must be one of {INITS}, got {cfg.init!r}")
+    if not cfg.action_half_range > 0:
+        raise ValueError(f"action_half_range must be > 0 rad, got {cfg.action_half_range}")
+    if len(cfg.reward_weights) != len(reward_terms):
+        raise ValueError(f"reward_weights needs {len(reward_terms)} entries {reward_terms}, got {cfg.reward_weights}")
+
+
 @dataclass(frozen=True)
 class EndToEndConfig:
     """Configuration of EndToEndEnv; build with `EndToEndConfig.for_robot(name, **overrides)`."""
@@ -104,16 +117,7 @@ class EndToEndConfig:
         return replace_checked(base, **overrides)
 
     def __post_init__(self):
-        validate_common(self)
-        if len(self.kp) != len(self.kd) or not all(k > 0 for k in self.kp) or not all(k >= 0 for k in self.kd):
-            raise ValueError(f"kp (> 0) and kd (>= 0) need one entry per motor, got kp={self.kp}, kd={self.kd}")
-        if self.init not in INITS:
-            raise ValueError(f"init must be one of {INITS}, got {self.init!r}")
-        if not self.action_half_range > 0:
-            raise ValueError(f"action_half_range must be > 0 rad, got {self.action_half_range}")
-        if len(self.reward_weights) != len(REWARD_TERMS):
-            raise ValueError(f"reward_weights needs {len(REWARD_TERMS)} entries {REWARD_TERMS}, "
-                             f"got {self.reward_weights}")
+        validate_joint_pd(self, REWARD_TERMS)
         if not (self.sigma_pitch > 0 and self.sigma_joint > 0):
             raise ValueError(f"sigma_pitch and sigma_joint must be > 0, got {self.sigma_pitch}, {self.sigma_joint}")
 
@@ -138,7 +142,63 @@ def make_position_servos(m: mujoco.MjModel, kp, kd, limit, ctrl_low, ctrl_high) 
     return limit
 
 
-class EndToEndEnv(WorldsEnv):
+class JointPDSteps:
+    """What the joint-PD envs share (EndToEndEnv, envs.digit_end_to_end.DigitEndToEndEnv): the
+    action bounds about the reference, the reset and the step (PD targets, clock, commands). The env sets
+    self.reference and self.phase and defines _reset_world(i), _pd_step(i, target) and _observe(idx)."""
+
+    def _reset(self, tensordict=None, **kwargs):
+        idx = np.flatnonzero(self._reset_mask(tensordict))
+        for i in idx:
+            self._reset_world(i)
+        self._observe(idx)
+        return self._output(reward=False)
+
+    def _pd_action_bounds(self, model: mujoco.MjModel, cfg) -> tuple[np.ndarray, np.ndarray]:
+        """Sets joint_qpos / joint_dof (motor joints' addresses) and q_low / q_high (their ranges);
+        returns the action bounds: offset +/- action_half_range (offset: the reference's mean motor
+        angles) within the ranges, or +/- action_half_range for residual actions."""
+        nu = model.nu
+        self.joint_qpos = np.array([model.jnt_qposadr[model.actuator_trnid[a, 0]] for a in range(nu)])
+        self.joint_dof = np.array([model.jnt_dofadr[model.actuator_trnid[a, 0]] for a in range(nu)])
+        self.q_low, self.q_high = np.full(nu, -np.inf), np.full(nu, np.inf)
+        for a in range(nu):
+            j = model.actuator_trnid[a, 0]
+            if model.jnt_limited[j]:
+                self.q_low[a], self.q_high[a] = model.jnt_range[j]
+        if cfg.action_residual:
+            return np.full(nu, -cfg.action_half_range), np.full(nu, cfg.action_half_range)
+        offset = self.reference.qpos[:, self.joint_qpos].mean(axis=0)
+        return (np.maximum(offset - cfg.action_half_range, self.q_low),
+                np.minimum(offset + cfg.action_half_range, self.q_high))
+
+    def _episode_info(self, idx, v_avg, base) -> None:
+        """info/v_avg, v_des, base_pos, phase, episode_step of worlds idx."""
+        info = self.info
+        info["v_avg"][idx] = v_avg
+        info["v_des"][idx] = self.v_des[idx]
+        info["base_pos"][idx] = base
+        info["phase"][idx, 0] = self.phase[idx]
+        info["episode_step"][idx, 0] = self.episode_step[idx]
+
+    def _step(self, tensordict):
+        action, n_clipped = self._checked_action(tensordict)
+        next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration) % 1.0
+        target = action
+        if self.cfg.action_residual:
+            target = np.clip(self.reference.at(next_phase)[0][:, self.joint_qpos] + action, self.q_low, self.q_high)
+        for i in range(self.cfg.num_worlds):
+            self._run_checked(i, self._pd_step, target[i])
+        self.info["clipped"][:, 0] = n_clipped
+        self.phase = next_phase
+        self._advance_commands()
+        with np.errstate(invalid="ignore", over="ignore"):
+            self._observe(np.arange(self.cfg.num_worlds))
+        self._neutralize_failed()
+        return self._output(reward=True)
+
+
+class EndToEndEnv(JointPDSteps, WorldsEnv):
     """Batched joint-PD env (see the module docstring for the TensorDict contract)."""
 
     REWARD_TERMS = REWARD_TERMS
@@ -150,18 +210,7 @@ class EndToEndEnv(WorldsEnv):
         nu = model.nu
         if len(cfg.kp) != nu:
             raise ValueError(f"{cfg.robot} has {nu} motors; kp/kd have {len(cfg.kp)} entries")
-        self.joint_qpos = np.array([model.jnt_qposadr[model.actuator_trnid[a, 0]] for a in range(nu)])
-        self.joint_dof = np.array([model.jnt_dofadr[model.actuator_trnid[a, 0]] for a in range(nu)])
-        offset = self.reference.qpos[:, self.joint_qpos].mean(axis=0)
-        low, high = offset - cfg.action_half_range, offset + cfg.action_half_range
-        self.q_low, self.q_high = np.full(nu, -np.inf), np.full(nu, np.inf)  # joint ranges
-        for a in range(nu):
-            j = model.actuator_trnid[a, 0]
-            if model.jnt_limited[j]:
-                self.q_low[a], self.q_high[a] = model.jnt_range[j]
-        low, high = np.maximum(low, self.q_low), np.minimum(high, self.q_high)
-        if cfg.action_residual:
-            low, high = np.full(nu, -cfg.action_half_range), np.full(nu, cfg.action_half_range)
+        low, high = self._pd_action_bounds(model, cfg)
         self.nj = nu
         super().__init__(cfg, 5 + 2 * nu + 3, low, high, robot.step_duration, device, model=model)
         self._make_servos()
@@ -174,13 +223,6 @@ class EndToEndEnv(WorldsEnv):
         self._limit = make_position_servos(self.model, self.cfg.kp, self.cfg.kd, self.task.torque_limit, lo, hi)
 
     # ------------------------------------------------------------------ reset
-    def _reset(self, tensordict=None, **kwargs):
-        idx = np.flatnonzero(self._reset_mask(tensordict))
-        for i in idx:
-            self._reset_world(i)
-        self._observe(idx)
-        return self._output(reward=False)
-
     def _reset_world(self, i):
         cfg, rng, w = self.cfg, self._rng, self.worlds[i]
         self._new_episode(i)
@@ -210,22 +252,6 @@ class EndToEndEnv(WorldsEnv):
         self.contact[i] = (w.foot_in_contact(0), w.foot_in_contact(1))
 
     # ------------------------------------------------------------------ step
-    def _step(self, tensordict):
-        action, n_clipped = self._checked_action(tensordict)
-        next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration) % 1.0
-        target = action
-        if self.cfg.action_residual:
-            target = np.clip(self.reference.at(next_phase)[0][:, self.joint_qpos] + action, self.q_low, self.q_high)
-        for i in range(self.cfg.num_worlds):
-            self._run_checked(i, self._pd_step, target[i])
-        self.info["clipped"][:, 0] = n_clipped
-        self.phase = next_phase
-        self._advance_commands()
-        with np.errstate(invalid="ignore", over="ignore"):
-            self._observe(np.arange(self.cfg.num_worlds))
-        self._neutralize_failed()
-        return self._output(reward=True)
-
     def _pd_step(self, i, target):
         """ticks_per_step ticks with PD targets `target`: one C call unless a push is active
         (World.step applies pushes tick by tick)."""
@@ -271,12 +297,7 @@ class EndToEndEnv(WorldsEnv):
         self.terms[idx, 0] = np.exp(-(pitch / cfg.sigma_pitch) ** 2)
         self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
         self.terms[idx, 2] = np.exp(-((v_avg[:, 0] - self.v_des[idx, 0]) / cfg.speed_reward_scale) ** 2)
-        info = self.info
-        info["v_avg"][idx] = v_avg
-        info["v_des"][idx] = self.v_des[idx]
-        info["base_pos"][idx] = base
-        info["phase"][idx, 0] = self.phase[idx]
-        info["episode_step"][idx, 0] = self.episode_step[idx]
+        self._episode_info(idx, v_avg, base)
         finite = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
         height = base[:, 2] - low_foot[:, 2]
         self.terminated[idx] = ~finite | (np.abs(pitch) >= cfg.pitch_limit) | (height < cfg.min_base_height)
