@@ -5,6 +5,7 @@ evaluation, several seeds each.
     python recipes/fig_sample_efficiency.py --mode tune --robot rabbit     # baseline tuning sweep
     python recipes/fig_sample_efficiency.py --mode run --robot rabbit --e2e-setting <best>
     python recipes/fig_sample_efficiency.py --mode plot --robot rabbit     # figure from the runs only
+    python recipes/fig_sample_efficiency.py --mode run --robot digit --num-worlds 8   # Digit: TSID vs digit_e2e
 
 `tune` trains the end-to-end env once per SETTINGS entry for `tune_iterations` (seed 0) and ranks
 the settings by their last evaluation's fall-penalized speed RMSE (<out>/tuning_<robot>.csv).
@@ -14,7 +15,9 @@ command resampling 0.02 per step); evaluation every `eval_every` iterations on t
 profile (-1..1 m/s), 5 worlds seeded apart from training, deterministic policy. Outputs:
 <out>/sample_efficiency_<robot>.csv (one row per run x evaluation), ..._reach.csv (samples each
 run needed to reach each RMSE threshold) and ..._<robot>.png (normalized return and penalized
-RMSE vs samples, RMSE vs wall time; mean and min-max over seeds), logged to W&B.
+RMSE vs samples, RMSE vs wall time; mean and min-max over seeds), logged to W&B. Digit runs use
+the paper's 2 x 256 LSTM and its training slopes (0-10 deg) for both methods (digit_ppo.py's
+default preset); the planar robots 2 x 128 on flat ground.
 """
 
 import csv
@@ -34,6 +37,8 @@ from task_space_ppo import Config as RunConfig  # noqa: E402
 from task_space_ppo import main as train_main  # noqa: E402
 
 from envs import make_config  # noqa: E402
+from envs.digit_end_to_end import default_gains  # noqa: E402
+from envs.robots.digit_model import load_digit  # noqa: E402
 from tsl_rl.evaluate import write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.policy import PolicyConfig  # noqa: E402
@@ -52,6 +57,7 @@ SETTINGS = {
     "residual": ({"action_residual": True, "action_half_range": 0.5}, 0.1),
 }
 METHODS = ("task_space", "end_to_end")
+ROBOTS = ("rabbit", "walker2d", "digit")
 # m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average
 # lags each command step, so even good policies stay near 0.2), and the settled RMSE (without the
 # 0.75 s after each change; counted only at evaluations without a fall)
@@ -63,7 +69,7 @@ class Config:
     """Sample-efficiency comparison."""
 
     mode: str = "run"  # tune | run | plot
-    robot: str = "rabbit"  # rabbit | walker2d
+    robot: str = "rabbit"  # rabbit | walker2d | digit
     seeds: tuple[int, ...] = (0, 1, 2)
     methods: tuple[str, ...] = METHODS  # run mode: which methods this process trains
     iterations: int = 120  # x (num_worlds x 300) samples: 120 x 9,600 = 1.15M
@@ -71,12 +77,15 @@ class Config:
     num_worlds: int = 32
     steps_per_iter: int = 300
     eval_every: int = 5
+    eval_worlds: int = 5
     e2e_setting: str = "default"  # a SETTINGS key
     runs_root: Path = Path("runs/sample_efficiency")
     out: Path = Path("results/fig_sample_efficiency")
     wandb: bool = True
 
     def __post_init__(self):
+        if self.robot not in ROBOTS:
+            raise ValueError(f"robot must be one of {ROBOTS}, got {self.robot!r}")
         if self.mode not in ("tune", "run", "plot"):
             raise ValueError(f"mode must be tune, run or plot, got {self.mode!r}")
         if self.e2e_setting not in SETTINGS:
@@ -93,7 +102,8 @@ def _e2e_overrides(robot: str, setting: str) -> tuple[dict, float]:
     scale = env_kw.pop("kp_scale", 1.0)
     if scale != 1.0:
         base = make_config(f"{robot}_e2e")
-        env_kw.update(kp=tuple(scale * k for k in base.kp), kd=tuple(scale * k for k in base.kd))
+        kp, kd = (base.kp, base.kd) if base.kp else default_gains(load_digit())  # digit_e2e: () = default_gains
+        env_kw.update(kp=tuple(scale * k for k in kp), kd=tuple(scale * k for k in kd))
     return env_kw, std
 
 
@@ -108,10 +118,12 @@ def train_one(cfg: Config, method: str, seed: int, run_dir: Path, iterations: in
     if done_iters >= iterations:
         return
     tcfg = TrainConfig(seed=seed, iterations=iterations, steps_per_iter=cfg.steps_per_iter,
-                       ppo=PPOConfig(gamma=0.95, lr=5e-4), policy=PolicyConfig(std_fraction=std),
+                       ppo=PPOConfig(gamma=0.95, lr=5e-4),
+                       policy=PolicyConfig(std_fraction=std, hidden=256 if cfg.robot == "digit" else 128),
                        log=LogConfig(run_dir=str(run_dir), eval_every=cfg.eval_every, progress=False,
                                      wandb=cfg.wandb, wandb_project="tsl-rl-sample-efficiency"))
     rcfg = RunConfig(train=tcfg, num_worlds=cfg.num_worlds, speed_reward_scale=0.5, speed_resample_prob=0.02,
+                     eval_worlds=cfg.eval_worlds, slope_max_deg=10.0 if cfg.robot == "digit" else 0.0,
                      env=f"{cfg.robot}_e2e" if method == "end_to_end" else "",
                      resume=str(run_dir) if ckpts else "")
     train_main(cfg.robot, rcfg, env_kw)
@@ -205,7 +217,8 @@ def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
     for ax in axes.flat:
         ax.grid(alpha=0.3)
     axes[0, 1].legend()
-    fig.suptitle(f"{cfg.robot}: sample efficiency, task-space HL (FL) vs end-to-end joint PD (setting '{setting}')")
+    ll = "TSID" if cfg.robot == "digit" else "FL"
+    fig.suptitle(f"{cfg.robot}: sample efficiency, task-space HL ({ll}) vs end-to-end joint PD (setting '{setting}')")
     fig.tight_layout()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)

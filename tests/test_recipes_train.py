@@ -126,6 +126,26 @@ def test_fig_sample_efficiency_smoke(tmp_path):
         fig.Config(e2e_setting="nope")
 
 
+def test_fig_sample_efficiency_runs_for_digit(tmp_path):
+    """Digit's rows: the TSID task-space env against digit_e2e with the same PPO and evaluation
+    (2 x 256 LSTMs, slopes 0-10 deg for both), and the stiffer-PD tuning setting."""
+    import fig_sample_efficiency as fig  # noqa: PLC0415
+
+    cfg = fig.Config(mode="run", robot="digit", seeds=(0,), iterations=1, num_worlds=2, steps_per_iter=6,
+                     eval_every=1, eval_worlds=1, runs_root=tmp_path / "runs", out=tmp_path / "out", wandb=False)
+    out = fig.main(cfg)
+    assert {(r["method"], r["seed"]) for r in out["rows"]} == {(m, 0) for m in fig.METHODS}
+    assert (tmp_path / "out" / "sample_efficiency_digit.png").stat().st_size > 1000
+    for method, env in (("task_space", "digit"), ("end_to_end", "digit_e2e")):
+        recipe = json.loads((tmp_path / "runs" / f"digit_{method}_s0" / "recipe.json").read_text())
+        assert recipe["env"] == env and recipe["recipe"]["train"]["policy"]["hidden"] == 256
+        assert recipe["train_env"]["slope_range_deg"] == [0.0, 10.0]
+    kw, _ = fig._e2e_overrides("digit", "kp_x2")
+    assert len(kw["kp"]) == 20 and kw["kp"][3] == pytest.approx(2 * fig.default_gains(fig.load_digit())[0][3])
+    with pytest.raises(ValueError, match="robot must be one of"):
+        fig.Config(robot="cassie")
+
+
 def test_fig_rl_comparison_smoke(tmp_path):
     import fig_rl_comparison as fig  # noqa: PLC0415
 
