@@ -1,7 +1,8 @@
-r"""Paper figure "Comparison of speed tracking performance with SOTA RL-based approaches" for the
-planar robots: the task-space HL policy against the end-to-end joint-PD policy (Siekmann et al.
-2020 style) over one speed profile, with the per-speed variance of the instantaneous velocity.
-(The paper's HZD-RL curve is out of scope.)
+r"""Paper figure "Comparison of speed tracking performance with SOTA RL-based approaches": the
+task-space HL policy (env `<robot>`) against the end-to-end joint-PD policy (env `<robot>_e2e`,
+Siekmann et al. 2020 style) over one speed profile, with the per-speed variance of the
+instantaneous velocity; for rabbit, walker2d and digit (v_y = 0). (The paper's HZD-RL curve is
+out of scope.)
 
     python recipes/fig_rl_comparison.py --robot rabbit \
         --hl-checkpoints <ckpt> [<ckpt> ...] --e2e-checkpoints <ckpt> [<ckpt> ...] [--tag <name>]

@@ -164,6 +164,24 @@ def test_fig_rl_comparison_smoke(tmp_path):
     assert (tmp_path / "out" / "rl_comparison_rabbit.png").stat().st_size > 1000
 
 
+def test_fig_rl_comparison_runs_for_digit(tmp_path):
+    """The same figure for Digit: digit (TSID) against digit_e2e checkpoints (here 1-iteration
+    smoke policies, which fall: the recipe must report that, not fail)."""
+    import fig_rl_comparison as fig  # noqa: PLC0415
+
+    cks = {}
+    for env in ("digit", "digit_e2e"):
+        cfg = dataclasses.replace(digit_ppo.parse(["--preset", "smoke", "--env", env]),
+                                  train=_digit_cfg(tmp_path / env, 1).train)
+        task_space_ppo.main("digit", cfg)
+        cks[env] = next((tmp_path / env / "checkpoints").glob("iter_*.pt"))
+    out = fig.main(fig.Config(robot="digit", hl_checkpoints=(cks["digit"],), e2e_checkpoints=(cks["digit_e2e"],),
+                              worlds=1, out=tmp_path / "out", wandb=False))
+    assert {r["method"] for r in out["table"]} == {"task_space", "end_to_end"}
+    assert [r["v_cmd"] for r in out["table"] if r["method"] == "end_to_end"] == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert (tmp_path / "out" / "rl_comparison_digit.png").stat().st_size > 1000
+
+
 def test_wandb_workspace_plots_only_logged_keys(tmp_path):
     """Every key of the committed dashboard definition is logged by a short task-space run and a
     short end-to-end run (train/<metrics.csv column>, eval/<eval.csv column>), and the workspace
