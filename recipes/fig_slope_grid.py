@@ -1,7 +1,10 @@
-"""Paper figure "Robustness ... terrain slope and target speed" for the planar robots: RMSE of
-v_avg_x against v_x^d over a grid of commanded speeds x ground slopes, several episodes per cell.
+"""Paper figure "Robustness ... terrain slope and target speed": RMSE of v_avg against the command
+over a grid of commanded speeds x ground slopes, several episodes per cell; for Digit also over
+lateral commands v_y^d (one heatmap of v_x RMSE and one of v_y RMSE per v_y^d).
 
     python recipes/fig_slope_grid.py --robot rabbit --checkpoint results/rabbit_ppo/checkpoint_iter525.pt
+    python recipes/fig_slope_grid.py --robot digit --checkpoint <ckpt> --slopes -10 -5 0 5 10 \
+        --speeds-y -0.5 -0.25 0 0.25 0.5                        # the paper's Digit grid
     python recipes/fig_slope_grid.py ... --speeds 0.5 --slopes 0 5 --episodes 1 --seconds 1 --no-wandb  # smoke
 
 Each cell is one batched env with `episodes` worlds (initial states from `seed`), constant command
@@ -41,6 +44,7 @@ class Config:
     robot: str = "rabbit"
     checkpoint: Path = Path("results/rabbit_ppo/checkpoint_iter525.pt")
     speeds: tuple[float, ...] = (-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0)  # v_x^d [m/s]
+    speeds_y: tuple[float, ...] = (0.0,)  # v_y^d [m/s]; other values only for the 3D robot (digit)
     slopes: tuple[float, ...] = (-20.0, -15.0, -10.0, -5.0, 0.0, 5.0, 10.0, 15.0, 20.0)  # deg
     episodes: int = 3  # worlds (initial states) per cell
     seconds: float = 9.0
@@ -54,6 +58,9 @@ class Config:
         if not self.speeds or not self.slopes or self.episodes < 1:
             raise ValueError(f"need at least one speed, one slope and one episode; got speeds {self.speeds}, "
                              f"slopes {self.slopes}, episodes {self.episodes}")
+        if not self.speeds_y or (self.robot != "digit" and any(v != 0.0 for v in self.speeds_y)):
+            raise ValueError(f"speeds_y must hold 0 only for the planar robot {self.robot!r} (lateral commands are "
+                             f"Digit's); got {self.speeds_y}")
         if not 0 <= self.settle_s < self.seconds:
             raise ValueError(f"settle_s must be in [0, seconds), got {self.settle_s} with seconds {self.seconds}")
 
@@ -62,46 +69,65 @@ def main(cfg: Config) -> dict:
     cfg.out.mkdir(parents=True, exist_ok=True)
     rows = []
     steps = episode_steps_for(cfg.seconds, cfg.robot)
+    lateral = cfg.robot == "digit"
     for alpha in cfg.slopes:
-        for v in cfg.speeds:
-            logs, env, _ = run_policy(cfg.checkpoint, cfg.robot, cfg.episodes, cfg.seed, speed_range=(v, v),
-                                      speed_resample_prob=0.0, slope_range_deg=(alpha, alpha), episode_steps=steps)
-            rows += episode_table(logs, env.dt_hl, int(round(cfg.settle_s / env.dt_hl)),
-                                  {"robot": cfg.robot, "v_x_d": v, "slope_deg": alpha}, cfg.checkpoint)
+        for vy in cfg.speeds_y:
+            for v in cfg.speeds:
+                kw = {"speed_range_y": (vy, vy)} if lateral else {}
+                logs, env, _ = run_policy(cfg.checkpoint, cfg.robot, cfg.episodes, cfg.seed, speed_range=(v, v),
+                                          speed_resample_prob=0.0, slope_range_deg=(alpha, alpha), episode_steps=steps,
+                                          **kw)
+                rows += episode_table(logs, env.dt_hl, int(round(cfg.settle_s / env.dt_hl)),
+                                      {"robot": cfg.robot, "v_x_d": v, "v_y_d": vy, "slope_deg": alpha}, cfg.checkpoint)
         print(f"slope {alpha:+.0f} deg: " + " ".join(
             f"{r['rmse_vx']:.2f}{'F' if r['fell'] else ''}" for r in rows if r["slope_deg"] == alpha))
     stem = f"slope_grid_{cfg.robot}"
     write_table(cfg.out / f"{stem}.csv", rows)
-    rmse = np.full((len(cfg.slopes), len(cfg.speeds)), np.nan)
-    falls = np.zeros_like(rmse)
+    shape = (len(cfg.speeds_y), len(cfg.slopes), len(cfg.speeds))
+    rmse = {"vx": np.full(shape, np.nan), "vy": np.full(shape, np.nan)}
+    falls = np.zeros(shape)
     cells = []
-    for i, a in enumerate(cfg.slopes):
-        for j, v in enumerate(cfg.speeds):
-            sel = [r for r in rows if r["slope_deg"] == a and r["v_x_d"] == v]
-            finite = [r["rmse_vx"] for r in sel if np.isfinite(r["rmse_vx"])]  # nan: fell while settling
-            rmse[i, j] = np.mean(finite) if finite else np.nan
-            falls[i, j] = np.mean([r["fell"] for r in sel])
-            cells.append({"robot": cfg.robot, "slope_deg": a, "v_x_d": v, "episodes": len(sel),
-                          "rmse_vx_mean": float(rmse[i, j]), "fall_fraction": float(falls[i, j])})
+    for k, vy in enumerate(cfg.speeds_y):
+        for i, a in enumerate(cfg.slopes):
+            for j, v in enumerate(cfg.speeds):
+                sel = [r for r in rows if r["slope_deg"] == a and r["v_x_d"] == v and r["v_y_d"] == vy]
+                for axis in ("vx", "vy"):
+                    finite = [r[f"rmse_{axis}"] for r in sel if np.isfinite(r[f"rmse_{axis}"])]  # nan: fell settling
+                    rmse[axis][k, i, j] = np.mean(finite) if finite else np.nan
+                falls[k, i, j] = np.mean([r["fell"] for r in sel])
+                cells.append({"robot": cfg.robot, "slope_deg": a, "v_x_d": v, "v_y_d": vy, "episodes": len(sel),
+                              "rmse_vx_mean": float(rmse["vx"][k, i, j]), "rmse_vy_mean": float(rmse["vy"][k, i, j]),
+                              "fall_fraction": float(falls[k, i, j])})
     write_table(cfg.out / f"{stem}_cells.csv", cells)
 
-    fig, ax = plt.subplots(figsize=(8, 6))
-    im = ax.imshow(rmse, origin="lower", cmap="viridis", vmin=0, vmax=max(0.5, float(np.nanmax(rmse))), aspect="auto")
-    for i in range(len(cfg.slopes)):
-        for j in range(len(cfg.speeds)):
-            txt = f"{rmse[i, j]:.2f}" + (f"\n{falls[i, j]:.0%} fell" if falls[i, j] > 0 else "")
-            ax.text(j, i, txt, ha="center", va="center", fontsize=6, color="w" if rmse[i, j] < 0.3 else "k")
-    ax.set_xticks(range(len(cfg.speeds)), [f"{v:g}" for v in cfg.speeds])
-    ax.set_yticks(range(len(cfg.slopes)), [f"{a:g}" for a in cfg.slopes])
-    ax.set_xlabel("v_x^d [m/s]")
-    ax.set_ylabel("slope [deg] (policy trained on 0 deg)")
-    ax.set_title(f"{cfg.robot}: speed RMSE [m/s], {cfg.episodes} episodes per cell, {cfg.checkpoint.name}", fontsize=9)
-    fig.colorbar(im, ax=ax, label="RMSE v_x [m/s]")
-    fig.tight_layout()
+    axes_shown = ("vx", "vy") if lateral else ("vx",)
+    n = len(cfg.speeds_y)
+    size = (8, 6) if n == 1 and not lateral else (4.2 * n + 1, 3.8 * len(axes_shown))
+    fig, axs = plt.subplots(len(axes_shown), n, figsize=size, squeeze=False, layout="constrained")
+    vmax = max(0.5, float(np.nanmax([np.nanmax(r) if np.isfinite(r).any() else 0.0 for r in rmse.values()])))
+    for row, axis in enumerate(axes_shown):
+        for k, vy in enumerate(cfg.speeds_y):
+            ax, grid = axs[row, k], rmse[axis][k]
+            im = ax.imshow(grid, origin="lower", cmap="viridis", vmin=0, vmax=vmax, aspect="auto")
+            for i in range(len(cfg.slopes)):
+                for j in range(len(cfg.speeds)):
+                    txt = f"{grid[i, j]:.2f}" + (f"\n{falls[k, i, j]:.0%} fell" if falls[k, i, j] > 0 else "")
+                    ax.text(j, i, txt, ha="center", va="center", fontsize=6 if n == 1 else 5,
+                            color="w" if grid[i, j] < 0.3 else "k")
+            ax.set_xticks(range(len(cfg.speeds)), [f"{v:g}" for v in cfg.speeds], fontsize=7)
+            ax.set_yticks(range(len(cfg.slopes)), [f"{a:g}" for a in cfg.slopes], fontsize=7)
+            ax.set_xlabel("v_x^d [m/s]")
+            ax.set_ylabel("slope [deg]")
+            ax.set_title(f"RMSE {axis}" + (f", v_y^d = {vy:g} m/s" if lateral else ""), fontsize=8)
+    fig.colorbar(im, ax=axs.ravel().tolist(), label="speed RMSE [m/s]")
+    fig.suptitle(f"{cfg.robot}: speed RMSE, {cfg.episodes} episodes per cell, {cfg.checkpoint.name}", fontsize=9)
     atomic_write(cfg.out / f"{stem}.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     plt.close(fig)
-    summary = {"robot": cfg.robot, "rmse_mean": float(np.nanmean(rmse)), "fall_fraction": float(falls.mean()),
-               "rmse_mean_within_10deg": float(np.nanmean(rmse[np.abs(np.asarray(cfg.slopes)) <= 10]))}
+    slopes = np.abs(np.asarray(cfg.slopes))
+    summary = {"robot": cfg.robot, "rmse_mean": float(np.nanmean(rmse["vx"])), "fall_fraction": float(falls.mean()),
+               "rmse_mean_within_10deg": float(np.nanmean(rmse["vx"][:, slopes <= 10]))}
+    if lateral:
+        summary["rmse_vy_mean"] = float(np.nanmean(rmse["vy"]))
     print(summary)
     if cfg.wandb:
         log_figure_run(f"fig_slope_grid_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, summary,

@@ -99,7 +99,7 @@ def test_fig_slope_grid_smoke(tmp_path):
     flat = [r for r in out["rows"] if r["slope_deg"] == 0.0]
     assert all(r["fell"] == 0 and r["rmse_vx"] < 0.3 and len(r["checkpoint_sha256"]) == 12 for r in flat)
     rows = (tmp_path / "slope_grid_rabbit.csv").read_text().splitlines()
-    assert rows[0].startswith("robot,v_x_d,slope_deg,world,checkpoint") and len(rows) == 5
+    assert rows[0].startswith("robot,v_x_d,v_y_d,slope_deg,world,checkpoint") and len(rows) == 5
     assert (tmp_path / "slope_grid_rabbit.png").stat().st_size > 1000
 
 

@@ -164,17 +164,38 @@ def test_fig_rl_comparison_smoke(tmp_path):
     assert (tmp_path / "out" / "rl_comparison_rabbit.png").stat().st_size > 1000
 
 
-def test_fig_rl_comparison_runs_for_digit(tmp_path):
-    """The same figure for Digit: digit (TSID) against digit_e2e checkpoints (here 1-iteration
-    smoke policies, which fall: the recipe must report that, not fail)."""
-    import fig_rl_comparison as fig  # noqa: PLC0415
-
-    cks = {}
+@pytest.fixture(scope="module")
+def digit_smoke_checkpoints(tmp_path_factory):
+    """1-iteration smoke policies of digit (TSID) and digit_e2e (they fall: the figure recipes must
+    report that, not fail)."""
+    root, cks = tmp_path_factory.mktemp("digit_smoke"), {}
     for env in ("digit", "digit_e2e"):
         cfg = dataclasses.replace(digit_ppo.parse(["--preset", "smoke", "--env", env]),
-                                  train=_digit_cfg(tmp_path / env, 1).train)
+                                  train=_digit_cfg(root / env, 1).train)
         task_space_ppo.main("digit", cfg)
-        cks[env] = next((tmp_path / env / "checkpoints").glob("iter_*.pt"))
+        cks[env] = next((root / env / "checkpoints").glob("iter_*.pt"))
+    return cks
+
+
+def test_fig_slope_grid_runs_for_digit(digit_smoke_checkpoints, tmp_path):
+    """Digit's grid adds the lateral command axis: rows and cells carry v_y^d and the v_y RMSE."""
+    import fig_slope_grid as fig  # noqa: PLC0415
+
+    out = fig.main(fig.Config(robot="digit", checkpoint=digit_smoke_checkpoints["digit"], speeds=(0.5,),
+                              speeds_y=(0.0, 0.25), slopes=(0.0,), episodes=1, seconds=1.0, settle_s=0.3,
+                              out=tmp_path, wandb=False))
+    assert {(c["v_x_d"], c["v_y_d"]) for c in out["cells"]} == {(0.5, 0.0), (0.5, 0.25)}
+    assert all("rmse_vy" in r for r in out["rows"]) and "rmse_vy_mean" in out["summary"]
+    assert (tmp_path / "slope_grid_digit.png").stat().st_size > 1000
+    with pytest.raises(ValueError, match="speeds_y"):
+        fig.Config(robot="rabbit", speeds_y=(0.3,))
+
+
+def test_fig_rl_comparison_runs_for_digit(digit_smoke_checkpoints, tmp_path):
+    """The same figure for Digit: digit (TSID) against digit_e2e checkpoints."""
+    import fig_rl_comparison as fig  # noqa: PLC0415
+
+    cks = digit_smoke_checkpoints
     out = fig.main(fig.Config(robot="digit", hl_checkpoints=(cks["digit"],), e2e_checkpoints=(cks["digit_e2e"],),
                               worlds=1, out=tmp_path / "out", wandb=False))
     assert {r["method"] for r in out["table"]} == {"task_space", "end_to_end"}
