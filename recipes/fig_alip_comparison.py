@@ -1,9 +1,11 @@
 """Paper figure "Comparison of HL-RL with ALIP-based controller": speed tracking (top) and the
 centroidal angular momentum L_CoM (bottom) of the trained HL policy and of the ALIP planner
-(tsl_rl/planners.py) over the same speed profile, initial states and FL low level, per robot.
+(tsl_rl/planners.py) over the same speed profile, initial states and low level (FL; Digit: TSID
+and the 3D planner, with L_CoM the norm of its 3 components), per robot.
 
     python recipes/fig_alip_comparison.py
     python recipes/fig_alip_comparison.py --robots rabbit --checkpoints A.pt --seconds 1 --no-wandb  # smoke
+    python recipes/fig_alip_comparison.py --robots digit --checkpoints <digit ckpt>
 
 Writes <out>/alip_comparison.csv (time, command, world 0's v_avg and L_CoM per robot and
 controller), alip_comparison_table.csv (per robot and controller: RMSE of the worst world, settled
@@ -61,13 +63,20 @@ def summarize(robot: str, controller: str, logs: dict, settle_steps: int) -> dic
     term = logs["terminated"][..., 0]
     alive = (np.cumsum(term, axis=0) - term) == 0
     v_d = logs["observation"][..., 6]
-    L = np.abs(logs["info/L_com"][..., 0])
+    L = np.abs(_L_com(logs))
     slow, fast = alive & (np.abs(v_d) <= 0.5), alive & (np.abs(v_d) >= 0.99)
     return {"robot": robot, "controller": controller, "falls": int(term.any(0).sum()), "worlds": term.shape[1],
             "rmse_mps": float(np.nanmax(speed_rmse(logs["observation"], term))),
             "rmse_settled_mps": float(np.nanmax(speed_rmse(logs["observation"], term, settle_steps))),
             "L_com_abs_mean_slow": float(L[slow].mean()) if slow.any() else np.nan,
             "L_com_abs_mean_fast": float(L[fast].mean()) if fast.any() else np.nan}
+
+
+def _L_com(logs) -> np.ndarray:
+    """Centroidal angular momentum per step and world [kg m^2/s]: the planar robots' L_y (signed),
+    the 3D robot's |L| (norm of its 3 components)."""
+    L = logs["info/L_com"]
+    return L[..., 0] if L.shape[-1] == 1 else np.linalg.norm(L, axis=-1)
 
 
 def main(cfg: Config) -> dict:
@@ -87,7 +96,7 @@ def main(cfg: Config) -> dict:
             table.append(summarize(robot, name, logs, cfg.settle_steps))
             term = logs["terminated"][..., 0]  # plots and CSV stop at world 0's fall
             series[(robot, name)] = (logs["observation"][:, 0, 6], until_fall(logs["info/v_avg"][..., 0], term)[:, 0],
-                                     until_fall(logs["info/L_com"][..., 0], term)[:, 0], bool(term[:, 0].any()))
+                                     until_fall(_L_com(logs), term)[:, 0], bool(term[:, 0].any()))
             print(", ".join(f"{k}={v:.4f}" if isinstance(v, float) else f"{k}={v}" for k, v in table[-1].items()))
 
     keys = list(series)

@@ -191,6 +191,23 @@ def test_fig_slope_grid_runs_for_digit(digit_smoke_checkpoints, tmp_path):
         fig.Config(robot="rabbit", speeds_y=(0.3,))
 
 
+def test_fig_force_push_and_alip_comparison_run_for_digit(digit_smoke_checkpoints, tmp_path):
+    """The push map and the HL-vs-ALIP comparison take Digit checkpoints (the ALIP side is the 3D
+    planner: tsl_rl.planners.alip_planner_for dispatches on the robot; L_CoM is |L| there)."""
+    import fig_alip_comparison as alip_fig  # noqa: PLC0415
+    import fig_force_push as push_fig  # noqa: PLC0415
+
+    ck = digit_smoke_checkpoints["digit"]
+    out = push_fig.main(push_fig.Config(robot="digit", checkpoint=ck, forces=(0.0, 40.0), durations=(0.15,),
+                                        phases=(0.5,), repeats=1, out=tmp_path, wandb=False))
+    assert len(out["rows"]) == 2 and {r["force_n"] for r in out["rows"]} == {0.0, 40.0}
+    assert (tmp_path / "force_push_digit.png").stat().st_size > 1000
+    out = alip_fig.main(alip_fig.Config(robots=("digit",), checkpoints=(ck,), worlds=1, seconds=2.0, out=tmp_path,
+                                        wandb=False))
+    alip = next(r for r in out["table"] if r["controller"] == "ALIP")
+    assert alip["falls"] == 0 and alip["L_com_abs_mean_slow"] > 0  # the 3D ALIP planner walks the 2 s
+
+
 def test_fig_rl_comparison_runs_for_digit(digit_smoke_checkpoints, tmp_path):
     """The same figure for Digit: digit (TSID) against digit_e2e checkpoints."""
     import fig_rl_comparison as fig  # noqa: PLC0415

@@ -78,9 +78,12 @@ class ALIPPlanner:
         return td
 
 
-def alip_planner_for(env, **overrides) -> ALIPPlanner:
-    """ALIPPlanner for a TaskSpaceEnv-like env (mass from its model, H and T from its gait);
-    overrides: other ALIPPlannerConfig fields (e.g. integral_gain)."""
+def alip_planner_for(env, **overrides):
+    """The ALIP planner of `env`: ALIPPlanner for a TaskSpaceEnv-like env (mass from its model, H
+    and T from its gait; overrides: other ALIPPlannerConfig fields, e.g. integral_gain), or
+    ALIP3DPlanner for the 3D Digit env (overrides: ALIP3DPlannerConfig fields)."""
+    if getattr(env.cfg, "robot", "") == "digit":
+        return alip3d_planner_for(env, **overrides)
     gait = env.cfg.gait
     return ALIPPlanner(ALIPPlannerConfig(
         mass=float(env.model.body_subtreemass[env.task.torso_body]), height=gait.nominal_height,
@@ -165,10 +168,10 @@ class ALIP3DPlanner:
         return td
 
 
-def alip3d_planner_for(env) -> ALIP3DPlanner:
-    """ALIP3DPlanner for a DigitEnv-like env."""
+def alip3d_planner_for(env, **overrides) -> ALIP3DPlanner:
+    """ALIP3DPlanner for a DigitEnv-like env; overrides: other ALIP3DPlannerConfig fields."""
     gait = env.cfg.gait
     return ALIP3DPlanner(ALIP3DPlannerConfig(
         mass=env.worlds[0].mass, height=env.alip_height, step_duration=gait.step_duration,
         step_width=env.stance_width, action_low=env.cfg.action_low, action_high=env.cfg.action_high,
-        hl_period=env.dt_hl))
+        hl_period=env.dt_hl, **overrides))
