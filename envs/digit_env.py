@@ -34,12 +34,20 @@ TensorDict contract (batch_size [N]; float32):
     info/phase, info/step_count, info/episode_step, info/stance (0 left, 1 right),
     info/saturated (TSID ticks with a torque bound active), info/clipped, info/non_foot_contact,
     info/ll_fallback (+ _episode; failed TSID solves), info/sim_failure: as TaskSpaceEnv's.
+    info/dr_mass_scale, info/dr_friction, info/dr_torque_scale: the episode's domain-randomization
+                          draws (1 when off)
 
 Reset: the nominal stand (envs.world3d.DigitWorld.stand), rotated with the ground for slopes,
 left stance, and the lateral CoM velocity of the periodic ALIP gait at a left touchdown
 (w d tanh(w T / 2) toward the left foot, d = half the stance width), so the first step is an
 ordinary step; plus small joint-velocity noise. Commands (v_x, v_y) are drawn from speed_range and
 speed_range_y (or speed_profile entries (t, v_x, v_y)); slopes from slope_range_deg.
+
+Domain randomization (`randomization=RandomizationConfig(enabled=True)`, off by default; see
+envs/randomization.py): every world simulates its own model copy redrawn at each reset (masses and
+inertias, CoMs, damping, floor/foot friction, torque scale, actuation delay, observation noise).
+The TSID keeps the nominal pinocchio twin, so every drawn quantity is unknown to the low level
+(unlike the planar FL / ID-QP, which read the world's own mass matrix).
 """
 
 from dataclasses import dataclass, field
@@ -48,6 +56,7 @@ import mujoco
 import numpy as np
 
 from envs.base import WorldsEnv, replace_checked, validate_common
+from envs.randomization import RandomizationConfig, Randomizer
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import XML_PATH, load_digit
 from envs.world3d import DigitWorld, make_tsid
@@ -61,7 +70,8 @@ from tsl_rl.observation import OBS_DIM, alip_observation
 REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "phase": 1, "step_count": 1,
              "episode_step": 1, "stance": 1, "saturated": 1, "clipped": 1, "crossing_guard": 1, "non_foot_contact": 1,
-             "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1}
+             "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
+             "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
 STANCE_NAMES = ("left", "right")
 
 
@@ -93,6 +103,7 @@ class DigitConfig:
     ground_friction: float = 0.0
     physics_dt: float = 0.0
     init_qvel_std: float = 0.02
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
     extra: dict = field(default_factory=dict)
 
     @classmethod
@@ -134,6 +145,13 @@ class DigitEnv(WorldsEnv):
         # CoM offset below the base, kept)
         self.alip_height = float(w0.com()[2] - w0.d.qpos[2] + cfg.gait.nominal_height)
         self._L = np.zeros((n, 3))  # angular momentum about the stance contact (world)
+        self.randomizer = None
+        if cfg.randomization.enabled:  # every world simulates its own model copy (envs/randomization.py)
+            self.randomizer = Randomizer(cfg.randomization, self.model, [w0.floor_geom, *w0.foot_geom], OBS_DIM)
+            for w in self.worlds:
+                w.m = self.randomizer.model_copy()
+        self.delay = np.zeros(n, dtype=int)  # actuation delay [ticks] of each world's episode
+        self.torque_queue = [[] for _ in range(n)]
 
     def _build_worlds(self, cfg, model):
         model = model if model is not None else load_digit()
@@ -150,6 +168,12 @@ class DigitEnv(WorldsEnv):
     def _reset_world(self, i):
         cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
         self._new_episode(i)
+        dr = {"mass_scale": 1.0, "friction": 1.0, "torque_scale": 1.0, "delay": 0}
+        if self.randomizer is not None:
+            dr = self.randomizer.apply(w.m, w.d, rng)
+        for key in ("mass_scale", "friction", "torque_scale"):
+            self.info[f"dr_{key}"][i] = dr[key]
+        self.delay[i], self.torque_queue[i] = dr["delay"], []
         w.set_slope(0.0)
         w.stand()
         if self.alpha[i] != 0.0:  # rotate the standing robot with the ground about the sole midpoint
@@ -236,6 +260,9 @@ class DigitEnv(WorldsEnv):
             tau, sat = ctl(*w.state(), STANCE_NAMES[g.stance], targets)
             saturated += sat
             fallback += ctl.last_fallback
+            if self.delay[i]:  # torques reach the motors delay[i] ticks late (zero until then)
+                self.torque_queue[i].append(tau)
+                tau = self.torque_queue[i].pop(0) if len(self.torque_queue[i]) > self.delay[i] else np.zeros_like(tau)
             w.tick(tau)
             non_foot += w.non_foot_contact()
         self.info["saturated"][i] = saturated
@@ -257,7 +284,8 @@ class DigitEnv(WorldsEnv):
             mujoco.mj_subtreeVel(w.m, w.d)
             com = w.com()
             L_com = w.d.subtree_angmom[w.torso].copy()
-            L = L_com + w.mass * np.cross(com - pc, w.d.subtree_linvel[w.torso])
+            mass = w.m.body_subtreemass[w.torso]  # the simulated (possibly randomized) mass
+            L = L_com + mass * np.cross(com - pc, w.d.subtree_linvel[w.torso])
             base[k] = w.base_pos()
             self.info["com_rel"][i] = com - pc
             self.info["L_com"][i] = L_com
@@ -277,6 +305,8 @@ class DigitEnv(WorldsEnv):
         mirror = np.stack([np.ones_like(sign), sign], -1)
         self.obs[idx] = alip_observation(rel[:, :2] * mirror, np.stack([sign * L[:, 0], L[:, 1]], -1),
                                          v_avg * mirror, v_des * mirror, self.alpha[idx])
+        if self.randomizer is not None:
+            self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
         err = (v_avg - v_des) / cfg.speed_reward_scale
         self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
         self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)

@@ -66,3 +66,27 @@ def test_delay_needs_a_python_low_level_and_delays_torques():
     assert np.all(applied[0] == 0) and np.allclose(applied[3], commanded[0])
     with pytest.raises(ValueError, match="mass_scale"):
         RandomizationConfig(mass_scale=(1.2, 1.0))
+
+
+def test_digit_worlds_draw_their_own_dynamics_and_still_walk():
+    """DigitEnv under randomization: per-world model copies redrawn at reset (logged as
+    info/dr_*), torques delayed by the drawn ticks; the nominal-model TSID under the 3D ALIP
+    planner walks 3 s on every draw. Off by default: the shared nominal model, draws of 1."""
+    dr = RandomizationConfig(enabled=True, delay_ticks=(2, 2), obs_noise_std=(0.005,))
+    env = make_env("digit", num_worlds=2, speed_profile=((0.0, 0.5, 0.0),), slope_range_deg=(0.0, 0.0),
+                   randomization=dr)
+    env.set_seed(0)
+    td = env.reset()
+    nominal = float(env.model.body_subtreemass[env.worlds[0].torso])
+    masses = [float(w.m.body_subtreemass[w.torso]) for w in env.worlds]
+    assert all(w.m is not env.model for w in env.worlds) and masses[0] != masses[1]
+    assert all(0.85 * nominal <= m <= 1.15 * nominal for m in masses)
+    assert np.allclose(td["info", "dr_mass_scale"][:, 0].numpy(), np.array(masses) / nominal, atol=1e-4)
+    assert list(env.delay) == [2, 2]
+    logs = rollout(env, alip_planner_for(env), 100, seed=0)
+    assert not logs["terminated"].any()
+    assert all(len(q) == 2 for q in env.torque_queue)  # two ticks of torques in flight
+    plain = make_env("digit", num_worlds=1)
+    plain.set_seed(0)
+    td = plain.reset()
+    assert plain.worlds[0].m is plain.model and td["info", "dr_mass_scale"].item() == 1.0
