@@ -17,7 +17,7 @@ def _e2e_config(robot, **kw):
 
 
 def _digit_config(**kw):
-    from envs.digit_env import DigitConfig  # noqa: PLC0415  (imports TorchRL and pinocchio)
+    from envs.digit_core import DigitConfig  # noqa: PLC0415  (imports pinocchio)
 
     return DigitConfig.for_robot("digit", **kw)
 

@@ -101,6 +101,30 @@ class WorldsCore:
     def _set_seed(self, seed: int | None) -> None:
         self._rng = np.random.default_rng(seed)
 
+    # ------------------------------------------------------------------ numpy API (no TorchRL)
+    # Subclasses define _reset_world(i) and _step_core(clipped action, entries clipped per world).
+    def seed_np(self, seed: int | None) -> None:
+        self._set_seed(seed)
+
+    def reset_np(self, mask=None) -> np.ndarray:
+        """Reset the worlds in `mask` (all by default); returns the observation (N, obs dim)."""
+        idx = np.arange(self.cfg.num_worlds) if mask is None else np.flatnonzero(mask)
+        self._reset_worlds(idx)
+        return self.obs.copy()
+
+    def _reset_worlds(self, idx) -> None:
+        for i in idx:
+            self._reset_world(i)
+
+    def step_np(self, action):
+        """One HL step from an (N, action dim) action; returns (observation, reward, terminated,
+        truncated, info) as numpy arrays, the same values the TorchRL env puts in its TensorDict."""
+        clipped, n_clipped = self._clip_action(action)
+        self._step_core(clipped, n_clipped)
+        terminated, truncated = self._done_arrays()
+        return (self.obs.copy(), self.terms @ self.weights, terminated, truncated,
+                {k: v.copy() for k, v in self.info.items()})
+
     def _clip_action(self, action: np.ndarray, key: str = "action") -> tuple[np.ndarray, np.ndarray]:
         """(clipped action, entries clipped per world); NaN or inf raises naming the worlds."""
         action = np.asarray(action, dtype=float)

@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from envs.base import WorldsEnv, replace_checked
-from envs.digit_env import DigitConfig, _tilt_about, torso_rpy
+from envs.digit_core import DigitConfig, _tilt_about, torso_rpy
 from envs.end_to_end import JointPDSteps, make_position_servos, validate_joint_pd
 from envs.reference_gait import load_reference
 from envs.robots.digit import constants as C

@@ -170,26 +170,6 @@ class TaskSpaceCore(WorldsCore):
         v = w.point_velocity(pc, self.task.foot_body[leg]) - w.point_velocity(pb, self.task.torso_body)
         return (p[0], p[2]), (v[0], v[2])
 
-    # ------------------------------------------------------------------ numpy API (no TorchRL)
-    def seed_np(self, seed: int | None) -> None:
-        self._set_seed(seed)
-
-    def reset_np(self, mask=None) -> np.ndarray:
-        """Reset the worlds in `mask` (all by default); returns the observation (N, 9)."""
-        idx = np.arange(self.cfg.num_worlds) if mask is None else np.flatnonzero(mask)
-        for i in idx:
-            self._reset_world(i)
-        return self.obs.copy()
-
-    def step_np(self, action):
-        """One HL step from an (N, 4) action; returns (observation, reward, terminated, truncated,
-        info) as numpy arrays, the same values TaskSpaceEnv puts in its TensorDict."""
-        clipped, n_clipped = self._clip_action(action)
-        self._step_core(clipped, n_clipped)
-        terminated, truncated = self._done_arrays()
-        return (self.obs.copy(), self.terms @ self.weights, terminated, truncated,
-                {k: v.copy() for k, v in self.info.items()})
-
     def _step_core(self, clipped, n_clipped):
         hl_step = self._hl_step_fast if self.fast is not None else self._hl_step_reference
         for i in range(self.cfg.num_worlds):

@@ -104,7 +104,7 @@ class TrajectoryRecorder:
 
     @staticmethod
     def _digit_actual(w, stance: int) -> np.ndarray:
-        from envs.digit_env import torso_rpy  # noqa: PLC0415  (imports pinocchio and TorchRL)
+        from envs.digit_core import torso_rpy  # noqa: PLC0415  (imports pinocchio)
 
         sw = w.sole_pos(1 - stance)
         com = w.com()

@@ -4,10 +4,13 @@ the deployment loop (what a robot's HL computer runs, with the simulator in plac
     python recipes/export_policy.py --checkpoint results/rabbit_ppo/checkpoint_iter525.pt --robot rabbit
     python recipes/run_exported.py --onnx runs/export/rabbit_checkpoint_iter525.onnx --robot rabbit --realtime
 
-The loop: observation (N, 9) from the numpy core (envs/task_space_core.py), one onnxruntime call
-(obs, h, c) -> (mean action, h, c), one HL step; the recurrent state starts at zero and is zeroed
-where an episode ends (then that world is reset). With --realtime each HL step waits for its
-30 ms slot and the loop reports missed deadlines. Prints speed tracking and falls; planar robots.
+    python recipes/run_exported.py --onnx results/digit_ppo/digit_iter_000100.onnx --robot digit --speed-y 0.1
+
+The loop: observation (N, 9) from the numpy core (envs/task_space_core.py; Digit:
+envs/digit_core.py, TSID included), one onnxruntime call (obs, h, c) -> (mean action, h, c), one
+HL step; the recurrent state starts at zero and is zeroed where an episode ends (then that world is
+reset). With --realtime each HL step waits for its 30 ms slot and the loop reports missed
+deadlines. Prints speed tracking and falls. Flat ground, constant command.
 """
 
 import time
@@ -18,6 +21,7 @@ import numpy as np
 import tyro
 
 import envs
+from envs.core import WorldsCore
 from envs.task_space_core import TaskSpaceCore
 
 
@@ -26,15 +30,29 @@ class Config:
     """Exported-policy runtime loop."""
 
     onnx: Path
-    robot: str = "rabbit"  # a planar task-space env: rabbit, rabbit_real, walker2d
+    robot: str = "rabbit"  # a task-space env: rabbit, rabbit_real, walker2d, digit
     worlds: int = 1
     steps: int = 300  # HL steps (300 = 9 s)
     speed: float = 0.5  # m/s, constant command
+    speed_y: float = 0.0  # m/s, lateral command (digit only)
     seed: int = 900_001
     realtime: bool = False  # pace the loop at the HL rate (33.3 Hz)
 
 
-def run(cfg: Config, core: TaskSpaceCore | None = None) -> dict:
+def make_core(cfg: Config) -> WorldsCore:
+    """The numpy core of cfg.robot's task-space env, flat ground, constant command."""
+    common = dict(num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0,
+                  slope_range_deg=(0.0, 0.0))
+    if cfg.robot == "digit":
+        from envs.digit_core import DigitCore  # noqa: PLC0415  (pinocchio, piqp)
+
+        return DigitCore(envs.make_config("digit", speed_range_y=(cfg.speed_y, cfg.speed_y), **common))
+    if cfg.speed_y:
+        raise ValueError(f"speed_y is a lateral command for digit; {cfg.robot!r} is planar (got {cfg.speed_y})")
+    return TaskSpaceCore(envs.make_config(cfg.robot, **common))
+
+
+def run(cfg: Config, core: WorldsCore | None = None) -> dict:
     """Run the loop; returns actions (T, N, 4), observations (T, N, 9), v_avg (T, N), falls, and
     the number of missed 30 ms deadlines (realtime only)."""
     import onnxruntime  # noqa: PLC0415  (the export extra)
@@ -45,8 +63,7 @@ def run(cfg: Config, core: TaskSpaceCore | None = None) -> dict:
     h_shape = [d for d in sess.get_inputs()[1].shape]
     layers, hidden = int(h_shape[0]), int(h_shape[2])
     if core is None:
-        core = TaskSpaceCore(envs.make_config(cfg.robot, num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed),
-                                              speed_resample_prob=0.0))
+        core = make_core(cfg)
     n = core.cfg.num_worlds
     core.seed_np(cfg.seed)
     obs = core.reset_np()

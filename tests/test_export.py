@@ -88,3 +88,54 @@ def test_runtime_loop_without_torchrl_matches_native_rollout(tmp_path):
     root = Path(__file__).resolve().parents[1]
     res = subprocess.run([sys.executable, "-c", probe, str(onnx)], cwd=root, capture_output=True, timeout=300)
     assert res.returncode == 0, res.stderr.decode()[-2000:]
+
+
+def test_digit_runtime_loop_without_torchrl_matches_native_rollout(tmp_path):
+    """The same deployment loop for Digit: envs/digit_core.py (TSID included) from the ONNX file of
+    a (smoke-trained) Digit actor gives the native actor's actions on DigitEnv, with a lateral
+    command, and imports no torch / TorchRL / tensordict."""
+    pytest.importorskip("onnxruntime")
+    import dataclasses  # noqa: PLC0415
+    import subprocess  # noqa: PLC0415
+
+    import digit_ppo  # noqa: PLC0415
+    import numpy as np  # noqa: PLC0415
+    import run_exported  # noqa: PLC0415
+    import task_space_ppo  # noqa: PLC0415
+    import torch  # noqa: PLC0415
+    from torchrl.envs import ExplorationType, set_exploration_type  # noqa: PLC0415
+
+    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+    from tsl_rl.policy import PolicyConfig  # noqa: PLC0415
+    from tsl_rl.train import load_actor  # noqa: PLC0415
+
+    cfg = digit_ppo.digit_preset("smoke")
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, log=dataclasses.replace(
+        cfg.train.log, run_dir=str(tmp_path / "run"))))
+    task_space_ppo.main("digit", cfg)
+    ckpt = next((tmp_path / "run" / "checkpoints").glob("iter_*.pt"))
+    onnx = export_policy.main(export_policy.Config(checkpoint=ckpt, robot="digit", out=tmp_path, check_steps=2))
+    loop_cfg = run_exported.Config(onnx=onnx["paths"]["onnx"], robot="digit", worlds=1, steps=12, speed=0.4,
+                                   speed_y=0.1)
+    loop = run_exported.run(loop_cfg)
+    pcfg = PolicyConfig(**ckpt_io.load(ckpt)["config"]["policy"])
+    env = TrainingEnvFactory("digit", pcfg, num_worlds=1, speed_range=(0.4, 0.4), speed_range_y=(0.1, 0.1),
+                             speed_resample_prob=0.0, slope_range_deg=(0.0, 0.0))()
+    actor, _ = load_actor(str(ckpt), 9, env.base_env.action_spec)
+    env.set_seed(loop_cfg.seed)
+    td = env.reset()
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        for k in range(loop_cfg.steps):
+            td = actor(td)
+            assert np.abs(td["action"].numpy() - loop["actions"][k]).max() < 1e-4, k
+            td = env.step(td)["next"]
+    with pytest.raises(ValueError, match="speed_y"):
+        run_exported.make_core(run_exported.Config(onnx=onnx["paths"]["onnx"], robot="rabbit", speed_y=0.2))
+    probe = ("import runpy, sys; sys.argv = ['run_exported.py', '--onnx', sys.argv[1], '--robot', 'digit', '--steps', "
+             "'3']; runpy.run_path('recipes/run_exported.py', run_name='__main__'); "
+             "bad = [m for m in ('torch', 'torchrl', 'tensordict') if m in sys.modules]; assert not bad, bad")
+    root = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, "-c", probe, str(onnx["paths"]["onnx"])], cwd=root, capture_output=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr.decode()[-2000:]

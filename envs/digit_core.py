@@ -1,0 +1,302 @@
+"""The numpy core of the 3D task-space env (no torch, no TorchRL): N Digit worlds, each HL step
+30 ticks of the 3D gait + TSID (pinocchio + piqp) + 1 kHz physics. envs/digit_env.py's DigitEnv
+puts TorchRL's EnvBase on top and holds the contract (keys, mirroring, reset); a deployment loop
+drives the core alone (recipes/run_exported.py --robot digit)."""
+
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from envs.core import WorldsCore, replace_checked, validate_common
+from envs.randomization import RandomizationConfig, Randomizer
+from envs.robots.digit import constants as C
+from envs.robots.digit_model import XML_PATH, load_digit
+from envs.world3d import DigitWorld, make_tsid
+from tsl_rl import alip
+from tsl_rl.control.pin_model import PinTwin
+from tsl_rl.control.tsid import TSIDConfig, TSIDTargets
+from tsl_rl.gait import GaitConfig
+from tsl_rl.gait3d import Gait3D
+from tsl_rl.observation import OBS_DIM, alip_observation
+
+REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
+INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "phase": 1, "step_count": 1,
+             "episode_step": 1, "stance": 1, "saturated": 1, "clipped": 1, "crossing_guard": 1, "non_foot_contact": 1,
+             "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
+             "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
+STANCE_NAMES = ("left", "right")
+
+
+@dataclass(frozen=True)
+class DigitConfig:
+    """Configuration of DigitEnv (`DigitConfig.for_robot("digit", **overrides)`)."""
+
+    robot: str = "digit"
+    gait: GaitConfig = field(default_factory=lambda: GaitConfig(
+        step_duration=0.4, swing_clearance=0.08, nominal_height=0.97, touchdown_min_phase=0.5))
+    tsid: TSIDConfig = field(default_factory=lambda: TSIDConfig(w_com_xy=0.0))
+    # (p_sw_x, p_sw_y rel. CoM [m], torso pitch [rad], dh [m]) in the left-stance frame (the
+    # swing foot is the right one: p_sw_y < 0)
+    action_low: tuple[float, ...] = (-0.6, -0.6, -0.2, -0.10)
+    action_high: tuple[float, ...] = (0.6, 0.05, 0.2, 0.05)
+    min_step_width: float = 0.10  # m, swing landing at least this far beside the stance sole
+    pitch_limit: float = C.ROBOT.pitch_limit  # rad (also applied to roll)
+    min_base_height: float = C.ROBOT.min_base_height  # m
+    num_worlds: int = 4
+    ticks_per_step: int = 30
+    episode_steps: int = 300
+    reward_weights: tuple[float, float, float, float] = (0.3, 0.3, 0.2, 0.2)  # paper, Digit
+    speed_reward_scale: float = 1.0
+    speed_range: tuple[float, float] = C.ROBOT.speed_range_x
+    speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
+    speed_resample_prob: float = 0.01
+    speed_profile: tuple[tuple[float, ...], ...] = ()  # ((t s, v_x, v_y m/s), ...)
+    slope_range_deg: tuple[float, float] = (0.0, 10.0)  # paper's training range
+    ground_friction: float = 0.0
+    physics_dt: float = 0.0
+    init_qvel_std: float = 0.02
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def for_robot(cls, robot: str = "digit", **overrides) -> "DigitConfig":
+        if robot != "digit":
+            raise ValueError(f"DigitConfig is for robot 'digit', got {robot!r}")
+        return replace_checked(cls(), **overrides)
+
+    def __post_init__(self):
+        validate_common(self)
+        if len(self.action_low) != 4 or len(self.action_high) != 4:
+            raise ValueError("action_low and action_high must have 4 entries")
+        if len(self.speed_range_y) != 2 or self.speed_range_y[0] > self.speed_range_y[1]:
+            raise ValueError(f"speed_range_y must be (low, high) with low <= high, got {self.speed_range_y}")
+        if self.min_step_width < 0:
+            raise ValueError(f"min_step_width must be >= 0 m, got {self.min_step_width}")
+        if self.physics_dt not in (0.0, C.ROBOT.physics_dt):
+            raise ValueError(f"Digit runs its LL at the model's {C.ROBOT.physics_dt} s step; got physics_dt "
+                             f"{self.physics_dt}")
+
+
+class DigitCore(WorldsCore):
+    """Numpy state and dynamics of N Digit worlds (envs/digit_env.py's contract, without TorchRL):
+    `DigitCore(cfg)`, then seed_np / reset_np / step_np (envs/core.py)."""
+
+    REWARD_TERMS = REWARD_TERMS
+    INFO_KEYS = INFO_KEYS
+
+    def __init__(self, cfg: "DigitConfig"):
+        self._init_core(cfg, OBS_DIM, cfg.action_low, cfg.action_high, 2 * cfg.gait.step_duration)
+        self._init_digit()
+
+    def _init_digit(self):
+        cfg = self.cfg
+        n = cfg.num_worlds
+        w0 = self.worlds[0]
+        w0.stand()
+        self.controller = make_tsid(self.model, self.twin, cfg.tsid, w0.state()[0])
+        self.gaits = [Gait3D(cfg.gait) for _ in range(n)]
+        self.stance = np.zeros(n, dtype=int)
+        self.prev_action = np.zeros((n, 4))
+        self.stance_width = float(w0.sole_pos(0)[1] - w0.sole_pos(1)[1])
+        # ALIP height H: CoM above the contact with the base at the nominal height (the standing
+        # CoM offset below the base, kept)
+        self.alip_height = float(w0.com()[2] - w0.d.qpos[2] + cfg.gait.nominal_height)
+        self._L = np.zeros((n, 3))  # angular momentum about the stance contact (world)
+        self.randomizer = None
+        if cfg.randomization.enabled:  # every world simulates its own model copy (envs/randomization.py)
+            self.randomizer = Randomizer(cfg.randomization, self.model, [w0.floor_geom, *w0.foot_geom], OBS_DIM)
+            for w in self.worlds:
+                w.m = self.randomizer.model_copy()
+        self.delay = np.zeros(n, dtype=int)  # actuation delay [ticks] of each world's episode
+        self.torque_queue = [[] for _ in range(n)]
+
+    def _build_worlds(self, cfg, model):
+        model = model if model is not None else load_digit()
+        self.twin = PinTwin(XML_PATH)
+        return model, C.ROBOT, None, [DigitWorld(model, self.twin) for _ in range(cfg.num_worlds)]
+
+    # ------------------------------------------------------------------ reset
+    def _reset_worlds(self, idx):
+        self.controller.reset()  # solver state must not carry over resets (exact resume)
+        for i in idx:
+            self._reset_world(i)
+
+    def _reset_world(self, i):
+        cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
+        self._new_episode(i)
+        dr = {"mass_scale": 1.0, "friction": 1.0, "torque_scale": 1.0, "delay": 0}
+        if self.randomizer is not None:
+            dr = self.randomizer.apply(w.m, w.d, rng)
+        for key in ("mass_scale", "friction", "torque_scale"):
+            self.info[f"dr_{key}"][i] = dr[key]
+        self.delay[i], self.torque_queue[i] = dr["delay"], []
+        w.set_slope(0.0)
+        w.stand()
+        if self.alpha[i] != 0.0:  # rotate the standing robot with the ground about the sole midpoint
+            _tilt_about(w, self.alpha[i])
+        w.set_slope(self.alpha[i])
+        w.set_push(np.zeros(3), 0.0, 0.0)
+        om = alip.omega(self.alip_height)
+        w.d.qvel[1] = om * (self.stance_width / 2) * np.tanh(om * cfg.gait.step_duration / 2)
+        w.d.qvel[6:] = cfg.init_qvel_std * rng.standard_normal(self.model.nv - 6)
+        mujoco.mj_forward(w.m, w.d)
+        self.stance[i] = 0
+        p_rel, v_rel, z = self._swing_state(i, 1)
+        a0 = np.clip(np.array([p_rel[0], -p_rel[1], 0.0, 0.0]), self.low, self.high)
+        g.reset(0, p_rel, v_rel, z, 0.0, self._height(i), self.alpha[i], self._to_world(a0, 0))
+        self.prev_action[i] = a0
+        self._observe(np.array([i]))
+
+    # ------------------------------------------------------------------ helpers
+    def _height(self, i):
+        w = self.worlds[i]
+        return float(w.base_pos()[2] - w.sole_pos(self.stance[i])[2])
+
+    def _swing_state(self, i, leg):
+        """Sole of `leg` minus CoM (x, y), its rate, and the sole's height."""
+        w = self.worlds[i]
+        jp, jr = np.zeros((3, w.m.nv)), np.zeros((3, w.m.nv))
+        mujoco.mj_jacSite(w.m, w.d, jp, jr, w.sole[leg])
+        mujoco.mj_subtreeVel(w.m, w.d)
+        p = w.sole_pos(leg)
+        v = jp @ w.d.qvel - w.d.subtree_linvel[w.torso]
+        return (p - w.com())[:2], v[:2], float(p[2])
+
+    @staticmethod
+    def _to_world(action, stance):
+        """Mirrored (left-stance) action -> world action for `stance`."""
+        a = np.array(action, float)
+        if stance == 1:
+            a[1] = -a[1]
+        return a
+
+    def _guard_crossing(self, i, a_world):
+        """Clip the world landing y so the swing sole lands >= min_step_width beside the stance
+        sole (using the current CoM); returns (action, clipped)."""
+        w, st = self.worlds[i], self.stance[i]
+        gap = w.sole_pos(st)[1] - w.com()[1]  # stance sole relative to the CoM
+        a = a_world.copy()
+        if st == 0:  # right foot swings: land right of the left sole
+            a[1] = min(a[1], gap - self.cfg.min_step_width)
+        else:
+            a[1] = max(a[1], gap + self.cfg.min_step_width)
+        return a, int(abs(a[1] - a_world[1]) > 1e-9)
+
+    # ------------------------------------------------------------------ step
+    def _step_core(self, clipped, n_clipped):
+        for i in range(self.cfg.num_worlds):
+            self._run_checked(i, self._hl_step, clipped[i])
+        self.info["clipped"][:, 0] = n_clipped
+        self.info["ll_fallback_episode"] += self.info["ll_fallback"]
+        with np.errstate(invalid="ignore", over="ignore"):
+            self._advance_commands()
+            self._observe(np.arange(self.cfg.num_worlds))
+            self.terms[:, 3] = np.exp(-np.sum((clipped - self.prev_action) ** 2, axis=-1))
+            self.prev_action[:] = clipped
+        self._neutralize_failed(keep=("sim_failure", "episode_step", "ll_fallback", "ll_fallback_episode"))
+
+    def _hl_step(self, i, action):
+        cfg, w, g, ctl = self.cfg, self.worlds[i], self.gaits[i], self.controller
+        a, guard = self._guard_crossing(i, self._to_world(action, self.stance[i]))
+        self.info["crossing_guard"][i] = guard
+        mujoco.mj_subtreeVel(w.m, w.d)
+        g.set_command(a, w.d.subtree_linvel[w.torso][:2])
+        slope = _slope_rotation(w.alpha)
+        saturated = non_foot = fallback = 0
+        for _ in range(cfg.ticks_per_step):
+            if g.phase >= cfg.gait.touchdown_min_phase and w.foot_force(g.swing) > 0.0:
+                self._touchdown(i)
+            pc = w.sole_pos(g.stance)
+            pitch, h, (pos, vel, acc) = g.advance(w.dt, w.com()[0])
+            targets = TSIDTargets(torso_rpy=np.array([0.0, pitch[0], 0.0]), base_height=pc[2] + h[0],
+                                  base_height_rate=h[1], swing_pos=pos, swing_vel=vel, swing_acc=acc,
+                                  swing_rot=slope, swing_xy_from_com=True)
+            tau, sat = ctl(*w.state(), STANCE_NAMES[g.stance], targets)
+            saturated += sat
+            fallback += ctl.last_fallback
+            if self.delay[i]:  # torques reach the motors delay[i] ticks late (zero until then)
+                self.torque_queue[i].append(tau)
+                tau = self.torque_queue[i].pop(0) if len(self.torque_queue[i]) > self.delay[i] else np.zeros_like(tau)
+            w.tick(tau)
+            non_foot += w.non_foot_contact()
+        self.info["saturated"][i] = saturated
+        self.info["non_foot_contact"][i] = non_foot
+        self.info["ll_fallback"][i] = fallback
+
+    def _touchdown(self, i):
+        g = self.gaits[i]
+        self.stance[i] = 1 - g.stance
+        p_rel, v_rel, z = self._swing_state(i, g.stance)  # the old stance foot lifts off
+        g.touchdown(p_rel, v_rel, z)
+
+    def _observe(self, idx):
+        cfg = self.cfg
+        base = np.zeros((len(idx), 3))
+        for k, i in enumerate(idx):
+            w, st = self.worlds[i], self.stance[i]
+            pc = w.sole_pos(st)
+            mujoco.mj_subtreeVel(w.m, w.d)
+            com = w.com()
+            L_com = w.d.subtree_angmom[w.torso].copy()
+            mass = w.m.body_subtreemass[w.torso]  # the simulated (possibly randomized) mass
+            L = L_com + mass * np.cross(com - pc, w.d.subtree_linvel[w.torso])
+            base[k] = w.base_pos()
+            self.info["com_rel"][i] = com - pc
+            self.info["L_com"][i] = L_com
+            self.info["phase"][i] = self.gaits[i].phase
+            self.info["step_count"][i] = self.gaits[i].n_steps
+            self.info["stance"][i] = st
+            self._L[i] = L
+            roll, pitch, _ = torso_rpy(w.d.qpos[3:7])
+            height = base[k, 2] - pc[2]
+            self.terminated[i] = (not np.all(np.isfinite(w.d.qpos))) or abs(pitch) >= cfg.pitch_limit \
+                or abs(roll) >= cfg.pitch_limit or height < cfg.min_base_height
+        v_avg = self._average_velocity(idx, base)
+        sign = np.where(self.stance[idx] == 1, -1.0, 1.0)
+        rel = self.info["com_rel"][idx]
+        L = self._L[idx]
+        v_des = self.v_des[idx]
+        mirror = np.stack([np.ones_like(sign), sign], -1)
+        self.obs[idx] = alip_observation(rel[:, :2] * mirror, np.stack([sign * L[:, 0], L[:, 1]], -1),
+                                         v_avg * mirror, v_des * mirror, self.alpha[idx])
+        if self.randomizer is not None:
+            self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
+        err = (v_avg - v_des) / cfg.speed_reward_scale
+        self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
+        self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
+        self.terms[idx, 2] = np.exp(-np.sum(self.info["L_com"][idx] ** 2, axis=-1))
+        self.info["v_avg"][idx] = v_avg
+        self.info["v_des"][idx] = v_des
+        self.info["base_pos"][idx] = base
+        self.info["episode_step"][idx, 0] = self.episode_step[idx]
+
+
+def _slope_rotation(alpha: float) -> np.ndarray:
+    """Sole orientation flat on the ground tilted by alpha about +y (uphill toward +x)."""
+    c, s = np.cos(alpha), np.sin(alpha)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def torso_rpy(quat) -> tuple[float, float, float]:
+    """Roll, pitch, yaw [rad] of a w x y z quaternion (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    w, x, y, z = quat
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return float(roll), float(pitch), float(yaw)
+
+
+def _tilt_about(w: DigitWorld, alpha: float) -> None:
+    """Rotate the standing robot by the ground's tilt about the midpoint of its soles."""
+    q = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), -alpha)
+    mid = 0.5 * (w.sole_pos(0) + w.sole_pos(1))
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, q)
+    w.d.qpos[:3] = mid + R.reshape(3, 3) @ (w.d.qpos[:3] - mid)
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, q, w.d.qpos[3:7].copy())
+    w.d.qpos[3:7] = out
+    mujoco.mj_forward(w.m, w.d)
