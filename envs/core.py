@@ -189,6 +189,15 @@ class WorldsCore:
         vx, vy = average_velocity(base, p_past, n_back * self.dt_hl, self.alpha[idx])
         return np.stack([vx, vy], axis=-1)
 
+    def _delayed(self, i: int, u: np.ndarray) -> np.ndarray:
+        """The torque reaching world i's motors: u of self.delay[i] ticks ago (zero until then; the
+        randomized actuation delay, with self.torque_queue[i] the torques in flight)."""
+        if not self.delay[i]:
+            return u
+        q = self.torque_queue[i]
+        q.append(u)
+        return q.pop(0) if len(q) > self.delay[i] else np.zeros_like(u)
+
     # ------------------------------------------------------------------ simulator failures
     def _run_checked(self, i, hl_step, *args) -> None:
         """hl_step(i, *args) on world i, then flag it if the simulator failed (non-finite state or

@@ -216,10 +216,7 @@ class DigitCore(WorldsCore):
             tau, sat = ctl(*w.state(), STANCE_NAMES[g.stance], targets)
             saturated += sat
             fallback += ctl.last_fallback
-            if self.delay[i]:  # torques reach the motors delay[i] ticks late (zero until then)
-                self.torque_queue[i].append(tau)
-                tau = self.torque_queue[i].pop(0) if len(self.torque_queue[i]) > self.delay[i] else np.zeros_like(tau)
-            w.tick(tau)
+            w.tick(self._delayed(i, tau))
             non_foot += w.non_foot_contact()
         self.info["saturated"][i] = saturated
         self.info["non_foot_contact"][i] = non_foot

@@ -205,11 +205,7 @@ class TaskSpaceCore(WorldsCore):
             u, sat = ctrl(w.d, g.stance, w.normal, y, yd, ydd)
             saturated += sat
             fallback += ctrl.last_fallback
-            if self.delay[i]:  # the motors get the torque of `delay` ticks ago (zero at first)
-                q = self.torque_queue[i]
-                q.append(u)
-                u = q.pop(0) if len(q) > self.delay[i] else np.zeros_like(u)
-            w.step(u)
+            w.step(self._delayed(i, u))
             non_foot += w.non_foot_contact()
         self.info["saturated"][i] = saturated
         self.info["non_foot_contact"][i] = non_foot
