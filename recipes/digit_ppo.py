@@ -55,13 +55,17 @@ def digit_preset(name: str) -> Config:
 
 
 def parse(argv) -> Config:
-    """--preset, --collector, --ray-address and --workers, then tyro overrides of every Config
-    field on top of the preset (e.g. --train.ppo.lr 1e-4, --resume RUN_DIR)."""
+    """--preset (or the preset name as the first argument), --collector, --ray-address and
+    --workers, then tyro overrides of every Config field on top of the preset (e.g.
+    --train.ppo.lr 1e-4, --resume RUN_DIR)."""
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--preset", default="default", choices=PRESETS)
     p.add_argument("--collector", choices=("single", "multiprocess", "ray"))
     p.add_argument("--ray-address", default=None)
     p.add_argument("--workers", type=int, default=None)
+    argv = list(argv)
+    if argv and argv[0] in PRESETS:  # positional form, as the planar recipes and cluster.submit write it
+        argv = ["--preset", argv[0], *argv[1:]]
     known, rest = p.parse_known_args(argv)
     cfg = digit_preset(known.preset)
     col = cfg.train.collector

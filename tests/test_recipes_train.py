@@ -40,6 +40,13 @@ def test_digit_ppo_smoke_and_cli(tmp_path):
     assert (ray.train.collector.backend, ray.train.collector.ray_address, ray.train.collector.workers) == \
         ("ray", "10.0.0.1:6379", 32) and ray.train.ppo.lr == 1e-4
     assert digit_ppo.parse(["--preset", "quick", "--resume", "runs/x"]).resume == "runs/x"
+    # the positional preset of cluster.submit's job command
+    from cluster.submit import entrypoint  # noqa: PLC0415
+
+    cmd = entrypoint("recipes/digit_ppo.py", "smoke", 3, "digit", ["--collector", "ray", "--workers", "8"])
+    job = digit_ppo.parse(cmd.split()[2:])
+    assert job.train.seed == 3 and job.train.policy.hidden == 32 and job.train.collector.workers == 8
+    assert job.train.log.run_dir == "runs/digit-smoke-s3" and not job.train.log.progress
     with pytest.raises(ValueError, match="unknown preset"):
         digit_ppo.digit_preset("huge")
     m = task_space_ppo.main("digit", _digit_cfg(tmp_path, 1))
