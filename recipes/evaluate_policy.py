@@ -106,7 +106,8 @@ def main(cfg: Config) -> dict:
                             cfg.settle_steps)
     for key in ("step_length_mean_m", "step_duration_mean_s", "max_slip_m", "saturated_tick_fraction",
                 "speed_var_settled"):
-        summary[f"gait/{key}"] = float(np.nanmean([g[key] for g in gait]))
+        vals = np.array([g[key] for g in gait], dtype=float)
+        summary[f"gait/{key}"] = float(vals[np.isfinite(vals)].mean()) if np.isfinite(vals).any() else float("nan")
     if cfg.randomize:
         for key in ("dr_mass_scale", "dr_friction", "dr_torque_scale"):
             summary[key] = np.round(logs[f"info/{key}"][0, :, 0], 4).tolist()

@@ -20,6 +20,17 @@ def test_speed_rmse_stops_at_first_fall_and_skips_transients():
     assert np.isclose(speed_rmse(obs, term)[1], np.sqrt((0.04 + 0.04 + 25.0) / 3))
 
 
+def test_lateral_rmse_ignores_the_mirror_flips_of_the_command():
+    """Digit's mirrored observation flips v_y^d and e_vy at each touchdown: not a command change."""
+    T = 40
+    obs = np.zeros((T, 1, 9))
+    sign = np.where((np.arange(T) // 13) % 2 == 0, 1.0, -1.0)  # a stance switch every 13 HL steps
+    obs[:, 0, 7] = 0.5 * sign
+    obs[:, 0, 5] = 0.2 * sign
+    rmse = speed_rmse(obs, np.zeros((T, 1), dtype=bool), settle_steps=25, axis="y")
+    assert np.isclose(rmse[0], 0.2)  # the 15 steps after the first 25 count
+
+
 def test_push_at_phase_starts_at_the_phase_and_the_push_matters():
     import numpy as np  # noqa: PLC0415
 

@@ -215,6 +215,15 @@ def test_fig_force_push_and_alip_comparison_run_for_digit(digit_smoke_checkpoint
     assert alip["falls"] == 0 and alip["L_com_abs_mean_slow"] > 0  # the 3D ALIP planner walks the 2 s
 
 
+def test_evaluate_policy_runs_for_digit(digit_smoke_checkpoints, tmp_path):
+    """recipes/evaluate_policy.py on a Digit checkpoint (its gait table has no stance slip)."""
+    import evaluate_policy  # noqa: PLC0415
+
+    out = evaluate_policy.main(evaluate_policy.Config(checkpoint=digit_smoke_checkpoints["digit"], robot="digit",
+                                                      worlds=1, out=tmp_path, name="digit"))
+    assert out["falls"] in (0, 1) and (tmp_path / "digit.csv").is_file() and (tmp_path / "digit_gait.csv").is_file()
+
+
 def test_fig_rl_comparison_runs_for_digit(digit_smoke_checkpoints, tmp_path):
     """The same figure for Digit: digit (TSID) against digit_e2e checkpoints."""
     import fig_rl_comparison as fig  # noqa: PLC0415

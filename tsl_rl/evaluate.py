@@ -76,11 +76,15 @@ def settled_mask(v_cmd, settle_steps: int):
 def speed_rmse(obs, terminated, settle_steps: int = 0, axis: str = "x"):
     """RMSE of e_vx = v_avg - v_d (obs[..., 4]; axis "y": e_vy, obs[..., 5]) per world over the
     steps before its first fall, excluding the first `settle_steps` after each change of that
-    axis' command. obs (T, N, 9) (the TaskSpaceEnv observation), terminated (T, N)."""
+    axis' command. obs (T, N, 9) (the TaskSpaceEnv observation), terminated (T, N). Digit's
+    observation mirrors the lateral quantities with the stance leg (envs/digit_env.py), so v_y^d
+    flips sign at each touchdown: axis "y" detects command changes on |v_y^d| (the error's square
+    is mirror-invariant; a reversal to the same magnitude goes unnoticed)."""
     if axis not in ("x", "y"):
         raise ValueError(f"axis must be 'x' or 'y', got {axis!r}")
-    col = 4 if axis == "x" else 5
-    return tracking_rmse(obs[..., col], obs[..., col + 2], terminated, settle_steps)
+    if axis == "x":
+        return tracking_rmse(obs[..., 4], obs[..., 6], terminated, settle_steps)
+    return tracking_rmse(obs[..., 5], np.abs(obs[..., 7]), terminated, settle_steps)
 
 
 def tracking_rmse(error, command, terminated, settle_steps: int = 0):
@@ -222,7 +226,7 @@ def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step
     torque-saturation fraction of LL ticks; non-foot-contact ticks; variance of v_avg_x about its
     command where the command has been constant for settle_steps [m^2/s^2].
     Touchdown instants come from info/phase: (k + 1) dt - phase_k T at the first HL step k of a
-    step. Needs TaskSpaceEnv info keys."""
+    step. Needs TaskSpaceEnv info keys (DigitEnv's: max_slip_m is then nan)."""
     term = logs["terminated"][..., 0].astype(bool)
     alive = (np.cumsum(term, axis=0) - term) == 0
     steps, phase = logs["info/step_count"][..., 0], logs["info/phase"][..., 0]
@@ -242,7 +246,8 @@ def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step
                     "step_length_std_m": float(length.std()) if len(length) else np.nan,
                     "step_duration_mean_s": float(dur.mean()) if len(dur) else np.nan,
                     "step_duration_std_s": float(dur.std()) if len(dur) else np.nan,
-                    "max_slip_m": float(logs["info/slip"][a, i, 0].max()) if n_alive else np.nan,
+                    "max_slip_m": float(logs["info/slip"][a, i, 0].max()) if n_alive and "info/slip" in logs
+                    else np.nan,  # the planar envs' stance slip; Digit's env has none
                     "saturated_tick_fraction": float(logs["info/saturated"][a, i, 0].sum()
                                                      / max(1, n_alive * ticks_per_step)),
                     "non_foot_contact_ticks": int(logs["info/non_foot_contact"][a, i, 0].sum()),
