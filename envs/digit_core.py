@@ -135,7 +135,7 @@ class DigitCore(WorldsCore):
         w.set_slope(0.0)
         w.stand()
         if self.alpha[i] != 0.0:  # rotate the standing robot with the ground about the sole midpoint
-            _tilt_about(w, self.alpha[i])
+            tilt_about(w, self.alpha[i])
         w.set_slope(self.alpha[i])
         w.set_push(np.zeros(3), 0.0, 0.0)
         om = alip.omega(self.alip_height)
@@ -285,7 +285,7 @@ def torso_rpy(quat) -> tuple[float, float, float]:
     return float(roll), float(pitch), float(yaw)
 
 
-def _tilt_about(w: DigitWorld, alpha: float) -> None:
+def tilt_about(w: DigitWorld, alpha: float) -> None:
     """Rotate the standing robot by the ground's tilt about the midpoint of its soles."""
     q = np.zeros(4)
     mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), -alpha)

@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from envs.base import WorldsEnv, replace_checked
-from envs.digit_core import DigitConfig, _tilt_about, torso_rpy
+from envs.digit_core import DigitConfig, tilt_about, torso_rpy
 from envs.end_to_end import JointPDSteps, make_position_servos, validate_joint_pd
 from envs.reference_gait import load_reference
 from envs.robots.digit import constants as C
@@ -178,7 +178,7 @@ class DigitEndToEndEnv(JointPDSteps, WorldsEnv):
             w.set_slope(0.0)
             w.stand()
             if self.alpha[i] != 0.0:
-                _tilt_about(w, self.alpha[i])
+                tilt_about(w, self.alpha[i])
             w.set_slope(self.alpha[i])
         d = w.d
         d.qvel[self.joint_dof] += cfg.init_qvel_std * rng.standard_normal(self.nj)

@@ -59,7 +59,7 @@ from envs.digit_core import (  # noqa: F401  (re-exported: the env's public name
     STANCE_NAMES,
     DigitConfig,
     DigitCore,
-    _tilt_about,
+    tilt_about,
     torso_rpy,
 )
 from tsl_rl.observation import OBS_DIM
