@@ -29,6 +29,14 @@ INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "p
 STANCE_NAMES = ("left", "right")
 
 
+def validate_digit(cfg) -> None:
+    """Checks every Digit env config shares: lateral command range, the model's physics step."""
+    if len(cfg.speed_range_y) != 2 or cfg.speed_range_y[0] > cfg.speed_range_y[1]:
+        raise ValueError(f"speed_range_y must be (low, high) with low <= high, got {cfg.speed_range_y}")
+    if cfg.physics_dt not in (0.0, C.ROBOT.physics_dt):
+        raise ValueError(f"Digit runs at the model's {C.ROBOT.physics_dt} s step; got physics_dt {cfg.physics_dt}")
+
+
 @dataclass(frozen=True)
 class DigitConfig:
     """Configuration of DigitEnv (`DigitConfig.for_robot("digit", **overrides)`)."""
@@ -70,13 +78,9 @@ class DigitConfig:
         validate_common(self)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
-        if len(self.speed_range_y) != 2 or self.speed_range_y[0] > self.speed_range_y[1]:
-            raise ValueError(f"speed_range_y must be (low, high) with low <= high, got {self.speed_range_y}")
+        validate_digit(self)
         if self.min_step_width < 0:
             raise ValueError(f"min_step_width must be >= 0 m, got {self.min_step_width}")
-        if self.physics_dt not in (0.0, C.ROBOT.physics_dt):
-            raise ValueError(f"Digit runs its LL at the model's {C.ROBOT.physics_dt} s step; got physics_dt "
-                             f"{self.physics_dt}")
 
 
 class DigitCore(WorldsCore):

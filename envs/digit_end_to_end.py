@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from envs.base import WorldsEnv, replace_checked
-from envs.digit_core import DigitConfig, tilt_about, torso_rpy
+from envs.digit_core import DigitConfig, tilt_about, torso_rpy, validate_digit
 from envs.end_to_end import JointPDSteps, make_position_servos, validate_joint_pd
 from envs.reference_gait import load_reference
 from envs.robots.digit import constants as C
@@ -113,10 +113,7 @@ class DigitEndToEndConfig:
         validate_joint_pd(self, REWARD_TERMS)  # kp = kd = () takes default_gains
         if not (self.sigma_orient > 0 and self.sigma_joint > 0):
             raise ValueError(f"sigma_orient and sigma_joint must be > 0, got {self.sigma_orient}, {self.sigma_joint}")
-        if len(self.speed_range_y) != 2 or self.speed_range_y[0] > self.speed_range_y[1]:
-            raise ValueError(f"speed_range_y must be (low, high) with low <= high, got {self.speed_range_y}")
-        if self.physics_dt not in (0.0, C.ROBOT.physics_dt):
-            raise ValueError(f"Digit runs at the model's {C.ROBOT.physics_dt} s step; got physics_dt {self.physics_dt}")
+        validate_digit(self)
 
 
 class DigitEndToEndEnv(JointPDSteps, WorldsEnv):
