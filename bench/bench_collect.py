@@ -2,12 +2,16 @@
 
     python bench/bench_collect.py [--robot rabbit | rabbit_e2e | ...] [--worlds 32] [--steps 150]
 
-Rows: env.step loop with a fixed action (the env's own rate, TorchRL EnvBase included);
-Collector (single process) with the LSTM actor+critic (2x128 each) and random exploration, once
-as TorchRL's module chain (TensorDictSequential(actor, critic)) and once as the trainer's fused
-tsl_rl.policy.RolloutPolicy (same numbers); MultiSyncCollector and RayCollector with 2 workers
-each holding one batched env, with the RolloutPolicy. ratio = samples/s / the env's own
-samples/s. Appends rows to bench/results_collect.md.
+Rows: env.step loop with a fixed action (the env's own rate, TorchRL EnvBase included); the
+same loop replaying the trainer's collector's actions from its seed (the same episodes and
+resets as that collector, checked reward for reward); Collector (single process) with the LSTM
+actor+critic (2x128 each) and random exploration, as TorchRL's module chain
+(TensorDictSequential(actor, critic)), as the fused tsl_rl.policy.RolloutPolicy with the critic
+in the loop (same numbers), and as the trainer collects (RolloutPolicy, actor only; the critic's
+pass is the learner's `critic_pass`, timed on its own and printed); MultiSyncCollector and
+RayCollector with 2 workers each holding one batched env, with the trainer's policy.
+ratio = samples/s / the env's own samples/s with the fixed action (the first row). Appends rows
+to bench/results_collect.md.
 """
 
 import argparse
@@ -24,7 +28,7 @@ from tensordict.nn import TensorDictSequential
 
 from envs import TrainingEnvFactory, make_env
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.policy import PolicyConfig, make_actor_critic, rollout_policy
+from tsl_rl.policy import PolicyConfig, RolloutPolicy, critic_pass, make_actor_critic, rollout_policy
 
 
 def env_alone(robot, worlds, steps, repeats):
@@ -41,24 +45,58 @@ def env_alone(robot, worlds, steps, repeats):
     return max(rates)
 
 
-def collector_rate(robot, worlds, steps, backend, workers, repeats, fused=True):
+def collector_rate(robot, worlds, steps, backend, workers, repeats, policy_kind="trainer", keep=None):
+    """Best samples/s over `repeats` seeded batches; policy_kind: "chain" (TorchRL modules),
+    "critic" (RolloutPolicy with the critic), "trainer" (RolloutPolicy, actor only). keep, a dict,
+    receives the last batch, its seed and the critic_pass time of the trainer's path."""
     pcfg = PolicyConfig()
     factory = TrainingEnvFactory(robot, pcfg, num_worlds=worlds)
     probe = factory()
     actor, critic = make_actor_critic(pcfg, probe.observation_spec["observation"].shape[-1], probe.action_spec)
     n = workers if backend != "single" else 1
     fpb = worlds * steps * n
-    policy = rollout_policy(actor, critic) if fused else TensorDictSequential(actor, critic)
+    policy = {"chain": lambda: TensorDictSequential(actor, critic),
+              "critic": lambda: rollout_policy(actor, critic, collect_critic=True),
+              "trainer": lambda: rollout_policy(actor, critic, collect_critic=False)}[policy_kind]()
     col = make_collector(CollectorConfig(backend=backend, workers=workers), factory, policy,
                          frames_per_batch=fpb, total_frames=fpb * (repeats + 2))
     it = iter(col)
     next(it)  # warm-up batch (worker start-up)
     rates = []
-    for _ in range(repeats):
+    for r in range(repeats):
+        seed = 1000 + r
+        col.set_seed(seed)
         t0 = time.perf_counter()
         data = next(it)
         rates.append(data.numel() / (time.perf_counter() - t0))
     col.shutdown()
+    if keep is not None:
+        keep.update(data=data.reshape(-1, data.shape[-1]), seed=seed)
+        if policy_kind == "trainer":
+            t0 = time.perf_counter()
+            critic_pass(RolloutPolicy(actor, critic), keep["data"].clone())
+            keep["critic_pass_s"] = time.perf_counter() - t0
+    return max(rates)
+
+
+def env_replay(robot, worlds, repeats, data, seed):
+    """The env alone stepping a collected batch's actions from its seed: the collector's episodes
+    and resets, without the policy and the collector (rewards checked against the batch)."""
+    env = make_env(robot, num_worlds=worlds)
+    actions = data["action"]
+    rates = []
+    for _ in range(repeats):
+        env.set_seed(seed)
+        td = env.reset()
+        rewards = []
+        t0 = time.perf_counter()
+        for t in range(actions.shape[1]):
+            td["action"] = actions[:, t].clone()
+            out, td = env.step_and_maybe_reset(td)
+            rewards.append(out["next", "reward"])
+        rates.append(actions.shape[0] * actions.shape[1] / (time.perf_counter() - t0))
+        if not torch.equal(torch.stack(rewards, 1), data["next", "reward"]):
+            raise RuntimeError("the replayed episodes differ from the collector's (seeding changed?)")
     return max(rates)
 
 
@@ -74,12 +112,20 @@ def main():
     os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     base = env_alone(a.robot, a.worlds, a.steps, a.repeats)
     rows = [("env alone (fixed action)", 1, base)]
-    rows.append(("Collector + LSTM (TorchRL module chain)", 1,
-                 collector_rate(a.robot, a.worlds, a.steps, "single", 1, a.repeats, fused=False)))
     rate = functools.partial(collector_rate, a.robot, a.worlds, a.steps, repeats=a.repeats)
-    rows.append(("Collector + LSTM (RolloutPolicy)", 1, rate("single", 1)))
-    rows.append(("MultiSyncCollector + LSTM", 2, rate("multiprocess", 2)))
-    rows.append(("RayCollector + LSTM", 2, rate("ray", 2)))
+    rows.append(("Collector + LSTM (TorchRL module chain)", 1, rate("single", 1, policy_kind="chain")))
+    rows.append(("Collector + LSTM (RolloutPolicy, critic in the loop)", 1, rate("single", 1, policy_kind="critic")))
+    kept = {}
+    trainer = rate("single", 1, keep=kept)
+    replay = env_replay(a.robot, a.worlds, a.repeats, kept["data"], kept["seed"])
+    rows.insert(1, ("env alone (the trainer's collector's actions)", 1, replay))
+    rows.append(("Collector + LSTM (trainer: RolloutPolicy, actor only)", 1, trainer))
+    rows.append(("MultiSyncCollector + LSTM (trainer's policy)", 2, rate("multiprocess", 2)))
+    rows.append(("RayCollector + LSTM (trainer's policy)", 2, rate("ray", 2)))
+    n = kept["data"].numel()
+    print(f"trainer's Collector / env alone on the same episodes: {trainer / replay:.2f}; the learner's "
+          f"critic_pass over that batch: {kept['critic_pass_s'] * 1e3:.0f} ms ({kept['critic_pass_s'] / n * 1e6:.1f} us "
+          f"per sample, {n / (n / trainer + kept['critic_pass_s']):.0f} samples/s with it)")
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     lines = [f"| {time.strftime('%Y-%m-%d')} | {commit} | {platform.machine()} {os.cpu_count()}cpu | "
              f"{torchrl.__version__} | {a.robot} x{a.worlds} | {name} | {w} | {r:.0f} | {r / base:.2f} |"

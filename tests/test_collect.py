@@ -10,7 +10,8 @@ from torchrl.modules import set_recurrent_mode
 
 from envs import TrainingEnvFactory
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.policy import PolicyConfig, RolloutPolicy, make_actor_critic, normalizers, rollout_policy
+from tsl_rl.policy import (PolicyConfig, RolloutPolicy, critic_pass, make_actor_critic, normalizers,
+                           rollout_policy)
 from tsl_rl.ppo import PPO, PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, train
 
@@ -118,16 +119,56 @@ def test_gae_never_reads_the_next_recurrent_states():
     assert torch.equal(full["value_target"], dropped["value_target"])
 
 
+def test_learner_critic_pass_is_what_a_collecting_critic_gives():
+    """The trainer collects with the actor alone; critic_pass then writes the critic's recurrent
+    states (bit-identical to a collecting critic's), values and bootstraps, and the advantages
+    match the collecting critic + recurrent-mode GAE path to float rounding, truncations inside the
+    rows included."""
+    from torchrl.collectors import Collector
+
+    actor, critic = _actor_critic()
+    for norm in normalizers(actor, critic):
+        norm.update(torch.randn(200, 9) * 2 + 0.5)
+    factory = TrainingEnvFactory("rabbit", POLICY, num_worlds=3, episode_steps=20)
+    batches = []
+    for collect_critic in (True, False):
+        torch.manual_seed(3)
+        col = make_collector(CollectorConfig(), factory, rollout_policy(actor, critic, collect_critic=collect_critic),
+                             frames_per_batch=3 * 70, total_frames=3 * 70)
+        batches.append(next(iter(col)))
+        col.shutdown()
+    ref, fast = batches
+    assert ref["next", "truncated"].sum() >= 3
+    assert "state_value" not in fast.keys() and "rs_h_c" not in fast.keys() and "rs_h_c" not in fast["next"].keys()
+    ppo = PPO(PPOConfig(), actor, critic, shifted_budget=5)
+    with torch.no_grad(), set_recurrent_mode(True):
+        ppo.gae(ref)
+    ppo_fast = PPO(PPOConfig(), actor, critic)
+    critic_pass(ppo_fast._critic_steps, fast)
+    with torch.no_grad():
+        ppo_fast.gae_given_values(fast)
+    for k in ("action", "action_log_prob", "rs_h_c", "rs_c_c", "rs_h_a"):
+        assert torch.equal(ref[k], fast[k]), k
+    for k in ("state_value", ("next", "state_value"), "advantage", "value_target"):
+        torch.testing.assert_close(fast[k], ref[k], rtol=1e-5, atol=1e-5, msg=str(k))
+    with pytest.raises(ValueError, match="start with a reset"):
+        critic_pass(ppo_fast._critic_steps, fast[:, 1:])
+    with pytest.raises(ValueError, match="state_value"):  # a feed-forward critic is collected with the actor
+        PPO(PPOConfig(), *make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9,
+                                            factory().action_spec)).update(fast.exclude("state_value"))
+
+
 @pytest.mark.parametrize("backend", ["ray", "multiprocess"])
 def test_workers_get_weights_and_shared_normalization(backend, ray_local):
     actor, critic = _actor_critic()
-    policy = rollout_policy(actor, critic)  # what train() collects with
+    policy = rollout_policy(actor, critic, collect_critic=False)  # what train() collects with
     col = make_collector(CollectorConfig(backend=backend, workers=2), _factory(), policy,
                          frames_per_batch=2 * 2 * T, total_frames=2 * 2 * T * 10)
     ppo = PPO(PPOConfig(epochs=1, segment_length=T, minibatch_segments=4), actor, critic)
     it = iter(col)
     for _ in range(2):  # two training iterations through RayCollector
         data = next(it).reshape(-1, T)
+        assert bool(data["is_init"][:, 0].all())  # every batch starts with a reset (Ray: reset_at_each_iter)
         before = {k: v.clone() for k, v in actor.state_dict().items()}
         ppo.update(data)
         for norm in normalizers(actor, critic):

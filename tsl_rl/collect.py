@@ -8,7 +8,10 @@ uninterrupted ones exactly. Batches are reshaped by the trainer to [rows, T].
 The ("next", ...) copies of the keys the policy writes under "next" (its recurrent states) are
 dropped from every batch (DropNextKeys; in Ray's workers before the transfer): they equal the
 root keys of the following step, the loss and GAE never read them (the advantages are the same
-to the bit), and with 2 x 128-unit LSTMs they were half of a batch's bytes.
+to the bit), and with 2 x 128-unit LSTMs they were half of a batch's bytes. The trainer's policy
+collects without the critic (tsl_rl.policy.RolloutPolicy, collect_critic=False): the primers'
+zero copies of the critic's state are dropped as well, and the learner's critic_pass writes the
+critic's states and values over the whole batch.
 """
 
 import os
@@ -56,7 +59,9 @@ def _init_ray(cfg: CollectorConfig):
 
 
 class DropNextKeys:
-    """Collector postproc: the batch without the given ("next", ...) keys (picklable, for workers)."""
+    """Collector postproc: the batch without the given keys (the ("next", ...) copies of the
+    recurrent states, and the env's zero copies of the states the learner writes); picklable, for
+    workers."""
 
     def __init__(self, keys):
         self.keys = tuple(keys)
@@ -67,7 +72,9 @@ class DropNextKeys:
 
 def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, total_frames: int):
     """Collector yielding batches of `frames_per_batch` frames (summed over workers)."""
-    drop = DropNextKeys(k for k in getattr(policy, "out_keys", ()) if isinstance(k, tuple) and k[0] == "next")
+    learner = tuple(getattr(policy, "learner_keys", ()))  # written by the learner (critic_pass)
+    drop = DropNextKeys([k for k in getattr(policy, "out_keys", ()) if isinstance(k, tuple) and k[0] == "next"]
+                        + [("next", k) for k in learner] + list(learner))
     common = dict(frames_per_batch=frames_per_batch, total_frames=total_frames, postproc=drop)
     if cfg.backend == "single":
         return Collector(env_fn, policy, reset_at_each_iter=True, **common)
@@ -84,8 +91,12 @@ def make_collector(cfg: CollectorConfig, env_fn, policy, frames_per_batch: int, 
     # instead, and a worker on a second raylet never joined it (DistStoreError, key .../0/1);
     # see cluster/README.md.
     updater = _ObjectStoreWeights(policy_weights=TensorDict.from_module(policy).data.lock_())
+    # reset_at_each_iter goes to RayCollector itself: torchrl 0.14.1 overwrites the value given in
+    # collector_kwargs with its own argument (default False), and the Ray workers then carried
+    # their episodes across batches
     col = RayCollector([env_fn] * cfg.workers, policy, num_collectors=cfg.workers, sync=True,
-                       collector_class=Collector, collector_kwargs={"reset_at_each_iter": True, "postproc": drop},
+                       reset_at_each_iter=True,
+                       collector_class=Collector, collector_kwargs={"postproc": drop},
                        weight_updater=updater,
                        remote_configs={"num_cpus": cfg.ray_cpus_per_worker, "num_gpus": 0,
                                        "memory": cfg.ray_memory_mb * 2**20,

@@ -128,19 +128,25 @@ def make_actor_critic(cfg: PolicyConfig, obs_dim: int, action_spec):
 
 
 class RolloutPolicy(TensorDictModuleBase):
-    """Collection-time step of make_actor_critic's recurrent actor and critic in one module.
+    """Collection-time step of make_actor_critic's recurrent actor (and, with collect_critic, its
+    critic) in one module.
 
-    Same keys and numbers as TensorDictSequential(actor, critic) on one step ("loc", "scale",
-    "action", "action_log_prob", "state_value", ("next", "rs_*")), minus the intermediate keys
-    ("obs_n_*", "emb_*") that the loss recomputes anyway. It runs the same parameters (the actor
-    and critic are its submodules, so weight updates and checkpoints see them), without the ~10
-    TensorDict module calls, reshapes and key look-ups per step that cost several times the
-    LSTM itself (bench/README.md). Recurrent states are zeroed where "is_init" is set, as
-    LSTMModule does outside recurrent mode; exploration follows tensordict's interaction type
-    (random: loc + scale * N(0, 1), as rsample draws it; unset or deterministic/mode/mean: loc).
+    With collect_critic: the same keys and numbers as TensorDictSequential(actor, critic) on one
+    step ("loc", "scale", "action", "action_log_prob", "state_value", ("next", "rs_*")), minus the
+    intermediate keys ("obs_n_*", "emb_*") that the loss recomputes anyway. Without it (what the
+    trainer collects with) the critic stays out of the 33 Hz loop: its values and recurrent states
+    are computed by the learner over the whole batch (critic_pass, the same per-step numbers), so
+    a worker runs one LSTM per step instead of two and ships half the weights; `learner_keys`
+    names the critic's state keys the learner writes (the collectors drop the env's zero copies).
+    It runs the same parameters (the actor and critic are its submodules, so weight updates and
+    checkpoints see them), without the ~10 TensorDict module calls, reshapes and key look-ups per
+    step that cost several times the LSTM itself (bench/README.md). Recurrent states are zeroed
+    where "is_init" is set, as LSTMModule does outside recurrent mode; exploration follows
+    tensordict's interaction type (random: loc + scale * N(0, 1), as rsample draws it; unset or
+    deterministic/mode/mean: loc).
     """
 
-    def __init__(self, actor, critic):
+    def __init__(self, actor, critic, collect_critic: bool = True):
         super().__init__()
         self.actor, self.critic = actor, critic
         lstms = [[m for m in net.modules() if isinstance(m, LSTMModule)] for net in (actor, critic)]
@@ -153,9 +159,13 @@ class RolloutPolicy(TensorDictModuleBase):
             raise ValueError("RolloutPolicy expects the actor and critic of make_actor_critic")
         norm_a, norm_c = normalizers(actor, critic)
         self._parts = (norm_a, lstms[0][0], heads[0], norm_c, lstms[1][0], values[0].module)  # not re-registered
-        self.in_keys = ["observation", "is_init", "rs_h_a", "rs_c_a", "rs_h_c", "rs_c_c"]
-        self.out_keys = ["loc", "scale", "action", "action_log_prob", "state_value",
-                         *[("next", k) for k in ("rs_h_a", "rs_c_a", "rs_h_c", "rs_c_c")]]
+        self.collect_critic = collect_critic
+        critic_state = ["rs_h_c", "rs_c_c"]
+        self.learner_keys = () if collect_critic else tuple(critic_state)
+        states = ["rs_h_a", "rs_c_a", *(critic_state if collect_critic else [])]
+        self.in_keys = ["observation", "is_init", *states]
+        self.out_keys = ["loc", "scale", "action", "action_log_prob",
+                         *(["state_value"] if collect_critic else []), *[("next", k) for k in states]]
 
     @staticmethod
     def _lstm_step(module, x, h, c, reset):
@@ -164,8 +174,14 @@ class RolloutPolicy(TensorDictModuleBase):
         y, (h, c) = module.lstm(x.unsqueeze(1), (h, c))
         return y[:, 0], h.transpose(0, 1), c.transpose(0, 1)
 
+    def critic_step(self, x, h, c, reset):
+        """V(x) and the critic's next state from state (h, c) [B, layers, H], zeroed where reset."""
+        _, _, _, norm_c, lstm_c, value = self._parts
+        emb_c, h, c = self._lstm_step(lstm_c, norm_c(x), h, c, reset)
+        return value(emb_c), h, c
+
     def forward(self, tensordict):
-        norm_a, lstm_a, head, norm_c, lstm_c, value = self._parts
+        norm_a, lstm_a, head, _, _, _ = self._parts
         shape = tensordict.batch_size
         obs = tensordict.get("observation")
         x = obs.reshape(-1, obs.shape[-1])
@@ -176,7 +192,6 @@ class RolloutPolicy(TensorDictModuleBase):
             return t.reshape(-1, *t.shape[-2:])
 
         emb_a, ha, ca = self._lstm_step(lstm_a, norm_a(x), state("rs_h_a"), state("rs_c_a"), reset)
-        emb_c, hc, cc = self._lstm_step(lstm_c, norm_c(x), state("rs_h_c"), state("rs_c_c"), reset)
         loc, scale = head(emb_a)
         if exploration_type() == ExplorationType.RANDOM:
             action = loc + torch.empty_like(loc).normal_() * scale
@@ -184,17 +199,73 @@ class RolloutPolicy(TensorDictModuleBase):
             action = loc
         log_prob = (-((action - loc) ** 2) / (2 * scale**2) - scale.log() - 0.5 * math.log(2 * math.pi)).sum(-1)
         out = {"loc": loc, "scale": scale, "action": action, "action_log_prob": log_prob,
-               "state_value": value(emb_c), ("next", "rs_h_a"): ha, ("next", "rs_c_a"): ca,
-               ("next", "rs_h_c"): hc, ("next", "rs_c_c"): cc}
+               ("next", "rs_h_a"): ha, ("next", "rs_c_a"): ca}
+        if self.collect_critic:
+            value, hc, cc = self.critic_step(x, state("rs_h_c"), state("rs_c_c"), reset)
+            out.update({"state_value": value, ("next", "rs_h_c"): hc, ("next", "rs_c_c"): cc})
         for k, v in out.items():
             tensordict.set(k, v.reshape(*shape, *v.shape[1:]))
         return tensordict
 
 
-def rollout_policy(actor, critic):
-    """The collectors' policy: RolloutPolicy for recurrent nets, else the TorchRL modules in a row."""
+@torch.no_grad()
+def critic_pass(policy: RolloutPolicy, data) -> None:
+    """The critic over a batch collected without it ([rows, T], time last), in place: "rs_h_c" /
+    "rs_c_c" (its recurrent state before each step, zero where is_init, as a collecting critic
+    stores them), "state_value" and ("next", "state_value") = V(next observation) with the state
+    after the step, so that GAE needs no value network. The same per-step LSTM computation as
+    RolloutPolicy(collect_critic=True), batched over all rows (the states bit-identical to what a
+    single Collector's critic stores; the value head runs once over the batch, equal to float
+    rounding)."""
+    rows, T = data.shape
+    obs, is_init = data.get("observation"), data.get("is_init")
+    if not bool(is_init[:, 0].all()):
+        raise ValueError("critic_pass needs rows that start with a reset (is_init at step 0; the collectors' "
+                         "reset_at_each_iter): a critic state carried in from an earlier batch was never tracked")
+    _, _, _, norm_c, lstm_c, value = policy._parts
+    lstm = lstm_c.lstm
+    nxt = data.get("next")
+    x = norm_c(obs)  # elementwise: the same numbers as step by step
+    keep = (~is_init).to(obs.dtype).reshape(rows, T).T.reshape(T, 1, rows, 1)
+    h = torch.zeros(lstm.num_layers, rows, lstm.hidden_size, dtype=obs.dtype)  # (layers, B, H) as nn.LSTM
+    c = torch.zeros_like(h)
+    hs, cs, embs = torch.empty(T, *h.shape), torch.empty(T, *h.shape), torch.empty(rows, T, lstm.hidden_size)
+    for t in range(T):
+        h, c = h * keep[t], c * keep[t]  # zero where an episode starts (torch.where(reset, 0, h) as collected)
+        hs[t], cs[t] = h, c
+        y, (h, c) = lstm(x[:, t:t + 1], (h, c))
+        embs[:, t] = y[:, 0]
+    state_value = value(embs)
+    next_value = torch.empty_like(state_value)
+    next_value[:, :-1] = state_value[:, 1:]  # the next observation is the next step's when not done
+    ends = nxt.get("done").squeeze(-1).clone()
+    ends[:, -1] = True  # the bootstrap of the batch's last step
+    r, t_end = ends.nonzero(as_tuple=True)
+    # V(next obs) with the state after the step, where the episode ended or the batch does: the
+    # state after step t is the state before t + 1 unless t + 1 resets (or is past the batch)
+    h_after = torch.cat([hs[1:], h.unsqueeze(0)], 0)
+    c_after = torch.cat([cs[1:], c.unsqueeze(0)], 0)
+    need_step = t_end < T - 1  # those rows' state at t + 1 was zeroed by the reset: redo the step
+    H, C = h_after[t_end, :, r], c_after[t_end, :, r]  # (n, layers, H)
+    if bool(need_step.any()):
+        k = need_step.nonzero(as_tuple=True)[0]
+        _, (hk, ck) = lstm(x[r[k], t_end[k]].unsqueeze(1), (hs[t_end[k], :, r[k]].transpose(0, 1).contiguous(),
+                                                            cs[t_end[k], :, r[k]].transpose(0, 1).contiguous()))
+        H[k], C[k] = hk.transpose(0, 1), ck.transpose(0, 1)
+    y, _ = lstm(norm_c(nxt.get("observation")[r, t_end]).unsqueeze(1),
+                (H.transpose(0, 1).contiguous(), C.transpose(0, 1).contiguous()))
+    next_value[r, t_end] = value(y[:, 0])
+    data.set("rs_h_c", hs.permute(2, 0, 1, 3))  # (rows, T, layers, H)
+    data.set("rs_c_c", cs.permute(2, 0, 1, 3))
+    data.set("state_value", state_value)
+    nxt.set("state_value", next_value)
+
+
+def rollout_policy(actor, critic, collect_critic: bool = True):
+    """The collectors' policy: RolloutPolicy for recurrent nets (the critic left to the learner's
+    critic_pass unless collect_critic), else the TorchRL modules in a row (critic included)."""
     if any(isinstance(m, LSTMModule) for m in actor.modules()):
-        return RolloutPolicy(actor, critic)
+        return RolloutPolicy(actor, critic, collect_critic=collect_critic)
     return TensorDictSequential(actor, critic)
 
 

@@ -1,4 +1,10 @@
-"""One PPO update on recurrent sequences: GAE (recurrent critic, shifted) + ClipPPOLoss.
+"""One PPO update on recurrent sequences: GAE + ClipPPOLoss.
+
+The critic's values come from tsl_rl.policy.critic_pass over the whole batch when it was
+collected without the critic (the trainer's RolloutPolicy): one step loop of the critic's LSTM
+over all rows, cheaper than the recurrent-mode GAE pass it replaces (0.23 vs 0.28 s for 64 x 150
+samples, bench/README.md); batches collected with the critic (TorchRL's module chain,
+feed-forward nets) keep GAE's own recurrent pass (shifted).
 
 Minibatches are whole trajectory segments of `segment_length` HL steps with the recurrent state
 stored at their first step (LSTMModule re-runs them in recurrent mode and splits at is_init).
@@ -10,6 +16,8 @@ import torch
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
+
+from tsl_rl.policy import RolloutPolicy, critic_pass
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,13 @@ class PPO:
         # shifted=True: V(next)[t] == V[t+1] with a recurrent critic (torchrl_api.md section 3)
         self.gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, shifted=True,
                        shifted_budget=shifted_budget)
+        # batches collected without the critic (RolloutPolicy(collect_critic=False)): critic_pass
+        # writes the values, states and bootstraps, GAE reads them
+        self.gae_given_values = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=None)
+        try:
+            self._critic_steps = RolloutPolicy(actor, critic)
+        except ValueError:  # feed-forward nets: always collected with their critic
+            self._critic_steps = None
         self.optim = torch.optim.Adam(self.loss.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
         # actor and critic gradients are clipped separately: with one global norm, a large early
         # value loss scaled the policy gradient down to nothing (KL ~1e-4 per update)
@@ -77,8 +92,15 @@ class PPO:
     def update(self, data) -> dict:
         """PPO epochs over `data` ([rows, T] with time last). Returns mean metrics."""
         cfg = self.cfg
-        with torch.no_grad(), set_recurrent_mode(True):
-            self.gae(data)
+        if "state_value" not in data.keys():
+            if self._critic_steps is None:
+                raise ValueError("a batch without state_value needs a recurrent critic (critic_pass)")
+            critic_pass(self._critic_steps, data)
+            with torch.no_grad():
+                self.gae_given_values(data)
+        else:
+            with torch.no_grad(), set_recurrent_mode(True):
+                self.gae(data)
         L = min(cfg.segment_length, data.shape[-1])
         T = data.shape[-1] // L * L
         segs = data[..., :T].reshape(-1, L)

@@ -175,7 +175,8 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> 
         ppo.optim.load_state_dict(ck["optim"])
         start, frames, rng_state = ck["iteration"], ck["frames"], ck["torch_rng"]
         wall0 = ck.get("wall_s", 0.0)
-    policy = rollout_policy(actor, critic)  # critic inside: its recurrent state is tracked
+    # the critic's values and recurrent states are the learner's (PPO.update -> critic_pass)
+    policy = rollout_policy(actor, critic, collect_critic=False)
     fpb = rows * cfg.steps_per_iter * (cfg.collector.workers if cfg.collector.backend != "single" else 1)
     collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
     logger = _make_logger(cfg, run_dir) if cfg.log.wandb else None
