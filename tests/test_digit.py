@@ -144,6 +144,47 @@ def test_tsid_stands_ten_seconds_and_recovers_from_a_push(model, twin):
     assert np.linalg.norm(w.com()[:2] - com0) < 2e-3 and abs(w.d.qpos[2] - z0) < 2e-3
 
 
+def test_tsid_retries_a_failed_updated_solver_fresh_before_the_fallback(model, twin):
+    """An updated piqp solver that fails on a tick (as one did after 547 ALIP-walk ticks, max
+    iterations; the same QP solved fresh in 17) is set up fresh on that QP: the torques are the
+    fresh solve's, not the PD fallback's. A fresh solver that fails still falls back."""
+    import piqp  # noqa: PLC0415
+
+    w = DigitWorld(model, twin)
+    w.stand()
+    targets = TSIDTargets(torso_rpy=np.zeros(3), base_height=w.d.qpos[2], com_xy=w.com()[:2])
+    q, v = w.state()
+
+    class Failing:  # a solver whose next solve fails, as piqp's PIQP_MAX_ITER_REACHED
+        def __init__(self, inner):
+            self.inner = inner
+
+        def update(self, **kw):
+            self.inner.update(**kw)
+
+        def solve(self):
+            return piqp.PIQP_MAX_ITER_REACHED
+
+    ctl = make_tsid(model, twin, TSIDConfig(), q)
+    ctl(q, v, "double", targets)
+    ctl.solvers["double"] = Failing(ctl.solvers["double"])
+    tau, _ = ctl(q, v, "double", targets)
+    fresh = make_tsid(model, twin, TSIDConfig(), q)
+    tau_fresh, _ = fresh(q, v, "double", targets)
+    assert ctl.n_resetups == 1 and ctl.n_fallbacks == 0 and not ctl.last_fallback
+    np.testing.assert_allclose(tau, tau_fresh, atol=1e-9)
+    assert not isinstance(ctl.solvers["double"], Failing)
+    orig = piqp.DenseSolver.solve
+    try:  # every solve fails: one fresh try, then the fallback
+        piqp.DenseSolver.solve = lambda self: piqp.PIQP_MAX_ITER_REACHED
+        tau, _ = ctl(q, v, "double", targets)
+    except TypeError:  # a pybind class may refuse the patch: the first half stands alone
+        pytest.skip("piqp.DenseSolver.solve cannot be patched")
+    finally:
+        piqp.DenseSolver.solve = orig
+    assert ctl.n_resetups == 2 and ctl.n_fallbacks == 1 and ctl.last_fallback and np.all(np.isfinite(tau))
+
+
 def _walk(vx, vy, seconds=9.0, slope_deg=0.0):
     from envs import make_env  # noqa: PLC0415
     from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415

@@ -18,7 +18,8 @@ contact wrench at the sole site in world axes (force, moment about the site):
 with M_r = G^T M G, h_r = G^T h, J_r = J G. Tasks k (PD + feed-forward accelerations a*):
 torso orientation (3, world axes), base height (1), centre of mass x-y (2; weight com_xy, for
 standing), swing sole position (3) and orientation (3), joint posture (nr - 6; arms strongly,
-legs weakly). A solve that fails or returns non-finite values falls back to gravity-compensating
+legs weakly). A solve that fails or returns non-finite values is retried once with a fresh solver
+(if the failing one was updated from earlier ticks), then falls back to gravity-compensating
 joint PD torques toward the posture reference, clipped (counted in n_fallbacks); a non-finite
 state gets zero torque (also counted); it never raises.
 """
@@ -151,6 +152,7 @@ class TaskSpaceID:
         self.cop = (cfg.friction_margin * hx, cfg.friction_margin * hy)
         self.solvers = {}
         self.n_solves = self.n_fallbacks = 0
+        self.n_resetups = 0  # failed solves of an updated solver retried with a fresh one
         self.last_fallback = False
         self.last_wrench = np.zeros(12)
         self.a0 = np.zeros(self.nv)
@@ -334,10 +336,22 @@ class TaskSpaceID:
             k += 11
         self.n_solves += 1
         ok = False
-        try:
-            s = self._solver(stance, P, c, A, b, Gi, hi)
-            ok = s.solve() == piqp.PIQP_SOLVED and bool(np.all(np.isfinite(s.result.x)))
-        except (RuntimeError, ValueError):
+        # a solver updated from earlier ticks that fails (piqp: max iterations) gets one fresh
+        # setup on the same QP before the fallback: the carried solver state, not the QP, is what
+        # fails there (a two-sided variant of this QP hit 200 iterations on an updated solver and
+        # solved fresh in 17)
+        for _ in range(2):
+            fresh = stance not in self.solvers
+            try:
+                s = self._solver(stance, P, c, A, b, Gi, hi)
+                ok = s.solve() == piqp.PIQP_SOLVED and bool(np.all(np.isfinite(s.result.x)))
+            except (RuntimeError, ValueError):
+                ok = False
+            if ok or fresh:
+                break
+            self.solvers.pop(stance, None)
+            self.n_resetups += 1
+        if not ok:
             self.solvers.pop(stance, None)
         self.last_fallback = not ok
         if ok:
