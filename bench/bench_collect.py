@@ -73,9 +73,13 @@ def collector_rate(robot, worlds, steps, backend, workers, repeats, policy_kind=
     if keep is not None:
         keep.update(data=data.reshape(-1, data.shape[-1]), seed=seed)
         if policy_kind == "trainer":
-            t0 = time.perf_counter()
-            critic_pass(RolloutPolicy(actor, critic), keep["data"].clone())
-            keep["critic_pass_s"] = time.perf_counter() - t0
+            times = []
+            for _ in range(repeats):
+                batch = keep["data"].clone()
+                t0 = time.perf_counter()
+                critic_pass(RolloutPolicy(actor, critic), batch)
+                times.append(time.perf_counter() - t0)
+            keep["critic_pass_s"] = min(times)
     return max(rates)
 
 

@@ -119,17 +119,19 @@ def test_gae_never_reads_the_next_recurrent_states():
     assert torch.equal(full["value_target"], dropped["value_target"])
 
 
-def test_learner_critic_pass_is_what_a_collecting_critic_gives():
+@pytest.mark.parametrize("layers", [1, 2])
+def test_learner_critic_pass_is_what_a_collecting_critic_gives(layers):
     """The trainer collects with the actor alone; critic_pass then writes the critic's recurrent
     states (bit-identical to a collecting critic's), values and bootstraps, and the advantages
     match the collecting critic + recurrent-mode GAE path to float rounding, truncations inside the
     rows included."""
     from torchrl.collectors import Collector
 
-    actor, critic = _actor_critic()
+    pcfg = dataclasses.replace(POLICY, layers=layers)
+    factory = TrainingEnvFactory("rabbit", pcfg, num_worlds=3, episode_steps=20)
+    actor, critic = make_actor_critic(pcfg, 9, factory().action_spec)
     for norm in normalizers(actor, critic):
         norm.update(torch.randn(200, 9) * 2 + 0.5)
-    factory = TrainingEnvFactory("rabbit", POLICY, num_worlds=3, episode_steps=20)
     batches = []
     for collect_critic in (True, False):
         torch.manual_seed(3)
@@ -151,8 +153,11 @@ def test_learner_critic_pass_is_what_a_collecting_critic_gives():
         assert torch.equal(ref[k], fast[k]), k
     for k in ("state_value", ("next", "state_value"), "advantage", "value_target"):
         torch.testing.assert_close(fast[k], ref[k], rtol=1e-5, atol=1e-5, msg=str(k))
+    assert fast["rs_h_c"].shape == (3, 70, layers, POLICY.hidden)
     with pytest.raises(ValueError, match="start with a reset"):
         critic_pass(ppo_fast._critic_steps, fast[:, 1:])
+    with pytest.raises(ValueError, match="collect_critic=True"):
+        critic_pass(rollout_policy(actor, critic, collect_critic=False), fast)
     with pytest.raises(ValueError, match="state_value"):  # a feed-forward critic is collected with the actor
         PPO(PPOConfig(), *make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9,
                                             factory().action_spec)).update(fast.exclude("state_value"))

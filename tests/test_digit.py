@@ -177,9 +177,10 @@ def test_tsid_retries_a_failed_updated_solver_fresh_before_the_fallback(model, t
     orig = piqp.DenseSolver.solve
     try:  # every solve fails: one fresh try, then the fallback
         piqp.DenseSolver.solve = lambda self: piqp.PIQP_MAX_ITER_REACHED
-        tau, _ = ctl(q, v, "double", targets)
     except TypeError:  # a pybind class may refuse the patch: the first half stands alone
         pytest.skip("piqp.DenseSolver.solve cannot be patched")
+    try:
+        tau, _ = ctl(q, v, "double", targets)
     finally:
         piqp.DenseSolver.solve = orig
     assert ctl.n_resetups == 2 and ctl.n_fallbacks == 1 and ctl.last_fallback and np.all(np.isfinite(tau))

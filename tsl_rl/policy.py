@@ -136,10 +136,10 @@ class RolloutPolicy(TensorDictModuleBase):
     intermediate keys ("obs_n_*", "emb_*") that the loss recomputes anyway. Without it (what the
     trainer collects with) the critic stays out of the 33 Hz loop: its values and recurrent states
     are computed by the learner over the whole batch (critic_pass, the same per-step numbers), so
-    a worker runs one LSTM per step instead of two and ships half the weights; `learner_keys`
-    names the critic's state keys the learner writes (the collectors drop the env's zero copies).
-    It runs the same parameters (the actor and critic are its submodules, so weight updates and
-    checkpoints see them), without the ~10 TensorDict module calls, reshapes and key look-ups per
+    a worker runs one LSTM per step instead of two, and only the actor is a submodule, so weight
+    updates ship the actor's weights alone; `learner_keys` names the critic's state keys the
+    learner writes (the collectors drop the env's zero copies). It runs the same parameters (the
+    actor, and with collect_critic the critic, are its submodules, so weight updates see them), without the ~10 TensorDict module calls, reshapes and key look-ups per
     step that cost several times the LSTM itself (bench/README.md). Recurrent states are zeroed
     where "is_init" is set, as LSTMModule does outside recurrent mode; exploration follows
     tensordict's interaction type (random: loc + scale * N(0, 1), as rsample draws it; unset or
@@ -148,7 +148,8 @@ class RolloutPolicy(TensorDictModuleBase):
 
     def __init__(self, actor, critic, collect_critic: bool = True):
         super().__init__()
-        self.actor, self.critic = actor, critic
+        self.actor = actor
+        self.critic = critic if collect_critic else None  # not shipped to the workers unless used
         lstms = [[m for m in net.modules() if isinstance(m, LSTMModule)] for net in (actor, critic)]
         if any(len(x) != 1 for x in lstms):
             raise ValueError("RolloutPolicy needs one LSTMModule in each of actor and critic (PolicyConfig.recurrent)")
@@ -158,7 +159,8 @@ class RolloutPolicy(TensorDictModuleBase):
         if len(heads) != 1 or len(values) != 1:
             raise ValueError("RolloutPolicy expects the actor and critic of make_actor_critic")
         norm_a, norm_c = normalizers(actor, critic)
-        self._parts = (norm_a, lstms[0][0], heads[0], norm_c, lstms[1][0], values[0].module)  # not re-registered
+        critic_parts = (norm_c, lstms[1][0], values[0].module) if collect_critic else (None, None, None)
+        self._parts = (norm_a, lstms[0][0], heads[0], *critic_parts)  # not re-registered
         self.collect_critic = collect_critic
         critic_state = ["rs_h_c", "rs_c_c"]
         self.learner_keys = () if collect_critic else tuple(critic_state)
@@ -222,16 +224,18 @@ def critic_pass(policy: RolloutPolicy, data) -> None:
     if not bool(is_init[:, 0].all()):
         raise ValueError("critic_pass needs rows that start with a reset (is_init at step 0; the collectors' "
                          "reset_at_each_iter): a critic state carried in from an earlier batch was never tracked")
+    if not policy.collect_critic:
+        raise ValueError("critic_pass needs RolloutPolicy(actor, critic) with collect_critic=True (the critic's step)")
     _, _, _, norm_c, lstm_c, value = policy._parts
     lstm = lstm_c.lstm
     nxt = data.get("next")
     x = norm_c(obs)  # elementwise: the same numbers as step by step
-    keep = (~is_init).to(obs.dtype).reshape(rows, T).T.reshape(T, 1, rows, 1)
-    h = torch.zeros(lstm.num_layers, rows, lstm.hidden_size, dtype=obs.dtype)  # (layers, B, H) as nn.LSTM
+    reset = is_init.reshape(rows, T).T.reshape(T, 1, rows, 1)
+    h = obs.new_zeros(lstm.num_layers, rows, lstm.hidden_size)  # (layers, B, H) as nn.LSTM
     c = torch.zeros_like(h)
-    hs, cs, embs = torch.empty(T, *h.shape), torch.empty(T, *h.shape), torch.empty(rows, T, lstm.hidden_size)
+    hs, cs, embs = obs.new_empty(T, *h.shape), obs.new_empty(T, *h.shape), obs.new_empty(rows, T, lstm.hidden_size)
     for t in range(T):
-        h, c = h * keep[t], c * keep[t]  # zero where an episode starts (torch.where(reset, 0, h) as collected)
+        h, c = torch.where(reset[t], 0.0, h), torch.where(reset[t], 0.0, c)  # as collected
         hs[t], cs[t] = h, c
         y, (h, c) = lstm(x[:, t:t + 1], (h, c))
         embs[:, t] = y[:, 0]
