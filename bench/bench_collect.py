@@ -126,10 +126,10 @@ def main():
     rows.append(("Collector + LSTM (trainer: RolloutPolicy, actor only)", 1, trainer))
     rows.append(("MultiSyncCollector + LSTM (trainer's policy)", 2, rate("multiprocess", 2)))
     rows.append(("RayCollector + LSTM (trainer's policy)", 2, rate("ray", 2)))
-    n = kept["data"].numel()
+    n, t_cp = kept["data"].numel(), kept["critic_pass_s"]
     print(f"trainer's Collector / env alone on the same episodes: {trainer / replay:.2f}; the learner's "
-          f"critic_pass over that batch: {kept['critic_pass_s'] * 1e3:.0f} ms ({kept['critic_pass_s'] / n * 1e6:.1f} us "
-          f"per sample, {n / (n / trainer + kept['critic_pass_s']):.0f} samples/s with it)")
+          f"critic_pass over that batch: {t_cp * 1e3:.0f} ms ({t_cp / n * 1e6:.1f} us per sample, "
+          f"{n / (n / trainer + t_cp):.0f} samples/s with it)")
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     lines = [f"| {time.strftime('%Y-%m-%d')} | {commit} | {platform.machine()} {os.cpu_count()}cpu | "
              f"{torchrl.__version__} | {a.robot} x{a.worlds} | {name} | {w} | {r:.0f} | {r / base:.2f} |"

@@ -10,8 +10,7 @@ from torchrl.modules import set_recurrent_mode
 
 from envs import TrainingEnvFactory
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.policy import (PolicyConfig, RolloutPolicy, critic_pass, make_actor_critic, normalizers,
-                           rollout_policy)
+from tsl_rl.policy import PolicyConfig, RolloutPolicy, critic_pass, make_actor_critic, normalizers, rollout_policy
 from tsl_rl.ppo import PPO, PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, train
 
@@ -125,7 +124,6 @@ def test_learner_critic_pass_is_what_a_collecting_critic_gives(layers):
     states (bit-identical to a collecting critic's), values and bootstraps, and the advantages
     match the collecting critic + recurrent-mode GAE path to float rounding, truncations inside the
     rows included."""
-    from torchrl.collectors import Collector
 
     pcfg = dataclasses.replace(POLICY, layers=layers)
     factory = TrainingEnvFactory("rabbit", pcfg, num_worlds=3, episode_steps=20)

@@ -139,8 +139,9 @@ class RolloutPolicy(TensorDictModuleBase):
     a worker runs one LSTM per step instead of two, and only the actor is a submodule, so weight
     updates ship the actor's weights alone; `learner_keys` names the critic's state keys the
     learner writes (the collectors drop the env's zero copies). It runs the same parameters (the
-    actor, and with collect_critic the critic, are its submodules, so weight updates see them), without the ~10 TensorDict module calls, reshapes and key look-ups per
-    step that cost several times the LSTM itself (bench/README.md). Recurrent states are zeroed
+    actor, and with collect_critic the critic, are its submodules, so weight updates see them),
+    without the ~10 TensorDict module calls, reshapes and key look-ups per step that cost several
+    times the LSTM itself (bench/README.md). Recurrent states are zeroed
     where "is_init" is set, as LSTMModule does outside recurrent mode; exploration follows
     tensordict's interaction type (random: loc + scale * N(0, 1), as rsample draws it; unset or
     deterministic/mode/mean: loc).
