@@ -1,6 +1,6 @@
 """Collection throughput: the env alone vs collectors with the LSTM actor-critic policy.
 
-    python bench/bench_collect.py [--robot rabbit | rabbit_e2e | ...] [--worlds 32] [--steps 150]
+    python bench/bench_collect.py [--robot rabbit | rabbit_e2e | ...] [--worlds 32] [--steps 150] [--single-only]
 
 Rows: env.step loop with a fixed action (the env's own rate, TorchRL EnvBase included); the
 same loop replaying the trainer's collector's actions from its seed (the same episodes and
@@ -111,6 +111,7 @@ def main():
     p.add_argument("--steps", type=int, default=150)
     p.add_argument("--repeats", type=int, default=3, help="batches timed per row; the best is reported "
                    "(the least disturbed on a shared machine)")
+    p.add_argument("--single-only", action="store_true", help="skip the MultiSync and Ray rows")
     a = p.parse_args()
     torch.set_num_threads(1)
     os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
@@ -124,8 +125,9 @@ def main():
     replay = env_replay(a.robot, a.worlds, a.repeats, kept["data"], kept["seed"])
     rows.insert(1, ("env alone (the trainer's collector's actions)", 1, replay))
     rows.append(("Collector + LSTM (trainer: RolloutPolicy, actor only)", 1, trainer))
-    rows.append(("MultiSyncCollector + LSTM (trainer's policy)", 2, rate("multiprocess", 2)))
-    rows.append(("RayCollector + LSTM (trainer's policy)", 2, rate("ray", 2)))
+    if not a.single_only:
+        rows.append(("MultiSyncCollector + LSTM (trainer's policy)", 2, rate("multiprocess", 2)))
+        rows.append(("RayCollector + LSTM (trainer's policy)", 2, rate("ray", 2)))
     n, t_cp = kept["data"].numel(), kept["critic_pass_s"]
     print(f"trainer's Collector / env alone on the same episodes: {trainer / replay:.2f}; the learner's "
           f"critic_pass over that batch: {t_cp * 1e3:.0f} ms ({t_cp / n * 1e6:.1f} us per sample, "
