@@ -188,8 +188,23 @@ def digit_section(r: Path) -> list[str]:
         if evals:
             e = evals[-1]
             body.append(f"Last periodic SWEEP evaluation (iteration {int(float(e['iteration']))}): "
-                        f"{int(float(e['falls']))} falls, speed RMSE {fnum(e['speed_rmse'])} m/s. Not a walking "
-                        "policy yet: the Digit figure rows wait for one (compute-bound on this machine).")
+                        f"{int(float(e['falls']))} falls, speed RMSE {fnum(e['speed_rmse'])} m/s.")
+        grids = sorted((r / "digit_ppo").glob("command_grid_iter*/slope_grid_digit_cells.csv"),
+                       key=lambda p: int(p.parent.name.removeprefix("command_grid_iter")))
+        if grids:  # the newest checkpoint's constant-command grid on held-out seeds
+            cells = read(grids[-1])
+            eps = sum(int(c["episodes"]) for c in cells)
+            falls = sum(float(c["fall_fraction"]) * int(c["episodes"]) for c in cells)
+            accept = [c for c in cells if float(c["v_y_d"]) == 0 and float(c["v_x_d"]) in (0.0, 0.5, 1.0)]
+            body += ["", f"Constant commands on held-out seeds, {grids[-1].parent.name} (`results/digit_ppo/"
+                     f"{grids[-1].parent.name}/`, flat, 9 s): {falls:.0f} of {eps} episodes fall; mean RMSE v_x "
+                     f"{np.mean([float(c['rmse_vx_mean']) for c in cells]):.2f}, v_y "
+                     f"{np.mean([float(c['rmse_vy_mean']) for c in cells]):.2f} m/s.", "",
+                     "| v_x^d [m/s] (v_y^d = 0) | episodes | fall fraction | RMSE v_x [m/s] |", "|---|---|---|---|"]
+            body += [f"| {float(c['v_x_d']):+.1f} | {c['episodes']} | {float(c['fall_fraction']):.2f} | "
+                     f"{float(c['rmse_vx_mean']):.3f} |" for c in accept]
+        body += ["", "The paper's Digit figure rows (slopes, pushes, ALIP and RL comparisons) are not run on "
+                 "this policy yet."]
     return section("Digit: walking core and training (paper Digit figures)",
                    "the HL policy walks Digit at commands v_x in [-1, 1.5], v_y in [-0.5, 0.5] m/s, on slopes "
                    "of -10..10 deg and through pushes.", "digit_ppo/curves.png", body, r)

@@ -4,7 +4,7 @@ the deployment loop (what a robot's HL computer runs, with the simulator in plac
     python recipes/export_policy.py --checkpoint results/rabbit_ppo/checkpoint_iter525.pt --robot rabbit
     python recipes/run_exported.py --onnx runs/export/rabbit_checkpoint_iter525.onnx --robot rabbit --realtime
 
-    python recipes/run_exported.py --onnx results/digit_ppo/digit_iter_000300.onnx --robot digit --speed-y 0.1
+    python recipes/run_exported.py --onnx results/digit_ppo/digit_iter_000475.onnx --robot digit --speed-y 0.1
 
 The loop: observation (N, 9) from the numpy core (envs/task_space_core.py; Digit:
 envs/digit_core.py, TSID included), one onnxruntime call (obs, h, c) -> (mean action, h, c), one
