@@ -234,11 +234,14 @@ def critic_pass(policy: RolloutPolicy, data) -> None:
     reset = is_init.reshape(rows, T).T.reshape(T, 1, rows, 1)
     h = obs.new_zeros(lstm.num_layers, rows, lstm.hidden_size)  # (layers, B, H) as nn.LSTM
     c = torch.zeros_like(h)
-    hs, cs, embs = obs.new_empty(T, *h.shape), obs.new_empty(T, *h.shape), obs.new_empty(rows, T, lstm.hidden_size)
+    hs, cs = obs.new_empty(T, *h.shape), obs.new_empty(T, *h.shape)  # before each step
+    h_after, c_after = obs.new_empty(T, *h.shape), obs.new_empty(T, *h.shape)  # after it
+    embs = obs.new_empty(rows, T, lstm.hidden_size)
     for t in range(T):
         h, c = torch.where(reset[t], 0.0, h), torch.where(reset[t], 0.0, c)  # as collected
         hs[t], cs[t] = h, c
         y, (h, c) = lstm(x[:, t:t + 1], (h, c))
+        h_after[t], c_after[t] = h, c
         embs[:, t] = y[:, 0]
     state_value = value(embs)
     next_value = torch.empty_like(state_value)
@@ -246,19 +249,9 @@ def critic_pass(policy: RolloutPolicy, data) -> None:
     ends = nxt.get("done").squeeze(-1).clone()
     ends[:, -1] = True  # the bootstrap of the batch's last step
     r, t_end = ends.nonzero(as_tuple=True)
-    # V(next obs) with the state after the step, where the episode ended or the batch does: the
-    # state after step t is the state before t + 1 unless t + 1 resets (or is past the batch)
-    h_after = torch.cat([hs[1:], h.unsqueeze(0)], 0)
-    c_after = torch.cat([cs[1:], c.unsqueeze(0)], 0)
-    need_step = t_end < T - 1  # those rows' state at t + 1 was zeroed by the reset: redo the step
-    H, C = h_after[t_end, :, r], c_after[t_end, :, r]  # (n, layers, H)
-    if bool(need_step.any()):
-        k = need_step.nonzero(as_tuple=True)[0]
-        _, (hk, ck) = lstm(x[r[k], t_end[k]].unsqueeze(1), (hs[t_end[k], :, r[k]].transpose(0, 1).contiguous(),
-                                                            cs[t_end[k], :, r[k]].transpose(0, 1).contiguous()))
-        H[k], C[k] = hk.transpose(0, 1), ck.transpose(0, 1)
+    # V(next obs) with the state after the step, where the episode ended or the batch does
     y, _ = lstm(norm_c(nxt.get("observation")[r, t_end]).unsqueeze(1),
-                (H.transpose(0, 1).contiguous(), C.transpose(0, 1).contiguous()))
+                (h_after[t_end, :, r].transpose(0, 1).contiguous(), c_after[t_end, :, r].transpose(0, 1).contiguous()))
     next_value[r, t_end] = value(y[:, 0])
     data.set("rs_h_c", hs.permute(2, 0, 1, 3))  # (rows, T, layers, H)
     data.set("rs_c_c", cs.permute(2, 0, 1, 3))

@@ -347,12 +347,12 @@ class TaskSpaceID:
                 ok = s.solve() == piqp.PIQP_SOLVED and bool(np.all(np.isfinite(s.result.x)))
             except (RuntimeError, ValueError):
                 ok = False
-            if ok or fresh:
+            if ok:
                 break
-            self.solvers.pop(stance, None)
+            self.solvers.pop(stance, None)  # the retry, or the next tick, starts fresh
+            if fresh:
+                break
             self.n_resetups += 1
-        if not ok:
-            self.solvers.pop(stance, None)
         self.last_fallback = not ok
         if ok:
             x = s.result.x
