@@ -61,12 +61,14 @@ def training_env_overrides(checkpoint) -> dict:
     return {}
 
 
-def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, **env_overrides):
+def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, stop_when_all_fell: bool = False,
+               **env_overrides):
     """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall).
 
     The env gets the overrides the checkpoint was trained with (training_env_overrides), then
     env_overrides (speed_profile, low_level, fl gains, slope ...);
     on_step(env) -> callable, if given, builds rollout's on_step hook from the TaskSpaceEnv.
+    stop_when_all_fell: end the rollout once every world has fallen (logs then shorter than the episode).
     Returns (logs from tsl_rl.evaluate.rollout, the TaskSpaceEnv, the checkpoint dict)."""
     ck = ckpt_io.load(checkpoint)
     pcfg = PolicyConfig(**ck["config"]["policy"])
@@ -75,7 +77,8 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, **e
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=seed, stop_on_done=False,
-                       on_step=on_step(env.base_env) if on_step is not None else None)
+                       on_step=on_step(env.base_env) if on_step is not None else None,
+                       stop_when_all_fell=stop_when_all_fell)
     return logs, env.base_env, ck
 
 

@@ -7,7 +7,9 @@ grid of forces x durations, started at chosen gait phases, while the speed comma
 Each (duration, phase) is one batched env whose worlds carry the forces (x `repeats` initial
 states). A push starts at the first HL step after `warmup_s` where the world's gait phase reaches
 the chosen phase (tsl_rl.evaluate.PushAtPhase); survival is judged until `survive_s` after the
-push ends. Writes <out>/force_push_<robot>.csv (one row per episode), force_push_<robot>.png
+push ends. Cells run in `workers` processes; finished cells are kept in
+<out>/.force_push_<robot>.progress.jsonl, so a rerun of an interrupted grid resumes it with identical
+results. Writes <out>/force_push_<robot>.csv (one row per episode), force_push_<robot>.png
 (survival map per phase + speed traces of the longest pushes) and logs them to W&B.
 """
 
@@ -26,7 +28,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
 from envs import hl_period  # noqa: E402
-from tsl_rl.evaluate import PushAtPhase, file_sha256, until_fall, write_table  # noqa: E402
+from tsl_rl import checkpoint as ckpt_io  # noqa: E402
+from tsl_rl.evaluate import PushAtPhase, file_sha256, run_cells, until_fall, write_table  # noqa: E402
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -46,49 +49,72 @@ class Config:
     survive_s: float = 3.0  # judged this long after the push ends
     seed: int = 900_001
     out: Path = Path("results/fig_force_push")
+    workers: int = 1  # processes over the (duration, phase) cells; results do not depend on it
     wandb: bool = True
     wandb_online: bool = False
 
     def __post_init__(self):
         if not self.forces or not self.durations or not self.phases or self.repeats < 1:
             raise ValueError("need at least one force, duration and phase, and repeats >= 1")
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {self.workers}")
         if min(self.durations) < 0 or self.warmup_s < 0 or self.survive_s < 0:
             raise ValueError(f"durations, warmup_s and survive_s must be >= 0, got {self.durations}, "
                              f"{self.warmup_s}, {self.survive_s}")
 
 
+def push_cell(checkpoint: str, robot: str, forces: list[float], duration: float, phase: float, repeats: int,
+              speed: float, warmup_s: float, survive_s: float, seed: int, sha: str) -> dict:
+    """One (duration, phase): a batched env whose worlds carry `forces` -> episode rows and the v_avg traces."""
+    steps = int(np.ceil((warmup_s + 0.4 + duration + survive_s) / hl_period(robot))) + 1
+    pushes = {}
+
+    def hook(env):
+        pushes["push"] = PushAtPhase(env, forces, duration, phase, warmup_s)
+        return pushes["push"]
+
+    logs, env, _ = run_policy(Path(checkpoint), robot, len(forces), seed, on_step=hook, speed_range=(speed, speed),
+                              speed_resample_prob=0.0, episode_steps=steps)
+    start = pushes["push"].start_s
+    term = logs["terminated"][..., 0].astype(bool)
+    t = np.arange(1, term.shape[0] + 1) * env.dt_hl
+    rows = []
+    for i in range(len(forces)):
+        judged = t <= start[i] + duration + survive_s + 1e-9
+        fell_at = t[term[:, i]][0] if term[:, i].any() else np.nan
+        rows.append({"robot": robot, "checkpoint": Path(checkpoint).name, "checkpoint_sha256": sha,
+                     "force_n": float(forces[i]), "duration_s": float(duration), "phase": phase,
+                     "repeat": i % repeats, "push_start_s": float(start[i]),
+                     "survived": int(not term[judged, i].any() and np.isfinite(start[i])),
+                     "t_fall_s": float(fell_at)})
+    v = until_fall(logs["info/v_avg"][..., 0], term)
+    return {"rows": rows, "trace": {"t": t.tolist(), "v": v.tolist(), "start": start.tolist(), "dur": duration}}
+
+
 def main(cfg: Config) -> dict:
+    ckpt_io.load(cfg.checkpoint)  # a missing or corrupt checkpoint fails here, before any worker starts
     cfg.out.mkdir(parents=True, exist_ok=True)
-    sha = file_sha256(cfg.checkpoint)[:12]
+    sha = file_sha256(cfg.checkpoint)
     forces = np.repeat(np.asarray(cfg.forces, float), cfg.repeats)
-    rows, traces = [], {}
-    for phase in cfg.phases:
-        for dur in cfg.durations:
-            steps = int(np.ceil((cfg.warmup_s + 0.4 + dur + cfg.survive_s) / hl_period(cfg.robot))) + 1
-            pushes = {}
-
-            def hook(env, _d=dur, _p=phase, _store=pushes):
-                _store["push"] = PushAtPhase(env, forces, _d, _p, cfg.warmup_s)
-                return _store["push"]
-
-            logs, env, _ = run_policy(cfg.checkpoint, cfg.robot, len(forces), cfg.seed, on_step=hook,
-                                      speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0,
-                                      episode_steps=steps)
-            start = pushes["push"].start_s
-            term = logs["terminated"][..., 0].astype(bool)
-            t = np.arange(1, term.shape[0] + 1) * env.dt_hl
-            for i in range(len(forces)):
-                judged = t <= start[i] + dur + cfg.survive_s + 1e-9
-                fell_at = t[term[:, i]][0] if term[:, i].any() else np.nan
-                rows.append({"robot": cfg.robot, "checkpoint": cfg.checkpoint.name, "checkpoint_sha256": sha,
-                             "force_n": float(forces[i]), "duration_s": float(dur), "phase": phase,
-                             "repeat": i % cfg.repeats, "push_start_s": float(start[i]),
-                             "survived": int(not term[judged, i].any() and np.isfinite(start[i])),
-                             "t_fall_s": float(fell_at)})
-            if dur == max(cfg.durations) and phase == cfg.phases[0]:
-                traces = {"t": t, "v": until_fall(logs["info/v_avg"][..., 0], term), "start": start, "dur": dur}
-        print(f"phase {phase}: survived {np.mean([r['survived'] for r in rows if r['phase'] == phase]):.0%}")
     stem = f"force_push_{cfg.robot}"
+    common = {"checkpoint": str(cfg.checkpoint), "robot": cfg.robot, "forces": forces.tolist(), "repeats": cfg.repeats,
+              "speed": cfg.speed, "warmup_s": cfg.warmup_s, "survive_s": cfg.survive_s, "seed": cfg.seed,
+              "sha": sha[:12]}
+    grid = [{**common, "duration": d, "phase": p} for p in cfg.phases for d in cfg.durations]
+    cache = cfg.out / f".{stem}.progress.jsonl"  # finished cells; an interrupted grid resumes from it
+
+    def report(i, cell, result):
+        ok = np.mean([r["survived"] for r in result["rows"]])
+        print(f"cell {i + 1}/{len(grid)} phase {cell['phase']} duration {cell['duration']} s: survived {ok:.0%}",
+              flush=True)
+
+    results = run_cells(push_cell, grid, cfg.workers, cache, {**common, "checkpoint_sha256": sha}, report)
+    rows = [r for res in results for r in res["rows"]]
+    tr = results[grid.index({**common, "duration": max(cfg.durations), "phase": cfg.phases[0]})]["trace"]
+    traces = {"t": np.asarray(tr["t"]), "v": np.asarray(tr["v"], float), "start": np.asarray(tr["start"], float),
+              "dur": tr["dur"]}
+    for phase in cfg.phases:
+        print(f"phase {phase}: survived {np.mean([r['survived'] for r in rows if r['phase'] == phase]):.0%}")
     write_table(cfg.out / f"{stem}.csv", rows)
 
     fig, axes = plt.subplots(1, len(cfg.phases) + 1, figsize=(4.2 * (len(cfg.phases) + 1), 4), squeeze=False)
@@ -121,6 +147,7 @@ def main(cfg: Config) -> dict:
     summary = {"robot": cfg.robot, "survived_fraction": float(np.mean([r["survived"] for r in rows])),
                "episodes": len(rows)}
     print(summary)
+    cache.unlink(missing_ok=True)  # the outputs now hold every cell
     if cfg.wandb:
         log_figure_run(f"fig_force_push_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, summary,
                        {stem: cfg.out / f"{stem}.png"}, {"episodes": cfg.out / f"{stem}.csv"}, online=cfg.wandb_online)

@@ -12,6 +12,8 @@ and slope, deterministic policy, FL low level. RMSE is over each episode's steps
 without the first `settle_s` (start-up from standing); a cell's RMSE is the mean over its episodes
 that lived past settle_s (blank where none did). Policies trained on flat ground only
 (slope_max_deg = 0) meet every non-zero slope outside their training distribution.
+Cells run in `workers` processes; each finished cell is kept in <out>/.slope_grid_<robot>.progress.jsonl,
+so a rerun of an interrupted grid (same settings and checkpoint) resumes it with identical results.
 Writes <out>/slope_grid_<robot>.csv (one row per episode: tsl_rl.evaluate.episode_table),
 slope_grid_<robot>_cells.csv and slope_grid_<robot>.png (RMSE heatmap, falls marked), and logs
 them to W&B.
@@ -32,7 +34,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
 from envs import episode_steps_for  # noqa: E402
-from tsl_rl.evaluate import episode_table, write_table  # noqa: E402
+from tsl_rl import checkpoint as ckpt_io  # noqa: E402
+from tsl_rl.evaluate import episode_table, file_sha256, run_cells, write_table  # noqa: E402
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -51,6 +54,7 @@ class Config:
     settle_s: float = 1.5
     seed: int = 900_001
     out: Path = Path("results/fig_slope_grid")
+    workers: int = 1  # processes over the grid's cells (one torch thread each); results do not depend on it
     wandb: bool = True
     wandb_online: bool = False
 
@@ -61,27 +65,39 @@ class Config:
         if not self.speeds_y or (self.robot != "digit" and any(v != 0.0 for v in self.speeds_y)):
             raise ValueError(f"speeds_y must hold 0 only for the planar robot {self.robot!r} (lateral commands are "
                              f"Digit's); got {self.speeds_y}")
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {self.workers}")
         if not 0 <= self.settle_s < self.seconds:
             raise ValueError(f"settle_s must be in [0, seconds), got {self.settle_s} with seconds {self.seconds}")
 
 
+def grid_cell(checkpoint: str, robot: str, episodes: int, seed: int, v: float, vy: float, alpha: float,
+              seconds: float, settle_s: float) -> list[dict]:
+    """One cell: `episodes` worlds at constant command (v, vy) on slope alpha -> episode_table rows."""
+    kw = {"speed_range_y": (vy, vy)} if robot == "digit" else {}
+    logs, env, _ = run_policy(Path(checkpoint), robot, episodes, seed, speed_range=(v, v), speed_resample_prob=0.0,
+                              slope_range_deg=(alpha, alpha), episode_steps=episode_steps_for(seconds, robot),
+                              stop_when_all_fell=True, **kw)
+    return episode_table(logs, env.dt_hl, int(round(settle_s / env.dt_hl)),
+                         {"robot": robot, "v_x_d": v, "v_y_d": vy, "slope_deg": alpha}, checkpoint)
+
+
 def main(cfg: Config) -> dict:
+    ckpt_io.load(cfg.checkpoint)  # a missing or corrupt checkpoint fails here, before any worker starts
     cfg.out.mkdir(parents=True, exist_ok=True)
-    rows = []
-    steps = episode_steps_for(cfg.seconds, cfg.robot)
     lateral = cfg.robot == "digit"
-    for alpha in cfg.slopes:
-        for vy in cfg.speeds_y:
-            for v in cfg.speeds:
-                kw = {"speed_range_y": (vy, vy)} if lateral else {}
-                logs, env, _ = run_policy(cfg.checkpoint, cfg.robot, cfg.episodes, cfg.seed, speed_range=(v, v),
-                                          speed_resample_prob=0.0, slope_range_deg=(alpha, alpha), episode_steps=steps,
-                                          **kw)
-                rows += episode_table(logs, env.dt_hl, int(round(cfg.settle_s / env.dt_hl)),
-                                      {"robot": cfg.robot, "v_x_d": v, "v_y_d": vy, "slope_deg": alpha}, cfg.checkpoint)
-        print(f"slope {alpha:+.0f} deg: " + " ".join(
-            f"{r['rmse_vx']:.2f}{'F' if r['fell'] else ''}" for r in rows if r["slope_deg"] == alpha))
     stem = f"slope_grid_{cfg.robot}"
+    common = {"checkpoint": str(cfg.checkpoint), "robot": cfg.robot, "episodes": cfg.episodes, "seed": cfg.seed,
+              "seconds": cfg.seconds, "settle_s": cfg.settle_s}
+    grid = [{**common, "v": v, "vy": vy, "alpha": a} for a in cfg.slopes for vy in cfg.speeds_y for v in cfg.speeds]
+    cache = cfg.out / f".{stem}.progress.jsonl"  # finished cells; an interrupted grid resumes from it
+    key = {**common, "checkpoint_sha256": file_sha256(cfg.checkpoint)}
+
+    def report(i, cell, result):
+        print(f"cell {i + 1}/{len(grid)} slope {cell['alpha']:+g} v_y {cell['vy']:+g} v_x {cell['v']:+g}: "
+              + " ".join(f"{r['rmse_vx']:.2f}{'F' if r['fell'] else ''}" for r in result), flush=True)
+
+    rows = [r for res in run_cells(grid_cell, grid, cfg.workers, cache, key, report) for r in res]
     write_table(cfg.out / f"{stem}.csv", rows)
     shape = (len(cfg.speeds_y), len(cfg.slopes), len(cfg.speeds))
     rmse = {"vx": np.full(shape, np.nan), "vy": np.full(shape, np.nan)}
@@ -129,6 +145,7 @@ def main(cfg: Config) -> dict:
     if lateral:
         summary["rmse_vy_mean"] = float(np.nanmean(rmse["vy"]))
     print(summary)
+    cache.unlink(missing_ok=True)  # the outputs now hold every cell
     if cfg.wandb:
         log_figure_run(f"fig_slope_grid_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, summary,
                        {stem: cfg.out / f"{stem}.png"}, {"cells": cfg.out / f"{stem}_cells.csv"},

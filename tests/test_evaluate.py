@@ -102,3 +102,51 @@ def test_mean_ci95_brackets_the_mean():
     m, lo, hi = mean_ci95(x)
     assert lo < m < hi and lo < 2.0 < hi and hi - lo < 0.25  # ~ 4 x 0.5 / sqrt(200) = 0.14
     assert np.isnan(mean_ci95([1.0])[1]) and mean_ci95([1.0, np.nan, 3.0])[0] == 2.0
+
+
+def test_stop_when_all_fell_leaves_the_episode_table_unchanged():
+    """Big pushes topple every world; ending the rollout once all have fallen gives the same rows."""
+    from envs import make_env  # noqa: PLC0415
+    from tsl_rl.evaluate import PushAtPhase, episode_table, rollout  # noqa: PLC0415
+    from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
+
+    tables, lengths = [], []
+    for stop in (False, True):
+        env = make_env("rabbit", num_worlds=2, speed_range=(0.5, 0.5), speed_resample_prob=0.0, episode_steps=150)
+        push = PushAtPhase(env, [600.0, -600.0], 0.5, phase=0.0, after_s=0.5)
+        logs = rollout(env, alip_planner_for(env), 150, seed=0, stop_on_done=False, on_step=push,
+                       stop_when_all_fell=stop)
+        lengths.append(len(logs["reward"]))
+        tables.append(episode_table(logs, env.dt_hl, 10, {"case": 0}))
+    assert all(r["fell"] for r in tables[0]) and lengths[1] < lengths[0] == 150
+    assert tables[0] == tables[1]
+
+
+def _square_cell(x: float, fail_on: float | None = None) -> list[dict]:
+    if x == fail_on:
+        raise RuntimeError(f"cell {x} interrupted")
+    return [{"x": x, "y": x * x / 3.0, "nan": float("nan")}]
+
+
+def test_run_cells_is_independent_of_workers_and_resumes_from_its_cache(tmp_path):
+    import json  # noqa: PLC0415
+
+    import pytest  # noqa: PLC0415
+
+    from tsl_rl.evaluate import run_cells  # noqa: PLC0415
+
+    cells = [{"x": float(x)} for x in range(4)]
+    serial = run_cells(_square_cell, cells)
+    assert [r[0]["y"] for r in serial] == [x * x / 3.0 for x in range(4)]
+    assert json.dumps(run_cells(_square_cell, cells, workers=2)) == json.dumps(serial)
+    cache = tmp_path / "progress.jsonl"
+    broken = [{**c, "fail_on": 2.0} for c in cells]
+    with pytest.raises(RuntimeError, match="cell 2.0 interrupted"):
+        run_cells(_square_cell, broken, cache=cache, key={"grid": 1})
+    assert len(cache.read_text().splitlines()) == 3  # the key and the two cells done before the failure
+    seen = []
+    resumed = run_cells(_square_cell, [{**c, "fail_on": None} if c["x"] == 2.0 else c for c in broken], cache=cache,
+                        key={"grid": 1}, on_done=lambda i, c, r: seen.append(i))
+    assert seen == [2, 3] and json.dumps(resumed) == json.dumps(serial)
+    with pytest.raises(ValueError, match="other settings"):
+        run_cells(_square_cell, cells, cache=cache, key={"grid": 2})
