@@ -93,3 +93,28 @@ def test_kill_9_loses_at_most_one_iteration_and_resumes(tmp_path):
     its = [int(r["iteration"]) for r in _rows(run / "metrics.csv")]
     assert its == list(range(1, 13))  # each iteration once: rows after the checkpoint were dropped
     assert ckpt_io.load_latest_good(run / "checkpoints")[1]["iteration"] == 12
+
+
+def test_save_actor_only_keeps_the_actor_and_the_recipe(tmp_path):
+    import json  # noqa: PLC0415
+
+    from tsl_rl.checkpoint import CheckpointError, load, save, save_actor_only  # noqa: PLC0415
+
+    run = tmp_path / "run"
+    actor = {"w": torch.arange(6.0).reshape(2, 3)}
+    src = run / "checkpoints" / "iter_000010.pt"
+    src.parent.mkdir(parents=True)
+    save(src, {"iteration": 10, "frames": 960, "wall_s": 3.5, "actor": actor, "critic": {"v": torch.ones(3)},
+               "optim": {"state": {}}, "torch_rng": torch.get_rng_state(), "config": {"seed": 0}})
+    with pytest.raises(CheckpointError, match="no recipe.json"):
+        save_actor_only(src, tmp_path / "actor.pt")
+    (run / "recipe.json").write_text(json.dumps({"robot": "rabbit", "env_overrides": {"kp": [1.0]}}))
+    save_actor_only(src, tmp_path / "actor.pt")
+    slim = load(tmp_path / "actor.pt")  # digest verified
+    assert set(slim) == {"iteration", "frames", "wall_s", "actor", "config", "note"}
+    assert torch.equal(slim["actor"]["w"], actor["w"]) and slim["iteration"] == 10
+    assert json.loads((tmp_path / "actor.recipe.json").read_text())["env_overrides"] == {"kp": [1.0]}
+    bad = run / "checkpoints" / "bad.pt"
+    save(bad, {"config": {}})
+    with pytest.raises(CheckpointError, match="lacks"):
+        save_actor_only(bad, tmp_path / "bad_actor.pt")

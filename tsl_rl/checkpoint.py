@@ -58,6 +58,26 @@ def load(path) -> dict:
         raise CheckpointError(f"checkpoint {path} cannot be read ({type(e).__name__}: {e})") from e
 
 
+def save_actor_only(src, dst) -> str:
+    """A small, evaluable copy of training checkpoint `src` at `dst`: iteration, frames, wall time,
+    actor weights and config (no critic, optimizer or RNG: it cannot resume training), with a note
+    naming the full checkpoint's sha256, and the run's recipe.json copied to <dst stem>.recipe.json
+    (the env overrides the recipes need to rebuild the training env). Returns dst's digest."""
+    src, dst = Path(src), Path(dst)
+    ck = load(src)
+    missing = [k for k in ("iteration", "frames", "actor", "config") if k not in ck]
+    if missing:
+        raise CheckpointError(f"checkpoint {src} lacks {missing}: not a training checkpoint")
+    recipe = src.parent.parent / "recipe.json"
+    if not recipe.is_file():
+        raise CheckpointError(f"no recipe.json in the run folder {src.parent.parent} of {src}")
+    full = hashlib.sha256(src.read_bytes()).hexdigest()
+    slim = {k: ck[k] for k in ("iteration", "frames", "wall_s", "actor", "config") if k in ck}
+    slim["note"] = f"actor only (no critic / optimizer: not resumable); full checkpoint sha256 {full}"
+    atomic_write_text(dst.with_suffix(".recipe.json"), recipe.read_text())
+    return save(dst, slim)
+
+
 def load_latest_good(folder, pattern: str = "iter_*.pt") -> tuple[Path, dict]:
     """Newest checkpoint in `folder` that loads; damaged newer ones are reported (warning) and
     skipped. Raises CheckpointError when none loads."""
