@@ -33,6 +33,12 @@ def read(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+def mean_or_dash(values) -> str:
+    """Mean of the finite values (3 decimals), "-" where none is finite."""
+    x = np.asarray(values, float)
+    return f"{np.nanmean(x):.3f}" if np.isfinite(x).any() else "-"
+
+
 def fnum(x, digits: int = 3) -> str:
     """A CSV value as a rounded number."""
     return f"{float(x):.{digits}f}"
@@ -84,25 +90,39 @@ def main(cfg: Config) -> str:
                      "trades L_CoM for speed tracking at high speed.", "fig_alip_comparison/alip_comparison.png",
                      body if rows else ["not run"], r)
 
-    for robot in ("rabbit", "walker2d"):
+    for robot in ("rabbit", "walker2d", "digit"):
         cells = read(r / f"fig_slope_grid/slope_grid_{robot}_cells.csv")
+        lateral = robot == "digit"
         if cells:
             rm = np.array([float(c["rmse_vx_mean"]) for c in cells])
             fall = np.array([float(c["fall_fraction"]) for c in cells])
-            flat = [c for c in cells if float(c["slope_deg"]) == 0.0]
-            flat_rm = [float(c["rmse_vx_mean"]) for c in flat]
+            trained = (0.0, 10.0) if lateral else (0.0, 0.0)
+            home = [c for c in cells if trained[0] <= float(c["slope_deg"]) <= trained[1]]
+            home_rm = [float(c["rmse_vx_mean"]) for c in home]
+            where = "the training slopes 0-10 deg" if lateral else "flat ground (the training terrain)"
             body = [f"{len(cells)} cells; episodes fell in {fall.mean():.0%} of them on average; mean RMSE over "
-                    f"cells "
-                    f"with a survivor {np.nanmean(rm):.3f} m/s; on flat ground (the training terrain) RMSE "
-                    f"{min(flat_rm):.3f}-{max(flat_rm):.3f}"
-                    f" m/s with {np.mean([float(c['fall_fraction']) for c in flat]):.0%} falls.",
-                    "", "Differs: the committed policies were trained on flat ground only (the paper trains on "
-                    "slopes); every non-zero slope is out of distribution."]
+                    f"cells with a survivor {np.nanmean(rm):.3f} m/s; on {where} RMSE "
+                    f"{np.nanmin(home_rm):.3f}-{np.nanmax(home_rm):.3f} m/s with "
+                    f"{np.mean([float(c['fall_fraction']) for c in home]):.0%} falls.", "",
+                    "| slope [deg] | cells | fall fraction | mean RMSE v_x [m/s] (cells with a survivor) |"
+                    + (" mean RMSE v_y [m/s] |" if lateral else ""),
+                    "|---|---|---|---|" + ("---|" if lateral else "")]
+            for a in sorted({float(c["slope_deg"]) for c in cells}):
+                sel = [c for c in cells if float(c["slope_deg"]) == a]
+                vx = [float(c["rmse_vx_mean"]) for c in sel]
+                vy = [float(c.get("rmse_vy_mean", "nan")) for c in sel]
+                body.append(f"| {a:+g} | {len(sel)} | {np.mean([float(c['fall_fraction']) for c in sel]):.2f} | "
+                            f"{mean_or_dash(vx)} |" + (f" {mean_or_dash(vy)} |" if lateral else ""))
+            body += ["", "Differs: the committed Digit policy was trained on slopes of 0-10 deg (the paper's "
+                     "range), so the negative slopes are out of its training distribution, as in the paper."
+                     if lateral else "Differs: the committed policies were trained on flat ground only (the paper "
+                     "trains on slopes); every non-zero slope is out of distribution."]
         else:
             body = ["not run"]
+        claim = ("good speed tracking on slopes of -10..10 deg for Digit (trained on 0-10 deg)." if lateral else
+                 "good speed tracking on slopes up to 20 deg for Rabbit and Walker2D.")
         lines += section(f"Slope x speed grid, {robot} (paper Fig. 'Robustness ... terrain slope and target speed')",
-                         "good speed tracking on slopes up to 20 deg for Rabbit and Walker2D.",
-                         f"fig_slope_grid/slope_grid_{robot}.png", body, r)
+                         claim, f"fig_slope_grid/slope_grid_{robot}.png", body, r)
 
         pushes = read(r / f"fig_force_push/force_push_{robot}.csv")
         if pushes:
@@ -116,7 +136,7 @@ def main(cfg: Config) -> str:
                          "pushes F_x in [-80, 60] N lasting 0.15-3 s without a fall.",
                          f"fig_force_push/force_push_{robot}.png", body, r)
 
-    for robot in ("rabbit", "walker2d"):
+    for robot in ("rabbit", "walker2d", "digit"):
         reach = read(r / f"fig_sample_efficiency/sample_efficiency_{robot}_reach.csv")
         body = ["not run"]
         if reach:
@@ -203,8 +223,8 @@ def digit_section(r: Path) -> list[str]:
                      "| v_x^d [m/s] (v_y^d = 0) | episodes | fall fraction | RMSE v_x [m/s] |", "|---|---|---|---|"]
             body += [f"| {float(c['v_x_d']):+.1f} | {c['episodes']} | {float(c['fall_fraction']):.2f} | "
                      f"{float(c['rmse_vx_mean']):.3f} |" for c in accept]
-        body += ["", "The paper's Digit figure rows (slopes, pushes, ALIP and RL comparisons) are not run on "
-                 "this policy yet."]
+        body += ["", "Digit's rows of the slope grid, the pushes, the ALIP comparison, the sample-efficiency and "
+                 "the RL comparison figures are in their sections above."]
     return section("Digit: walking core and training (paper Digit figures)",
                    "the HL policy walks Digit at commands v_x in [-1, 1.5], v_y in [-0.5, 0.5] m/s, on slopes "
                    "of -10..10 deg and through pushes.", "digit_ppo/curves.png", body, r)
