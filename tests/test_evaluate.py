@@ -45,8 +45,9 @@ def test_push_at_phase_starts_at_the_phase_and_the_push_matters():
     k = np.round(push.start_s / env.dt_hl).astype(int)  # HL step at which each push started
     ph = logs["info/phase"][k - 1, np.arange(3), 0]  # the phase the trigger saw
     assert np.all((ph >= 0.5) & (ph < 0.5 + env.dt_hl / env.cfg.gait.step_duration + 1e-6)), ph
-    x = logs["info/base_pos"][-1, :, 0]
-    assert x[1] > x[0] > x[2]  # forward push: further; backward push: less far
+    end = k + int(round(0.3 / env.dt_hl)) + 2  # each world's HL step just after its push ended
+    x = logs["info/base_pos"][end, np.arange(3), 0]
+    assert x[1] > x[0] + 0.1 and x[2] < x[0] - 0.1  # forward push: further; backward push: less far
 
 
 def test_gait_diagnostics_of_alip_walking():

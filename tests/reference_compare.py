@@ -1,0 +1,22 @@
+"""Comparison of a regenerated reference gait with the committed one."""
+
+import numpy as np
+
+from envs.reference_gait import load_reference, reference_path
+
+
+def assert_regenerates(robot: str, tmp_path, atol: float) -> None:
+    """The script is deterministic (two runs here: the same bytes), and its output matches the
+    committed file: bit for bit on the machine type that made it; elsewhere (another CPU's
+    floating-point rounding in MuJoCo / pinocchio) the same header and every value within atol."""
+    import make_reference_gait  # noqa: PLC0415
+
+    first = make_reference_gait.main(make_reference_gait.Config(robot=robot, out=tmp_path / "a.csv"))
+    second = make_reference_gait.main(make_reference_gait.Config(robot=robot, out=tmp_path / "b.csv"))
+    assert first.read_bytes() == second.read_bytes()
+    if first.read_bytes() == reference_path(robot).read_bytes():
+        return
+    new, old = load_reference(robot, first), load_reference(robot, reference_path(robot))
+    assert (new.speed_command, new.qpos.shape, new.qvel.shape) == (old.speed_command, old.qpos.shape, old.qvel.shape)
+    assert abs(new.speed - old.speed) < atol and abs(new.cycle_duration - old.cycle_duration) < 1e-9
+    assert np.allclose(new.qpos, old.qpos, rtol=0, atol=atol) and np.allclose(new.qvel, old.qvel, rtol=0, atol=atol)
