@@ -15,6 +15,7 @@ from envs.robots.digit import constants as C
 from envs.robots.digit_model import XML_PATH, load_digit
 from envs.world3d import DigitWorld, make_tsid
 from tsl_rl import alip
+from tsl_rl.control import fast_tsid
 from tsl_rl.control.pin_model import PinTwin
 from tsl_rl.control.tsid import TSIDConfig, TSIDTargets
 from tsl_rl.gait import GaitConfig
@@ -27,6 +28,9 @@ INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "p
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
              "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
 STANCE_NAMES = ("left", "right")
+# "compiled": the whole HL step (3D gait + TSID + ticks) in C++ (tsl_rl/control/fast_tsid.py,
+# pinocchio C++ + ProxQP); "python": the reference Python gait + TSID (pinocchio + piqp), ~11x slower
+DIGIT_LOW_LEVELS = ("compiled", "python")
 
 
 def validate_digit(cfg) -> None:
@@ -66,6 +70,7 @@ class DigitConfig:
     physics_dt: float = 0.0
     init_qvel_std: float = 0.02
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
+    low_level: str = "compiled"  # one of DIGIT_LOW_LEVELS: compiled (C++) or python (reference) TSID
     extra: dict = field(default_factory=dict)
 
     @classmethod
@@ -81,6 +86,11 @@ class DigitConfig:
         validate_digit(self)
         if self.min_step_width < 0:
             raise ValueError(f"min_step_width must be >= 0 m, got {self.min_step_width}")
+        if self.low_level not in DIGIT_LOW_LEVELS:
+            raise ValueError(f"low_level must be one of {DIGIT_LOW_LEVELS} for Digit, got {self.low_level!r}")
+        if self.low_level == "compiled" and self.randomization.delay_ticks[1] >= fast_tsid.MAXDELAY:
+            raise ValueError(f"the compiled Digit low level queues at most {fast_tsid.MAXDELAY - 1} ticks of "
+                             f"actuation delay, got delay_ticks {self.randomization.delay_ticks}")
 
 
 class DigitCore(WorldsCore):
@@ -100,6 +110,15 @@ class DigitCore(WorldsCore):
         w0 = self.worlds[0]
         w0.stand()
         self.controller = make_tsid(self.model, self.twin, cfg.tsid, w0.state()[0])
+        self._fast = None
+        if cfg.low_level == "compiled":
+            if not fast_tsid.available():
+                raise ImportError("low_level 'compiled' needs the built _fasttsid extension (`pip install -e .`); "
+                                  "or choose low_level='python'")
+            self.controller = fast_tsid.FastTSID(self.controller)
+            self._fast = fast_tsid.FastTSID.gait_params(cfg.gait, self.model, w0.torso, w0.sole, w0.foot_geom,
+                                                        w0.floor_geom)
+            self._fast_state = [fast_tsid.FtGait() for _ in range(n)]
         self.gaits = [Gait3D(cfg.gait) for _ in range(n)]
         self.stance = np.zeros(n, dtype=int)
         self.prev_action = np.zeros((n, 4))
@@ -136,6 +155,9 @@ class DigitCore(WorldsCore):
         for key in ("mass_scale", "friction", "torque_scale"):
             self.info[f"dr_{key}"][i] = dr[key]
         self.delay[i], self.torque_queue[i] = dr["delay"], []
+        if self._fast is not None:  # the compiled path keeps its torque queue in the world's FtGait
+            st = self._fast_state[i]
+            st.delay, st.q_len, st.q_head = int(dr["delay"]), 0, 0
         w.set_slope(0.0)
         w.stand()
         if self.alpha[i] != 0.0:  # rotate the standing robot with the ground about the sole midpoint
@@ -208,6 +230,11 @@ class DigitCore(WorldsCore):
         mujoco.mj_subtreeVel(w.m, w.d)
         g.set_command(a, w.d.subtree_linvel[w.torso][:2])
         slope = _slope_rotation(w.alpha)
+        # the compiled controller unwrapped and no recorder: the tick loop in C++; wrappers and
+        # recorders (envs/trajectory.py, benches) need the per-tick Python loop
+        if self._fast is not None and type(ctl) is fast_tsid.FastTSID and w.on_step is None:
+            self._hl_step_compiled(i, g, w, slope)
+            return
         saturated = non_foot = fallback = 0
         for _ in range(cfg.ticks_per_step):
             if g.phase >= cfg.gait.touchdown_min_phase and w.foot_force(g.swing) > 0.0:
@@ -225,6 +252,20 @@ class DigitCore(WorldsCore):
         self.info["saturated"][i] = saturated
         self.info["non_foot_contact"][i] = non_foot
         self.info["ll_fallback"][i] = fallback
+
+    def _hl_step_compiled(self, i, g, w, slope):
+        """The tick loop of _hl_step in C++ (same sequence, tsl_rl/control/_fasttsid.cpp)."""
+        st = self._fast_state[i]
+        fast_tsid.FastTSID.gait_to_struct(g, st)
+        st.push_force[:] = [float(f) for f in w.push_force]
+        st.push_t0, st.push_t1 = w.push_window
+        st.swing_rot[:] = slope.ravel().tolist()
+        out = self.controller.hl_step(w.m, w.d, self._fast, st, self.cfg.ticks_per_step)
+        fast_tsid.FastTSID.struct_to_gait(st, g)
+        self.stance[i] = g.stance
+        self.info["saturated"][i] = out.saturated
+        self.info["non_foot_contact"][i] = out.non_foot
+        self.info["ll_fallback"][i] = out.fallbacks
 
     def _touchdown(self, i):
         g = self.gaits[i]

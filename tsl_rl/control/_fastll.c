@@ -12,6 +12,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include "_gait_poly.h"
+
 #define TSL_MAXV 32            // max dofs
 #define TSL_MAXU 16            // max actuators
 #define TSL_MAXY 6             // max task-space outputs
@@ -46,31 +48,6 @@ typedef struct {
 } TslOut;
 
 // ------------------------------------------------------------------ trajectories
-static void quintic(double p0, double v0, double a0, double p1, double d, double v1, double* c) {
-  double d2 = d * d, d3 = d2 * d, d4 = d3 * d, d5 = d4 * d;
-  c[0] = p0;
-  c[1] = v0;
-  c[2] = a0 / 2.0;
-  c[3] = (20 * (p1 - p0) - (8 * v1 + 12 * v0) * d - (3 * a0) * d2) / (2 * d3);
-  c[4] = (30 * (p0 - p1) + (14 * v1 + 16 * v0) * d + (3 * a0) * d2) / (2 * d4);
-  c[5] = (12 * (p1 - p0) - (6 * v1 + 6 * v0) * d - a0 * d2) / (2 * d5);
-}
-
-static void eval_poly(const double* c, double s, double* p, double* v, double* a) {
-  *p = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))));
-  *v = c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])));
-  *a = 2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]));
-}
-
-static void filt_step(double* x, double* v, double w, double u, double dt, double* out) {
-  double a = w * w * (u - *x) - 2.0 * w * (*v);
-  out[0] = *x;
-  out[1] = *v;
-  out[2] = a;
-  *v += dt * a;
-  *x += dt * (*v);
-}
-
 static void swing_x(const TslGait* g, const TslParams* P, double* out) {
   double t = g->t < P->T ? g->t : P->T;
   eval_poly(g->cx, t - g->t_plan, out, out + 1, out + 2);
@@ -112,20 +89,11 @@ static void gait_advance(TslGait* g, const TslParams* P, double* y, double* yd, 
   double zT_a = -dh[2] + px[2] * g->tan_alpha;
   double tau = g->t / T;
   if (tau <= 1.0) {
-    double z0 = g->z0, c = P->clearance;
-    double m = 0.5 * (z0 + zT) + 1.6 * c, u = 1.0 - tau;
-    double t2 = tau * tau, t3 = t2 * tau, t4 = t3 * tau, t5 = t4 * tau;
-    double u2 = u * u, u3 = u2 * u, u4 = u3 * u, u5 = u4 * u;
-    double b2 = 10 * t2 * u3, b3 = 10 * t3 * u2, b45 = 5 * t4 * u + t5;
-    double z = z0 * (u5 + 5 * tau * u4) + m * (b2 + b3) + zT * b45;
-    double d1 = 20 * tau * u3 * (m - z0) + 20 * t3 * u * (zT - m);
-    double s0 = m - z0, s1 = z0 - m, s2 = zT - m, s3 = m - zT;
-    double d2 = 20 * (s0 * u3 + 3 * s1 * tau * u2 + 3 * s2 * t2 * u + s3 * t3);
-    double wz = 0.5 * (b2 + b3) + b45;
-    double wd1 = 10 * tau * u3 + 10 * t3 * u;
-    sz[0] = z;
-    sz[1] = d1 / T + wz * zT_v;
-    sz[2] = d2 / (T * T) + 2.0 * wd1 / T * zT_v + wz * zT_a;
+    double bz[5];
+    swing_z_bezier(tau, g->z0, zT, P->clearance, bz);
+    sz[0] = bz[0];
+    sz[1] = bz[1] / T + bz[3] * zT_v;
+    sz[2] = bz[2] / (T * T) + 2.0 * bz[4] / T * zT_v + bz[3] * zT_a;
   } else {
     sz[0] = zT - P->v_late * (g->t - T);
     sz[1] = zT_v - P->v_late;

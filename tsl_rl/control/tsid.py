@@ -55,7 +55,14 @@ class TSIDConfig:
     w_swing: float = 1.0
     w_arm_posture: float = 1e-1
     w_leg_posture: float = 1e-4
-    w_reg: float = 1e-7  # regularisation of nudot and w
+    # Conditioning: in single support ~2 leg directions and, in double support, the internal
+    # wrench are held by no task. With w_reg = w_reg_wrench = 1e-7 the cost was flat there
+    # (least Hessian eigenvalue 1e-7 of 4.6) and piqp at its 1e-6 tolerance was up to 3.3 N m
+    # (ProxQP 12 N m) from a 1e-11 solve on walking ticks; with 1e-4 / 1e-5 piqp is within 0.011
+    # N m and the ALIP walks are unchanged (bench/README.md). A leg posture weight of 1e-2 instead
+    # conditions as well but pulls the legs to the flat-ground pose: the 10 deg uphill walk fell.
+    w_reg: float = 1e-4  # regularisation of nudot [(rad/s^2)^-2]
+    w_reg_wrench: float = 1e-5  # regularisation of the contact wrenches [N^-2]
     mu: float = 0.7  # floor friction (the Digit floor's 0.7, priority over the feet)
     friction_margin: float = 0.8  # cone, CoP and torsion bounds use margin x the true values
     # single support: centre of pressure within +/- (along, across) m of the sole centre. A
@@ -66,13 +73,17 @@ class TSIDConfig:
     f_min: float = 5.0  # N, least normal force of a stance foot
     eps_abs: float = 1e-6
     eps_rel: float = 1e-6
+    # the compiled TSID's ProxQP (tsl_rl/control/fast_tsid.py) stops on absolute KKT residuals; a
+    # residual r leaves an error ~ r / (least Hessian eigenvalue) in the solution, so it needs a
+    # tighter tolerance than piqp's 1e-6 (1e-8: torques within 1e-5 N m of a 1e-11 solve)
+    prox_eps_abs: float = 1e-8
     max_iter: int = 200  # typical solves take 10-25 iterations; 1 in 10^4 standing ticks needed 123
 
     def __post_init__(self):
         gains = (self.kp_torso, self.kd_torso, self.kp_height, self.kd_height, self.kp_com, self.kd_com,
                  self.kp_swing, self.kd_swing, self.kp_posture, self.kd_posture)
         weights = (self.w_torso, self.w_height, self.w_com_xy, self.w_swing, self.w_arm_posture,
-                   self.w_leg_posture, self.w_reg)
+                   self.w_leg_posture, self.w_reg, self.w_reg_wrench)
         if min(gains) < 0 or min(weights) < 0:
             raise ValueError(f"TSIDConfig gains and weights must be >= 0, got {self}")
         if self.mu <= 0 or not 0 < self.friction_margin <= 1 or self.f_min < 0:
@@ -159,6 +170,7 @@ class TaskSpaceID:
         self._act = np.asarray(self.act_r)
         self._post_diag = (np.arange(6, self.nr), np.arange(6, self.nr))
         self._diag = {n: np.diag_indices(n) for n in (self.nr + 6, self.nr + 12)}
+        self._reg = np.concatenate([np.full(self.nr, cfg.w_reg), np.full(12, cfg.w_reg_wrench)])
         self._Jt, self._rt, self._wt = np.zeros((12, self.nv)), np.zeros(12), np.zeros(12)
         self._modes = {}
         self._lower = np.tril_indices(self.nv, -1)
@@ -300,7 +312,7 @@ class TaskSpaceID:
         r_post = cfg.kp_posture * (self.posture_v[6:] - qr) - cfg.kd_posture * vr
         P[self._post_diag] += self.w_posture
         c[6:nr] -= self.w_posture * r_post
-        P[self._diag[nx]] += cfg.w_reg
+        P[self._diag[nx]] += self._reg[:nx]
         # equalities: base dynamics and stance contacts
         Jc, acc_c = md["Jc"], md["acc_c"]
         for i, f in enumerate(md["feet"]):
