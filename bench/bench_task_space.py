@@ -2,8 +2,11 @@
 
     python bench/bench_task_space.py [--robots rabbit walker2d digit] [--worlds 16] [--steps 150]
 
-Digit (envs/digit_env.py) has one low level, "tsid" (3D ALIP planner at 0.5 m/s, Python gait,
-pinocchio + piqp TSID); its row also gives the TSID call alone in us per tick.
+Digit (envs/digit_env.py, 3D ALIP planner at 0.5 m/s) has two low levels: "tsid" (Python gait,
+pinocchio + piqp TSID, the reference) and "tsid_compiled" (the HL step's ticks in C++: pinocchio
+C++ + ProxQP, tsl_rl/control/fast_tsid.py). The reference records its torques for the replay; the
+compiled one runs the same episode (tests/test_fast_tsid.py: same rollout) against that replay.
+Both rows give the TSID call alone in us per tick (the compiled one timed inside C++).
 
 The env runs the ALIP planner (planner time included). The reference (Python) low level runs
 once with every world's torques recorded per tick; physics alone then replays those torques
@@ -33,7 +36,8 @@ from tsl_rl.planners import alip3d_planner_for, alip_planner_for
 def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = False):
     if robot == "digit":
         env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_range_y=(0.0, 0.0),
-                       speed_resample_prob=0.0, slope_range_deg=(0.0, 0.0))
+                       speed_resample_prob=0.0, slope_range_deg=(0.0, 0.0),
+                       low_level="compiled" if low_level == "tsid_compiled" else "python")
     else:
         env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_resample_prob=0.0,
                        low_level=low_level)
@@ -52,7 +56,7 @@ def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = 
 
             setattr(w, step_name, rec)
     env.controller_time = 0.0
-    if robot == "digit":  # time the TSID calls alone
+    if low_level == "tsid":  # time the Python TSID calls alone
         ctl = env.controller
 
         class _Timed:
@@ -71,7 +75,10 @@ def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = 
     with torch.no_grad():
         for _ in range(steps):
             td = env.step(planner(td))["next"]
-    return env, init, ctrls, time.perf_counter() - t0
+    elapsed = time.perf_counter() - t0
+    if low_level == "tsid_compiled":
+        env.controller_time = env.controller.solve_seconds
+    return env, init, ctrls, elapsed
 
 
 def replay(m, init, ctrls) -> tuple[float, list]:
@@ -95,12 +102,19 @@ def bench(robot: str, worlds: int, steps: int, low_levels) -> list[dict]:
     if robot == "digit":
         env, init, ctrls, t_env = run_env(robot, worlds, steps, "tsid", record=True)
         t_ph, datas = replay(env.model, init, ctrls)
+        runs = {"tsid": (env, t_env)}
+        if "tsid_compiled" in low_levels or "fast" in low_levels:
+            e, _, _, t_e = run_env(robot, worlds, steps, "tsid_compiled")
+            runs["tsid_compiled"] = (e, t_e)
         ticks = worlds * steps * env.cfg.ticks_per_step
-        drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, env.worlds, strict=True))
-        return [{"robot": robot, "low_level": "tsid", "worlds": worlds, "env_hl_per_s": worlds * steps / t_env,
-                 "physics_hl_per_s": worlds * steps / t_ph, "ratio": t_ph / t_env, "replay_drift_m": drift,
-                 "ll_us_per_tick": 1e6 * (t_env - t_ph) / ticks,
-                 "controller_us_per_tick": 1e6 * env.controller_time / ticks}]
+        rows = []
+        for name, (e, t_e) in runs.items():
+            drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, e.worlds, strict=True))
+            rows.append({"robot": robot, "low_level": name, "worlds": worlds, "env_hl_per_s": worlds * steps / t_e,
+                         "physics_hl_per_s": worlds * steps / t_ph, "ratio": t_ph / t_e, "replay_drift_m": drift,
+                         "ll_us_per_tick": 1e6 * (t_e - t_ph) / ticks,
+                         "controller_us_per_tick": 1e6 * e.controller_time / ticks})
+        return rows
     env, init, ctrls, t_ref = run_env(robot, worlds, steps, "reference", record=True)
     t_phys, datas = replay(env.model, init, ctrls)
     runs = {"reference": (t_ref, env, t_phys, datas)}

@@ -42,7 +42,9 @@ class Config:
     worlds: int = 5
     seed: int = 900_001
     settle_steps: int = 25  # HL steps after each command change left out of the settled RMSE
-    low_level: str = "fast"  # evaluate under another LL ("reference", "idqp") without retraining
+    # evaluate under another LL without retraining; "" = the env's default (planar: "fast" C FL,
+    # or "reference", "idqp"; digit: "compiled" C++ TSID, or "python")
+    low_level: str = ""
     out: Path = Path("results/eval")
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
     dump: bool = False  # write <out>/<name>_trajectory.npz (envs/trajectory.py)
@@ -84,8 +86,12 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, sto
 
 def main(cfg: Config) -> dict:
     over = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
-    if hasattr(envs.make_config(cfg.robot), "low_level"):  # planar task-space envs
-        over["low_level"] = "reference" if cfg.dump and cfg.low_level == "fast" else cfg.low_level
+    base = envs.make_config(cfg.robot)
+    if hasattr(base, "low_level"):  # task-space envs
+        low_level = cfg.low_level or base.low_level
+        if cfg.dump and low_level == "fast":  # the planar C path has no per-tick hook
+            low_level = "reference"
+        over["low_level"] = low_level
     recorder = {}
 
     def attach(base_env):

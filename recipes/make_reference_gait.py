@@ -23,6 +23,7 @@ import tyro
 
 from envs import make_env
 from envs.reference_gait import reference_path, write_reference
+from tsl_rl.control.tsid import TSIDConfig
 from tsl_rl.io import atomic_write_text
 from tsl_rl.planners import alip3d_planner_for, alip_planner_for
 
@@ -40,6 +41,9 @@ class Config:
     out: Path | None = None  # default: envs/robots/<robot>/reference_gait.csv
 
 
+DIGIT_REFERENCE_TSID = TSIDConfig(w_com_xy=0.0, w_reg=1e-7, w_reg_wrench=1e-7)
+
+
 def record(robot: str, speed: float, seconds: float, samples: int) -> str:
     """CSV text of the reference (see envs/reference_gait.py)."""
     if robot not in SPEEDS:
@@ -48,8 +52,11 @@ def record(robot: str, speed: float, seconds: float, samples: int) -> str:
         raise ValueError(f"samples must be >= 10, got {samples}")
     speed = speed or SPEEDS[robot]
     if robot == "digit":
+        # the committed reference was recorded with the Python TSID before its regularisation
+        # was raised (w_reg 1e-7 -> 1e-4, w_reg_wrench 1e-7 -> 1e-5, d09e670): kept as recorded,
+        # so the end-to-end env's reward and its trained policies stay as they were
         env = make_env("digit", num_worlds=1, speed_profile=((0.0, speed, 0.0),), slope_range_deg=(0.0, 0.0),
-                       init_qvel_std=0.0)
+                       init_qvel_std=0.0, low_level="python", tsid=DIGIT_REFERENCE_TSID)
         planner = alip3d_planner_for(env)
 
         def stance():

@@ -230,13 +230,15 @@ def test_alip_planner_walks_digit_nine_seconds(vx, vy):
     assert int(td["info", "ll_fallback_episode"][0, 0]) <= 10  # of 9,000 TSID solves
 
 
-def test_alip_planner_walks_digit_up_a_ten_degree_slope():
-    """The training range's steepest slope (10 deg uphill) at 0.5 m/s: no fall, speed along
-    the slope within 0.1 m/s (measured 0.46)."""
-    env, td, base, gap = _walk(0.5, 0.0, slope_deg=10.0)
+@pytest.mark.parametrize("slope_deg", [10.0, -10.0])
+def test_alip_planner_walks_digit_on_ten_degree_slopes(slope_deg):
+    """The training range's steepest slope (10 deg uphill) and the same downhill at 0.5 m/s: no
+    fall, speed along the slope within 0.1 m/s (measured 0.45 up, 0.50 down)."""
+    env, td, base, gap = _walk(0.5, 0.0, slope_deg=slope_deg)
     k = int(round(5.0 / env.dt_hl))
     d = base[-1] - base[-1 - k]
-    along = (d[0] * np.cos(np.radians(10.0)) + d[2] * np.sin(np.radians(10.0))) / (k * env.dt_hl)
+    a = np.radians(slope_deg)
+    along = (d[0] * np.cos(a) + d[2] * np.sin(a)) / (k * env.dt_hl)
     assert abs(along - 0.5) < 0.1 and gap.min() > 0.1
 
 

@@ -93,9 +93,9 @@ def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int, inject_
 
 @pytest.mark.parametrize("name", ALL_ENVS)
 def test_fuzz_registered_env(name):
-    if name == "digit":  # 30 TSID solves per world step: a smaller, denser fuzz
-        n = _fuzz(name, worlds=4, steps=60, low_level="fast", seed=len(name), inject_prob=0.03)
-        assert n["steps"] == 240
+    if name == "digit":  # the compiled TSID (30 QPs per world step): fewer worlds, denser faults
+        n = _fuzz(name, worlds=4, steps=250, low_level="compiled", seed=len(name), inject_prob=0.01)
+        assert n["steps"] == 1000
     else:
         n = _fuzz(name, worlds=16, steps=220, low_level="fast", seed=len(name))
         assert n["steps"] >= 3500  # 5 planar envs: > 17,000 world steps in all
@@ -103,6 +103,12 @@ def test_fuzz_registered_env(name):
     assert n["nan_rejected"] > 0 and n["injected"] > 0 and n["pushes"] > 0
     assert n["sim_failure"] >= n["injected"]
     assert n["done"] > 0
+
+
+def test_fuzz_digit_python_tsid():
+    n = _fuzz("digit", worlds=4, steps=60, low_level="python", seed=5, inject_prob=0.03)
+    assert n["clipped"] == n["clipped_expected"] > 0 and n["steps"] == 240
+    assert n["injected"] > 0 and n["sim_failure"] >= n["injected"]
 
 
 def test_fuzz_idqp():

@@ -12,6 +12,7 @@
 // inequalities), with the two-sided torque rows written once (ProxQP takes l <= C x <= u).
 // Each stance mode keeps its solver and warm-starts from the previous tick's solution.
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -37,12 +38,12 @@ extern "C" {
 #define FT_MAXU 24   // max actuators
 #define FT_MAXDELAY 16  // max actuation delay [ticks]
 
-#ifdef FT_PROFILE  // section timers for bench/ (build with -DFT_PROFILE): terms, assembly, QP, rest
-#include <chrono>
-static double ft_prof[4];
 static double ft_now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
+
+#ifdef FT_PROFILE  // section timers (build with -DFT_PROFILE): terms, assembly, QP, whole HL steps
+static double ft_prof[4];
 #define FT_TIC(k) double ft_t##k = ft_now()
 #define FT_TOC(k, slot) ft_prof[slot] += ft_now() - ft_t##k
 #else
@@ -125,7 +126,16 @@ struct Mode {
   std::unique_ptr<pq::dense::QP<double>> qp;
 };
 
+// v = G nu with G a column selection plus the joint couplings (dependent row i = ratio x row of
+// its source): products with G as selections and a few axpys instead of dense products
+struct Coupling {
+  int row, col;
+  double ratio;
+};
+
 struct Tsid {
+  std::vector<int> free_v;  // v index of each reduced coordinate
+  std::vector<Coupling> couplings;
   pin::Model model;
   std::unique_ptr<pin::Data> data;
   FtParams p{};
@@ -134,7 +144,22 @@ struct Tsid {
   Mode modes[3];
   bool configured = false;
   long n_solves = 0, n_fallbacks = 0, n_resetups = 0;
+  double solve_seconds = 0.0;  // wall time inside ft_solve (bench/: the controller alone)
 };
+
+// J G (J: rows x nv)
+MatrixXd reduce_cols(const Tsid& s, const MatrixXd& J) {
+  MatrixXd out = J(Eigen::all, s.free_v);
+  for (const Coupling& c : s.couplings) out.col(c.col) += c.ratio * J.col(c.row);
+  return out;
+}
+
+// G^T X (X: nv x cols)
+MatrixXd reduce_rows(const Tsid& s, const MatrixXd& X) {
+  MatrixXd out = X(s.free_v, Eigen::all);
+  for (const Coupling& c : s.couplings) out.row(c.col) += c.ratio * X.row(c.row);
+  return out;
+}
 
 pin::SE3 se3_from(const double* p12) {  // rotation row-major (9), translation (3)
   Eigen::Matrix3d R;
@@ -200,7 +225,11 @@ bool qp_solve(Tsid& s, Mode& md, bool& fresh, int& iters) {
   fresh = !md.qp;
   try {
     if (fresh) {
-      md.qp = std::make_unique<pq::dense::QP<double>>(md.nx, md.neq, md.nin);
+#ifndef FT_BACKEND
+#define FT_BACKEND Automatic
+#endif
+      md.qp = std::make_unique<pq::dense::QP<double>>(md.nx, md.neq, md.nin, false,
+                                                      pq::DenseBackend::FT_BACKEND);
       auto& st = md.qp->settings;
       st.eps_abs = s.p.eps_abs;
       st.eps_rel = s.p.eps_rel;
@@ -295,8 +324,20 @@ int ft_configure(void* h, const FtParams* p) {
   if (p->nv != s->model.nv || p->nu > FT_MAXU || p->nr > FT_MAXV || p->n_toe > 2) return -1;
   s->p = *p;
   s->G = MatrixXd::Zero(p->nv, p->nr);
-  for (int i = 0; i < p->nv; i++)
-    for (int k = 0; k < p->nr; k++) s->G(i, k) = p->G[i * p->nr + k];
+  s->free_v.assign(p->v_of_r, p->v_of_r + p->nr);
+  s->couplings.clear();
+  for (int i = 0; i < p->nv; i++) {
+    bool is_free = false;
+    for (int k = 0; k < p->nr; k++) {
+      s->G(i, k) = p->G[i * p->nr + k];
+      is_free |= p->v_of_r[k] == i;
+    }
+    for (int k = 0; k < p->nr && !is_free; k++)
+      if (s->G(i, k) != 0.0) s->couplings.push_back({i, k, s->G(i, k)});
+  }
+  for (int k = 0; k < p->nr; k++)  // the free rows of G must be the identity on free_v
+    for (int j = 0; j < p->nr; j++)
+      if (s->G(p->v_of_r[k], j) != (j == k ? 1.0 : 0.0)) return -2;
   s->M = MatrixXd::Zero(p->nv, p->nv);
   s->h = VectorXd::Zero(p->nv);
   s->Jt = MatrixXd::Zero(12, p->nv);
@@ -331,10 +372,24 @@ void ft_counters(void* h, long* out) {
   out[2] = s->n_resetups;
 }
 
+// Seconds spent inside ft_solve since the handle was made.
+double ft_solve_seconds(void* h) { return static_cast<Tsid*>(h)->solve_seconds; }
+
+static int solve_impl(Tsid* s, const double* q, const double* v, int stance, const FtTargets* tg,
+                      double* tau, FtResult* res);
+
 // Torques (nu, actuator order) for the pinocchio state (q, v), stance 0 left / 1 right / 2 double.
 int ft_solve(void* h, const double* q, const double* v, int stance, const FtTargets* tg, double* tau,
              FtResult* res) {
   Tsid* s = static_cast<Tsid*>(h);
+  double t0 = ft_now();
+  int rc = solve_impl(s, q, v, stance, tg, tau, res);
+  s->solve_seconds += ft_now() - t0;
+  return rc;
+}
+
+static int solve_impl(Tsid* s, const double* q, const double* v, int stance, const FtTargets* tg,
+                      double* tau, FtResult* res) {
   if (!s->configured || stance < 0 || stance > 2) return -1;
   const FtParams& p = s->p;
   const pin::Model& model = s->model;
@@ -364,10 +419,8 @@ int ft_solve(void* h, const double* q, const double* v, int stance, const FtTarg
   MatrixXd& M = s->M;
   M = data.M;
   M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
-  const MatrixXd& G = s->G;
-  MatrixXd MG = M * G;
-  MatrixXd Mr = G.transpose() * MG;
-  VectorXd hr = G.transpose() * data.nle;
+  MatrixXd Mr = reduce_rows(*s, reduce_cols(*s, M));  // G^T M G
+  VectorXd hr = reduce_rows(*s, data.nle);
   // tasks other than posture
   MatrixXd& Jt = s->Jt;
   VectorXd &rt = s->rt, &wt = s->wt;
@@ -425,7 +478,7 @@ int ft_solve(void* h, const double* q, const double* v, int stance, const FtTarg
     wt.segment(n, 6).setConstant(p.w_swing);
     n += 6;
   }
-  MatrixXd Jr = Jt.topRows(n) * G;
+  MatrixXd Jr = reduce_cols(*s, Jt.topRows(n));
   MatrixXd WJ = wt.head(n).asDiagonal() * Jr;
   int nx = md.nx, nw = 6 * md.nst;
   bool single = md.nst == 1;
@@ -449,7 +502,7 @@ int ft_solve(void* h, const double* q, const double* v, int stance, const FtTarg
     md.acc_c.segment(6 * i, 3) = af.linear();
     md.acc_c.segment(6 * i + 3, 3) = af.angular();
   }
-  MatrixXd Jcr = md.Jc * G;
+  MatrixXd Jcr = reduce_cols(*s, md.Jc);
   // torques tau = At x + bt (actuator order); the fallback uses the gravity term hr[act]
   VectorXd bt(nu), hact(nu);
   for (int a = 0; a < nu; a++) hact[a] = hr[p.act_r[a]];

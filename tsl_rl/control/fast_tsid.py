@@ -107,7 +107,7 @@ def library() -> ctypes.CDLL:
                "ft_add_joint": ([vp, _I, _I, dp, dp, dp, ctypes.c_char_p], _I),
                "ft_add_frame": ([vp, ctypes.c_char_p, _I, dp], _I), "ft_finalize": ([vp, dp], _I),
                "ft_terms": ([vp, dp, dp, dp, dp], None), "ft_configure": ([vp, _P(FtParams)], _I),
-               "ft_reset": ([vp], None), "ft_counters": ([vp, _P(_L)], None),
+               "ft_reset": ([vp], None), "ft_counters": ([vp, _P(_L)], None), "ft_solve_seconds": ([vp], _D),
                "ft_solve": ([vp, dp, dp, _I, _P(FtTargets), dp, _P(FtResult)], _I),
                "ft_hl_step": ([vp, vp, vp, _P(FtGaitParams), _P(FtGait), _I, _P(FtOut)], _I)}
         for name, (args, res) in sig.items():
@@ -221,6 +221,7 @@ class FastTSID:
     n_solves = property(lambda self: self._count(0))
     n_fallbacks = property(lambda self: self._count(1))
     n_resetups = property(lambda self: self._count(2))
+    solve_seconds = property(lambda self: float(self.lib.ft_solve_seconds(self._h)), doc="time inside the C++ solve")
 
     def terms(self, q, v) -> tuple[np.ndarray, np.ndarray]:
         """Mass matrix (nv, nv) and nonlinear effects (nv,) from the C++ model (tests)."""

@@ -75,8 +75,8 @@ class TSIDConfig:
     eps_rel: float = 1e-6
     # the compiled TSID's ProxQP (tsl_rl/control/fast_tsid.py) stops on absolute KKT residuals; a
     # residual r leaves an error ~ r / (least Hessian eigenvalue) in the solution, so it needs a
-    # tighter tolerance than piqp's 1e-6 (1e-8: torques within 1e-5 N m of a 1e-11 solve)
-    prox_eps_abs: float = 1e-8
+    # tighter tolerance than piqp's 1e-6 (1e-7: torques within 3e-5 N m of a 1e-11 solve)
+    prox_eps_abs: float = 1e-7
     max_iter: int = 200  # typical solves take 10-25 iterations; 1 in 10^4 standing ticks needed 123
 
     def __post_init__(self):

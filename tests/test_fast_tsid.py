@@ -1,0 +1,146 @@
+"""The compiled Digit low level (tsl_rl/control/fast_tsid.py) against the Python TSID, its oracle:
+rigid-body terms, torques on recorded walking ticks, whole rollouts, counters and bad input."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from envs import make_env
+from tsl_rl.control import fast_tsid
+from tsl_rl.control import tsid as T
+from tsl_rl.control.fast_tsid import FastTSID
+from tsl_rl.planners import alip3d_planner_for
+
+pytestmark = pytest.mark.skipif(not fast_tsid.available(), reason="_fasttsid not built")
+
+
+def _env(low_level, vx=0.5, vy=0.0, slope=0.0, worlds=1, **kw):
+    env = make_env("digit", num_worlds=worlds, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope, slope),
+                   low_level=low_level, **kw)
+    env.set_seed(0)
+    return env
+
+
+@pytest.fixture(scope="module")
+def walking_ticks():
+    """(q, v, stance, targets, tau, fallback) of every Python TSID call over 70 HL steps (2,100
+    ticks, ~5 touchdowns) of the ALIP planner at 0.5 m/s."""
+    env = _env("python")
+    rec, orig = [], T.TaskSpaceID.__call__
+
+    def record(self, q, v, stance, targets):
+        tau, sat = orig(self, q, v, stance, targets)
+        rec.append((q.copy(), v.copy(), stance, targets, tau.copy(), self.last_fallback))
+        return tau, sat
+
+    planner, td = alip3d_planner_for(env), env.reset()
+    T.TaskSpaceID.__call__ = record
+    try:
+        for _ in range(70):
+            td = env.step(planner(td))["next"]
+    finally:
+        T.TaskSpaceID.__call__ = orig
+    return env, rec
+
+
+def test_compiled_model_has_the_twins_mass_matrix_and_bias(walking_ticks):
+    env, rec = walking_ticks
+    fast = FastTSID(env.controller)
+    model, data = env.controller.twin.model, env.controller.twin.data
+    rng = np.random.default_rng(0)
+    for q, v, *_ in rec[::500]:
+        q, v = q.copy(), v + rng.standard_normal(len(v))
+        q[7:] += 0.2 * rng.standard_normal(len(q) - 7)
+        M, h = fast.terms(q, v)
+        M0 = pin.crba(model, data, q)
+        M0 = np.triu(M0) + np.triu(M0, 1).T
+        assert np.abs(M - M0).max() < 1e-10
+        assert np.abs(h - pin.nonLinearEffects(model, data, q, v)).max() < 1e-10
+
+
+def test_compiled_torques_equal_python_on_walking_ticks(walking_ticks):
+    """Acceptance: >= 2,000 recorded ticks (every 50th after a fresh setup, the rest warm-started
+    as in a rollout): median |dtau| <= 0.01 N m, max <= 0.5 N m."""
+    env, rec = walking_ticks
+    assert len(rec) >= 2000 and not any(r[5] for r in rec)
+    fast = FastTSID(env.controller)
+    err, fresh = [], 0
+    for k, (q, v, stance, targets, tau, _) in enumerate(rec):
+        if k % 50 == 0:
+            fast.reset()
+        tau_c, _ = fast(q, v, stance, targets)
+        fresh += fast.last_fresh
+        err.append(np.abs(tau_c - tau).max())
+    err = np.array(err)
+    assert fresh >= 2000 // 50 and fast.n_fallbacks == 0
+    assert np.median(err) <= 0.01 and err.max() <= 0.5, (np.median(err), err.max())
+
+
+def test_compiled_rollout_follows_the_python_one():
+    """The whole HL step in C++ walks the same episode as the Python loop (3 s at 0.5 m/s)."""
+    base = {}
+    for ll in ("python", "compiled"):
+        env = _env(ll)
+        planner, td = alip3d_planner_for(env), env.reset()
+        for _ in range(100):
+            td = env.step(planner(td))["next"]
+        assert not td["terminated"].any()
+        base[ll] = td["info", "base_pos"][0].numpy()
+        steps = int(td["info", "step_count"][0, 0])
+    assert np.abs(base["python"] - base["compiled"]).max() < 1e-4 and steps >= 6
+
+
+def test_compiled_counters_and_bad_input():
+    env = _env("compiled")
+    env.reset()
+    fast = env.controller
+    assert isinstance(fast, FastTSID)
+    w = env.worlds[0]
+    q, v = w.state()
+    targets = T.TSIDTargets(torso_rpy=np.zeros(3), base_height=0.9)
+    tau, _ = fast(q, v, "double", targets)
+    assert not fast.last_fallback and np.all(np.isfinite(tau))
+    # a non-finite state: zero torque, counted as a fallback, no exception
+    n0 = fast.n_fallbacks
+    tau, sat = fast(np.full_like(q, np.nan), v, "left", targets)
+    assert fast.last_fallback and fast.n_fallbacks == n0 + 1 and not tau.any() and not sat
+    # a QP that cannot be solved (non-finite references): retried fresh, then the PD fallback
+    bad = T.TSIDTargets(torso_rpy=np.array([np.nan, 0.0, 0.0]), base_height=0.9)
+    tau, _ = fast(q, v, "double", bad)
+    assert fast.last_fallback and fast.n_fallbacks == n0 + 2 and fast.n_resetups >= 1
+    assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= fast.limit)
+    with pytest.raises(ValueError, match="stance"):
+        fast(q, v, "hopping", targets)
+
+
+def test_compiled_env_divergence_goes_down_the_sim_failure_path():
+    env = _env("compiled", worlds=2)
+    planner, td = alip3d_planner_for(env), env.reset()
+    for k in range(6):
+        if k == 3:
+            env.worlds[1].d.qvel[:] = np.nan
+        out, td = env.step_and_maybe_reset(planner(td))
+        nxt = out["next"]
+        if k == 3:
+            assert nxt["info", "sim_failure"].view(-1).tolist() == [0.0, 1.0]
+            assert nxt["truncated"].view(-1).tolist() == [False, True]
+        assert np.isfinite(nxt["observation"].numpy()).all()
+    assert env.sim_failures == 1
+
+
+def test_compiled_actuation_delay_matches_python():
+    """The randomized actuation delay (a torque queue per world) in C++ and in Python."""
+    from envs.randomization import RandomizationConfig  # noqa: PLC0415
+
+    rc = RandomizationConfig(enabled=True, mass_scale=(1.0, 1.0), com_offset=0.0, damping_scale=(1.0, 1.0),
+                             friction_scale=(1.0, 1.0), torque_scale=(1.0, 1.0), delay_ticks=(3, 3))
+    base = {}
+    for ll in ("python", "compiled"):
+        env = _env(ll, randomization=rc)
+        planner, td = alip3d_planner_for(env), env.reset()
+        for _ in range(20):
+            td = env.step(planner(td))["next"]
+        base[ll] = td["info", "base_pos"][0].numpy()
+    assert np.abs(base["python"] - base["compiled"]).max() < 1e-4
+    with pytest.raises(ValueError, match="delay"):
+        make_env("digit", num_worlds=1, randomization=RandomizationConfig(enabled=True, delay_ticks=(0, 40)))
