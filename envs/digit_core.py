@@ -115,7 +115,7 @@ class DigitCore(WorldsCore):
             if not fast_tsid.available():
                 raise ImportError("low_level 'compiled' needs the built _fasttsid extension (`pip install -e .`); "
                                   "or choose low_level='python'")
-            self.controller = fast_tsid.FastTSID(self.controller)
+            self.controller = fast_tsid.FastTSID(self.controller, worlds=n)  # solvers per world
             self._fast = fast_tsid.FastTSID.gait_params(cfg.gait, self.model, w0.torso, w0.sole, w0.foot_geom,
                                                         w0.floor_geom)
             self._fast_state = [fast_tsid.FtGait() for _ in range(n)]
@@ -142,7 +142,11 @@ class DigitCore(WorldsCore):
 
     # ------------------------------------------------------------------ reset
     def _reset_worlds(self, idx):
-        self.controller.reset()  # solver state must not carry over resets (exact resume)
+        for i in idx:  # solver state must not carry over resets (exact resume)
+            if self._fast is not None:
+                self.controller.reset(int(i))
+        if self._fast is None:  # the Python TSID's solvers are shared by the worlds
+            self.controller.reset()
         for i in idx:
             self._reset_world(i)
 
@@ -260,7 +264,7 @@ class DigitCore(WorldsCore):
         st.push_force[:] = [float(f) for f in w.push_force]
         st.push_t0, st.push_t1 = w.push_window
         st.swing_rot[:] = slope.ravel().tolist()
-        out = self.controller.hl_step(w.m, w.d, self._fast, st, self.cfg.ticks_per_step)
+        out = self.controller.hl_step(i, w.m, w.d, self._fast, st, self.cfg.ticks_per_step)
         fast_tsid.FastTSID.struct_to_gait(st, g)
         self.stance[i] = g.stance
         self.info["saturated"][i] = out.saturated

@@ -12,9 +12,10 @@
 
 Training draws (v_x, v_y) from [-1.0, 1.5] x [-0.5, 0.5] m/s and slopes from [0, 10] deg (the
 paper's ranges). Periodic evaluation runs the SWEEP v_x profile at v_y = 0 on flat ground with
-seeds never used for training. One Digit world step costs 30 TSID solves (~0.5-1 ms each on this
-machine, ~30 HL steps/s per core), so long runs belong on a cluster (cluster/README.md). The
-shared config and main are recipes/task_space_ppo.py's.
+seeds never used for training. One Digit world step costs 30 TSID solves; the compiled low level
+(the default, tsl_rl/control/fast_tsid.py) collects ~250 samples/s per core on this machine
+(bench/README.md), the Python reference (DigitConfig low_level="python") ~60. Long runs belong
+on a cluster (cluster/README.md). The shared config and main are recipes/task_space_ppo.py's.
 """
 
 import argparse

@@ -12,6 +12,8 @@
 // inequalities), with the two-sided torque rows written once (ProxQP takes l <= C x <= u).
 // Each stance mode keeps its solver and warm-starts from the previous tick's solution.
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -141,7 +143,9 @@ struct Tsid {
   FtParams p{};
   MatrixXd G, M, Jt, Jtmp;
   VectorXd h, rt, wt, a0;
-  Mode modes[3];
+  // QP arrays and solvers per world and stance mode: each world warm-starts from its own last
+  // tick (a solver shared by worlds in different states started far from each solution)
+  std::vector<std::array<Mode, 3>> worlds;
   bool configured = false;
   long n_solves = 0, n_fallbacks = 0, n_resetups = 0;
   double solve_seconds = 0.0;  // wall time inside ft_solve (bench/: the controller alone)
@@ -167,9 +171,8 @@ pin::SE3 se3_from(const double* p12) {  // rotation row-major (9), translation (
   return pin::SE3(R, Eigen::Vector3d(p12[9], p12[10], p12[11]));
 }
 
-void init_mode(Tsid& s, int stance) {
+void init_mode(Tsid& s, Mode& md, int stance) {
   const FtParams& p = s.p;
-  Mode& md = s.modes[stance];
   if (stance == 2) {
     md.nst = 2;
     md.feet[0] = 0;
@@ -319,7 +322,7 @@ void ft_terms(void* h, const double* q, const double* v, double* M, double* nle)
   }
 }
 
-int ft_configure(void* h, const FtParams* p) {
+int ft_configure(void* h, const FtParams* p, int n_worlds) {
   Tsid* s = static_cast<Tsid*>(h);
   if (p->nv != s->model.nv || p->nu > FT_MAXU || p->nr > FT_MAXV || p->n_toe > 2) return -1;
   s->p = *p;
@@ -344,7 +347,10 @@ int ft_configure(void* h, const FtParams* p) {
   s->Jtmp = MatrixXd::Zero(6, p->nv);
   s->rt = VectorXd::Zero(12);
   s->wt = VectorXd::Zero(12);
-  for (int m = 0; m < 3; m++) init_mode(*s, m);
+  s->worlds.clear();
+  s->worlds.resize(std::max(1, n_worlds));
+  for (auto& w : s->worlds)
+    for (int m = 0; m < 3; m++) init_mode(*s, w[m], m);
   s->configured = true;
   return 0;
 }
@@ -360,9 +366,11 @@ void ft_profile(double* out) {
 }
 
 // Forget the solvers (a reset: exact resume, as TaskSpaceID.reset).
-void ft_reset(void* h) {
+void ft_reset(void* h, int world) {
   Tsid* s = static_cast<Tsid*>(h);
-  for (auto& md : s->modes) md.qp.reset();
+  for (int i = 0; i < int(s->worlds.size()); i++)
+    if (world < 0 || world == i)
+      for (auto& md : s->worlds[i]) md.qp.reset();
 }
 
 void ft_counters(void* h, long* out) {
@@ -375,21 +383,22 @@ void ft_counters(void* h, long* out) {
 // Seconds spent inside ft_solve since the handle was made.
 double ft_solve_seconds(void* h) { return static_cast<Tsid*>(h)->solve_seconds; }
 
-static int solve_impl(Tsid* s, const double* q, const double* v, int stance, const FtTargets* tg,
-                      double* tau, FtResult* res);
+static int solve_impl(Tsid* s, int world, const double* q, const double* v, int stance,
+                      const FtTargets* tg, double* tau, FtResult* res);
 
 // Torques (nu, actuator order) for the pinocchio state (q, v), stance 0 left / 1 right / 2 double.
-int ft_solve(void* h, const double* q, const double* v, int stance, const FtTargets* tg, double* tau,
-             FtResult* res) {
+int ft_solve(void* h, int world, const double* q, const double* v, int stance, const FtTargets* tg,
+             double* tau, FtResult* res) {
   Tsid* s = static_cast<Tsid*>(h);
+  if (world < 0 || world >= int(s->worlds.size())) return -1;
   double t0 = ft_now();
-  int rc = solve_impl(s, q, v, stance, tg, tau, res);
+  int rc = solve_impl(s, world, q, v, stance, tg, tau, res);
   s->solve_seconds += ft_now() - t0;
   return rc;
 }
 
-static int solve_impl(Tsid* s, const double* q, const double* v, int stance, const FtTargets* tg,
-                      double* tau, FtResult* res) {
+static int solve_impl(Tsid* s, int world, const double* q, const double* v, int stance,
+                      const FtTargets* tg, double* tau, FtResult* res) {
   if (!s->configured || stance < 0 || stance > 2) return -1;
   const FtParams& p = s->p;
   const pin::Model& model = s->model;
@@ -404,7 +413,7 @@ static int solve_impl(Tsid* s, const double* q, const double* v, int stance, con
     for (int a = 0; a < nu; a++) tau[a] = 0.0;
     return 0;
   }
-  Mode& md = s->modes[stance];
+  Mode& md = s->worlds[world][stance];
   Eigen::Map<const VectorXd> Q(q, nq), V(v, nv);
   FT_TIC(0);
   // rigid-body terms (as TaskSpaceID._measure)
@@ -724,11 +733,12 @@ static void delayed(FtGait* g, int nu, double* u) {
 
 // One HL step of one world: n_ticks of (touchdown check, gait references, TSID, delay, push,
 // mj_step), the command already set on g (Gait3D.set_command). Returns 0, or -1 on bad sizes.
-int ft_hl_step(void* h, const mjModel* m, mjData* d, const FtGaitParams* P, FtGait* g, int n_ticks,
-               FtOut* out) {
+int ft_hl_step(void* h, int world, const mjModel* m, mjData* d, const FtGaitParams* P, FtGait* g,
+               int n_ticks, FtOut* out) {
   Tsid* s = static_cast<Tsid*>(h);
   const FtParams& p = s->p;
-  if (!s->configured || m->nv != p.nv || P->nu != p.nu || m->nu != p.nu || g->delay > FT_MAXDELAY - 1)
+  if (!s->configured || m->nv != p.nv || P->nu != p.nu || m->nu != p.nu || g->delay > FT_MAXDELAY - 1 ||
+      world < 0 || world >= int(s->worlds.size()))
     return -1;
   double q[FT_MAXV + 1], v[FT_MAXV], tau[FT_MAXU];
   FtTargets tg;
@@ -755,7 +765,7 @@ int ft_hl_step(void* h, const mjModel* m, mjData* d, const FtGaitParams* P, FtGa
     tg.base_height = pc[2] + hgt[0];
     tg.base_height_rate = hgt[1];
     state_from_mujoco(m, d, q, v);
-    ft_solve(h, q, v, g->stance, &tg, tau, &res);
+    ft_solve(h, world, q, v, g->stance, &tg, tau, &res);
     out->saturated += res.saturated;
     out->last_fallback = res.fallback;
     if (!res.fallback) std::memcpy(out->last_wrench, res.wrench, sizeof(res.wrench));

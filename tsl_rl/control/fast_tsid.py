@@ -106,10 +106,10 @@ def library() -> ctypes.CDLL:
         sig = {"ft_new": ([_D, _D, _D], vp), "ft_free": ([vp], None),
                "ft_add_joint": ([vp, _I, _I, dp, dp, dp, ctypes.c_char_p], _I),
                "ft_add_frame": ([vp, ctypes.c_char_p, _I, dp], _I), "ft_finalize": ([vp, dp], _I),
-               "ft_terms": ([vp, dp, dp, dp, dp], None), "ft_configure": ([vp, _P(FtParams)], _I),
-               "ft_reset": ([vp], None), "ft_counters": ([vp, _P(_L)], None), "ft_solve_seconds": ([vp], _D),
-               "ft_solve": ([vp, dp, dp, _I, _P(FtTargets), dp, _P(FtResult)], _I),
-               "ft_hl_step": ([vp, vp, vp, _P(FtGaitParams), _P(FtGait), _I, _P(FtOut)], _I)}
+               "ft_terms": ([vp, dp, dp, dp, dp], None), "ft_configure": ([vp, _P(FtParams), _I], _I),
+               "ft_reset": ([vp, _I], None), "ft_counters": ([vp, _P(_L)], None), "ft_solve_seconds": ([vp], _D),
+               "ft_solve": ([vp, _I, dp, dp, _I, _P(FtTargets), dp, _P(FtResult)], _I),
+               "ft_hl_step": ([vp, _I, vp, vp, _P(FtGaitParams), _P(FtGait), _I, _P(FtOut)], _I)}
         for name, (args, res) in sig.items():
             fn = getattr(lib, name)
             fn.argtypes, fn.restype = args, res
@@ -137,7 +137,7 @@ def _placement(M: "pin.SE3") -> np.ndarray:
 class FastTSID:
     """Compiled twin of a configured `TaskSpaceID` (see the module docstring)."""
 
-    def __init__(self, reference: TaskSpaceID):
+    def __init__(self, reference: TaskSpaceID, worlds: int = 1):
         self.lib = library()
         self.reference = reference
         model = reference.twin.model
@@ -169,7 +169,10 @@ class FastTSID:
         if self.lib.ft_finalize(self._h, _ptr(armature)) != model.nv:
             raise ValueError(f"compiled TSID supports at most {MAXV} velocity dofs, got {model.nv}")
         self.params = self._params(reference)
-        if self.lib.ft_configure(self._h, ctypes.byref(self.params)) != 0:
+        if worlds < 1:
+            raise ValueError(f"worlds must be >= 1, got {worlds}")
+        self.worlds = int(worlds)
+        if self.lib.ft_configure(self._h, ctypes.byref(self.params), self.worlds) != 0:
             raise ValueError("compiled TSID: ft_configure rejected the parameters (sizes)")
         self.nu, self.limit = reference.nu, reference.limit
         self.last_fallback, self.last_wrench = False, np.zeros(12)
@@ -210,9 +213,15 @@ class FastTSID:
         if h:
             self.lib.ft_free(h)
 
-    def reset(self) -> None:
-        """Forget the solvers' warm starts (as TaskSpaceID.reset: exact resume)."""
-        self.lib.ft_reset(self._h)
+    def reset(self, world: int | None = None) -> None:
+        """Forget the solvers' warm starts of `world` (all when None), as TaskSpaceID.reset: a
+        world's solver state then depends on its own episode only (exact resume)."""
+        self.lib.ft_reset(self._h, -1 if world is None else self._world(world))
+
+    def _world(self, world: int) -> int:
+        if not 0 <= world < self.worlds:
+            raise ValueError(f"world must be in [0, {self.worlds}), got {world}")
+        return int(world)
 
     def _count(self, k: int) -> int:
         self.lib.ft_counters(self._h, self._counters)
@@ -231,8 +240,9 @@ class FastTSID:
         self.lib.ft_terms(self._h, _ptr(q), _ptr(v), _ptr(M), _ptr(h))
         return M, h
 
-    def __call__(self, q, v, stance: str, targets: TSIDTargets):
-        """Torques (nu,) for pinocchio state (q, v), as TaskSpaceID.__call__."""
+    def __call__(self, q, v, stance: str, targets: TSIDTargets, world: int = 0):
+        """Torques (nu,) for pinocchio state (q, v), as TaskSpaceID.__call__; `world` picks the
+        solvers (warm starts) of that world."""
         if stance not in STANCE_MODES:
             raise ValueError(f"stance must be one of {STANCE_MODES}, got {stance!r}")
         tg = self._tg
@@ -252,8 +262,8 @@ class FastTSID:
         tg.swing_xy_from_com = bool(targets.swing_xy_from_com)
         q, v = np.ascontiguousarray(q, float), np.ascontiguousarray(v, float)
         tau = np.zeros(self.nu)
-        self.lib.ft_solve(self._h, _ptr(q), _ptr(v), STANCE_MODES.index(stance), ctypes.byref(tg), _ptr(tau),
-                          ctypes.byref(self._res))
+        self.lib.ft_solve(self._h, self._world(world), _ptr(q), _ptr(v), STANCE_MODES.index(stance),
+                          ctypes.byref(tg), _ptr(tau), ctypes.byref(self._res))
         self.last_fallback = bool(self._res.fallback)
         self.last_fresh = bool(self._res.fresh)
         self.last_iterations = int(self._res.iterations)
@@ -291,12 +301,12 @@ class FastTSID:
         g.f_dh.x, g.f_dh.v = s.f_dh
         g.stance, g.n_steps = s.stance, s.n_steps
 
-    def hl_step(self, m: mujoco.MjModel, d: mujoco.MjData, params: FtGaitParams, state: FtGait,
+    def hl_step(self, world: int, m: mujoco.MjModel, d: mujoco.MjData, params: FtGaitParams, state: FtGait,
                 n_ticks: int) -> FtOut:
         """n_ticks of (touchdown, gait references, TSID, delay, push, mj_step) for one world in C++."""
         out = FtOut()
-        rc = self.lib.ft_hl_step(self._h, m._address, d._address, ctypes.byref(params), ctypes.byref(state),
-                                 n_ticks, ctypes.byref(out))
+        rc = self.lib.ft_hl_step(self._h, self._world(world), m._address, d._address, ctypes.byref(params),
+                                 ctypes.byref(state), n_ticks, ctypes.byref(out))
         if rc != 0:
             raise RuntimeError(f"ft_hl_step failed with code {rc} (model sizes or delay > {MAXDELAY - 1} ticks)")
         self.last_fallback = bool(out.last_fallback)
