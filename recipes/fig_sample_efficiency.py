@@ -56,6 +56,9 @@ SETTINGS = {
     # (not Siekmann 2020's fixed offset; the zero action replays the reference gait)
     "residual": ({"action_residual": True, "action_half_range": 0.5}, 0.1),
 }
+# Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
+# 0.6 on speed, split 2:1 between v_x and v_y
+ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)}}}
 METHODS = ("task_space", "end_to_end")
 ROBOTS = ("rabbit", "walker2d", "digit")
 # m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average
@@ -98,7 +101,7 @@ class Config:
 
 def _e2e_overrides(robot: str, setting: str) -> tuple[dict, float]:
     env_kw, std = SETTINGS[setting]
-    env_kw = dict(env_kw)
+    env_kw = {**env_kw, **ROBOT_SETTINGS.get(robot, {}).get(setting, {})}
     scale = env_kw.pop("kp_scale", 1.0)
     if scale != 1.0:
         base = make_config(f"{robot}_e2e")
