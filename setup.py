@@ -74,7 +74,9 @@ def _fasttsid() -> Extension:
         define_macros=PINOCCHIO_DEFINES,
         library_dirs=[str(prefix / "lib"), root],
         libraries=["pinocchio_default"],
-        extra_compile_args=["-O3", "-std=c++17"],
+        # -g0: without debug info (Python's CFLAGS add -g) the library is 0.9 MB instead of 114 MB,
+        # which a Ray job's working_dir upload (100 MB limit) could not carry
+        extra_compile_args=["-O3", "-std=c++17", "-g0"],
         extra_link_args=[f"-l:{lib}"],
         language="c++",
     )

@@ -68,13 +68,14 @@ def test_delay_needs_a_python_low_level_and_delays_torques():
         RandomizationConfig(mass_scale=(1.2, 1.0))
 
 
-def test_digit_worlds_draw_their_own_dynamics_and_still_walk():
+@pytest.mark.parametrize("low_level", ["compiled", "python"])
+def test_digit_worlds_draw_their_own_dynamics_and_still_walk(low_level):
     """DigitEnv under randomization: per-world model copies redrawn at reset (logged as
     info/dr_*), torques delayed by the drawn ticks; the nominal-model TSID under the 3D ALIP
     planner walks 3 s on every draw. Off by default: the shared nominal model, draws of 1."""
     dr = RandomizationConfig(enabled=True, delay_ticks=(2, 2), obs_noise_std=(0.005,))
     env = make_env("digit", num_worlds=2, speed_profile=((0.0, 0.5, 0.0),), slope_range_deg=(0.0, 0.0),
-                   randomization=dr)
+                   randomization=dr, low_level=low_level)
     env.set_seed(0)
     td = env.reset()
     nominal = float(env.model.body_subtreemass[env.worlds[0].torso])
@@ -85,7 +86,10 @@ def test_digit_worlds_draw_their_own_dynamics_and_still_walk():
     assert list(env.delay) == [2, 2]
     logs = rollout(env, alip_planner_for(env), 100, seed=0)
     assert not logs["terminated"].any()
-    assert all(len(q) == 2 for q in env.torque_queue)  # two ticks of torques in flight
+    if low_level == "compiled":  # two ticks of torques in flight (the C++ queue of each world)
+        assert all(st.q_len == 2 for st in env._fast_state)
+    else:
+        assert all(len(q) == 2 for q in env.torque_queue)
     plain = make_env("digit", num_worlds=1)
     plain.set_seed(0)
     td = plain.reset()

@@ -238,6 +238,11 @@ bool qp_solve(Tsid& s, Mode& md, bool& fresh, int& iters) {
       st.eps_rel = s.p.eps_rel;
       st.max_iter = s.p.max_iter;
       st.verbose = false;
+      // ProxQP's infeasibility test (default threshold 1e-4) fired on ~3 % of warm-started solves
+      // under exploratory actions whose fresh re-solve then succeeded (424 of 14,400 ticks; 22 at
+      // 1e-12, the rest of those max-iteration failures)
+      st.eps_primal_inf = 1e-12;
+      st.eps_dual_inf = 1e-12;
       st.initial_guess = pq::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
       md.qp->init(md.P, md.c, md.A, md.b, md.C, md.l, md.u);
     } else {
