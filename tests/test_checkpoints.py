@@ -25,6 +25,25 @@ def test_save_load_roundtrip_and_digest(tmp_path):
     assert not list(tmp_path.glob(".*"))  # no temporary files left
 
 
+class _Payload:
+    """Unpickling this runs os.system (what a hostile checkpoint would do)."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.marker}",))
+
+
+def test_a_checkpoint_cannot_run_code_when_loaded(tmp_path):
+    marker = tmp_path / "ran"
+    path = tmp_path / "evil.pt"
+    ckpt_io.save(path, {"iteration": 1, "model": {"w": torch.zeros(2)}, "x": _Payload(marker)})  # with its sha256
+    with pytest.raises(ckpt_io.CheckpointError, match="could run code"):
+        ckpt_io.load(path)
+    assert not marker.exists()
+
+
 @pytest.mark.parametrize("damage", ["truncate", "flip", "garbage_no_digest"])
 def test_damaged_checkpoint_is_named_and_previous_is_used(tmp_path, damage):
     for it in (1, 2, 3):

@@ -52,9 +52,14 @@ def load(path) -> dict:
         if actual != expected:
             raise CheckpointError(f"checkpoint {path} is corrupt or truncated: sha256 {actual[:12]}... "
                                   f"!= {expected[:12]}... in {dp.name} ({len(data)} bytes)")
+    # weights_only: only tensors, containers and plain types are unpickled, so a checkpoint cannot
+    # run code when it is loaded (its .sha256 is written by whoever wrote the file: no protection)
     try:
-        return torch.load(io.BytesIO(data), weights_only=False)
-    except (RuntimeError, EOFError, OSError, ValueError, TypeError, KeyError, pickle.UnpicklingError) as e:
+        return torch.load(io.BytesIO(data), weights_only=True)
+    except pickle.UnpicklingError as e:
+        raise CheckpointError(f"checkpoint {path} holds objects other than tensors, containers and plain types; "
+                              f"it is refused unloaded, since unpickling it could run code ({e})") from e
+    except (RuntimeError, EOFError, OSError, ValueError, TypeError, KeyError) as e:
         raise CheckpointError(f"checkpoint {path} cannot be read ({type(e).__name__}: {e})") from e
 
 
