@@ -137,3 +137,13 @@ def test_save_actor_only_keeps_the_actor_and_the_recipe(tmp_path):
     save(bad, {"config": {}})
     with pytest.raises(CheckpointError, match="lacks"):
         save_actor_only(bad, tmp_path / "bad_actor.pt")
+
+
+@pytest.mark.parametrize("field,value", [("checkpoint_every", 0), ("keep_checkpoints", 0), ("eval_every", -1)])
+def test_impossible_checkpoint_settings_are_named(field, value):
+    from tsl_rl.train import LogConfig  # noqa: PLC0415
+
+    with pytest.raises(ValueError, match=f"LogConfig.{field} must be an integer >= "):
+        LogConfig(**{field: value})
+    with pytest.raises(ValueError, match="keep must be >= 1"):
+        ckpt_io.prune(".", 0)

@@ -104,6 +104,8 @@ def load_latest_good(folder, pattern: str = "iter_*.pt") -> tuple[Path, dict]:
 
 def prune(folder, keep: int, pattern: str = "iter_*.pt") -> None:
     """Delete all but the newest `keep` checkpoints (and their digests)."""
+    if keep < 1:  # [:-0] would keep every checkpoint
+        raise ValueError(f"keep must be >= 1 checkpoint, got {keep}")
     for p in sorted(Path(folder).glob(pattern))[:-keep]:
         p.unlink()
         digest_path(p).unlink(missing_ok=True)

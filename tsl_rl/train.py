@@ -45,6 +45,12 @@ class LogConfig:
     eval_every: int = 10  # iterations; 0 disables periodic evaluation
     progress: bool = True  # tqdm bar
 
+    def __post_init__(self):
+        for name, least in (("checkpoint_every", 1), ("keep_checkpoints", 1), ("eval_every", 0)):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < least:
+                raise ValueError(f"LogConfig.{name} must be an integer >= {least}, got {value!r}")
+
 
 @dataclass(frozen=True)
 class TrainConfig:
