@@ -49,7 +49,15 @@ class WorldsEnv(WorldsCore, EnvBase):
 
     def _checked_action(self, tensordict) -> tuple[np.ndarray, np.ndarray]:
         """(clipped action, entries clipped per world); NaN or inf raises naming the worlds."""
-        return self._clip_action(tensordict.get("action").detach().cpu().numpy().astype(float))
+        action = tensordict.get("action", None)
+        if action is None:
+            keys = sorted(map(str, tensordict.keys()))
+            raise KeyError(f"{type(self).__name__}.step: the tensordict has no 'action' key; expected a "
+                           f"{tuple(self.action_spec.shape)} float tensor (keys: {keys})")
+        if action.is_complex() or not (action.is_floating_point() or action.dtype in (torch.int32, torch.int64)):
+            raise ValueError(f"{type(self).__name__}.step: 'action' has dtype {action.dtype}; expected a real "
+                             "floating-point tensor (a complex action would silently lose its imaginary part)")
+        return self._clip_action(action.detach().cpu().numpy().astype(float))
 
     # ------------------------------------------------------------------ output
     def _output(self, reward: bool):

@@ -144,3 +144,14 @@ def test_unknown_env_robot_and_gait_rejected():
     gait = make_config("rabbit").gait
     with pytest.raises(ValueError, match="step_duration must be > 0"):
         dataclasses.replace(gait, step_duration=-0.4)
+
+
+@pytest.mark.parametrize("name", ALL_ENVS)
+def test_missing_or_complex_action_is_a_clear_error(name):
+    env = make_env(name, num_worlds=2)
+    td = env.reset()
+    with pytest.raises(KeyError, match="no 'action' key"):
+        env.step(td.exclude("action"))
+    td["action"] = torch.zeros(env.action_spec.shape, dtype=torch.complex64)
+    with pytest.raises(ValueError, match="complex"):
+        env.step(td)
