@@ -1,5 +1,6 @@
 import math
 
+import pytest
 import torch
 from torchrl.envs import ExplorationType, set_exploration_type
 
@@ -51,3 +52,24 @@ def test_actor_samples_with_the_configured_fixed_std():
     assert torch.allclose(td["scale"][0], expected.float(), atol=1e-6)
     low, high = torch.tensor(env.cfg.action_low), torch.tensor(env.cfg.action_high)
     assert torch.all(td["loc"] >= low - 1e-6) and torch.all(td["loc"] <= high + 1e-6)
+
+
+def test_torn_last_metrics_row_is_dropped_with_a_warning(tmp_path):
+    from tsl_rl.train import _CSV  # noqa: PLC0415
+
+    path = tmp_path / "metrics.csv"
+    log = _CSV(path)
+    for it in (1, 2, 3):
+        log.write({"iteration": it, "loss": 0.5 * it})
+    text = path.read_text()
+    path.write_text(text[: text.rindex("\n", 0, len(text) - 1) + 2])  # the last row cut to "3"
+    with pytest.warns(RuntimeWarning, match="incomplete row"):
+        _CSV(path, keep_until=3)
+    rows = path.read_text().splitlines()
+    assert rows == ["iteration,loss", "1,0.5", "2,1.0"]
+    _CSV(path, keep_until=1)
+    assert path.read_text().splitlines() == ["iteration,loss", "1,0.5"]
+    path.write_text("iteration,loss\n1,0.5\n2,")  # cut after a separator: no newline at the end
+    with pytest.warns(RuntimeWarning, match="incomplete row"):
+        _CSV(path)
+    assert path.read_text().splitlines() == ["iteration,loss", "1,0.5"]

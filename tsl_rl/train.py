@@ -86,6 +86,14 @@ def training_env(base_env, policy_cfg: PolicyConfig):
     return env
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def config_to_dict(cfg) -> dict:
     """Nested dataclass -> JSON-able dict."""
     return json.loads(json.dumps(dataclasses.asdict(cfg), default=str))
@@ -93,17 +101,32 @@ def config_to_dict(cfg) -> dict:
 
 class _CSV:
     """Append rows of scalars; the header is fixed by the first row written to a new file.
-    Rows of iterations after `keep_until` (a resumed checkpoint) are dropped on open."""
+    Rows of iterations after `keep_until` (a resumed checkpoint) are dropped on open, and so is
+    an incomplete row (a write cut short, e.g. by a full disk), with a warning."""
 
     def __init__(self, path: Path, keep_until: int | None = None):
         self.path, self.fields = path, None
         if path.exists():
-            with path.open() as f:
-                rows = list(csv.reader(f))
+            text = path.read_text()
+            rows = list(csv.reader(io.StringIO(text)))
             self.fields = rows[0] if rows else None
-            if keep_until is not None and self.fields and "iteration" in self.fields:
-                col = self.fields.index("iteration")
-                kept = [rows[0]] + [r for r in rows[1:] if r and float(r[col]) <= keep_until]
+            if not self.fields:
+                return
+            cut = len(rows) > 1 and not text.endswith("\n")  # the last row's write did not finish
+            col = self.fields.index("iteration") if "iteration" in self.fields else None
+            kept, torn = [rows[0]], []
+            for line, r in enumerate(rows[1:], start=2):
+                if not r:
+                    continue
+                if (len(r) != len(self.fields) or (col is not None and not _is_number(r[col]))
+                        or (cut and line == len(rows))):
+                    torn.append(line)
+                elif keep_until is None or col is None or float(r[col]) <= keep_until:
+                    kept.append(r)
+            if torn:
+                warnings.warn(f"{path}: dropped {len(torn)} incomplete row(s) at line(s) {torn} "
+                              f"(a write cut short)", RuntimeWarning, stacklevel=2)
+            if len(kept) != len(rows):
                 buf = io.StringIO()
                 csv.writer(buf).writerows(kept)
                 atomic_write_text(path, buf.getvalue())
