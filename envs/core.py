@@ -26,6 +26,14 @@ def replace_checked(base, **overrides):
     return dataclasses.replace(base, **overrides)
 
 
+# |slope| [deg] each robot's envs are accepted on: measured 2026-12-18 (reset, then 3 HL steps of
+# the mid-range action without a simulator failure, both signs, 5 deg grid): rabbit 60 (real
+# geometry 55), walker2d 30 (its stand pose stops converging at ~34), digit 55, every joint-PD
+# env 85; less a 5 deg margin. The paper tests to 20 deg (planar) and 10 deg (Digit).
+MAX_SLOPE_DEG = {"rabbit": 50.0, "walker2d": 25.0, "digit": 50.0}
+DEFAULT_MAX_SLOPE_DEG = 45.0  # a robot without a measurement
+
+
 def validate_common(cfg) -> None:
     """Checks of the fields every world env config has; ValueError names the field and value."""
     if cfg.num_worlds < 1:
@@ -41,6 +49,10 @@ def validate_common(cfg) -> None:
         raise ValueError(f"speed_range must be (low, high) with low <= high, got {cfg.speed_range}")
     if cfg.slope_range_deg[0] > cfg.slope_range_deg[1]:
         raise ValueError(f"slope_range_deg must be (low, high), got {cfg.slope_range_deg}")
+    limit = MAX_SLOPE_DEG.get(getattr(cfg, "robot", ""), DEFAULT_MAX_SLOPE_DEG)
+    if max(abs(float(x)) for x in cfg.slope_range_deg) > limit:
+        raise ValueError(f"slope_range_deg {tuple(cfg.slope_range_deg)} is outside [-{limit:g}, {limit:g}] deg, the "
+                         f"slopes robot {getattr(cfg, 'robot', '?')!r} resets and steps on (MAX_SLOPE_DEG)")
     if cfg.physics_dt < 0 or cfg.physics_dt > 0.005:
         raise ValueError(f"physics_dt must be in (0, 0.005] s (0 keeps the model's), got {cfg.physics_dt}")
     if cfg.ground_friction < 0:

@@ -132,6 +132,13 @@ def test_bad_env_config_rejected(overrides, match):
         make_config("rabbit", **overrides)
 
 
+@pytest.mark.parametrize("name,slope", [("rabbit", 1000.0), ("walker2d", 34.0), ("walker2d_e2e", -30.0),
+                                        ("digit", 55.0), ("digit_e2e", 90.0)])
+def test_slopes_beyond_what_reset_handles_are_named(name, slope):
+    with pytest.raises(ValueError, match=r"slope_range_deg .* is outside \[-\d+, \d+\] deg"):
+        make_config(name, slope_range_deg=(0.0, slope) if slope > 0 else (slope, 0.0))
+
+
 def test_unknown_env_robot_and_gait_rejected():
     import dataclasses  # noqa: PLC0415
 
