@@ -73,3 +73,30 @@ def test_torn_last_metrics_row_is_dropped_with_a_warning(tmp_path):
     with pytest.warns(RuntimeWarning, match="incomplete row"):
         _CSV(path)
     assert path.read_text().splitlines() == ["iteration,loss", "1,0.5"]
+
+
+@pytest.mark.parametrize("lr", [float("inf"), 1e6])
+def test_a_diverging_update_stops_before_it_is_saved(tmp_path, lr):
+    """lr inf: non-finite weights are rolled back and the run stops with a clear error before its
+    checkpoint (every checkpoint on disk stays finite); lr 1e6: the runaway critic loss warns."""
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    policy = PolicyConfig(hidden=16, layers=1, recurrent=True, std_fraction=0.05)
+    cfg = TrainConfig(seed=0, iterations=3, steps_per_iter=8, learner_threads=1,
+                      ppo=PPOConfig(lr=lr, epochs=2, segment_length=8, minibatch_segments=32, target_kl=0.0),
+                      policy=policy, log=LogConfig(run_dir=str(tmp_path / "run"), wandb=False, progress=False,
+                                                   eval_every=0, checkpoint_every=1))
+    if lr == float("inf"):
+        with pytest.raises(FloatingPointError, match="non-finite weights"):
+            train(cfg, CueFactory(policy))
+    else:
+        with pytest.warns(RuntimeWarning, match="critic loss"):
+            try:
+                train(cfg, CueFactory(policy))
+            except FloatingPointError:
+                pass  # huge steps may also end non-finite: then it stopped as above
+    for p in (tmp_path / "run" / "checkpoints").glob("iter_*.pt"):
+        ck = ckpt_io.load(p)
+        for part in ("actor", "critic"):
+            for k, v in ck[part].items():
+                assert torch.isfinite(v).all(), (p, part, k)

@@ -10,6 +10,8 @@ Minibatches are whole trajectory segments of `segment_length` HL steps with the 
 stored at their first step (LSTMModule re-runs them in recurrent mode and splits at is_init).
 """
 
+import copy
+import warnings
 from dataclasses import dataclass
 
 import torch
@@ -62,6 +64,11 @@ class PPOConfig:
         return self.lr + frac * (self.lr_final - self.lr)
 
 
+# per-step rewards here are O(1) and values O(1 / (1 - gamma)) <= ~100: a squared value error
+# above this is a diverging critic (lr 1e6 gave 9e14), not learning
+CRITIC_LOSS_WARN = 1e6
+
+
 class PPO:
     """Owns the loss, the GAE estimator and the optimizer of one actor-critic."""
 
@@ -106,7 +113,10 @@ class PPO:
         segs = data[..., :T].reshape(-1, L)
         n_seg = segs.shape[0]
         stats: dict[str, list] = {}
-        stopped_early = 0.0
+        stopped_early, skipped = 0.0, 0
+        # weights and optimizer state before the update: a non-finite result is rolled back to them
+        # before the error, so nothing non-finite can reach a checkpoint
+        before = ([p.detach().clone() for p in self.loss.parameters()], copy.deepcopy(self.optim.state_dict()))
         for _ in range(cfg.epochs):
             perm = torch.randperm(n_seg)
             kls = []
@@ -118,6 +128,10 @@ class PPO:
                 total.backward()
                 grad = torch.nn.utils.clip_grad_norm_(self.actor_params, cfg.max_grad_norm)
                 grad_c = torch.nn.utils.clip_grad_norm_(self.critic_params, cfg.max_grad_norm)
+                if not (torch.isfinite(total) and torch.isfinite(grad) and torch.isfinite(grad_c)):
+                    skipped += 1  # a non-finite loss or gradient: this minibatch's step is skipped
+                    self.optim.zero_grad(set_to_none=True)
+                    continue
                 self.optim.step()
                 for k in ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "explained_variance"):
                     if k in out.keys():
@@ -128,7 +142,22 @@ class PPO:
             if cfg.target_kl > 0 and sum(kls) / len(kls) > cfg.target_kl:
                 stopped_early = 1.0
                 break
+        if not all(bool(torch.isfinite(p).all()) for p in self.loss.parameters()):
+            with torch.no_grad():
+                for p, b in zip(self.loss.parameters(), before[0], strict=True):
+                    p.copy_(b)
+            self.optim.load_state_dict(before[1])
+            raise FloatingPointError(f"the PPO update made non-finite weights (lr {self.optim.param_groups[0]['lr']}, "
+                                     f"{skipped} minibatch steps skipped for non-finite losses or gradients); the "
+                                     f"weights are rolled back and nothing of this iteration is saved: lower the lr")
         metrics = {k: sum(v) / len(v) for k, v in stats.items()}
+        if skipped and not stats:
+            raise FloatingPointError(f"every minibatch of the PPO update had a non-finite loss or gradient "
+                                     f"({skipped}); the weights are unchanged and nothing of this iteration is saved")
+        metrics["nonfinite_steps_skipped"] = float(skipped)
+        if metrics.get("loss_critic", 0.0) > CRITIC_LOSS_WARN:
+            warnings.warn(f"critic loss {metrics['loss_critic']:.3g} > {CRITIC_LOSS_WARN:g}: a runaway value function "
+                          f"(lr {self.optim.param_groups[0]['lr']}?)", RuntimeWarning, stacklevel=2)
         metrics["kl_early_stop"] = stopped_early
         metrics["advantage_abs"] = float(data["advantage"].abs().mean())
         return metrics
