@@ -100,3 +100,33 @@ def test_a_diverging_update_stops_before_it_is_saved(tmp_path, lr):
         for part in ("actor", "critic"):
             for k, v in ck[part].items():
                 assert torch.isfinite(v).all(), (p, part, k)
+
+
+def test_a_run_dir_is_locked_while_its_run_lives(tmp_path):
+    import socket  # noqa: PLC0415
+    import subprocess  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+
+    from tsl_rl.io import RunDirLocked  # noqa: PLC0415
+
+    policy = PolicyConfig(hidden=16, layers=1, recurrent=True, std_fraction=0.05)
+    cfg = TrainConfig(seed=0, iterations=1, steps_per_iter=8, learner_threads=1, policy=policy,
+                      ppo=PPOConfig(epochs=1, segment_length=8, minibatch_segments=32),
+                      log=LogConfig(run_dir=str(tmp_path / "run"), wandb=False, progress=False, eval_every=0))
+    lock = tmp_path / "run" / ".lock"
+    lock.parent.mkdir()
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        lock.write_text(f"{socket.gethostname()} {live.pid}")  # a live run holds the dir
+        with pytest.raises(RunDirLocked, match=f"pid {live.pid}"):
+            train(cfg, CueFactory(policy))
+        assert not (tmp_path / "run" / "metrics.csv").exists()  # refused before writing anything
+    finally:
+        live.kill()
+        live.wait()
+    with pytest.warns(RuntimeWarning, match="taking over the lock"):  # its process is gone: stale
+        train(cfg, CueFactory(policy))
+    assert not lock.exists() and (tmp_path / "run" / "metrics.csv").exists()  # released at the end
+    lock.write_text("another-host 1")
+    with pytest.raises(RunDirLocked, match="another-host"):
+        train(cfg, CueFactory(policy))

@@ -27,7 +27,7 @@ from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, check_workers, make_collector
-from tsl_rl.io import atomic_write, atomic_write_text
+from tsl_rl.io import RunDirLock, atomic_write, atomic_write_text
 from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, rollout_policy, std_log
 from tsl_rl.ppo import PPO, PPOConfig
 
@@ -180,9 +180,15 @@ def batch_metrics(data) -> dict:
 
 
 def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> dict:
-    """Run PPO; returns the last iteration's metrics (plus the last evaluation)."""
-    torch.set_num_threads(cfg.threads)
+    """Run PPO; returns the last iteration's metrics (plus the last evaluation). The run dir is
+    locked for the run (tsl_rl.io.RunDirLock): a second live run into it is refused."""
     run_dir = Path(resume or cfg.log.run_dir)
+    with RunDirLock(run_dir):
+        return _train(cfg, env_fn, eval_fn, resume, run_dir)
+
+
+def _train(cfg: TrainConfig, env_fn, eval_fn, resume: str | None, run_dir: Path) -> dict:
+    torch.set_num_threads(cfg.threads)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "config.json").write_text(json.dumps(config_to_dict(cfg), indent=2))
     torch.manual_seed(cfg.seed)
