@@ -238,7 +238,8 @@ def tune(cfg: Config) -> list[dict]:
         train_one(cfg, "end_to_end", 0, run, cfg.tune_iterations, setting)
         last = _read(run / "eval.csv")[-1]
         lengths = [m["episode_length"] for m in _read(run / "metrics.csv")[-3:] if "episode_length" in m]
-        table.append({"setting": setting, "overrides": str(SETTINGS[setting]), "samples": int(last["frames"]),
+        table.append({"setting": setting, "overrides": str(_e2e_overrides(cfg.robot, setting)),
+                      "samples": int(last["frames"]),
                       "speed_rmse_penalized": round(last["speed_rmse_penalized"], 4), "falls": int(last["falls"]),
                       "normalized_return": round(last["return"] / make_config(cfg.robot).episode_steps, 4),
                       "train_episode_length": round(float(np.mean(lengths)), 1) if lengths else np.nan})
