@@ -50,15 +50,19 @@ class TslOut(ctypes.Structure):
     _fields_ = [("saturated", _I), ("non_foot", _I), ("touchdowns", _I), ("ticks", _I)]
 
 
-def _library_path() -> Path:
-    here = Path(__file__).parent
-    found = sorted(here.glob("_fastll*.so"))
+def extension_path(name: str) -> Path:
+    """The built library tsl_rl.control.<name> (beside this file in an editable install)."""
+    found = sorted(Path(__file__).parent.glob(f"{name}*.so"))
     if found:
         return found[0]
-    spec = importlib.util.find_spec("tsl_rl.control._fastll")
+    spec = importlib.util.find_spec(f"tsl_rl.control.{name}")
     if spec is None or spec.origin is None:
-        raise ImportError("tsl_rl's fast low level (_fastll) is not built; reinstall with `pip install -e .`")
+        raise ImportError(f"tsl_rl's compiled low level ({name}) is not built; reinstall with `pip install -e .`")
     return Path(spec.origin)
+
+
+def _library_path() -> Path:
+    return extension_path("_fastll")
 
 
 _LIB = None

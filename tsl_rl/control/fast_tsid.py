@@ -12,13 +12,13 @@ whole HL step of one world in C++ (no Python per tick).
 """
 
 import ctypes
-import importlib.util
 from pathlib import Path
 
 import mujoco  # noqa: F401  (loads libmujoco, which the library links by soname)
 import numpy as np
 import pinocchio as pin  # noqa: F401  (loads libpinocchio_default, linked by soname)
 
+from tsl_rl.control.fast import extension_path
 from tsl_rl.control.tsid import STANCE_MODES, TaskSpaceID, TSIDTargets
 from tsl_rl.gait import GaitConfig, _Filter2
 from tsl_rl.gait3d import Gait3D
@@ -84,13 +84,7 @@ class FtOut(ctypes.Structure):
 
 
 def _library_path() -> Path:
-    found = sorted(Path(__file__).parent.glob("_fasttsid*.so"))
-    if found:
-        return found[0]
-    spec = importlib.util.find_spec("tsl_rl.control._fasttsid")
-    if spec is None or spec.origin is None:
-        raise ImportError("tsl_rl's compiled TSID (_fasttsid) is not built; reinstall with `pip install -e .`")
-    return Path(spec.origin)
+    return extension_path("_fasttsid")
 
 
 _LIB = None
