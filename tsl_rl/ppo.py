@@ -24,7 +24,7 @@ from tsl_rl.policy import RolloutPolicy, critic_pass
 
 @dataclass(frozen=True)
 class PPOConfig:
-    """PPO coefficients; sources in shared/notes/peers.md section 4."""
+    """PPO coefficients; sources in docs/sources/ppo_hyperparameters.md."""
 
     gamma: float = 0.99  # apex, ASLIP-RL, legged_gym (RSS-2020 README: 0.95)
     lmbda: float = 0.95  # apex, ASLIP-RL, roadrunner, legged_gym

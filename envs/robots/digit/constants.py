@@ -1,4 +1,4 @@
-"""Digit v3 constants (data only). Source: shared/notes/robot_facts.md section 3, whose numbers come
+"""Digit v3 constants (data only). Source: docs/sources/robot_facts.md section 3, whose numbers come
 from the Agility-exported Digit v3 MJCF (osudrl/roadrunner `digit-v3-new.xml`, "DG1") and its
 LLAPI limits ("DG2"). Units: m, kg, kg m^2, degrees where a name says `_deg`, N m, rad/s.
 

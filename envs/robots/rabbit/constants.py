@@ -1,4 +1,4 @@
-"""RABBIT constants (units in names or comments). Sources: shared/notes/robot_facts.md section 1.
+"""RABBIT constants (units in names or comments). Sources: docs/sources/robot_facts.md section 1.
 
 Values the paper leaves open are chosen here, with the reason, and nowhere else.
 """

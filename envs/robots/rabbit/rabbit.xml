@@ -1,7 +1,7 @@
 <!--
 RABBIT: planar five-link biped with point feet (Chevallereau et al., IEEE CSM 2003).
 Written by tsl-rl from the as-built parameter set ("set B") tabulated in
-shared/notes/robot_facts.md section 1.1 (lengths, masses, pitch inertias, CoM offsets) and
+docs/sources/robot_facts.md section 1.1 (lengths, masses, pitch inertias, CoM offsets) and
 the reflected rotor inertia n^2 J_rot = 50^2 * 3.32e-4 = 0.83 kg m^2 on the actuated joints.
 This file is the "ideal" geometry variant (very thin links, point contact); the "real" variant
 is derived from it by envs/robots/__init__.py (thicker links, 2 cm foot spheres).
