@@ -21,7 +21,7 @@ foot that would need more moment than its sole can give rolls on heel or toe).
 
 FLAT_FOOT_IDQP is the flat-foot formulation with a 2 cm CoP bound: a near-line foot keeps the
 ankle moment small (the ALIP planner assumes none) while the contact constraint still holds the
-foot flat. Measured on Walker2D (results/walking_core.md, session 4): the ALIP planner (integral
+foot flat. Measured on Walker2D (results/walking_core.md, 2026-12-12): the ALIP planner (integral
 gain 0.3) walks -0.5..0.5 m/s within 0.044 m/s, and the FL-trained policy tracks SWEEP without a
 fall at 1.18-1.30x its FL RMSE with both gain sets; the whole sole (cop_bound 0) tracked -0.5 m/s
 at 0.134 m/s, and bounds of 2-5 mm let the policy fall once.
