@@ -110,15 +110,15 @@ class DigitCore(WorldsCore):
         w0 = self.worlds[0]
         w0.stand()
         self.controller = make_tsid(self.model, self.twin, cfg.tsid, w0.state()[0])
-        self._fast = None
+        self._ft_gait = None
         if cfg.low_level == "compiled":
             if not fast_tsid.available():
                 raise ImportError("low_level 'compiled' needs the built _fasttsid extension (`pip install -e .`); "
                                   "or choose low_level='python'")
             self.controller = fast_tsid.FastTSID(self.controller, worlds=n)  # solvers per world
-            self._fast = fast_tsid.FastTSID.gait_params(cfg.gait, self.model, w0.torso, w0.sole, w0.foot_geom,
+            self._ft_gait = fast_tsid.FastTSID.gait_params(cfg.gait, self.model, w0.torso, w0.sole, w0.foot_geom,
                                                         w0.floor_geom)
-            self._fast_state = [fast_tsid.FtGait() for _ in range(n)]
+            self._ft_state = [fast_tsid.FtGait() for _ in range(n)]
         self.gaits = [Gait3D(cfg.gait) for _ in range(n)]
         self.stance = np.zeros(n, dtype=int)
         self.prev_action = np.zeros((n, 4))
@@ -143,9 +143,9 @@ class DigitCore(WorldsCore):
     # ------------------------------------------------------------------ reset
     def _reset_worlds(self, idx):
         for i in idx:  # solver state must not carry over resets (exact resume)
-            if self._fast is not None:
+            if self._ft_gait is not None:
                 self.controller.reset(int(i))
-        if self._fast is None:  # the Python TSID's solvers are shared by the worlds
+        if self._ft_gait is None:  # the Python TSID's solvers are shared by the worlds
             self.controller.reset()
         for i in idx:
             self._reset_world(i)
@@ -159,8 +159,8 @@ class DigitCore(WorldsCore):
         for key in ("mass_scale", "friction", "torque_scale"):
             self.info[f"dr_{key}"][i] = dr[key]
         self.delay[i], self.torque_queue[i] = dr["delay"], []
-        if self._fast is not None:  # the compiled path keeps its torque queue in the world's FtGait
-            st = self._fast_state[i]
+        if self._ft_gait is not None:  # the compiled path keeps its torque queue in the world's FtGait
+            st = self._ft_state[i]
             st.delay, st.q_len, st.q_head = int(dr["delay"]), 0, 0
         w.set_slope(0.0)
         w.stand()
@@ -236,7 +236,7 @@ class DigitCore(WorldsCore):
         slope = _slope_rotation(w.alpha)
         # the compiled controller unwrapped and no recorder: the tick loop in C++; wrappers and
         # recorders (envs/trajectory.py, benches) need the per-tick Python loop
-        if self._fast is not None and type(ctl) is fast_tsid.FastTSID and w.on_step is None:
+        if self._ft_gait is not None and type(ctl) is fast_tsid.FastTSID and w.on_step is None:
             self._hl_step_compiled(i, g, w, slope)
             return
         saturated = non_foot = fallback = 0
@@ -259,12 +259,12 @@ class DigitCore(WorldsCore):
 
     def _hl_step_compiled(self, i, g, w, slope):
         """The tick loop of _hl_step in C++ (same sequence, tsl_rl/control/_fasttsid.cpp)."""
-        st = self._fast_state[i]
+        st = self._ft_state[i]
         fast_tsid.FastTSID.gait_to_struct(g, st)
         st.push_force[:] = [float(f) for f in w.push_force]
         st.push_t0, st.push_t1 = w.push_window
         st.swing_rot[:] = slope.ravel().tolist()
-        out = self.controller.hl_step(i, w.m, w.d, self._fast, st, self.cfg.ticks_per_step)
+        out = self.controller.hl_step(i, w.m, w.d, self._ft_gait, st, self.cfg.ticks_per_step)
         fast_tsid.FastTSID.struct_to_gait(st, g)
         self.stance[i] = g.stance
         self.info["saturated"][i] = out.saturated

@@ -87,7 +87,7 @@ def test_digit_worlds_draw_their_own_dynamics_and_still_walk(low_level):
     logs = rollout(env, alip_planner_for(env), 100, seed=0)
     assert not logs["terminated"].any()
     if low_level == "compiled":  # two ticks of torques in flight (the C++ queue of each world)
-        assert all(st.q_len == 2 for st in env._fast_state)
+        assert all(st.q_len == 2 for st in env._ft_state)
     else:
         assert all(len(q) == 2 for q in env.torque_queue)
     plain = make_env("digit", num_worlds=1)

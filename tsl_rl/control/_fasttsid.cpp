@@ -141,7 +141,7 @@ struct Tsid {
   pin::Model model;
   std::unique_ptr<pin::Data> data;
   FtParams p{};
-  MatrixXd G, M, Jt, Jtmp;
+  MatrixXd M, Jt, Jtmp, Jbase;
   VectorXd h, rt, wt, a0;
   // QP arrays and solvers per world and stance mode: each world warm-starts from its own last
   // tick (a solver shared by worlds in different states started far from each solution)
@@ -331,25 +331,24 @@ int ft_configure(void* h, const FtParams* p, int n_worlds) {
   Tsid* s = static_cast<Tsid*>(h);
   if (p->nv != s->model.nv || p->nu > FT_MAXU || p->nr > FT_MAXV || p->n_toe > 2) return -1;
   s->p = *p;
-  s->G = MatrixXd::Zero(p->nv, p->nr);
   s->free_v.assign(p->v_of_r, p->v_of_r + p->nr);
   s->couplings.clear();
   for (int i = 0; i < p->nv; i++) {
     bool is_free = false;
     for (int k = 0; k < p->nr; k++) {
-      s->G(i, k) = p->G[i * p->nr + k];
       is_free |= p->v_of_r[k] == i;
     }
     for (int k = 0; k < p->nr && !is_free; k++)
-      if (s->G(i, k) != 0.0) s->couplings.push_back({i, k, s->G(i, k)});
+      if (p->G[i * p->nr + k] != 0.0) s->couplings.push_back({i, k, p->G[i * p->nr + k]});
   }
   for (int k = 0; k < p->nr; k++)  // the free rows of G must be the identity on free_v
     for (int j = 0; j < p->nr; j++)
-      if (s->G(p->v_of_r[k], j) != (j == k ? 1.0 : 0.0)) return -2;
+      if (p->G[p->v_of_r[k] * p->nr + j] != (j == k ? 1.0 : 0.0)) return -2;
   s->M = MatrixXd::Zero(p->nv, p->nv);
   s->h = VectorXd::Zero(p->nv);
   s->Jt = MatrixXd::Zero(12, p->nv);
   s->Jtmp = MatrixXd::Zero(6, p->nv);
+  s->Jbase = MatrixXd::Zero(6, p->nv);
   s->rt = VectorXd::Zero(12);
   s->wt = VectorXd::Zero(12);
   s->worlds.clear();
@@ -438,7 +437,7 @@ static int solve_impl(Tsid* s, int world, const double* q, const double* v, int 
   // tasks other than posture
   MatrixXd& Jt = s->Jt;
   VectorXd &rt = s->rt, &wt = s->wt;
-  pin::Data::Matrix6x Jf(6, nv);
+  MatrixXd& Jf = s->Jbase;  // preallocated: no heap allocation per tick
   Jf.setZero();
   pin::getFrameJacobian(model, data, p.base_frame, pin::LOCAL_WORLD_ALIGNED, Jf);
   pin::Motion ab = pin::getFrameClassicalAcceleration(model, data, p.base_frame, pin::LOCAL_WORLD_ALIGNED);

@@ -20,7 +20,7 @@ import pinocchio as pin  # noqa: F401  (loads libpinocchio_default, linked by so
 
 from tsl_rl.control.fast import extension_path
 from tsl_rl.control.tsid import STANCE_MODES, TaskSpaceID, TSIDTargets
-from tsl_rl.gait import GaitConfig, _Filter2
+from tsl_rl.gait import GaitConfig
 from tsl_rl.gait3d import Gait3D
 
 _D, _I, _L = ctypes.c_double, ctypes.c_int, ctypes.c_long
@@ -308,5 +308,3 @@ class FastTSID:
             self.last_wrench[:] = out.last_wrench
         return out
 
-
-__all__ = ["FastTSID", "FtGait", "available", "library", "_Filter2"]
