@@ -2,6 +2,7 @@
 and main. Trains the HL policy from scratch (no ALIP residual, no warm start) on the FL
 task-space env, evaluating on the SWEEP speed profile with seeds never used for training."""
 
+import dataclasses
 import json
 import os
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from tsl_rl.evaluate import evaluate_policy
 from tsl_rl.io import atomic_write_text
+from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, config_to_dict, train
 
 
@@ -26,7 +28,8 @@ class Config:
     train: TrainConfig = field(default_factory=TrainConfig)
     num_worlds: int = 32  # worlds per batched env (per worker)
     eval_worlds: int = 5  # evaluation worlds (initial states), deterministic policy
-    slope_max_deg: float = 0.0  # training slopes drawn from [0, slope_max_deg]
+    slope_max_deg: float = 0.0  # training slopes drawn from [slope_min_deg, slope_max_deg]
+    slope_min_deg: float = 0.0  # (deg; negative = downhill)
     speed_reward_scale: float = 1.0  # m/s, width of the speed reward exp(-(e / scale)^2) (paper: 1)
     speed_resample_prob: float = 0.01  # training: per-HL-step probability of a new speed command
     eval_seed: int = 900_001  # env seed of the eval worlds; training uses seed * 100003 + iteration
@@ -70,12 +73,34 @@ class EvalVideo:
         self.k += 1
 
 
+# The recipe of every committed planar run (results/rabbit_ppo, results/walker2d_ppo): gamma 0.95,
+# lr 5e-4, speed-reward width 0.5 m/s, speed resampling 0.02 per HL step, 32 worlds x 300 steps.
+PLANAR_PPO = PPOConfig(gamma=0.95, lr=5e-4)
+# Iterations of the slope preset: the committed flat runs settled by 525 (Rabbit) / 798 (Walker2D).
+SLOPE_ITERATIONS = {"rabbit": 550, "walker2d": 800}
+
+
 def presets(robot: str) -> dict:
-    """Named configs: 'default' (the long run) and 'smoke' (seconds, for tests)."""
+    """Named configs:
+    - 'default': the library defaults (gamma 0.99, lr 3e-4, reward width 1.0), flat ground;
+    - 'randomized': 'default' under domain randomization;
+    - 'flat': the recipe of the committed flat-ground runs (PLANAR_PPO, width 0.5, resample 0.02);
+    - 'slope': 'flat' on slopes drawn per episode from -20..20 deg (the paper's planar test range);
+    - 'slope_w1': 'slope' with the paper's speed-reward width, 1 m/s;
+    - 'smoke': seconds, for tests."""
+    def planar(name, **kw):
+        iters = kw.pop("iterations", 1000)
+        return Config(train=TrainConfig(iterations=iters, ppo=dataclasses.replace(PLANAR_PPO),
+                                        log=LogConfig(run_dir=f"runs/{robot}_{name}")),
+                      speed_reward_scale=kw.pop("speed_reward_scale", 0.5), speed_resample_prob=0.02, **kw)
+    slope = dict(iterations=SLOPE_ITERATIONS.get(robot, 800), slope_min_deg=-20.0, slope_max_deg=20.0)
     return {
         "default": Config(train=TrainConfig(iterations=1000, log=LogConfig(run_dir=f"runs/{robot}_ppo"))),
         "randomized": Config(train=TrainConfig(iterations=1000, log=LogConfig(run_dir=f"runs/{robot}_ppo_dr")),
                              randomize=True),
+        "flat": planar("flat"),
+        "slope": planar("slope", **slope),
+        "slope_w1": planar("slope_w1", speed_reward_scale=1.0, **slope),
         "smoke": Config(train=TrainConfig(iterations=2, steps_per_iter=40, log=LogConfig(
             run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
             num_worlds=2),
@@ -89,7 +114,9 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     name = cfg.env or robot
     if envs.make_config(name).robot != robot:
         raise ValueError(f"env {name!r} is not a {robot} env; expected {robot!r} or {robot + '_e2e'!r}")
-    env_kw = dict(slope_range_deg=(0.0, cfg.slope_max_deg), speed_reward_scale=cfg.speed_reward_scale,
+    if cfg.slope_min_deg > cfg.slope_max_deg:
+        raise ValueError(f"slope_min_deg {cfg.slope_min_deg} must be <= slope_max_deg {cfg.slope_max_deg}")
+    env_kw = dict(slope_range_deg=(cfg.slope_min_deg, cfg.slope_max_deg), speed_reward_scale=cfg.speed_reward_scale,
                   **(env_overrides or {}))
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds,
