@@ -7,7 +7,7 @@ metadata:
   name: tsl-rl-rabbit-default-s0
 spec:
   entrypoint: >-
-    python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress
+    python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress --resume auto
     --train.collector.backend ray --train.collector.workers 8 --train.collector.ray-address auto
   shutdownAfterJobFinishes: true
   ttlSecondsAfterFinished: 600

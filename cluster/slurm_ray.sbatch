@@ -26,7 +26,7 @@ done
 sleep 20
 export RAY_ADDRESS="$head_ip:$port"
 # the learner stays on the head; 2 collector workers per worker node, 32 worlds each
-python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress \
+python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress --resume auto \
   --train.collector.backend ray --train.collector.workers $(( 2 * (${#nodes[@]} - 1) )) \
   --train.collector.ray-address "$RAY_ADDRESS"
 ray stop

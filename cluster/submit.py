@@ -35,10 +35,12 @@ def run_name(name: str, preset: str, seed: int) -> str:
 def entrypoint(recipe: str, preset: str, seed: int, name: str, extra: list[str] | tuple = (),
                output_root: str = "runs") -> str:
     """The shell command a job runs (templates in cluster/ use the same form). On a real cluster
-    output_root should be shared storage: a job's working directory is deleted with the job."""
+    output_root should be shared storage: a job's working directory is deleted with the job.
+    `--resume auto`: a re-submitted (or requeued, preempted) job continues its run from the last
+    checkpoint instead of starting a second run in the same dir (which train() refuses)."""
     rn = run_name(name, preset, seed)
     args = ["python", recipe, preset, "--train.seed", str(seed),
-            "--train.log.run-dir", f"{output_root}/{rn}", "--train.log.no-progress", *extra]
+            "--train.log.run-dir", f"{output_root}/{rn}", "--train.log.no-progress", "--resume", "auto", *extra]
     return " ".join(shlex.quote(a) for a in args)
 
 

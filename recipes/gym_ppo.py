@@ -23,7 +23,7 @@ class Config:
 
     env_id: str = "Pendulum-v1"
     num_envs: int = 8  # gymnasium vector env inside one TorchRL GymEnv
-    resume: str = ""  # RUN_DIR to continue exactly
+    resume: str = ""  # RUN_DIR to continue exactly, or "auto": continue train.log.run_dir if it holds a checkpoint
     train: TrainConfig = field(default_factory=lambda: TrainConfig(
         iterations=150, steps_per_iter=200, learner_threads=1,
         policy=PolicyConfig(hidden=64, layers=1, std_fraction=0.25),

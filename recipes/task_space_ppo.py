@@ -3,10 +3,8 @@ and main. Trains the HL policy from scratch (no ALIP residual, no warm start) on
 task-space env, evaluating on the SWEEP speed profile with seeds never used for training."""
 
 import dataclasses
-import json
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -16,7 +14,6 @@ from envs import TrainingEnvFactory
 from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from tsl_rl.evaluate import evaluate_policy
-from tsl_rl.io import atomic_write_text
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, config_to_dict, train
 
@@ -33,7 +30,7 @@ class Config:
     speed_reward_scale: float = 1.0  # m/s, width of the speed reward exp(-(e / scale)^2) (paper: 1)
     speed_resample_prob: float = 0.01  # training: per-HL-step probability of a new speed command
     eval_seed: int = 900_001  # env seed of the eval worlds; training uses seed * 100003 + iteration
-    resume: str = ""  # RUN_DIR to continue exactly
+    resume: str = ""  # RUN_DIR to continue exactly, or "auto": continue train.log.run_dir if it holds a checkpoint
     env: str = ""  # registered env to train; "" = the recipe's robot (TaskSpaceEnv), "<robot>_e2e" = the
     # end-to-end joint-PD baseline with the same PPO, collector and evaluation
     randomize: bool = False  # train under domain randomization (envs/randomization.py defaults); eval stays nominal
@@ -124,14 +121,11 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
                                   **env_kw)()
     steps = eval_env.base_env.cfg.episode_steps
-    run_dir = Path(cfg.resume or cfg.train.log.run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
     train_env_cfg = envs.make_config(name, num_worlds=cfg.num_worlds, speed_resample_prob=cfg.speed_resample_prob,
                                      **env_kw, **train_kw)
-    atomic_write_text(run_dir / "recipe.json", json.dumps(
-        {"robot": robot, "env": name, "env_overrides": env_overrides or {}, "recipe": config_to_dict(cfg),
-         "train_env": config_to_dict(train_env_cfg),
-         "eval_env": config_to_dict(eval_env.base_env.cfg)}, indent=2))
+    # recipe.json (written by train once a resume's checkpoint is validated, and compared on resume)
+    recipe = {"robot": robot, "env": name, "env_overrides": env_overrides or {}, "recipe": config_to_dict(cfg),
+              "train_env": config_to_dict(train_env_cfg), "eval_env": config_to_dict(eval_env.base_env.cfg)}
 
     video_maker = EvalVideo(eval_env.base_env) if cfg.eval_video and cfg.train.log.wandb else None
 
@@ -144,4 +138,4 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
             out["video/eval_world0"] = np.stack(video.frames)
         return out
 
-    return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None)
+    return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None, recipe=recipe)

@@ -130,3 +130,145 @@ def test_a_run_dir_is_locked_while_its_run_lives(tmp_path):
     lock.write_text("another-host 1")
     with pytest.raises(RunDirLocked, match="another-host"):
         train(cfg, CueFactory(policy))
+
+
+def _tiny_cfg(run_dir, iterations=1, **log):
+    policy = PolicyConfig(hidden=16, layers=1, recurrent=True, std_fraction=0.05)
+    return TrainConfig(seed=0, iterations=iterations, steps_per_iter=8, learner_threads=1, policy=policy,
+                       ppo=PPOConfig(epochs=1, segment_length=8, minibatch_segments=32),
+                       log=LogConfig(run_dir=str(run_dir), wandb=False, progress=False, eval_every=0,
+                                     checkpoint_every=1, **log))
+
+
+def test_a_fresh_run_into_a_used_run_dir_is_refused_unless_resumed_or_overwritten(tmp_path):
+    import dataclasses  # noqa: PLC0415
+
+    from tsl_rl.train import RunDirNotEmpty  # noqa: PLC0415
+
+    run = tmp_path / "run"
+    cfg = _tiny_cfg(run, 2)
+    train(cfg, CueFactory(cfg.policy))
+    before = (run / "metrics.csv").read_text()
+    with pytest.raises(RunDirNotEmpty, match="already holds a run"):
+        train(cfg, CueFactory(cfg.policy))
+    assert (run / "metrics.csv").read_text() == before  # nothing touched
+    longer = dataclasses.replace(cfg, iterations=3)
+    assert train(longer, CueFactory(cfg.policy), resume="auto")["iteration"] == 3  # continues it
+    assert [ln.split(",")[0] for ln in (run / "metrics.csv").read_text().splitlines()[1:]] != []
+    train(dataclasses.replace(cfg, log=dataclasses.replace(cfg.log, overwrite=True)), CueFactory(cfg.policy))
+    rows = (run / "metrics.csv").read_text().splitlines()
+    assert len(rows) == 3  # header + the new run's 2 iterations: the old run was deleted
+    names = sorted(p.name for p in (run / "checkpoints").glob("iter_*.pt"))
+    ids = {n.split("_")[2] for n in names}
+    assert len(ids) == 1 and len(names) == 2, names  # only the new run's checkpoints remain
+    fresh = tmp_path / "fresh"  # auto into an empty dir starts a run
+    assert train(_tiny_cfg(fresh), CueFactory(cfg.policy), resume="auto")["iteration"] == 1
+
+
+def test_pruning_deletes_only_this_runs_checkpoints(tmp_path):
+    import dataclasses  # noqa: PLC0415
+
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    run = tmp_path / "run"
+    cfg = _tiny_cfg(run, 2, keep_checkpoints=1)
+    train(cfg, CueFactory(cfg.policy))
+    (own,) = (run / "checkpoints").glob("iter_*.pt")
+    run_id = ckpt_io.load(own)["run_id"]
+    assert own.name == f"iter_000002_{run_id}.pt"
+    foreign = run / "checkpoints" / "iter_000001_deadbeef.pt"
+    ckpt_io.save(foreign, {"iteration": 1})  # another run's checkpoint, copied in by hand
+    train(dataclasses.replace(cfg, iterations=4), CueFactory(cfg.policy), resume=str(run))
+    names = sorted(p.name for p in (run / "checkpoints").glob("iter_*.pt"))
+    assert names == [foreign.name, f"iter_000004_{run_id}.pt"], names
+
+
+def test_resume_reads_the_runs_config_and_refuses_changes_unless_allowed(tmp_path):
+    import dataclasses  # noqa: PLC0415
+    import json  # noqa: PLC0415
+
+    from tsl_rl.train import ResumeConfigChanged  # noqa: PLC0415
+
+    run = tmp_path / "run"
+    cfg = _tiny_cfg(run, 1)
+    train(cfg, CueFactory(cfg.policy), recipe={"num_worlds": 64})
+    config_before = (run / "config.json").read_text()
+    changed = dataclasses.replace(cfg, iterations=2, ppo=dataclasses.replace(cfg.ppo, gamma=0.9))
+    with pytest.raises(ResumeConfigChanged, match=r"ppo\.gamma: 0\.99 -> 0\.9"):
+        train(changed, CueFactory(cfg.policy), resume=str(run), recipe={"num_worlds": 64})
+    with pytest.raises(ResumeConfigChanged, match=r"recipe\.num_worlds: 64 -> 8"):
+        train(dataclasses.replace(cfg, iterations=2), CueFactory(cfg.policy), resume=str(run),
+              recipe={"num_worlds": 8})
+    assert (run / "config.json").read_text() == config_before  # a refused resume writes nothing
+    allowed = dataclasses.replace(changed, allow_change=("ppo.gamma",))
+    assert train(allowed, CueFactory(cfg.policy), resume=str(run), recipe={"num_worlds": 64})["iteration"] == 2
+    history = [json.loads(ln) for ln in (run / "config_history.jsonl").read_text().splitlines()]
+    assert [h["event"] for h in history] == ["start", "resume"]
+    assert history[1]["changes"]["ppo.gamma"] == [0.99, 0.9] and history[1]["iteration"] == 1
+    assert json.loads((run / "config.json").read_text())["ppo"]["gamma"] == 0.9
+    with pytest.raises(Exception, match="no checkpoints"):  # a resume of a dir that is no run
+        train(cfg, CueFactory(cfg.policy), resume=str(tmp_path / "nothing"))
+    assert not (tmp_path / "nothing").exists()
+
+
+def test_stale_temp_files_of_interrupted_writes_are_removed(tmp_path):
+    from tsl_rl.io import remove_stale_temps  # noqa: PLC0415
+
+    run = tmp_path / "run"
+    cfg = _tiny_cfg(run, 1)
+    (run / "checkpoints").mkdir(parents=True)
+    stale = [run / "checkpoints" / ".iter_000005.pt.k2j3h4", run / "checkpoints" / ".iter_000005.pt.abc.tmp",
+             run / ".metrics.csv.x1y2.tmp"]
+    for p in stale:
+        p.write_bytes(b"partial")
+    keep = run / "checkpoints" / "notes.txt"
+    keep.write_text("mine")
+    train(cfg, CueFactory(cfg.policy))
+    assert not any(p.exists() for p in stale) and keep.exists()
+    assert remove_stale_temps(tmp_path / "missing") == []
+
+
+def test_sigterm_checkpoints_the_iteration_and_the_resume_is_bit_identical(tmp_path):
+    """A SIGTERM (cluster preemption) mid-run: the run checkpoints the iteration it was in, exits
+    143, and `resume="auto"` then ends with the same weights as an uninterrupted run."""
+    import os  # noqa: PLC0415
+    import signal  # noqa: PLC0415
+    import subprocess  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+    import time  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    script = f"""
+import sys
+sys.path.insert(0, {str(Path(__file__).resolve().parents[1])!r})
+from tests.test_train import CueFactory, _tiny_cfg
+from tsl_rl.train import train
+cfg = _tiny_cfg(sys.argv[1], 40)
+train(cfg, CueFactory(cfg.policy), resume="auto")
+"""
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    cut, full = tmp_path / "cut", tmp_path / "full"
+    proc = subprocess.Popen([sys.executable, "-c", script, str(cut)], env=env, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if (cut / "metrics.csv").exists() and (cut / "metrics.csv").read_text().count("\n") >= 4:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    err = proc.communicate(timeout=120)[1].decode()
+    assert proc.returncode == 143, err[-2000:]
+    assert "SIGTERM: stopped after iteration" in err
+    _, ck = ckpt_io.load_latest_good(cut / "checkpoints")
+    rows = (cut / "metrics.csv").read_text().splitlines()
+    assert 3 <= ck["iteration"] < 40 and len(rows) - 1 == ck["iteration"]  # nothing lost, nothing extra
+    for run in (cut, full):
+        res = subprocess.run([sys.executable, "-c", script, str(run)], env=env, capture_output=True, timeout=300)
+        assert res.returncode == 0, res.stderr.decode()[-2000:]
+    a = ckpt_io.load_latest_good(cut / "checkpoints")[1]
+    b = ckpt_io.load_latest_good(full / "checkpoints")[1]
+    assert a["iteration"] == b["iteration"] == 40
+    for part in ("actor", "critic"):
+        for k in b[part]:
+            assert torch.equal(a[part][k], b[part][k]), (part, k)

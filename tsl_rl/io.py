@@ -8,13 +8,29 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
+TEMP_SUFFIX = ".tmp"  # atomic_write's temporary files: .<name>.<random>.tmp beside the target
+
+
+def remove_stale_temps(folder) -> list[Path]:
+    """Delete atomic_write's temporary files in `folder` (left by a writer killed mid-write; call it
+    only while holding the folder, e.g. under RunDirLock) and those of checkpoint writes made before
+    TEMP_SUFFIX (.iter_*.pt.<random>). Returns what was deleted."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    gone = [p for p in folder.glob(f".*{TEMP_SUFFIX}") if p.is_file()]
+    gone += [p for p in folder.glob(".iter_*.pt.*") if p.is_file() and p not in gone]
+    for p in gone:
+        p.unlink(missing_ok=True)
+    return gone
+
 
 def atomic_write(path, write: Callable[[str], None]) -> None:
     """Call write(tmp_path) to produce the file, then rename it onto `path`: readers see either
     the old or the new file, never a partial one."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=TEMP_SUFFIX)
     os.close(fd)
     try:
         write(tmp)

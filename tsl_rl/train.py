@@ -9,6 +9,17 @@ directory holds config.json, metrics.csv (every scalar of every iteration), eval
 checkpoints/ (atomic, every `checkpoint_every` iterations and at the end), videos/ and the offline
 W&B run. `resume=RUN_DIR` continues exactly: batches
 depend only on weights and the per-iteration seed, and the torch RNG state is checkpointed.
+
+A run dir belongs to one run:
+- it is locked while the run lives (tsl_rl.io.RunDirLock);
+- a fresh run into a dir that holds another run's files is refused unless `log.overwrite`
+  (which deletes them) or `resume="auto"` (resume when the dir holds a checkpoint, else start);
+- each run has a run id, in its checkpoints' names and contents; pruning deletes only its own;
+- a resume reads the run's config and recipe from the checkpoint, validated before anything in the
+  dir is written; a changed key is refused unless RESUME_FREE or named in `allow_change`, and
+  every start and resume, with its changes, is appended to config_history.jsonl;
+- SIGTERM (a cluster's preemption) finishes the running iteration, checkpoints it and raises
+  Preempted (exit status 143); `resume="auto"` continues it.
 """
 
 import csv
@@ -16,7 +27,10 @@ import dataclasses
 import io
 import json
 import os
+import signal
+import sys
 import time
+import uuid
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,7 +41,7 @@ from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, check_workers, make_collector
-from tsl_rl.io import RunDirLock, atomic_write, atomic_write_text
+from tsl_rl.io import RunDirLock, atomic_write, atomic_write_text, remove_stale_temps
 from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, rollout_policy, std_log
 from tsl_rl.ppo import PPO, PPOConfig
 
@@ -44,6 +58,7 @@ class LogConfig:
     keep_checkpoints: int = 3
     eval_every: int = 10  # iterations; 0 disables periodic evaluation
     progress: bool = True  # tqdm bar
+    overwrite: bool = False  # a fresh run into a run dir that holds another run's files deletes them (else refused)
 
     def __post_init__(self):
         for name, least in (("checkpoint_every", 1), ("keep_checkpoints", 1), ("eval_every", 0)):
@@ -66,6 +81,9 @@ class TrainConfig:
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
     log: LogConfig = field(default_factory=LogConfig)
+    # config keys (dotted, as in config.json: "ppo.lr", "policy.std_fraction", "recipe.num_worlds")
+    # a resume may change; every other change is refused (RESUME_FREE keys always may)
+    allow_change: tuple[str, ...] = ()
 
     def __post_init__(self):
         if self.collector_restarts < 0:
@@ -179,18 +197,142 @@ def batch_metrics(data) -> dict:
     return m
 
 
-def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None) -> dict:
-    """Run PPO; returns the last iteration's metrics (plus the last evaluation). The run dir is
-    locked for the run (tsl_rl.io.RunDirLock): a second live run into it is refused."""
-    run_dir = Path(resume or cfg.log.run_dir)
+# keys a resume may change without allow_change: how the run is watched and where it runs, not
+# what it computes (iterations: extending a run; its lr schedule then follows the new length)
+RESUME_FREE = ("iterations", "threads", "learner_threads", "collector_restarts", "allow_change",
+               "collector.ray_address", "collector.ray_start_timeout_s", "collector.ray_memory_mb",
+               "log.run_dir", "log.wandb", "log.wandb_online", "log.wandb_project", "log.checkpoint_every",
+               "log.keep_checkpoints", "log.eval_every", "log.progress", "log.overwrite",
+               "recipe.recipe.train", "recipe.recipe.resume", "recipe.recipe.eval_video", "recipe.recipe.eval_worlds",
+               "recipe.eval_env")
+RUN_FILES = ("metrics.csv", "eval.csv", "config.json", "recipe.json", "config_history.jsonl")
+
+
+class RunDirNotEmpty(FileExistsError):
+    """A fresh run was pointed at a run dir that holds another run."""
+
+
+class ResumeConfigChanged(ValueError):
+    """A resume asked for a config that differs from the checkpointed run's."""
+
+
+class Preempted(SystemExit):
+    """SIGTERM stopped the run after checkpointing its last iteration (exit status 143)."""
+
+    def __init__(self, message: str):
+        super().__init__(143)
+        self.message = message
+
+    def __str__(self):
+        return self.message
+
+
+def _flatten(d, prefix="") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def config_changes(old: dict, new: dict) -> dict:
+    """{dotted key: (old, new)} of the leaves that differ between two config dicts."""
+    a, b = _flatten(old), _flatten(new)
+    return {k: (a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)}
+
+
+def _allowed(key: str, allowed) -> bool:
+    return any(key == a or key.startswith(a + ".") for a in allowed)
+
+
+def _holds_a_run(run_dir: Path) -> list[str]:
+    found = [n for n in RUN_FILES[:2] if (run_dir / n).exists()]
+    if list((run_dir / "checkpoints").glob("iter_*.pt")):
+        found.append("checkpoints/")
+    return found
+
+
+def _clear_run(run_dir: Path) -> None:
+    for name in RUN_FILES:
+        (run_dir / name).unlink(missing_ok=True)
+    for folder in ("checkpoints", "videos"):
+        for f in (run_dir / folder).glob("*") if (run_dir / folder).is_dir() else ():
+            f.unlink()
+
+
+def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None, recipe: dict | None = None) -> dict:
+    """Run PPO; returns the last iteration's metrics (plus the last evaluation).
+
+    resume: None (a fresh run into cfg.log.run_dir), a RUN_DIR to continue, or "auto" (continue
+    cfg.log.run_dir when it holds a checkpoint, else start it). recipe: the calling recipe's own
+    config (env settings ...), written to recipe.json, kept in each checkpoint and compared on
+    resume like the TrainConfig."""
+    auto = resume == "auto"
+    run_dir = Path(cfg.log.run_dir if auto or not resume else resume)
+    if resume and not auto and not (run_dir / "checkpoints").is_dir():
+        raise ckpt_io.CheckpointError(f"cannot resume {run_dir}: it holds no checkpoints/ folder")
     with RunDirLock(run_dir):
-        return _train(cfg, env_fn, eval_fn, resume, run_dir)
+        remove_stale_temps(run_dir)
+        remove_stale_temps(run_dir / "checkpoints")
+        ck = None
+        if auto:
+            if list((run_dir / "checkpoints").glob("iter_*.pt")):
+                _, ck = ckpt_io.load_latest_good(run_dir / "checkpoints")
+            else:  # nothing to continue: the leftovers of a run that never checkpointed go
+                _clear_run(run_dir)
+        elif resume:
+            _, ck = ckpt_io.load_latest_good(run_dir / "checkpoints")
+        else:
+            held = _holds_a_run(run_dir)
+            if held and not cfg.log.overwrite:
+                raise RunDirNotEmpty(f"{run_dir} already holds a run ({', '.join(held)}); a fresh run would mix its "
+                                     f"metrics and checkpoints with it. Continue it (--resume {run_dir} or --resume "
+                                     f"auto), delete it (--train.log.overwrite) or choose another run dir")
+            if held:
+                _clear_run(run_dir)
+        changes = {}
+        if ck is not None:
+            changes = config_changes(ck.get("config", {}), config_to_dict(cfg))
+            if recipe is not None and "recipe" in ck:
+                changes.update(config_changes({"recipe": ck["recipe"]}, {"recipe": recipe}))
+            refused = {k: v for k, v in changes.items()
+                       if not _allowed(k, RESUME_FREE) and not _allowed(k, cfg.allow_change)}
+            if refused:
+                listed = "; ".join(f"{k}: {a!r} -> {b!r}" for k, (a, b) in refused.items())
+                raise ResumeConfigChanged(
+                    f"resuming {run_dir} (iteration {ck.get('iteration')}) with a config that differs from the run's: "
+                    f"{listed}. Resume with the run's settings, or allow the change explicitly "
+                    f"(--train.allow-change {' '.join(sorted(refused))}); allowed changes go to config_history.jsonl")
+        run_id = (ck.get("run_id", "") if ck is not None else uuid.uuid4().hex[:8])
+        sigterm = _SigtermFlag()
+        try:
+            return _train(cfg, env_fn, eval_fn, ck, run_dir, run_id, recipe, changes, sigterm)
+        finally:
+            sigterm.restore()
 
 
-def _train(cfg: TrainConfig, env_fn, eval_fn, resume: str | None, run_dir: Path) -> dict:
+def _record_start(run_dir: Path, cfg, recipe, ck, run_id: str, changes: dict) -> None:
+    """config.json / recipe.json (the config in force) and one config_history.jsonl entry."""
+    atomic_write_text(run_dir / "config.json", json.dumps(config_to_dict(cfg), indent=2))
+    if recipe is not None:
+        atomic_write_text(run_dir / "recipe.json", json.dumps(recipe, indent=2))
+    entry = {"event": "resume" if ck is not None else "start", "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+             "run_id": run_id, "iteration": ck["iteration"] if ck is not None else 0,
+             "changes": {k: list(v) for k, v in changes.items()}, "config": config_to_dict(cfg), "recipe": recipe}
+    with open(run_dir / "config_history.jsonl", "a") as f:
+        f.write(json.dumps(entry) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, recipe, changes, sigterm) -> dict:
     torch.set_num_threads(cfg.threads)
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.json").write_text(json.dumps(config_to_dict(cfg), indent=2))
+    _record_start(run_dir, cfg, recipe, ck, run_id, changes)
+    resume = ck is not None
     torch.manual_seed(cfg.seed)
     probe = env_fn()
     obs_dim = probe.observation_spec["observation"].shape[-1]
@@ -204,7 +346,6 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, resume: str | None, run_dir: Path)
     start, frames, wall0 = 0, 0, 0.0
     rng_state = None
     if resume:
-        _, ck = ckpt_io.load_latest_good(run_dir / "checkpoints")
         actor.load_state_dict(ck["actor"])
         critic.load_state_dict(ck["critic"])
         ppo.optim.load_state_dict(ck["optim"])
@@ -241,7 +382,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, resume: str | None, run_dir: Path)
                 if restarts >= cfg.collector_restarts:
                     torch.set_rng_state(rng_before)
                     wall = wall0 + time.perf_counter() - t_start
-                    _checkpoint(run_dir, cfg, done_it, done_frames, actor, critic, ppo, wall)
+                    _checkpoint(run_dir, cfg, done_it, done_frames, actor, critic, ppo, wall, run_id, recipe)
                     _shutdown_quietly(collector)
                     raise CollectorFailure(
                         f"collection failed at iteration {it} after {restarts} collector restart(s): "
@@ -285,9 +426,20 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, resume: str | None, run_dir: Path)
                 for k, v in ev.items():
                     logger.log_scalar(f"eval/{k}", v, step=frames)
                 _log_rich(logger, rich, frames, run_dir)
-        if it % cfg.log.checkpoint_every == 0 or it == cfg.iterations:
-            _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo, m["wall_s"])
+        stop = sigterm.received
+        if it % cfg.log.checkpoint_every == 0 or it == cfg.iterations or stop:
+            _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo, m["wall_s"], run_id, recipe)
         done_it, done_frames = it, frames
+        if stop and it < cfg.iterations:
+            _shutdown_quietly(collector)
+            if bar is not None:
+                bar.close()
+            if logger is not None:
+                logger.experiment.finish()
+            msg = (f"SIGTERM: stopped after iteration {it} of {cfg.iterations}, checkpointed to "
+                   f"{run_dir / 'checkpoints'}; continue with --resume {run_dir} (or --resume auto)")
+            print(msg, file=sys.stderr, flush=True)
+            raise Preempted(msg)
         if bar is not None:
             bar.update(1)
             bar.set_postfix(ret=f"{m.get('episode_return', float('nan')):.1f}",
@@ -313,12 +465,43 @@ def _shutdown_quietly(collector) -> None:
         warnings.warn(f"collector shutdown failed: {type(e).__name__}: {e}", RuntimeWarning, stacklevel=2)
 
 
-def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo, wall_s: float) -> None:
+class _SigtermFlag:
+    """SIGTERM sets `received` (the loop checkpoints and stops after the running iteration)
+    instead of killing the process mid-write; restore() puts the previous handler back. Only the
+    main thread can install a handler: elsewhere SIGTERM keeps its default."""
+
+    def __init__(self):
+        self.received, self.previous = False, None
+        try:
+            self.previous = signal.signal(signal.SIGTERM, self._handle)
+        except ValueError:  # not the main thread
+            self.previous = None
+
+    def _handle(self, signum, frame):
+        self.received = True
+
+    def restore(self):
+        if self.previous is not None:
+            signal.signal(signal.SIGTERM, self.previous)
+            self.previous = None
+
+
+def checkpoint_name(it: int, run_id: str) -> str:
+    """iter_<iteration>_<run id>.pt (iter_<iteration>.pt for runs made before run ids)."""
+    return f"iter_{it:06d}_{run_id}.pt" if run_id else f"iter_{it:06d}.pt"
+
+
+def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo, wall_s: float, run_id: str,
+                recipe) -> None:
     ck = {"iteration": it, "frames": frames, "wall_s": wall_s, "actor": actor.state_dict(),
           "critic": critic.state_dict(), "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(),
-          "config": config_to_dict(cfg)}
-    ckpt_io.save(run_dir / "checkpoints" / f"iter_{it:06d}.pt", ck)
-    ckpt_io.prune(run_dir / "checkpoints", cfg.log.keep_checkpoints)
+          "config": config_to_dict(cfg), "run_id": run_id}
+    if recipe is not None:
+        ck["recipe"] = recipe
+    ckpt_io.save(run_dir / "checkpoints" / checkpoint_name(it, run_id), ck)
+    # only this run's checkpoints (a dir holds one run, but never delete another's by mistake)
+    ckpt_io.prune(run_dir / "checkpoints", cfg.log.keep_checkpoints,
+                  pattern=f"iter_*_{run_id}.pt" if run_id else "iter_??????.pt")
 
 
 def _log_rich(logger, rich: dict, frames: int, run_dir: Path) -> None:
