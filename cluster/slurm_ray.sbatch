@@ -9,7 +9,7 @@
 #SBATCH --ntasks-per-node=1
 #SBATCH --cpus-per-task=32
 #SBATCH --time=08:00:00
-#SBATCH --output=runs/slurm-%j.out
+#SBATCH --output=slurm-%x-%j.out
 set -euo pipefail
 export RAY_USAGE_STATS_ENABLED=0 WANDB_MODE=offline OMP_NUM_THREADS=1
 nodes=($(scontrol show hostnames "$SLURM_JOB_NODELIST"))

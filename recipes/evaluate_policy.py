@@ -12,7 +12,7 @@ and actuals, contacts) and the HL logs, schema in envs/trajectory.py (the planar
 the reference Python low level, the same rollout as the fast one).
 """
 
-import json
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,7 +38,7 @@ class Config:
     """Policy evaluation."""
 
     checkpoint: Path
-    robot: str = "rabbit"  # registered env name
+    robot: str = ""  # registered env; "" = the one the checkpoint was trained on (a mismatch is an error)
     worlds: int = 5
     seed: int = 900_001
     settle_steps: int = 25  # HL steps after each command change left out of the settled RMSE
@@ -51,16 +51,11 @@ class Config:
     randomize: bool = False  # evaluate under domain randomization (envs/randomization.py defaults)
 
 
-def training_env_overrides(checkpoint) -> dict:
+def training_env_overrides(checkpoint, ck: dict | None = None) -> dict:
     """The env overrides a checkpoint was trained with (e.g. the end-to-end baseline's PD gains),
-    from the recipe.json of its run: <checkpoint stem>.recipe.json beside a committed checkpoint,
-    else <run>/recipe.json for <run>/checkpoints/iter_*.pt; {} when there is none."""
-    p = Path(checkpoint)
-    for cand in (p.with_suffix(".recipe.json"), p.parent.parent / "recipe.json"):
-        if cand.is_file():
-            over = json.loads(cand.read_text()).get("env_overrides", {})
-            return {k: tuple(v) if isinstance(v, list) else v for k, v in over.items()}
-    return {}
+    from its recipe (tsl_rl.checkpoint.checkpoint_recipe); {} when there is none."""
+    over = ckpt_io.checkpoint_recipe(checkpoint, ck).get("env_overrides", {})
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in over.items()}
 
 
 def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, stop_when_all_fell: bool = False,
@@ -73,8 +68,9 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, sto
     stop_when_all_fell: end the rollout once every world has fallen (logs then shorter than the episode).
     Returns (logs from tsl_rl.evaluate.rollout, the TaskSpaceEnv, the checkpoint dict)."""
     ck = ckpt_io.load(checkpoint)
+    robot = ckpt_io.resolve_env(checkpoint, robot, ck)
     pcfg = PolicyConfig(**ck["config"]["policy"])
-    overrides = {**training_env_overrides(checkpoint), **env_overrides}
+    overrides = {**training_env_overrides(checkpoint, ck), **env_overrides}
     env = TrainingEnvFactory(robot, pcfg, num_worlds=worlds, **overrides)()
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
@@ -85,6 +81,7 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, sto
 
 
 def main(cfg: Config) -> dict:
+    cfg = dataclasses.replace(cfg, robot=ckpt_io.resolve_env(cfg.checkpoint, cfg.robot))
     over = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     base = envs.make_config(cfg.robot)
     if hasattr(base, "low_level"):  # task-space envs

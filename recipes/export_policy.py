@@ -27,7 +27,7 @@ class Config:
     """Policy export."""
 
     checkpoint: Path
-    robot: str = "rabbit"
+    robot: str = ""  # registered env; "" = the one the checkpoint was trained on (a mismatch is an error)
     out: Path = Path("runs/export")
     check_steps: int = 100  # HL steps of the native-vs-exported check
     onnx: bool = True
@@ -62,10 +62,12 @@ def compare(actor, paths: dict, env, steps: int, seed: int = 0) -> dict:
 
 
 def main(cfg: Config) -> dict:
-    pcfg = PolicyConfig(**ckpt_io.load(cfg.checkpoint)["config"]["policy"])
-    env = TrainingEnvFactory(cfg.robot, pcfg, num_worlds=3, episode_steps=40)()
+    ck = ckpt_io.load(cfg.checkpoint)
+    robot = ckpt_io.resolve_env(cfg.checkpoint, cfg.robot, ck)
+    pcfg = PolicyConfig(**ck["config"]["policy"])
+    env = TrainingEnvFactory(robot, pcfg, num_worlds=3, episode_steps=40)()
     actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
-    paths = export(actor, cfg.out / f"{cfg.robot}_{cfg.checkpoint.stem}", env.observation_spec["observation"].shape[-1],
+    paths = export(actor, cfg.out / f"{robot}_{cfg.checkpoint.stem}", env.observation_spec["observation"].shape[-1],
                    onnx=cfg.onnx)
     err = compare(actor, paths, env, cfg.check_steps)
     for k, p in paths.items():

@@ -11,7 +11,7 @@ per scenario: command, v_avg and the four actions) and .png, and logs them to W&
 """
 
 import sys
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import matplotlib
@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate_policy import run_policy  # noqa: E402
 
 from envs import episode_steps_for  # noqa: E402
+from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -36,7 +37,7 @@ class Config:
     """Policy-actions figure."""
 
     checkpoint: Path = Path("results/rabbit_ppo/checkpoint_iter525.pt")
-    robot: str = "rabbit"
+    robot: str = ""  # registered env; "" = the one the checkpoint was trained on (a mismatch is an error)
     speeds: tuple[float, ...] = (-1.0, -0.5, 0.0, 0.5, 1.0)  # constant commands [m/s]
     step_change: tuple[float, float, float] = (3.0, -0.5, 1.0)  # (t [s], v before, v after)
     seconds: float = 9.0
@@ -51,6 +52,7 @@ class Config:
 
 
 def main(cfg: Config) -> dict:
+    cfg = replace(cfg, robot=ckpt_io.resolve_env(cfg.checkpoint, cfg.robot))
     cfg.out.mkdir(parents=True, exist_ok=True)
     t0, v0, v1 = cfg.step_change
     scenarios = {f"v_d = {v:+.1f}": ((0.0, v),) for v in cfg.speeds}

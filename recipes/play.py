@@ -33,7 +33,7 @@ class Config:
     """Policy playback."""
 
     checkpoint: Path
-    robot: str = "rabbit"
+    robot: str = ""  # registered env; "" = the one the checkpoint was trained on (a mismatch is an error)
     speed: float = 0.5  # initial speed command [m/s]
     seconds: float = 9.0
     seed: int = 900_001
@@ -62,16 +62,19 @@ def tracking_camera(env) -> mujoco.MjvCamera:
     """A side view that follows the torso."""
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-    cam.trackbodyid = env.task.torso_body
+    w0 = env.worlds[0]  # Digit's worlds know their torso; the planar envs' task does
+    cam.trackbodyid = w0.torso if hasattr(w0, "torso") else env.task.torso_body
     cam.distance, cam.azimuth, cam.elevation = 3.0, 90.0, -10.0
     return cam
 
 
 def load(cfg: Config):
     """(TransformedEnv with one world, actor) for the checkpoint."""
-    pcfg = PolicyConfig(**ckpt_io.load(cfg.checkpoint)["config"]["policy"])
-    steps = episode_steps_for(cfg.seconds, cfg.robot)
-    env = TrainingEnvFactory(cfg.robot, pcfg, num_worlds=1, speed_range=(cfg.speed, cfg.speed),
+    ck = ckpt_io.load(cfg.checkpoint)
+    robot = ckpt_io.resolve_env(cfg.checkpoint, cfg.robot, ck)
+    pcfg = PolicyConfig(**ck["config"]["policy"])
+    steps = episode_steps_for(cfg.seconds, robot)
+    env = TrainingEnvFactory(robot, pcfg, num_worlds=1, speed_range=(cfg.speed, cfg.speed),
                              speed_resample_prob=0.0, episode_steps=steps)()
     actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     return env, actor

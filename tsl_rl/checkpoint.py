@@ -9,6 +9,7 @@ hand-copied checkpoints) are loaded unverified.
 
 import hashlib
 import io
+import json
 import pickle
 import warnings
 from pathlib import Path
@@ -61,6 +62,41 @@ def load(path) -> dict:
                               f"it is refused unloaded, since unpickling it could run code ({e})") from e
     except (RuntimeError, EOFError, OSError, ValueError, TypeError, KeyError) as e:
         raise CheckpointError(f"checkpoint {path} cannot be read ({type(e).__name__}: {e})") from e
+
+
+def checkpoint_recipe(path, ck: dict | None = None) -> dict:
+    """The recipe a checkpoint was trained with (robot, env, env overrides, env configs): the
+    checkpoint's own "recipe" entry (runs since run ids), else the recipe.json of its run:
+    <stem>.recipe.json beside a committed checkpoint, recipe.json in its folder, or
+    <run>/recipe.json for <run>/checkpoints/iter_*.pt. {} when there is none."""
+    p = Path(path)
+    if ck is not None and isinstance(ck.get("recipe"), dict):
+        return ck["recipe"]
+    for cand in (p.with_suffix(".recipe.json"), p.parent / "recipe.json", p.parent.parent / "recipe.json"):
+        if cand.is_file():
+            return json.loads(cand.read_text())
+    return {}
+
+
+def trained_env(path, ck: dict | None = None) -> str | None:
+    """The registered env name a checkpoint was trained on ("rabbit", "digit", "digit_e2e" ...),
+    or None when its recipe does not say (older Gym runs)."""
+    r = checkpoint_recipe(path, ck)
+    return r.get("env") or r.get("robot")
+
+
+def resolve_env(path, requested: str = "", ck: dict | None = None) -> str:
+    """The env to run checkpoint `path` in: `requested` if given and consistent with the
+    checkpoint's recipe, else the checkpoint's own. A mismatch (e.g. a Digit actor asked to run in
+    Rabbit: both have 9-d observations and 4-d actions, so it would load and give plausible
+    numbers) is a ValueError naming both."""
+    own = trained_env(path, ck)
+    if requested and own and requested != own:
+        raise ValueError(f"checkpoint {path} was trained on env {own!r}, not {requested!r}: pass --robot {own} "
+                         f"(or omit --robot to use the checkpoint's)")
+    if not requested and not own:
+        raise ValueError(f"checkpoint {path} does not record its env (no recipe in it or beside it): pass --robot")
+    return requested or own
 
 
 def save_actor_only(src, dst) -> str:

@@ -27,6 +27,7 @@ import dataclasses
 import io
 import json
 import os
+import re
 import signal
 import sys
 import time
@@ -355,7 +356,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     policy = rollout_policy(actor, critic, collect_critic=False)
     fpb = rows * cfg.steps_per_iter * (cfg.collector.workers if cfg.collector.backend != "single" else 1)
     collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
-    logger = _make_logger(cfg, run_dir) if cfg.log.wandb else None
+    logger = _make_logger(cfg, run_dir, run_id, recipe) if cfg.log.wandb else None
     keep = start if resume else None
     metrics_csv, eval_csv = _CSV(run_dir / "metrics.csv", keep), _CSV(run_dir / "eval.csv", keep)
     if rng_state is not None:
@@ -414,18 +415,19 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
                   "samples_per_s": data.numel() / (t_collect + t_learn), "log_std": std_log(actor),
                   "wall_s": wall0 + time.perf_counter() - t_start, "learner_share": t_learn / (t_collect + t_learn)})
         metrics_csv.write(m)
-        if logger is not None:
-            for k, v in m.items():
-                logger.log_scalar(f"train/{k}", v, step=frames)
+        row = {f"train/{k}": v for k, v in m.items()}  # one W&B history row per iteration
         if eval_fn is not None and cfg.log.eval_every and (it % cfg.log.eval_every == 0 or it == cfg.iterations):
             ev = {"iteration": it, "frames": frames, **eval_fn(actor)}
             rich = {k: ev.pop(k) for k in [k for k in ev if k.startswith(("table/", "video/"))]}
             eval_csv.write(ev)
             m.update({f"eval/{k}": v for k, v in ev.items()})
+            row.update({f"eval/{k}": v for k, v in ev.items()})
             if logger is not None:
-                for k, v in ev.items():
-                    logger.log_scalar(f"eval/{k}", v, step=frames)
-                _log_rich(logger, rich, frames, run_dir)
+                _log_rich(logger, rich, frames, run_dir, row)
+        if logger is not None:
+            logger.experiment.log({**row, "samples": frames})
+        if bar is None:  # --no-progress (cluster jobs): one line per iteration
+            print(_progress_line(m, cfg.iterations), flush=True)
         stop = sigterm.received
         if it % cfg.log.checkpoint_every == 0 or it == cfg.iterations or stop:
             _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo, m["wall_s"], run_id, recipe)
@@ -442,7 +444,9 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
             raise Preempted(msg)
         if bar is not None:
             bar.update(1)
-            bar.set_postfix(ret=f"{m.get('episode_return', float('nan')):.1f}",
+            ret = m.get("episode_return", float("nan"))
+            # no episode ended in the batch (e.g. Digit's short quick-preset batches): reward per step
+            bar.set_postfix(**({"ret": f"{ret:.1f}"} if np.isfinite(ret) else {"r/step": f"{m['reward_mean']:.3f}"}),
                             sps=f"{m['samples_per_s']:.0f}")
         last = m
     collector.shutdown()
@@ -450,7 +454,33 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
         bar.close()
     if logger is not None:
         logger.experiment.finish()
+    print(_summary(last, run_dir, start), flush=True)
     return last
+
+
+def _progress_line(m: dict, iterations: int) -> str:
+    """The per-iteration console line of a run without a progress bar."""
+    ret = m.get("episode_return", float("nan"))
+    parts = [f"iter {m['iteration']}/{iterations}", f"samples {m['frames']}",
+             f"ret {ret:.1f}" if np.isfinite(ret) else f"r/step {m.get('reward_mean', float('nan')):.3f}",
+             f"sps {m['samples_per_s']:.0f}", f"wall {m['wall_s'] / 60:.1f} min"]
+    if "eval/speed_rmse" in m:
+        parts.append(f"eval rmse {m['eval/speed_rmse']:.3f} falls {m.get('eval/falls', float('nan')):g}")
+    return " | ".join(parts)
+
+
+def _summary(last: dict, run_dir: Path, start: int) -> str:
+    """End-of-run summary: iterations, samples, time, the last evaluation, where things are."""
+    if not last:
+        return f"run {run_dir}: nothing to do (already at iteration {start})"
+    lines = [f"run {run_dir} done: iterations {start + 1}..{last['iteration']}, {last['frames']} samples, "
+             f"{last['wall_s'] / 60:.1f} min of training"]
+    ev = {k[5:]: v for k, v in last.items() if k.startswith("eval/") and k not in ("eval/iteration", "eval/frames")}
+    if ev:
+        lines.append("  last eval: " + ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                                               for k, v in ev.items()))
+    lines.append(f"  metrics {run_dir / 'metrics.csv'}, checkpoints {run_dir / 'checkpoints'}")
+    return "\n".join(lines)
 
 
 class CollectorFailure(RuntimeError):
@@ -504,7 +534,7 @@ def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo,
                   pattern=f"iter_*_{run_id}.pt" if run_id else "iter_??????.pt")
 
 
-def _log_rich(logger, rich: dict, frames: int, run_dir: Path) -> None:
+def _log_rich(logger, rich: dict, frames: int, run_dir: Path, row: dict) -> None:
     """eval_fn's "table/<name>" (list of row dicts) as W&B tables and "video/<name>" (uint8
     (T, H, W, 3) frames, one per 2 HL steps: 16.7 Hz) as W&B videos, kept as
     <run_dir>/videos/<name>_<frames>.gif (a GIF written with PIL: wandb's own encoder needs moviepy)."""
@@ -515,7 +545,7 @@ def _log_rich(logger, rich: dict, frames: int, run_dir: Path) -> None:
         if key.startswith("table/") and value:
             cols = list(value[0])
             table = wandb.Table(columns=cols, data=[[row[c] for c in cols] for row in value])
-            logger.experiment.log({f"eval/{key[6:]}": table, "frames": frames})
+            row[f"eval/{key[6:]}"] = table
         elif key.startswith("video/") and value is not None and len(value):
             images = [Image.fromarray(f) for f in np.asarray(value, dtype=np.uint8)]
             path = run_dir / "videos" / f"{key[6:]}_{frames}.gif"
@@ -524,16 +554,26 @@ def _log_rich(logger, rich: dict, frames: int, run_dir: Path) -> None:
                 imgs[0].save(tmp, format="GIF", save_all=True, append_images=imgs[1:], duration=60, loop=0)
 
             atomic_write(path, write)
-            logger.experiment.log({f"eval/{key[6:]}": wandb.Video(str(path), format="gif"), "frames": frames})
+            row[f"eval/{key[6:]}"] = wandb.Video(str(path), format="gif")
 
 
-def _make_logger(cfg: TrainConfig, run_dir: Path):
+def _make_logger(cfg: TrainConfig, run_dir: Path, run_id: str = "", recipe: dict | None = None):
+    """Torchrl's WandbLogger for the run: one W&B run per training run (its id from the run id, so
+    a resume continues the same W&B run), the TrainConfig and the recipe (robot, env, worlds,
+    randomization ...) as its config, every train/ and eval/ key plotted against "samples"."""
     os.environ.setdefault("WANDB_MODE", "online" if cfg.log.wandb_online else "offline")
     os.environ.setdefault("WANDB_SILENT", "true")
     from torchrl.record.loggers import WandbLogger  # noqa: PLC0415
 
-    return WandbLogger(exp_name=run_dir.name, offline=not cfg.log.wandb_online, save_dir=str(run_dir),
-                       project=cfg.log.wandb_project, log_env_packages=False, config=config_to_dict(cfg))
+    wandb_id = re.sub(r"[^A-Za-z0-9_-]", "-", f"{run_dir.name}-{run_id}")[-64:] if run_id else None
+    config = {**config_to_dict(cfg), **({"recipe": recipe} if recipe is not None else {})}
+    logger = WandbLogger(exp_name=run_dir.name, offline=not cfg.log.wandb_online, save_dir=str(run_dir),
+                         id=wandb_id, project=cfg.log.wandb_project, log_env_packages=False, config=config,
+                         resume="allow")
+    logger.experiment.define_metric("samples")
+    for prefix in ("train/*", "eval/*"):
+        logger.experiment.define_metric(prefix, step_metric="samples")
+    return logger
 
 
 def load_actor(checkpoint: str, obs_dim: int, action_spec):
