@@ -10,7 +10,9 @@ lateral commands v_y^d (one heatmap of v_x RMSE and one of v_y RMSE per v_y^d).
 Each cell is one batched env with `episodes` worlds (initial states from `seed`), constant command
 and slope, deterministic policy, FL low level. RMSE is over each episode's steps before its fall,
 without the first `settle_s` (start-up from standing); a cell's RMSE is the mean over its episodes
-that lived past settle_s (blank where none did). Policies trained on flat ground only
+that lived past settle_s (blank where none did); cells where every episode fell are hatched grey,
+without a colour, and the cells CSV also gives the RMSE over the episodes that did not fall
+(`rmse_vx_survivors`). `--replot` redraws from the committed episode CSV. Policies trained on flat ground only
 (slope_max_deg = 0) meet every non-zero slope outside their training distribution.
 Cells run in `workers` processes; each finished cell is kept in <out>/.slope_grid_<robot>.progress.jsonl,
 so a rerun of an interrupted grid (same settings and checkpoint) resumes it with identical results.
@@ -57,6 +59,7 @@ class Config:
     workers: int = 1  # processes over the grid's cells (one torch thread each); results do not depend on it
     wandb: bool = True
     wandb_online: bool = False
+    replot: bool = False  # redraw from <out>/slope_grid_<robot>.csv (the committed episodes) without simulating
 
     def __post_init__(self):
         if not self.speeds or not self.slopes or self.episodes < 1:
@@ -97,8 +100,18 @@ def main(cfg: Config) -> dict:
         print(f"cell {i + 1}/{len(grid)} slope {cell['alpha']:+g} v_y {cell['vy']:+g} v_x {cell['v']:+g}: "
               + " ".join(f"{r['rmse_vx']:.2f}{'F' if r['fell'] else ''}" for r in result), flush=True)
 
-    rows = [r for res in run_cells(grid_cell, grid, cfg.workers, cache, key, report) for r in res]
-    write_table(cfg.out / f"{stem}.csv", rows)
+    ck_name = cfg.checkpoint.name
+    if cfg.replot:
+        rows = read_rows(cfg.out / f"{stem}.csv")
+        in_csv = {(r["slope_deg"], r["v_x_d"], r.get("v_y_d", 0.0)) for r in rows}
+        asked = {(c["alpha"], c["v"], c["vy"]) for c in grid}
+        if in_csv != asked:
+            raise ValueError(f"--replot: the grid in {cfg.out / f'{stem}.csv'} ({len(in_csv)} cells) is not the one "
+                             f"asked for ({len(asked)} cells); pass its --slopes / --speeds / --speeds-y")
+        ck_name = ", ".join(sorted({str(r["checkpoint"]) for r in rows}))
+    else:
+        rows = [r for res in run_cells(grid_cell, grid, cfg.workers, cache, key, report) for r in res]
+        write_table(cfg.out / f"{stem}.csv", rows)
     shape = (len(cfg.speeds_y), len(cfg.slopes), len(cfg.speeds))
     rmse = {"vx": np.full(shape, np.nan), "vy": np.full(shape, np.nan)}
     falls = np.zeros(shape)
@@ -106,13 +119,18 @@ def main(cfg: Config) -> dict:
     for k, vy in enumerate(cfg.speeds_y):
         for i, a in enumerate(cfg.slopes):
             for j, v in enumerate(cfg.speeds):
-                sel = [r for r in rows if r["slope_deg"] == a and r["v_x_d"] == v and r["v_y_d"] == vy]
+                sel = [r for r in rows if r["slope_deg"] == a and r["v_x_d"] == v and r.get("v_y_d", 0.0) == vy]
+                if not sel:
+                    raise ValueError(f"no episode of cell slope {a:g} v_x {v:g} v_y {vy:g} in the grid's rows")
                 for axis in ("vx", "vy"):
                     finite = [r[f"rmse_{axis}"] for r in sel if np.isfinite(r[f"rmse_{axis}"])]  # nan: fell settling
                     rmse[axis][k, i, j] = np.mean(finite) if finite else np.nan
                 falls[k, i, j] = np.mean([r["fell"] for r in sel])
+                alive = [r["rmse_vx"] for r in sel if not r["fell"] and np.isfinite(r["rmse_vx"])]
                 cells.append({"robot": cfg.robot, "slope_deg": a, "v_x_d": v, "v_y_d": vy, "episodes": len(sel),
                               "rmse_vx_mean": float(rmse["vx"][k, i, j]), "rmse_vy_mean": float(rmse["vy"][k, i, j]),
+                              # over the episodes that did not fall (nan where all fell)
+                              "rmse_vx_survivors": float(np.mean(alive)) if alive else float("nan"),
                               "fall_fraction": float(falls[k, i, j])})
     write_table(cfg.out / f"{stem}_cells.csv", cells)
 
@@ -120,27 +138,40 @@ def main(cfg: Config) -> dict:
     n = len(cfg.speeds_y)
     size = (8, 6) if n == 1 and not lateral else (4.2 * n + 1, 3.8 * len(axes_shown))
     fig, axs = plt.subplots(len(axes_shown), n, figsize=size, squeeze=False, layout="constrained")
-    vmax = max(0.5, float(np.nanmax([np.nanmax(r) if np.isfinite(r).any() else 0.0 for r in rmse.values()])))
+    shown_vals = [r[(falls < 1.0) & np.isfinite(r)] for r in rmse.values()]  # the cells that get a colour
+    vmax = max(0.5, max((float(v.max()) for v in shown_vals if v.size), default=0.0))
     for row, axis in enumerate(axes_shown):
         for k, vy in enumerate(cfg.speeds_y):
             ax, grid = axs[row, k], rmse[axis][k]
-            im = ax.imshow(grid, origin="lower", cmap="viridis", vmin=0, vmax=vmax, aspect="auto")
+            all_fell = falls[k] >= 1.0  # no colour from pre-fall RMSE where every episode fell
+            shown = np.ma.masked_where(all_fell | ~np.isfinite(grid), grid)
+            ax.set_facecolor("0.75")
+            im = ax.imshow(shown, origin="lower", cmap="viridis", vmin=0, vmax=vmax, aspect="auto")
             for i in range(len(cfg.slopes)):
                 for j in range(len(cfg.speeds)):
-                    txt = f"{grid[i, j]:.2f}" + (f"\n{falls[k, i, j]:.0%} fell" if falls[k, i, j] > 0 else "")
-                    ax.text(j, i, txt, ha="center", va="center", fontsize=6 if n == 1 else 5,
-                            color="w" if grid[i, j] < 0.3 else "k")
+                    if all_fell[i, j]:
+                        ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor="0.75", edgecolor="0.4",
+                                                   hatch="///", lw=0))
+                        txt, color = "all\nfell", "k"
+                    else:
+                        txt = f"{grid[i, j]:.2f}" + (f"\n{falls[k, i, j]:.0%} fell" if falls[k, i, j] > 0 else "")
+                        color = "w" if grid[i, j] < 0.45 * vmax else "k"
+                    ax.text(j, i, txt, ha="center", va="center", fontsize=7 if n == 1 else 5.5, color=color)
             ax.set_xticks(range(len(cfg.speeds)), [f"{v:g}" for v in cfg.speeds], fontsize=7)
             ax.set_yticks(range(len(cfg.slopes)), [f"{a:g}" for a in cfg.slopes], fontsize=7)
-            ax.set_xlabel("v_x^d [m/s]")
-            ax.set_ylabel("slope [deg]")
-            ax.set_title(f"RMSE {axis}" + (f", v_y^d = {vy:g} m/s" if lateral else ""), fontsize=8)
-    fig.colorbar(im, ax=axs.ravel().tolist(), label="speed RMSE [m/s]")
-    fig.suptitle(f"{cfg.robot}: speed RMSE, {cfg.episodes} episodes per cell, {cfg.checkpoint.name}", fontsize=9)
+            ax.set_xlabel(r"$v_x^d$ [m/s]")
+            ax.set_ylabel(r"slope $\alpha$ [deg]")
+            name = {"vx": "$v_x$", "vy": "$v_y$"}[axis]
+            ax.set_title(f"RMSE of {name}" + (f", $v_y^d$ = {vy:g} m/s" if lateral else ""), fontsize=8)
+    fig.colorbar(im, ax=axs.ravel().tolist(), label="speed RMSE [m/s] (before a fall)")
+    fig.suptitle(f"{cfg.robot}: speed RMSE, {cfg.episodes} episodes per cell, {ck_name} "
+                 f"(hatched grey: every episode fell)", fontsize=9)
     atomic_write(cfg.out / f"{stem}.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     plt.close(fig)
     slopes = np.abs(np.asarray(cfg.slopes))
+    surv = np.array([c["rmse_vx_survivors"] for c in cells])
     summary = {"robot": cfg.robot, "rmse_mean": float(np.nanmean(rmse["vx"])), "fall_fraction": float(falls.mean()),
+               "rmse_survivors_mean": float(np.nanmean(surv)) if np.isfinite(surv).any() else float("nan"),
                "rmse_mean_within_10deg": float(np.nanmean(rmse["vx"][:, slopes <= 10]))}
     if lateral:
         summary["rmse_vy_mean"] = float(np.nanmean(rmse["vy"]))
@@ -151,6 +182,23 @@ def main(cfg: Config) -> dict:
                        {stem: cfg.out / f"{stem}.png"}, {"cells": cfg.out / f"{stem}_cells.csv"},
                        online=cfg.wandb_online)
     return {"rows": rows, "cells": cells, "summary": summary}
+
+
+def read_rows(path: Path) -> list[dict]:
+    """The episode rows of a grid's CSV (numbers as floats); a clear error when it is missing."""
+    import csv  # noqa: PLC0415
+
+    if not path.is_file():
+        raise FileNotFoundError(f"--replot needs the grid's episodes in {path}; run the grid first")
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+
+    def num(x):
+        try:
+            return float(x)
+        except ValueError:
+            return x
+    return [{k: num(v) for k, v in r.items()} for r in rows]
 
 
 if __name__ == "__main__":

@@ -94,22 +94,23 @@ def main(cfg: Config) -> str:
         cells = read(r / f"fig_slope_grid/slope_grid_{robot}_cells.csv")
         lateral = robot == "digit"
         if cells:
-            rm = np.array([float(c["rmse_vx_mean"]) for c in cells])
+            # over the episodes that did not fall (older grids without the column: pre-fall RMSE of every episode)
+            rm = np.array([float(c.get("rmse_vx_survivors", c["rmse_vx_mean"])) for c in cells])
             fall = np.array([float(c["fall_fraction"]) for c in cells])
             trained = (0.0, 10.0) if lateral else (0.0, 0.0)
             home = [c for c in cells if trained[0] <= float(c["slope_deg"]) <= trained[1]]
             home_rm = [float(c["rmse_vx_mean"]) for c in home]
             where = "the training slopes 0-10 deg" if lateral else "flat ground (the training terrain)"
             body = [f"{len(cells)} cells; episodes fell in {fall.mean():.0%} of them on average; mean RMSE over "
-                    f"cells with a survivor {np.nanmean(rm):.3f} m/s; on {where} RMSE "
+                    f"cells with a survivor, over the surviving episodes, {np.nanmean(rm):.3f} m/s; on {where} RMSE "
                     f"{np.nanmin(home_rm):.3f}-{np.nanmax(home_rm):.3f} m/s with "
                     f"{np.mean([float(c['fall_fraction']) for c in home]):.0%} falls.", "",
-                    "| slope [deg] | cells | fall fraction | mean RMSE v_x [m/s] (cells with a survivor) |"
+                    "| slope [deg] | cells | fall fraction | mean RMSE v_x [m/s] (surviving episodes) |"
                     + (" mean RMSE v_y [m/s] |" if lateral else ""),
                     "|---|---|---|---|" + ("---|" if lateral else "")]
             for a in sorted({float(c["slope_deg"]) for c in cells}):
                 sel = [c for c in cells if float(c["slope_deg"]) == a]
-                vx = [float(c["rmse_vx_mean"]) for c in sel]
+                vx = [float(c.get("rmse_vx_survivors", c["rmse_vx_mean"])) for c in sel]
                 vy = [float(c.get("rmse_vy_mean", "nan")) for c in sel]
                 body.append(f"| {a:+g} | {len(sel)} | {np.mean([float(c['fall_fraction']) for c in sel]):.2f} | "
                             f"{mean_or_dash(vx)} |" + (f" {mean_or_dash(vy)} |" if lateral else ""))
