@@ -1,3 +1,4 @@
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -101,6 +102,14 @@ def test_fig_slope_grid_smoke(tmp_path):
     rows = (tmp_path / "slope_grid_rabbit.csv").read_text().splitlines()
     assert rows[0].startswith("robot,v_x_d,v_y_d,slope_deg,world,checkpoint") and len(rows) == 5
     assert (tmp_path / "slope_grid_rabbit.png").stat().st_size > 1000
+    cfg = fig.Config(checkpoint=RABBIT_CKPT, speeds=(0.5,), slopes=(0.0, 5.0), episodes=2, seconds=1.5,
+                     settle_s=0.5, out=tmp_path, wandb=False, replot=True)
+    again = fig.main(cfg)  # redrawn from the CSV: the same cells, no simulation
+    for a, b in zip(again["cells"], out["cells"], strict=True):
+        assert a["fall_fraction"] == b["fall_fraction"] and abs(a["rmse_vx_mean"] - b["rmse_vx_mean"]) < 1e-5
+    assert "rmse_vx_survivors" in again["cells"][0]
+    with pytest.raises(ValueError, match="not the one asked for"):
+        fig.main(dataclasses.replace(cfg, slopes=(0.0,)))
 
 
 def test_fig_alip_comparison_smoke(tmp_path):
