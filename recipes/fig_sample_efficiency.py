@@ -55,6 +55,10 @@ SETTINGS = {
     # residual on the reference: targets = reference(phase) + action in +/- 0.5 rad, std 0.1 rad
     # (not Siekmann 2020's fixed offset; the zero action replays the reference gait)
     "residual": ({"action_residual": True, "action_half_range": 0.5}, 0.1),
+    # the joint-tracking width 0.1 rad instead of 0.3: with 0.3 the nominal stand scores r_joint 0.92
+    # against Digit's reference cycle, so standing still earned 0.78-0.98 of the per-step maximum
+    # (results/digit_e2e_probe/diagnosis.md); with 0.1 it scores ~0.47
+    "residual_joint_0.1": ({"action_residual": True, "action_half_range": 0.5, "sigma_joint": 0.1}, 0.1),
 }
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
@@ -77,6 +81,7 @@ class Config:
     methods: tuple[str, ...] = METHODS  # run mode: which methods this process trains
     iterations: int = 120  # x (num_worlds x 300) samples: 120 x 9,600 = 1.15M
     tune_iterations: int = 24  # 0.23M samples per tuning run
+    tune_settings: tuple[str, ...] = ()  # SETTINGS keys to tune; () = all
     num_worlds: int = 32
     steps_per_iter: int = 300
     eval_every: int = 5
@@ -91,6 +96,8 @@ class Config:
             raise ValueError(f"robot must be one of {ROBOTS}, got {self.robot!r}")
         if self.mode not in ("tune", "run", "plot"):
             raise ValueError(f"mode must be tune, run or plot, got {self.mode!r}")
+        if unknown := [t for t in self.tune_settings if t not in SETTINGS]:
+            raise ValueError(f"unknown tune_settings {unknown}; expected among {sorted(SETTINGS)}")
         if self.e2e_setting not in SETTINGS:
             raise ValueError(f"unknown e2e_setting {self.e2e_setting!r}; expected one of {sorted(SETTINGS)}")
         if not self.seeds:
@@ -233,7 +240,7 @@ def tune(cfg: Config) -> list[dict]:
     last 3 iterations (longer first): a policy that still falls must first learn to stay up, and
     its penalized RMSE is then about the standing-still 0.49 m/s whatever it does."""
     table = []
-    for setting in SETTINGS:
+    for setting in cfg.tune_settings or SETTINGS:
         run = cfg.runs_root / f"{cfg.robot}_tune_{setting}"
         train_one(cfg, "end_to_end", 0, run, cfg.tune_iterations, setting)
         last = _read(run / "eval.csv")[-1]
