@@ -16,6 +16,7 @@ image with it). Submitted job ids are remembered in cluster/.jobs.json for list/
 
 import argparse
 import json
+import os
 import shlex
 import sys
 import time
@@ -48,7 +49,8 @@ def runtime_env(name: str, run: str, pip: bool = False) -> dict:
     """Ray runtime env of a job: the working directory, W&B naming, optional pip install."""
     env = {"working_dir": str(ROOT), "excludes": EXCLUDES,
            "env_vars": {"PYTHONPATH": ".", "WANDB_RUN_GROUP": name, "WANDB_NAME": run,
-                        "WANDB_MODE": "offline", "OMP_NUM_THREADS": "1",
+                        # offline unless the submitter asks (WANDB_MODE=online on the submitting shell)
+                        "WANDB_MODE": os.environ.get("WANDB_MODE", "offline"), "OMP_NUM_THREADS": "1",
                         "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}}
     if pip:
         env["pip"] = [str(ROOT)]

@@ -124,3 +124,11 @@ def test_collector_workers_spread_over_two_nodes():
     finally:
         ray.shutdown()
         cluster.shutdown()
+
+
+def test_jobs_take_the_submitters_wandb_mode(monkeypatch):
+    monkeypatch.delenv("WANDB_MODE", raising=False)
+    assert submit.runtime_env("g", "r")["env_vars"]["WANDB_MODE"] == "offline"  # offline by default
+    monkeypatch.setenv("WANDB_MODE", "online")
+    assert submit.runtime_env("g", "r")["env_vars"]["WANDB_MODE"] == "online"
+    assert "--resume auto" in submit.entrypoint("recipes/digit_ppo.py", "default", 1, "digit")
