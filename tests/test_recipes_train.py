@@ -294,3 +294,25 @@ def test_offline_wandb_run_holds_scalars_tables_and_video(tmp_path):
         pytest.skip("no OpenGL backend: the eval video is skipped (scalars and tables checked)")
     assert list((tmp_path / "videos").glob("eval_world0_*.gif"))
     assert list((run / "files" / "media" / "videos" / "eval").glob("eval_world0_*.gif"))
+
+
+@pytest.mark.parametrize("robot", ["rabbit", "walker2d"])
+def test_flat_preset_is_the_recipe_of_the_committed_planar_run(robot):
+    """`<robot>_ppo.py flat --train.seed 2` reproduces results/<robot>_ppo's settings: every
+    TrainConfig key but the run dir, logging and the allow-list, and every recipe field."""
+    from tsl_rl.train import config_to_dict  # noqa: PLC0415
+
+    root = Path(__file__).resolve().parents[1] / "results" / f"{robot}_ppo"
+    committed = json.loads((root / "recipe.json").read_text())["recipe"]
+    cfg = task_space_ppo.presets(robot)["flat"]
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, seed=2))
+    mine = config_to_dict(cfg)
+    for key in ("num_worlds", "eval_worlds", "slope_max_deg", "speed_reward_scale", "speed_resample_prob",
+                "eval_seed"):
+        assert mine[key] == committed[key], key
+    for key in ("seed", "steps_per_iter", "threads", "learner_threads"):
+        assert mine["train"][key] == committed["train"][key], key
+    for part in ("ppo", "policy"):  # keys added since (e.g. the lr schedule) default to off
+        old = committed["train"][part]
+        assert {k: mine["train"][part][k] for k in old} == old, part
+    assert mine["train"]["ppo"]["lr_final"] == 0.0  # constant lr, as the committed runs
