@@ -1,7 +1,11 @@
 """The same trainer on any Gymnasium task with a Box action space (the trainer is generic).
 
     python recipes/gym_ppo.py --env-id Pendulum-v1
-    python recipes/gym_ppo.py --env-id Walker2d-v5 --train.iterations 500
+    python recipes/gym_ppo.py --env-id Hopper-v5 --train.iterations 500
+
+Gymnasium's MuJoCo tasks give float64 observations: they are cast to float32 (TorchRL's
+DoubleToFloat), the policy's dtype. Discrete action spaces (CartPole) are refused with a clear
+error: the policy is a bounded Gaussian over a Box.
 
 Pendulum-v1 budget and the return it reached are recorded in bench/results.md.
 """
@@ -9,7 +13,8 @@ Pendulum-v1 budget and the return it reached are recorded in bench/results.md.
 from dataclasses import dataclass, field
 
 import tyro
-from torchrl.envs import GymEnv
+from torchrl.data import Bounded
+from torchrl.envs import DoubleToFloat, GymEnv, TransformedEnv
 
 from tsl_rl.evaluate import evaluate_policy
 from tsl_rl.policy import PolicyConfig
@@ -38,7 +43,14 @@ class GymFactory:
         self.env_id, self.num_envs, self.policy = env_id, num_envs, policy
 
     def __call__(self):
-        return training_env(GymEnv(self.env_id, num_envs=self.num_envs), self.policy)
+        env = GymEnv(self.env_id, num_envs=self.num_envs)
+        spec = env.action_spec
+        if not isinstance(spec, Bounded) or not spec.dtype.is_floating_point:
+            env.close()
+            raise ValueError(f"{self.env_id}: action space {type(spec).__name__} ({spec.dtype}) is not supported; "
+                             f"the policy is a bounded Gaussian and needs a continuous Box action space "
+                             f"(e.g. Pendulum-v1, Hopper-v5), not a discrete one")
+        return training_env(TransformedEnv(env, DoubleToFloat()), self.policy)
 
 
 def main(cfg: Config) -> dict:

@@ -3,6 +3,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
@@ -316,3 +317,18 @@ def test_flat_preset_is_the_recipe_of_the_committed_planar_run(robot):
         old = committed["train"][part]
         assert {k: mine["train"][part][k] for k in old} == old, part
     assert mine["train"]["ppo"]["lr_final"] == 0.0  # constant lr, as the committed runs
+
+
+def test_gym_ppo_trains_a_gymnasium_mujoco_task_and_refuses_discrete_actions(tmp_path):
+    """Hopper-v5 (float64 observations, the gymnasium[mujoco] extra) trains; CartPole's discrete
+    actions are a clear error, not an AttributeError on CategoricalBox.low."""
+    cfg = gym_ppo.Config(env_id="Hopper-v5", num_envs=2)
+    cfg.train = dataclasses.replace(cfg.train, iterations=2, steps_per_iter=30,
+                                    log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path / "hopper"),
+                                                            progress=False, eval_every=2))
+    m = gym_ppo.main(cfg)
+    assert m["iteration"] == 2 and np.isfinite(m["loss_critic"]) and "eval/return" in m
+    cfg = dataclasses.replace(cfg, env_id="CartPole-v1")
+    cfg.train = dataclasses.replace(cfg.train, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path / "cp")))
+    with pytest.raises(ValueError, match="CartPole-v1: action space .* not supported"):
+        gym_ppo.main(cfg)
