@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from envs import ALL_ENVS, make_config, make_env
+from envs.core import MAX_SLOPE_DEG
 from tsl_rl.control.idqp import IDQPConfig
 from tsl_rl.planners import alip_planner_for
 
@@ -45,10 +46,15 @@ def test_controller_failure_is_counted_per_episode():
 
 
 def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int, inject_prob: float = 0.005) -> dict:
-    """Random, huge, NaN actions; extreme commands, slopes, pushes; injected divergences."""
-    ll = {"low_level": low_level} if hasattr(make_config(name), "low_level") else {}  # joint-PD envs: none
-    env = make_env(name, num_worlds=worlds, speed_range=(-3.0, 3.0), speed_resample_prob=0.2,
-                   slope_range_deg=(-25.0, 25.0), episode_steps=120, **ll)
+    """The combined stress: random actions with entries at +-1e9, NaN / inf actions, commands up to
+    +-50 m/s, slopes up to the robot's validated limit (envs.core.MAX_SLOPE_DEG), pushes up to
+    10 kN, injected divergences."""
+    cfg0 = make_config(name)
+    ll = {"low_level": low_level} if hasattr(cfg0, "low_level") else {}  # joint-PD envs: none
+    limit = MAX_SLOPE_DEG[cfg0.robot]
+    lateral = {"speed_range_y": (-50.0, 50.0)} if hasattr(cfg0, "speed_range_y") else {}
+    env = make_env(name, num_worlds=worlds, speed_range=(-50.0, 50.0), speed_resample_prob=0.2,
+                   slope_range_deg=(-limit, limit), episode_steps=120, **lateral, **ll)
     rng = np.random.default_rng(seed)
     env.set_seed(seed)
     td = env.reset()
@@ -58,7 +64,7 @@ def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int, inject_
          "done": 0, "pushes": 0}
     for _ in range(steps):
         a = rng.normal(size=(worlds, na)) * (high - low) + (high + low) / 2
-        a[rng.random((worlds, na)) < 0.05] = 1e6 * rng.choice([-1, 1])
+        a[rng.random((worlds, na)) < 0.05] = 1e9 * rng.choice([-1, 1])
         if rng.random() < 0.03:  # a NaN/inf action: one clear error, nothing stepped
             bad = a.copy()
             bad[rng.integers(worlds), rng.integers(na)] = rng.choice([np.nan, np.inf])
@@ -68,7 +74,7 @@ def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int, inject_
             n["nan_rejected"] += 1
         for i in np.flatnonzero(rng.random(worlds) < 0.02):
             w = env.worlds[i]
-            w.set_push(rng.uniform(-3000, 3000, 3) * np.array([1, 0, 1]), w.d.time, rng.uniform(0.05, 1.0))
+            w.set_push(rng.uniform(-10_000, 10_000, 3) * np.array([1, 0, 1]), w.d.time, rng.uniform(0.05, 1.0))
             n["pushes"] += 1
         inject = rng.random(worlds) < inject_prob
         for i in np.flatnonzero(inject):
@@ -103,6 +109,17 @@ def test_fuzz_registered_env(name):
     assert n["nan_rejected"] > 0 and n["injected"] > 0 and n["pushes"] > 0
     assert n["sim_failure"] >= n["injected"]
     assert n["done"] > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ALL_ENVS)
+def test_fuzz_registered_env_10k_world_steps(name):
+    """The slow suite's fuzz: >= 10,000 world steps per env class under the combined stress."""
+    worlds = 8 if name == "digit" else 32
+    n = _fuzz(name, worlds=worlds, steps=10_000 // worlds + 1, low_level="compiled" if name == "digit" else "fast",
+              seed=100 + len(name), inject_prob=0.005)
+    assert n["steps"] >= 10_000
+    assert n["clipped"] == n["clipped_expected"] > 0 and n["sim_failure"] >= n["injected"] > 0
 
 
 def test_fuzz_digit_python_tsid():
