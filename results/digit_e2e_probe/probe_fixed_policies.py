@@ -46,7 +46,8 @@ for name, kw, act in [("(a) reference replay", dict(action_residual=True), "zero
             alive &= ~d
             td = out
         print(f"{name:27s} v_d {v:.1f}: episode {length.mean():5.1f} HL steps, return {ret.mean():5.1f}, "
-              f"reward/step {ret.sum() / length.sum():.3f}, terms {np.round(np.mean(terms, 0), 3)} ({', '.join(TERMS)}), "
+              f"reward/step {ret.sum() / length.sum():.3f}, "
+              f"terms {np.round(np.mean(terms, 0), 3)} ({', '.join(TERMS)}), "
               f"v_avg {np.mean(vx):+.2f} m/s, {alive.sum()}/8 standing at the end")
 
 env = make_env("digit_e2e", num_worlds=1, init="stand", speed_range=(0.0, 0.0), speed_range_y=(0.0, 0.0),
@@ -63,4 +64,5 @@ for sj in (0.3, 0.1):
     for sv in (1.0, 0.5):
         per = [float(w @ np.array([1.0, rj, np.exp(-(v / sv) ** 2), 1.0])) for v in (0.0, 0.4, 0.8, 1.5)]
         print(f"(d) standing still, sigma_joint {sj} rad (stand's r_joint {rj:.2f}), speed width {sv} m/s: "
-              f"reward/step at v_d 0 / 0.4 / 0.8 / 1.5 m/s = {' / '.join(f'{x:.2f}' for x in per)} (a perfect walk: 1.00)")
+              f"reward/step at v_d 0 / 0.4 / 0.8 / 1.5 m/s = {' / '.join(f'{x:.2f}' for x in per)} "
+              "(a perfect walk: 1.00)")
