@@ -113,8 +113,10 @@ def main(cfg: Config) -> dict:
     tr = results[grid.index({**common, "duration": max(cfg.durations), "phase": cfg.phases[0]})]["trace"]
     traces = {"t": np.asarray(tr["t"]), "v": np.asarray(tr["v"], float), "start": np.asarray(tr["start"], float),
               "dur": tr["dur"]}
+    pushed = [r for r in rows if r["force_n"] != 0.0]  # the 0 N column is the unpushed control
     for phase in cfg.phases:
-        print(f"phase {phase}: survived {np.mean([r['survived'] for r in rows if r['phase'] == phase]):.0%}")
+        sel = [r["survived"] for r in pushed if r["phase"] == phase]
+        print(f"phase {phase}: survived {np.mean(sel) if sel else float('nan'):.0%} of the pushes (0 N left out)")
     write_table(cfg.out / f"{stem}.csv", rows)
 
     fig, axes = plt.subplots(1, len(cfg.phases) + 1, figsize=(4.2 * (len(cfg.phases) + 1), 4), squeeze=False)
@@ -127,16 +129,18 @@ def main(cfg: Config) -> dict:
                 ax.text(j, i, f"{grid[i, j]:.0%}", ha="center", va="center", fontsize=6)
         ax.set_xticks(range(len(cfg.forces)), [f"{f:g}" for f in cfg.forces], fontsize=7)
         ax.set_yticks(range(len(cfg.durations)), [f"{d:g}" for d in cfg.durations])
-        ax.set_xlabel("F_x [N]")
+        ax.set_xlabel(r"$F_x$ [N] (0 N: no push, the control)")
         ax.set_ylabel("duration [s]")
-        ax.set_title(f"survival, push at phase {phase}", fontsize=9)
+        sel = [r["survived"] for r in pushed if r["phase"] == phase]
+        pct = f"{np.mean(sel):.0%}" if sel else "-"
+        ax.set_title(f"survival, push at phase {phase}: {pct} of the pushes", fontsize=9)
     ax = axes[0, -1]
     for i in range(0, len(forces), cfg.repeats):
         ax.plot(traces["t"], traces["v"][:, i], lw=1, label=f"{forces[i]:g} N")
     ax.axvspan(np.nanmin(traces["start"]), np.nanmin(traces["start"]) + traces["dur"], color="0.85")
     ax.axhline(cfg.speed, color="k", ls="--", lw=1)
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("v_avg [m/s]")
+    ax.set_ylabel(r"$\bar v_x$ [m/s]")
     ax.set_title(f"{traces['dur']} s pushes at phase {cfg.phases[0]}", fontsize=9)
     ax.legend(fontsize=6, ncol=2)
     ax.grid(alpha=0.3)
@@ -144,8 +148,10 @@ def main(cfg: Config) -> dict:
     fig.tight_layout()
     atomic_write(cfg.out / f"{stem}.png", lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     plt.close(fig)
-    summary = {"robot": cfg.robot, "survived_fraction": float(np.mean([r["survived"] for r in rows])),
-               "episodes": len(rows)}
+    summary = {"robot": cfg.robot,
+               "survived_fraction_pushed": float(np.mean([r["survived"] for r in pushed])) if pushed else float("nan"),
+               "survived_fraction_with_0N": float(np.mean([r["survived"] for r in rows])),
+               "pushed_episodes": len(pushed), "episodes": len(rows)}
     print(summary)
     cache.unlink(missing_ok=True)  # the outputs now hold every cell
     if cfg.wandb:

@@ -127,10 +127,14 @@ def main(cfg: Config) -> str:
 
         pushes = read(r / f"fig_force_push/force_push_{robot}.csv")
         if pushes:
-            surv = np.mean([int(p["survived"]) for p in pushes])
-            short = [int(p["survived"]) for p in pushes if float(p["duration_s"]) <= 0.5]
-            body = [f"{len(pushes)} pushed episodes (F_x in [-80, 60] N, 0.15-3 s, 3 gait phases): {surv:.0%} "
-                    f"survived; pushes of at most 0.5 s: {np.mean(short):.0%}."]
+            pushed = [p for p in pushes if float(p["force_n"]) != 0.0]  # without the unpushed 0 N control
+            surv = np.mean([int(p["survived"]) for p in pushed])
+            short = [int(p["survived"]) for p in pushed if float(p["duration_s"]) <= 0.5]
+            control = [int(p["survived"]) for p in pushes if float(p["force_n"]) == 0.0]
+            body = [f"{len(pushed)} pushed episodes (F_x in [-80, 60] N without 0 N, 0.15-3 s, 3 gait phases): "
+                    f"{surv:.0%} survived; pushes of at most 0.5 s: {np.mean(short):.0%}"
+                    + (f" (the {len(control)} unpushed 0 N control episodes: {np.mean(control):.0%} survived)."
+                       if control else ".")]
         else:
             body = ["not run"]
         lines += section(f"Force pushes, {robot} (paper Fig. 'Robustness test to external disturbances')",
