@@ -108,13 +108,19 @@ def evaluate(cfg: Config, profile_name: str):
                               "ticks": int(term.size * env.cfg.ticks_per_step),
                               "saturated_ticks": int(logs["info/saturated"].sum())})
                 t = np.arange(1, len(term) + 1) * env.dt_hl
-                curves[label] = (logs["observation"][:, 0, 6], until_fall(logs["info/v_avg"][..., 0], term)[:, 0])
+                # the plotted world: the first that did not fall (world 0 if none did: then up to its fall)
+                alive = np.flatnonzero(~term.any(0))
+                w = int(alive[0]) if len(alive) else 0
+                table[-1]["plotted_world"] = w
+                curves[label] = (logs["observation"][:, 0, 6], until_fall(logs["info/v_avg"][..., 0], term)[:, w])
                 print(", ".join(f"{k}={v:.4f}" if isinstance(v, float) else f"{k}={v}" for k, v in table[-1].items()))
     return table, t, curves
 
 
 def plot(cfg: Config, profile_name: str, table, t, curves, path: Path) -> None:
-    """One panel per robot: command and world 0's v_avg per condition."""
+    """One panel per robot: the command and, per condition, the v_avg of its first world that did
+    not fall (of world 0 up to its fall, marked x, where every world fell); every condition is in
+    the legend with its falls."""
     v_cmd = next(iter(curves.values()))[0]
     fig, axes = plt.subplots(len(cfg.robots), 1, figsize=(9, 3.2 * len(cfg.robots)), sharex=True, squeeze=False)
     for ax, robot in zip(axes[:, 0], cfg.robots, strict=True):
@@ -122,12 +128,18 @@ def plot(cfg: Config, profile_name: str, table, t, curves, path: Path) -> None:
         for r in table:
             if r["robot"] == robot:
                 ls = "-" if r["gains"] == "high" else ":"
-                falls = f", {r['falls']} falls" if r["falls"] else ""
-                ax.plot(t, curves[r["label"]][1], ls, lw=1.2,
-                        label=f"{r['label']} (RMSE {r['rmse_mps']:.2f}, settled {r['rmse_settled_mps']:.2f}{falls})")
-        ax.set_ylabel("v_avg [m/s]")
+                v = curves[r["label"]][1]
+                w = r.get("plotted_world", 0)
+                fell = f", all {r['worlds']} fell" if r["falls"] == r["worlds"] else ""
+                (line,) = ax.plot(t, v, ls, lw=1.2,
+                                  label=f"{r['label']}: {r['falls']}/{r['worlds']} fell; RMSE {r['rmse_mps']:.2f}, "
+                                        f"settled {r['rmse_settled_mps']:.2f} (world {w}{fell})")
+                last = np.flatnonzero(np.isfinite(v))
+                if r["falls"] == r["worlds"] and len(last):  # the plotted world's fall
+                    ax.plot(t[last[-1]], v[last[-1]], "x", color=line.get_color(), ms=9, mew=2)
+        ax.set_ylabel(r"$\bar v_x$ [m/s]")
         ax.set_title(f"{robot}, {profile_name}: FL-trained policy under other LL controllers and gains "
-                     f"(world 0 of {cfg.worlds})", fontsize=9)
+                     f"(x: a fall)", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower left")
     axes[-1, 0].set_xlabel("time [s]")
