@@ -101,7 +101,9 @@ def main(cfg: Config) -> dict:
 
     keys = list(series)
     v_cmd = series[keys[0]][0]
-    header = ["t_s", "v_cmd"] + [f"{r}/{c}/{q}" for r, c in keys for q in ("v_avg", "L_com")]
+    # L_com: signed L_y for the planar robots, |L| for Digit (_L_com)
+    header = ["t_s", "v_cmd"] + [f"{r}/{c}/{q}" for r, c in keys
+                                 for q in ("v_avg", "L_com_norm" if r == "digit" else "L_com_y")]
     atomic_write_text(cfg.out / "alip_comparison.csv", ",".join(header) + "\n" + "".join(
         ",".join(f"{x:.5f}" for x in (t[k], v_cmd[k], *(y for key in keys for y in (series[key][1][k],
                                                                                       series[key][2][k]))))
@@ -119,8 +121,10 @@ def main(cfg: Config) -> dict:
                                                        f"falls {row['falls']}/{row['worlds']})")
             bottom.plot(t, L, color=color, lw=1.0, label=name + (" (fell)" if fell else ""))
         top.set_title(f"{robot}: {cfg.profile}, world 0", fontsize=9)
-        top.set_ylabel("v_avg [m/s]")
-        bottom.set_ylabel("L_CoM [kg m^2/s]")
+        top.set_ylabel(r"$\bar v_x$ [m/s]")
+        # the planar robots' signed L_y; Digit's norm of its 3 components (_L_com)
+        bottom.set_ylabel(r"$L^y_\mathrm{CoM}$, signed [kg m$^2$/s]" if robot != "digit"
+                          else r"$\|L_\mathrm{CoM}\|$ [kg m$^2$/s]")
         bottom.set_xlabel("time [s]")
         for ax in (top, bottom):
             ax.grid(alpha=0.3)
