@@ -59,6 +59,9 @@ SETTINGS = {
     # against Digit's reference cycle, so standing still earned 0.78-0.98 of the per-step maximum
     # (results/digit_e2e_probe/diagnosis.md); with 0.1 it scores ~0.47
     "residual_joint_0.1": ({"action_residual": True, "action_half_range": 0.5, "sigma_joint": 0.1}, 0.1),
+    # residual on stiffer servos (kp and kd x 4): the zero action's open-loop replay of Digit's
+    # reference then stays up 279.5 of 300 HL steps instead of 36.6 (results/digit_e2e_probe/probe_pd_gains.txt)
+    "residual_kp_x4": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0}, 0.1),
 }
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
