@@ -10,6 +10,7 @@ import torch
 from envs import make_env
 from envs.digit_end_to_end import default_gains
 from envs.robots.digit_model import load_digit
+
 kp0, kd0 = default_gains(load_digit())
 for sp, sd in [(1, 1), (2, 2), (4, 2), (4, 4), (8, 4), (8, 8)]:
     env = make_env("digit_e2e", num_worlds=8, speed_range=(0.8, 0.8), speed_range_y=(0.0, 0.0),
