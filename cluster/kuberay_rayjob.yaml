@@ -21,6 +21,9 @@ spec:
     rayVersion: "2.60.0"
     headGroupSpec:
       rayStartParams:
+        # 0.0.0.0 inside the pod so that the head's Kubernetes service reaches it; the Jobs API has no
+        # authentication: keep that service ClusterIP (no LoadBalancer / Ingress) and use
+        # `kubectl port-forward svc/<cluster>-head-svc 8265` to submit and watch
         dashboard-host: "0.0.0.0"
       template:
         spec:

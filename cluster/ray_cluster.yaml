@@ -29,7 +29,9 @@ setup_commands:
   - cd /home/ubuntu/tsl-rl && pip install torch==2.13.0 && pip install -e ".[ray]"
 head_start_ray_commands:
   - ray stop
-  - ray start --head --port=6379 --dashboard-host=0.0.0.0 --autoscaling-config=~/ray_bootstrap_config.yaml
+  # the dashboard and its Jobs API have no authentication: listen on loopback only and reach them
+  # through `ray dashboard cluster/ray_cluster.yaml` (an SSH tunnel to localhost:8265)
+  - ray start --head --port=6379 --dashboard-host=127.0.0.1 --autoscaling-config=~/ray_bootstrap_config.yaml
 worker_start_ray_commands:
   - ray stop
   - ray start --address=$RAY_HEAD_IP:6379
