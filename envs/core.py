@@ -61,6 +61,11 @@ def validate_common(cfg) -> None:
         raise ValueError(f"speed_reward_scale must be > 0 m/s, got {cfg.speed_reward_scale}")
     if not 0 <= cfg.speed_resample_prob <= 1:
         raise ValueError(f"speed_resample_prob must be in [0, 1], got {cfg.speed_resample_prob}")
+    if not 0 <= cfg.speed_ramp_prob <= 1:
+        raise ValueError(f"speed_ramp_prob must be in [0, 1], got {cfg.speed_ramp_prob}")
+    lo, hi = cfg.speed_ramp_s
+    if not 0 < lo <= hi < 60:
+        raise ValueError(f"speed_ramp_s must be (low, high) seconds with 0 < low <= high < 60, got {cfg.speed_ramp_s}")
     if cfg.extra:
         raise ValueError(f"unknown {type(cfg).__name__} extra keys {sorted(cfg.extra)}")
 
@@ -89,6 +94,9 @@ class WorldsCore:
         self.weights = np.asarray(cfg.reward_weights, dtype=float)
         self._rng = np.random.default_rng(0)
         self.v_des = np.zeros((n, 2))
+        # command ramps in progress: start and target (v_x, v_y), steps done and in all (0: none)
+        self._ramp_from, self._ramp_to = np.zeros((n, 2)), np.zeros((n, 2))
+        self._ramp_k, self._ramp_len = np.zeros(n, dtype=int), np.zeros(n, dtype=int)
         self.alpha = np.zeros(n)
         self.hist = np.zeros((n, self.window + 1, 3))  # ring buffer of base positions
         self.hist_count = np.zeros(n, dtype=int)
@@ -173,6 +181,7 @@ class WorldsCore:
         self.v_des[i] = self._profile_speed(0.0) if self.cfg.speed_profile else self._sample_speed()
         self.hist_count[i] = 0
         self.episode_step[i] = 0
+        self._ramp_len[i] = 0
         for arr in self.info.values():
             arr[i] = 0.0
         self.terminated[i] = False
@@ -188,7 +197,20 @@ class WorldsCore:
         elif cfg.speed_resample_prob > 0:
             change = self._rng.random(n) < cfg.speed_resample_prob
             for i in np.flatnonzero(change):
-                self.v_des[i] = self._sample_speed()
+                target = self._sample_speed()
+                # draws only when ramps are on: runs without them keep their random sequence
+                if cfg.speed_ramp_prob > 0 and self._rng.random() < cfg.speed_ramp_prob:
+                    steps = max(1, int(round(self._rng.uniform(*cfg.speed_ramp_s) / self.dt_hl)))
+                    self._ramp_from[i], self._ramp_to[i] = self.v_des[i], target
+                    self._ramp_k[i], self._ramp_len[i] = 0, steps
+                else:
+                    self.v_des[i], self._ramp_len[i] = target, 0
+            for i in np.flatnonzero(self._ramp_len):  # linear ramps toward their targets
+                self._ramp_k[i] += 1
+                frac = self._ramp_k[i] / self._ramp_len[i]
+                self.v_des[i] = self._ramp_from[i] + min(frac, 1.0) * (self._ramp_to[i] - self._ramp_from[i])
+                if frac >= 1.0:
+                    self._ramp_len[i] = 0
 
     def _average_velocity(self, idx, base) -> np.ndarray:
         """(len(idx), 2) average base velocity over the last `window` HL steps (fewer right after

@@ -64,6 +64,10 @@ class DigitConfig:
     speed_range: tuple[float, float] = C.ROBOT.speed_range_x
     speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
     speed_resample_prob: float = 0.01
+    # fraction of the resampled commands reached by a linear ramp (of speed_ramp_s seconds, drawn
+    # uniformly) instead of a step; 0: every change is a step
+    speed_ramp_prob: float = 0.0
+    speed_ramp_s: tuple[float, float] = (0.5, 2.0)
     speed_profile: tuple[tuple[float, ...], ...] = ()  # ((t s, v_x, v_y m/s), ...)
     slope_range_deg: tuple[float, float] = (0.0, 10.0)  # paper's training range
     ground_friction: float = 0.0

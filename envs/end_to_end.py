@@ -96,6 +96,10 @@ class EndToEndConfig:
     speed_reward_scale: float = 1.0  # m/s, sigma_v of r_vx (as TaskSpaceEnv)
     speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
     speed_resample_prob: float = 0.01  # per step
+    # fraction of the resampled commands reached by a linear ramp (of speed_ramp_s seconds, drawn
+    # uniformly) instead of a step; 0: every change is a step
+    speed_ramp_prob: float = 0.0
+    speed_ramp_s: tuple[float, float] = (0.5, 2.0)
     speed_profile: tuple[tuple[float, float], ...] = ()
     slope_range_deg: tuple[float, float] = (0.0, 0.0)
     ground_friction: float = 0.0

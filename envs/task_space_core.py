@@ -49,6 +49,10 @@ class TaskSpaceConfig:
     speed_reward_scale: float = 1.0  # m/s, width sigma_v of r_vx, r_vy (paper: 1)
     speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
     speed_resample_prob: float = 0.01  # per HL step (mean 3 s between changes)
+    # fraction of the resampled commands reached by a linear ramp (of speed_ramp_s seconds, drawn
+    # uniformly) instead of a step; 0: every change is a step
+    speed_ramp_prob: float = 0.0
+    speed_ramp_s: tuple[float, float] = (0.5, 2.0)
     speed_profile: tuple[tuple[float, float], ...] = ()  # ((t s, v m/s), ...) overrides sampling
     slope_range_deg: tuple[float, float] = (0.0, 0.0)
     ground_friction: float = 0.0  # sliding friction of floor and feet; 0 keeps the model's

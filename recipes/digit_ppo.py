@@ -30,12 +30,16 @@ from tsl_rl.collect import CollectorConfig
 from tsl_rl.policy import PolicyConfig
 from tsl_rl.train import LogConfig, TrainConfig
 
-PRESETS = ("default", "quick", "smoke")
+PRESETS = ("default", "paper", "quick", "smoke")
 
 
 def digit_preset(name: str) -> Config:
-    """'default' (the long run, multiprocess over the cores), 'quick' (a few minutes: 2
-    iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke' (tests)."""
+    """'default' (the long run, multiprocess over the cores), 'paper' (one recipe from the first
+    iteration to the last, no mid-run changes: full 300-step episodes, 36 worlds per iteration =
+    10,800 samples, commands redrawn with probability 0.02 per HL step of which half are reached
+    by 0.5-2 s ramps, slopes 0-10 deg, the paper's reward width 1 m/s, 2 x 256 LSTMs), 'quick' (a
+    few minutes: 2 iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke'
+    (tests)."""
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; expected one of {PRESETS}")
     policy = PolicyConfig(hidden=256)
@@ -45,6 +49,13 @@ def digit_preset(name: str) -> Config:
                                         collector=CollectorConfig(backend="multiprocess", workers=max(1, cores)),
                                         log=LogConfig(run_dir="runs/digit_ppo")),
                       num_worlds=8, eval_worlds=2, slope_max_deg=10.0)
+    if name == "paper":
+        workers = 2  # fixed, so that the batch (and the run) is the same on any machine
+        return Config(train=TrainConfig(iterations=300, steps_per_iter=300, policy=policy,
+                                        collector=CollectorConfig(backend="multiprocess", workers=workers),
+                                        log=LogConfig(run_dir="runs/digit_paper", eval_every=10)),
+                      num_worlds=36 // workers, eval_worlds=5, slope_max_deg=10.0, speed_reward_scale=1.0,
+                      speed_resample_prob=0.02, speed_ramp_prob=0.5)
     if name == "quick":
         return Config(train=TrainConfig(iterations=2, steps_per_iter=30, policy=policy,
                                         log=LogConfig(run_dir="runs/digit_quick", eval_every=2)),
@@ -78,7 +89,7 @@ def parse(argv) -> Config:
         col = dataclasses.replace(col, workers=known.workers)
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, collector=col))
     return tyro.cli(Config, default=cfg, args=rest,
-                    description=__doc__ + "\nPreset options: --preset {default,quick,smoke}, --collector "
+                    description=__doc__ + "\nPreset options: --preset {default,paper,quick,smoke}, --collector "
                     "{single,multiprocess,ray}, --ray-address ADDR, --workers N.")
 
 

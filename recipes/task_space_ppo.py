@@ -29,6 +29,7 @@ class Config:
     slope_min_deg: float = 0.0  # (deg; negative = downhill)
     speed_reward_scale: float = 1.0  # m/s, width of the speed reward exp(-(e / scale)^2) (paper: 1)
     speed_resample_prob: float = 0.01  # training: per-HL-step probability of a new speed command
+    speed_ramp_prob: float = 0.0  # training: fraction of the new commands reached by a 0.5-2 s linear ramp
     eval_seed: int = 900_001  # env seed of the eval worlds; training uses seed * 100003 + iteration
     resume: str = ""  # RUN_DIR to continue exactly, or "auto": continue train.log.run_dir if it holds a checkpoint
     env: str = ""  # registered env to train; "" = the recipe's robot (TaskSpaceEnv), "<robot>_e2e" = the
@@ -116,13 +117,12 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     env_kw = dict(slope_range_deg=(cfg.slope_min_deg, cfg.slope_max_deg), speed_reward_scale=cfg.speed_reward_scale,
                   **(env_overrides or {}))
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
-    env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds,
-                                speed_resample_prob=cfg.speed_resample_prob, **env_kw, **train_kw)
+    train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob)
+    env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
                                   **env_kw)()
     steps = eval_env.base_env.cfg.episode_steps
-    train_env_cfg = envs.make_config(name, num_worlds=cfg.num_worlds, speed_resample_prob=cfg.speed_resample_prob,
-                                     **env_kw, **train_kw)
+    train_env_cfg = envs.make_config(name, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     # recipe.json (written by train once a resume's checkpoint is validated, and compared on resume)
     recipe = {"robot": robot, "env": name, "env_overrides": env_overrides or {}, "recipe": config_to_dict(cfg),
               "train_env": config_to_dict(train_env_cfg), "eval_env": config_to_dict(eval_env.base_env.cfg)}

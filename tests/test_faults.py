@@ -179,3 +179,40 @@ def test_missing_or_complex_action_is_a_clear_error(name):
     td["action"] = torch.zeros(env.action_spec.shape, dtype=torch.complex64)
     with pytest.raises(ValueError, match="complex"):
         env.step(td)
+
+
+@pytest.mark.parametrize("name", ALL_ENVS)
+def test_bad_speed_ramp_config_is_named(name):
+    with pytest.raises(ValueError, match="speed_ramp_prob"):
+        make_config(name, speed_ramp_prob=1.5)
+    with pytest.raises(ValueError, match="speed_ramp_s"):
+        make_config(name, speed_ramp_s=(2.0, 1.0))
+
+
+def test_speed_commands_change_by_steps_and_linear_ramps():
+    """speed_ramp_prob: a resampled command is reached by a linear ramp of speed_ramp_s seconds;
+    with 0 (the default) every change is a step, as before."""
+    def commands(**kw):
+        env = make_env("rabbit", num_worlds=2, speed_resample_prob=0.05, episode_steps=400, **kw)
+        env.set_seed(3)
+        core = env.core if hasattr(env, "core") else env
+        td = env.reset()
+        v = []
+        for _ in range(300):
+            td["action"] = env.action_spec.zero()
+            td = env.step(td)["next"]
+            v.append(td["observation"][:, 6].numpy().copy())
+        return np.array(v), core
+
+    v, _ = commands()
+    n_steps = int((np.abs(np.diff(v, axis=0)) > 1e-6).sum())  # changes: resamples and resets
+    v, _ = commands(speed_ramp_prob=1.0, speed_ramp_s=(1.0, 1.0))
+    inc = np.diff(v[:, 0])
+    n_ramp = int((np.abs(np.diff(v, axis=0)) > 1e-6).sum())
+    assert n_ramp > 5 * n_steps  # each 1 s ramp moves the command on ~33 HL steps
+    # a ramp's increments are equal (linear) for its ~33 steps
+    runs, k = [], 0
+    for a, b in zip(inc[:-1], inc[1:], strict=True):
+        k = k + 1 if abs(a) > 1e-6 and abs(a - b) < 1e-5 else 0
+        runs.append(k)
+    assert max(runs) >= 25

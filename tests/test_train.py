@@ -206,6 +206,11 @@ def test_resume_reads_the_runs_config_and_refuses_changes_unless_allowed(tmp_pat
     assert [h["event"] for h in history] == ["start", "resume"]
     assert history[1]["changes"]["ppo.gamma"] == [0.99, 0.9] and history[1]["iteration"] == 1
     assert json.loads((run / "config.json").read_text())["ppo"]["gamma"] == 0.9
+    # a field added to the code since the run started (absent from its checkpoint): recorded, not refused
+    train(dataclasses.replace(allowed, iterations=3), CueFactory(cfg.policy), resume=str(run),
+          recipe={"num_worlds": 64, "new_field": 0.0})
+    history = [json.loads(ln) for ln in (run / "config_history.jsonl").read_text().splitlines()]
+    assert history[-1]["changes"]["recipe.new_field"] == ["<absent>", 0.0]
     with pytest.raises(Exception, match="no checkpoints"):  # a resume of a dir that is no run
         train(cfg, CueFactory(cfg.policy), resume=str(tmp_path / "nothing"))
     assert not (tmp_path / "nothing").exists()

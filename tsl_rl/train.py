@@ -239,10 +239,15 @@ def _flatten(d, prefix="") -> dict:
     return out
 
 
+ABSENT = "<absent>"  # a key one of the two configs does not have (e.g. a field added to the code since)
+
+
 def config_changes(old: dict, new: dict) -> dict:
-    """{dotted key: (old, new)} of the leaves that differ between two config dicts."""
+    """{dotted key: (old, new)} of the leaves that differ between two config dicts (ABSENT for a
+    key only one of them has)."""
     a, b = _flatten(old), _flatten(new)
-    return {k: (a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)}
+    return {k: (a.get(k, ABSENT), b.get(k, ABSENT)) for k in sorted(set(a) | set(b))
+            if a.get(k, ABSENT) != b.get(k, ABSENT)}
 
 
 def _allowed(key: str, allowed) -> bool:
@@ -299,8 +304,10 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None, rec
             changes = config_changes(ck.get("config", {}), config_to_dict(cfg))
             if recipe is not None and "recipe" in ck:
                 changes.update(config_changes({"recipe": ck["recipe"]}, {"recipe": recipe}))
-            refused = {k: v for k, v in changes.items()
-                       if not _allowed(k, RESUME_FREE) and not _allowed(k, cfg.allow_change)}
+            # a key the checkpoint lacks is a config field added to the code since the run began (at
+            # its default, which keeps the old behaviour): recorded, not refused
+            refused = {k: v for k, v in changes.items() if v[0] != ABSENT
+                       and not _allowed(k, RESUME_FREE) and not _allowed(k, cfg.allow_change)}
             if refused:
                 listed = "; ".join(f"{k}: {a!r} -> {b!r}" for k, (a, b) in refused.items())
                 raise ResumeConfigChanged(
