@@ -147,3 +147,17 @@ def test_impossible_checkpoint_settings_are_named(field, value):
         LogConfig(**{field: value})
     with pytest.raises(ValueError, match="keep must be >= 1"):
         ckpt_io.prune(".", 0)
+
+
+def test_atomic_writes_get_the_ordinary_file_mode(tmp_path):
+    """mkstemp's 0600 would make committed results and checkpoints private to their writer."""
+    import os  # noqa: PLC0415
+
+    from tsl_rl.io import atomic_write_text  # noqa: PLC0415
+
+    mask = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "a.csv", "x\n")
+    finally:
+        os.umask(mask)
+    assert (tmp_path / "a.csv").stat().st_mode & 0o777 == 0o644

@@ -25,6 +25,12 @@ def remove_stale_temps(folder) -> list[Path]:
     return gone
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path, write: Callable[[str], None]) -> None:
     """Call write(tmp_path) to produce the file, then rename it onto `path`: readers see either
     the old or the new file, never a partial one."""
@@ -34,6 +40,8 @@ def atomic_write(path, write: Callable[[str], None]) -> None:
     os.close(fd)
     try:
         write(tmp)
+        # mkstemp creates 0600; give the file the mode an ordinary open() would (0666 & ~umask)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
