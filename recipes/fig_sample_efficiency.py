@@ -62,6 +62,8 @@ SETTINGS = {
     # residual on stiffer servos (kp and kd x 4): the zero action's open-loop replay of Digit's
     # reference then stays up 279.5 of 300 HL steps instead of 36.6 (results/digit_e2e_probe/probe_pd_gains.txt)
     "residual_kp_x4": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0}, 0.1),
+    # the same with exploration std 0.02 rad: the first policies are then close to the replay that walks
+    "residual_kp_x4_std_0.02": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0}, 0.02),
 }
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
