@@ -5,7 +5,7 @@
 #   iterations 376-395: 4,800 samples/iteration (300 HL steps), lr 3e-4, width 0.5
 #   iterations 396-495: 4,800 samples/iteration, lr 3e-4, width 1.0
 # Iterations 1-40 ran with --collector single --num-worlds 16 (same 16 worlds in one process).
-cd /work/main
+cd "$(dirname "$0")/../.."  # the repository root
 COMMON="--env digit_e2e --collector multiprocess --num-worlds 8 --train.log.run-dir runs/digit_e2e --train.log.no-progress
   --train.ppo.gamma 0.95 --speed-resample-prob 0.02"
 last() { ls runs/digit_e2e/checkpoints/iter_*.pt 2>/dev/null | sed 's/.*iter_0*//; s/\.pt//' | sort -n | tail -1; }

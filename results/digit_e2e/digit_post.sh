@@ -1,7 +1,7 @@
 #!/bin/bash
 # After the Digit end-to-end run: curves, slim actor, RL comparison, sample-efficiency figure, results doc.
 set -euo pipefail
-cd /work/main
+cd "$(dirname "$0")/../.."  # the repository root
 export OMP_NUM_THREADS=1 MUJOCO_GL=egl WANDB_MODE=offline
 LAST=$(ls runs/digit_e2e/checkpoints/iter_*.pt | sed 's/.*iter_0*//; s/\.pt//' | sort -n | tail -1)
 echo "last checkpoint: $LAST"
