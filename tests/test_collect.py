@@ -293,3 +293,24 @@ def test_dead_worker_without_restarts_stops_with_checkpoint(tmp_path, monkeypatc
         train(_mp_cfg(tmp_path, 0), _factory(), killer)
     _, ck = ckpt_io.load_latest_good(tmp_path / "checkpoints")
     assert ck["iteration"] == 1  # checkpoint_every=5, but the finished iteration was saved
+
+
+def test_two_ray_runs_are_bit_identical(tmp_path):
+    """Ray workers are fresh processes: without seed_collector seeding their torch RNG each
+    iteration, the exploration noise (and every batch) differed between two identical runs,
+    and a resumed run could not match an uninterrupted one (tests/test_soak.py)."""
+    import ray  # noqa: PLC0415
+
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    weights = []
+    for run in ("a", "b"):
+        cfg = dataclasses.replace(_resume_cfg(tmp_path / run, 2), collector=CollectorConfig(
+            backend="ray", workers=2, ray_cpus_per_worker=0.5, ray_memory_mb=256))
+        try:
+            train(cfg, _factory())
+        finally:
+            ray.shutdown()
+        weights.append(ckpt_io.load_latest_good(tmp_path / run / "checkpoints")[1]["actor"])
+    for k in weights[0]:
+        assert torch.equal(weights[0][k], weights[1][k]), k

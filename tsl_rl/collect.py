@@ -17,6 +17,7 @@ critic's states and values over the whole batch.
 import os
 from dataclasses import dataclass
 
+import torch
 from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.collectors.weight_update import RayWeightUpdater  # imports Ray only when used
 from torchrl.envs import EnvCreator
@@ -125,6 +126,24 @@ class _ObjectStoreWeights(RayWeightUpdater):
 
 class WorkerDied(RuntimeError):
     """A collector worker process is gone."""
+
+
+def _seed_torch(actor, seed: int) -> None:
+    torch.manual_seed(seed)
+
+
+def seed_collector(collector, seed: int) -> None:
+    """collector.set_seed(seed) (the envs), and for Ray workers also their torch RNG (seed + i for
+    worker i): a Ray worker is a fresh process with an unseeded torch RNG, so the policy's
+    exploration noise, and with it every batch, differed between two identical runs and between
+    a run and its resume. Multiprocess workers are forked with the trainer's RNG state and the
+    single collector uses it directly, so they are left as they were (runs resume bit-identically)."""
+    collector.set_seed(seed)
+    remotes = getattr(collector, "remote_collectors", None)
+    if remotes:
+        import ray  # noqa: PLC0415
+
+        ray.get([rc.__ray_call__.remote(_seed_torch, seed + i) for i, rc in enumerate(remotes)])
 
 
 def check_workers(collector) -> None:

@@ -41,7 +41,7 @@ import torch
 from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
 from tsl_rl import checkpoint as ckpt_io
-from tsl_rl.collect import CollectorConfig, check_workers, make_collector
+from tsl_rl.collect import CollectorConfig, check_workers, make_collector, seed_collector
 from tsl_rl.io import RunDirLock, atomic_write, atomic_write_text, remove_stale_temps
 from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, rollout_policy, std_log
 from tsl_rl.ppo import PPO, PPOConfig
@@ -363,6 +363,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     policy = rollout_policy(actor, critic, collect_critic=False)
     fpb = rows * cfg.steps_per_iter * (cfg.collector.workers if cfg.collector.backend != "single" else 1)
     collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
+    sigterm.reinstall()
     logger = _make_logger(cfg, run_dir, run_id, recipe) if cfg.log.wandb else None
     keep = start if resume else None
     metrics_csv, eval_csv = _CSV(run_dir / "metrics.csv", keep), _CSV(run_dir / "eval.csv", keep)
@@ -383,7 +384,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
             try:  # every call here talks to the workers
                 check_workers(collector)
                 collector.update_policy_weights_()
-                collector.set_seed(cfg.seed * 100_003 + it)
+                seed_collector(collector, cfg.seed * 100_003 + it)
                 data = next(it_iter)
                 break
             except Exception as e:  # a dead worker, a lost Ray actor, an env that raised
@@ -402,6 +403,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
                 _shutdown_quietly(collector)
                 collector = make_collector(cfg.collector, env_fn, policy, fpb,
                                            total_frames=fpb * (cfg.iterations + 1))
+                sigterm.reinstall()
                 it_iter = iter(collector)
                 torch.set_rng_state(rng_before)  # after make_collector, which draws from it (as on resume)
         t_collect = time.perf_counter() - t0
@@ -516,6 +518,12 @@ class _SigtermFlag:
 
     def _handle(self, signum, frame):
         self.received = True
+
+    def reinstall(self):
+        """Take SIGTERM back after something replaced the handler: ray.init installs its own,
+        which aborts the process (exit -6) instead of letting the iteration finish."""
+        if self.previous is not None:
+            signal.signal(signal.SIGTERM, self._handle)
 
     def restore(self):
         if self.previous is not None:
