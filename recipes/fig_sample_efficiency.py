@@ -140,7 +140,7 @@ def train_one(cfg: Config, method: str, seed: int, run_dir: Path, iterations: in
     rcfg = RunConfig(train=tcfg, num_worlds=cfg.num_worlds, speed_reward_scale=0.5, speed_resample_prob=0.02,
                      eval_worlds=cfg.eval_worlds, slope_max_deg=10.0 if cfg.robot == "digit" else 0.0,
                      env=f"{cfg.robot}_e2e" if method == "end_to_end" else "",
-                     resume=str(run_dir) if ckpts else "")
+                     resume="auto")  # continue a checkpointed run; restart one killed before its first
     train_main(cfg.robot, rcfg, env_kw)
 
 
