@@ -10,6 +10,9 @@ spec:
     python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress --resume auto
     --train.collector.backend ray --train.collector.workers 8 --train.collector.ray-address auto
   shutdownAfterJobFinishes: true
+  # a failed or preempted job is retried up to 3 times (KubeRay >= 1.2); with --resume auto each
+  # retry continues the run from its last checkpoint when /shared/runs is a persistent volume
+  backoffLimit: 3
   ttlSecondsAfterFinished: 600
   runtimeEnvYAML: |
     working_dir: /app

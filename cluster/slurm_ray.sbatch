@@ -10,6 +10,11 @@
 #SBATCH --cpus-per-task=32
 #SBATCH --time=08:00:00
 #SBATCH --output=slurm-%x-%j.out
+# preemption and the time limit: SIGTERM to this batch shell 5 min before the end (forwarded to
+# the trainer, which checkpoints its iteration and exits 143), then the job requeues itself and
+# the requeued job continues the run (--resume auto)
+#SBATCH --signal=B:TERM@300
+#SBATCH --requeue
 set -euo pipefail
 export RAY_USAGE_STATS_ENABLED=0 WANDB_MODE=offline OMP_NUM_THREADS=1
 nodes=($(scontrol show hostnames "$SLURM_JOB_NODELIST"))
@@ -28,5 +33,17 @@ export RAY_ADDRESS="$head_ip:$port"
 # the learner stays on the head; 2 collector workers per worker node, 32 worlds each
 python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress --resume auto \
   --train.collector.backend ray --train.collector.workers $(( 2 * (${#nodes[@]} - 1) )) \
-  --train.collector.ray-address "$RAY_ADDRESS"
+  --train.collector.ray-address "$RAY_ADDRESS" &
+trainer=$!
+trap 'kill -TERM "$trainer" 2>/dev/null' TERM
+status=0
+wait "$trainer" || status=$?
+if [ "$status" -gt 128 ] && kill -0 "$trainer" 2>/dev/null; then  # wait returned on the trap: wait again
+  status=0
+  wait "$trainer" || status=$?
+fi
 ray stop
+if [ "$status" -eq 143 ]; then  # checkpointed on SIGTERM: queue the job again, it resumes the run
+  scontrol requeue "$SLURM_JOB_ID"
+fi
+exit "$status"
