@@ -68,5 +68,7 @@ def load_model(name: str, variant: str | None = None) -> tuple[mujoco.MjModel, R
     variant = variant or next(iter(robot.variants))
     if variant not in robot.variants:
         raise ValueError(f"unknown variant {variant!r} for {name}; expected one of {sorted(robot.variants)}")
-    spec = _rabbit_spec(robot, variant) if name == "rabbit" else _walker2d_spec(robot)
-    return spec.compile(), robot
+    builders = {"rabbit": lambda: _rabbit_spec(robot, variant), "walker2d": lambda: _walker2d_spec(robot)}
+    if name not in builders:  # a planar robot added to ROBOTS needs its model builder here
+        raise ValueError(f"no model builder for planar robot {name!r}; expected one of {sorted(builders)}")
+    return builders[name]().compile(), robot
