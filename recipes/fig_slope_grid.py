@@ -37,7 +37,7 @@ from evaluate_policy import run_policy  # noqa: E402
 
 from envs import episode_steps_for  # noqa: E402
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
-from tsl_rl.evaluate import episode_table, file_sha256, run_cells, write_table  # noqa: E402
+from tsl_rl.evaluate import episode_table, file_sha256, read_table, run_cells, write_table  # noqa: E402
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -102,7 +102,10 @@ def main(cfg: Config) -> dict:
 
     ck_name = cfg.checkpoint.name
     if cfg.replot:
-        rows = read_rows(cfg.out / f"{stem}.csv")
+        episodes = cfg.out / f"{stem}.csv"
+        if not episodes.is_file():
+            raise FileNotFoundError(f"--replot needs the grid's episodes in {episodes}; run the grid first")
+        rows = read_table(episodes)
         in_csv = {(r["slope_deg"], r["v_x_d"], r.get("v_y_d", 0.0)) for r in rows}
         asked = {(c["alpha"], c["v"], c["vy"]) for c in grid}
         if in_csv != asked:
@@ -182,23 +185,6 @@ def main(cfg: Config) -> dict:
                        {stem: cfg.out / f"{stem}.png"}, {"cells": cfg.out / f"{stem}_cells.csv"},
                        online=cfg.wandb_online)
     return {"rows": rows, "cells": cells, "summary": summary}
-
-
-def read_rows(path: Path) -> list[dict]:
-    """The episode rows of a grid's CSV (numbers as floats); a clear error when it is missing."""
-    import csv  # noqa: PLC0415
-
-    if not path.is_file():
-        raise FileNotFoundError(f"--replot needs the grid's episodes in {path}; run the grid first")
-    with path.open() as f:
-        rows = list(csv.DictReader(f))
-
-    def num(x):
-        try:
-            return float(x)
-        except ValueError:
-            return x
-    return [{k: num(v) for k, v in r.items()} for r in rows]
 
 
 if __name__ == "__main__":

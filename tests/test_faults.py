@@ -195,18 +195,17 @@ def test_speed_commands_change_by_steps_and_linear_ramps():
     def commands(**kw):
         env = make_env("rabbit", num_worlds=2, speed_resample_prob=0.05, episode_steps=400, **kw)
         env.set_seed(3)
-        core = env.core if hasattr(env, "core") else env
         td = env.reset()
         v = []
         for _ in range(300):
             td["action"] = env.action_spec.zero()
             td = env.step(td)["next"]
             v.append(td["observation"][:, 6].numpy().copy())
-        return np.array(v), core
+        return np.array(v)
 
-    v, _ = commands()
+    v = commands()
     n_steps = int((np.abs(np.diff(v, axis=0)) > 1e-6).sum())  # changes: resamples and resets
-    v, _ = commands(speed_ramp_prob=1.0, speed_ramp_s=(1.0, 1.0))
+    v = commands(speed_ramp_prob=1.0, speed_ramp_s=(1.0, 1.0))
     inc = np.diff(v[:, 0])
     n_ramp = int((np.abs(np.diff(v, axis=0)) > 1e-6).sum())
     assert n_ramp > 5 * n_steps  # each 1 s ramp moves the command on ~33 HL steps

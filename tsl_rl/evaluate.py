@@ -198,6 +198,23 @@ def write_table(path, rows: list[dict]) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
+def read_table(path) -> list[dict]:
+    """write_table's CSV back: rows of dicts, numbers as floats, other text kept; a clear error
+    when the file is missing."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"table {path} does not exist")
+
+    def value(text: str):
+        try:
+            return float(text)
+        except ValueError:
+            return text
+
+    with path.open() as f:
+        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
 class PushAtPhase:
     """Scenario event for `rollout(on_step=...)`: a horizontal force at the base of world i,
     forces[i] [N] for durations[i] [s], starting at the first HL step after `after_s` [s] at which

@@ -284,12 +284,9 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None, rec
         remove_stale_temps(run_dir)
         remove_stale_temps(run_dir / "checkpoints")
         ck = None
-        if auto:
-            if list((run_dir / "checkpoints").glob("iter_*.pt")):
-                _, ck = ckpt_io.load_latest_good(run_dir / "checkpoints")
-            else:  # nothing to continue: the leftovers of a run that never checkpointed go
-                _clear_run(run_dir)
-        elif resume:
+        if auto and not list((run_dir / "checkpoints").glob("iter_*.pt")):
+            _clear_run(run_dir)  # nothing to continue: the leftovers of a run that never checkpointed go
+        elif resume:  # a RUN_DIR, or "auto" with a checkpoint
             _, ck = ckpt_io.load_latest_good(run_dir / "checkpoints")
         else:
             held = _holds_a_run(run_dir)
@@ -441,37 +438,37 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
         if it % cfg.log.checkpoint_every == 0 or it == cfg.iterations or stop:
             _checkpoint(run_dir, cfg, it, frames, actor, critic, ppo, m["wall_s"], run_id, recipe)
         done_it, done_frames = it, frames
-        if stop and it < cfg.iterations:
-            _shutdown_quietly(collector)
-            if bar is not None:
-                bar.close()
-            if logger is not None:
-                logger.experiment.finish()
-            msg = (f"SIGTERM: stopped after iteration {it} of {cfg.iterations}, checkpointed to "
-                   f"{run_dir / 'checkpoints'}; continue with --resume {run_dir} (or --resume auto)")
-            print(msg, file=sys.stderr, flush=True)
-            raise Preempted(msg)
         if bar is not None:
             bar.update(1)
-            ret = m.get("episode_return", float("nan"))
-            # no episode ended in the batch (e.g. Digit's short quick-preset batches): reward per step
-            bar.set_postfix(**({"ret": f"{ret:.1f}"} if np.isfinite(ret) else {"r/step": f"{m['reward_mean']:.3f}"}),
-                            sps=f"{m['samples_per_s']:.0f}")
+            bar.set_postfix(**_return_text(m), sps=f"{m['samples_per_s']:.0f}")
         last = m
+        if stop:  # SIGTERM: this iteration is checkpointed; the run ends below
+            break
     collector.shutdown()
     if bar is not None:
         bar.close()
     if logger is not None:
         logger.experiment.finish()
+    if last and last["iteration"] < cfg.iterations:  # only a SIGTERM ends the loop early
+        msg = (f"SIGTERM: stopped after iteration {last['iteration']} of {cfg.iterations}, checkpointed to "
+               f"{run_dir / 'checkpoints'}; continue with --resume {run_dir} (or --resume auto)")
+        print(msg, file=sys.stderr, flush=True)
+        raise Preempted(msg)
     print(_summary(last, run_dir, start), flush=True)
     return last
 
 
+def _return_text(m: dict) -> dict:
+    """{"ret": episode return} or, when no episode ended in the batch (e.g. Digit's short
+    quick-preset batches), {"r/step": mean reward per step}."""
+    ret = m.get("episode_return", float("nan"))
+    return {"ret": f"{ret:.1f}"} if np.isfinite(ret) else {"r/step": f"{m.get('reward_mean', float('nan')):.3f}"}
+
+
 def _progress_line(m: dict, iterations: int) -> str:
     """The per-iteration console line of a run without a progress bar."""
-    ret = m.get("episode_return", float("nan"))
     parts = [f"iter {m['iteration']}/{iterations}", f"samples {m['frames']}",
-             f"ret {ret:.1f}" if np.isfinite(ret) else f"r/step {m.get('reward_mean', float('nan')):.3f}",
+             *(f"{k} {v}" for k, v in _return_text(m).items()),
              f"sps {m['samples_per_s']:.0f}", f"wall {m['wall_s'] / 60:.1f} min"]
     if "eval/speed_rmse" in m:
         parts.append(f"eval rmse {m['eval/speed_rmse']:.3f} falls {m.get('eval/falls', float('nan')):g}")
