@@ -35,6 +35,14 @@ class _Payload:
         return (os.system, (f"touch {self.marker}",))
 
 
+@pytest.mark.fault(
+    "code_running_checkpoint",
+    fault=("checkpoint with a code-running pickle payload (`__reduce__`; its `.sha256` written by the same "
+           "person)"),
+    behaviour=("loaded with `torch.load(weights_only=True)`: only tensors, containers and plain types are "
+               'unpickled; anything else is a `CheckpointError` ("could run code") and nothing runs'),
+    counter="the error names the file",
+)
 def test_a_checkpoint_cannot_run_code_when_loaded(tmp_path):
     marker = tmp_path / "ran"
     path = tmp_path / "evil.pt"
@@ -44,6 +52,16 @@ def test_a_checkpoint_cannot_run_code_when_loaded(tmp_path):
     assert not marker.exists()
 
 
+@pytest.mark.fault(
+    "damaged_checkpoint",
+    fault="corrupt / truncated / garbage checkpoint",
+    behaviour=("`CheckpointError` naming the file (sha256 mismatch or unreadable); `--resume` warns, skips it "
+               "and uses the previous good one; the resume renames the damaged file `<name>.damaged`, so it is "
+               "kept for inspection: the resumed run's next checkpoint of that iteration cannot overwrite it "
+               "and pruning cannot delete it (before: overwritten one iteration later)"),
+    counter="`RuntimeWarning` with the file name",
+    note="truncated, flipped bytes, garbage without digest",
+)
 @pytest.mark.parametrize("damage", ["truncate", "flip", "garbage_no_digest"])
 def test_damaged_checkpoint_is_named_and_previous_is_used(tmp_path, damage):
     for it in (1, 2, 3):
@@ -57,12 +75,24 @@ def test_damaged_checkpoint_is_named_and_previous_is_used(tmp_path, damage):
     else:
         bad.write_bytes(b"not a checkpoint")
         ckpt_io.digest_path(bad).unlink()
+    bad_bytes = bad.read_bytes()
     with pytest.raises(ckpt_io.CheckpointError, match="iter_000003.pt"):
         ckpt_io.load(bad)
     with pytest.warns(RuntimeWarning, match="iter_000003.pt"):
         path, ck = ckpt_io.load_latest_good(tmp_path)
     assert path.name == "iter_000002.pt" and ck["iteration"] == 2
-    assert bad.exists()  # kept for inspection, never overwritten by the resume
+    assert bad.exists()  # a read-only look leaves the folder as it was
+    # the trainer's resume sets the damaged file aside, so its next iteration-3 checkpoint and the
+    # pruning cannot overwrite or delete it
+    with pytest.warns(RuntimeWarning, match="kept as iter_000003.pt.damaged"):
+        path, _ = ckpt_io.load_latest_good(tmp_path, set_aside=True)
+    assert path.name == "iter_000002.pt" and not bad.exists()
+    kept = tmp_path / "iter_000003.pt.damaged"
+    assert kept.read_bytes() == (b"not a checkpoint" if damage == "garbage_no_digest" else bad_bytes)
+    ckpt_io.save(bad, {"iteration": 3})
+    ckpt_io.prune(tmp_path, 1)
+    assert kept.exists() and ckpt_io.load(bad)["iteration"] == 3
+    assert ckpt_io.load_latest_good(tmp_path)[0] == bad
 
 
 def test_no_readable_checkpoint_is_an_error(tmp_path):
@@ -90,6 +120,14 @@ def _rows(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+@pytest.mark.fault(
+    "checkpoint_write_killed",
+    fault="checkpoint write interrupted (`kill -9`)",
+    behaviour=("digest first, then the checkpoint, each via temporary file + fsync + rename: a checkpoint is "
+               "either complete or absent"),
+    note=("a Pendulum run killed after 4 logged iterations; at most one iteration lost; the resumed run logs "
+          "iterations 1..12 exactly once"),
+)
 def test_kill_9_loses_at_most_one_iteration_and_resumes(tmp_path):
     run = tmp_path / "run"
     cmd = [sys.executable, str(ROOT / "recipes/gym_ppo.py"), "--train.iterations", "12", "--train.steps-per-iter",
@@ -139,6 +177,12 @@ def test_save_actor_only_keeps_the_actor_and_the_recipe(tmp_path):
         save_actor_only(bad, tmp_path / "bad_actor.pt")
 
 
+@pytest.mark.fault(
+    "impossible_checkpoint_settings",
+    fault="`checkpoint_every 0`, `keep_checkpoints 0`, `eval_every < 0`",
+    behaviour=("`ValueError` naming the field and the least value at config time (before: a ZeroDivisionError "
+               "after a full iteration; `keep 0` kept every checkpoint)"),
+)
 @pytest.mark.parametrize("field,value", [("checkpoint_every", 0), ("keep_checkpoints", 0), ("eval_every", -1)])
 def test_impossible_checkpoint_settings_are_named(field, value):
     from tsl_rl.train import LogConfig  # noqa: PLC0415

@@ -271,6 +271,14 @@ def _mp_cfg(tmp_path, restarts, iterations=2, checkpoint_every=5):
                                            checkpoint_every=checkpoint_every, eval_every=1)})
 
 
+@pytest.mark.fault(
+    "dead_worker",
+    fault="collector worker dies (SIGKILL)",
+    behaviour=("the iteration is retried on a new collector (`TrainConfig.collector_restarts`, default 2); the "
+               "retried batch equals the one a resumed run collects. With no restarts left: the last finished "
+               "iteration is checkpointed and `CollectorFailure` says where and how to `--resume`"),
+    counter="`RuntimeWarning` per restart",
+)
 def test_dead_worker_is_replaced_like_a_resume(tmp_path, monkeypatch):
     """A worker killed after iteration 1 is replaced by a new collector; iteration 2 then equals
     a run resumed from iteration 1's checkpoint (a fresh multiprocess collector either way)."""
@@ -284,6 +292,7 @@ def test_dead_worker_is_replaced_like_a_resume(tmp_path, monkeypatch):
         assert hit[k] == resumed[k], (k, hit[k], resumed[k])
 
 
+@pytest.mark.fault("dead_worker")
 def test_dead_worker_without_restarts_stops_with_checkpoint(tmp_path, monkeypatch):
     from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
     from tsl_rl.train import CollectorFailure  # noqa: PLC0415
@@ -295,6 +304,14 @@ def test_dead_worker_without_restarts_stops_with_checkpoint(tmp_path, monkeypatc
     assert ck["iteration"] == 1  # checkpoint_every=5, but the finished iteration was saved
 
 
+@pytest.mark.fault(
+    "ray_reproducibility",
+    fault="Ray runs not reproducible (found by the soak test)",
+    behaviour=("Ray workers are fresh processes with unseeded torch RNGs, so the exploration noise differed "
+               "between two identical runs (and between a run and its resume); `tsl_rl.collect.seed_collector` "
+               "now seeds each Ray worker's torch RNG every iteration (seed + worker index) beside the envs"),
+    note="fails without the seeding",
+)
 def test_two_ray_runs_are_bit_identical(tmp_path):
     """Ray workers are fresh processes: without seed_collector seeding their torch RNG each
     iteration, the exploration noise (and every batch) differed between two identical runs,

@@ -18,3 +18,25 @@ def test_every_test_docs_reliability_md_names_exists():
         assert re.search(rf"^def {name}\(", sources[file], re.M), f"{file}::{name}"
     for name in sorted(bare):
         assert any(re.search(rf"^def {name}\(", src, re.M) for src in sources.values()), name
+
+
+def test_docs_reliability_md_table_is_generated_from_the_tests_fault_markers():
+    """The fault table is the tests' `fault` markers, rendered (tests/reliability_doc.py): a test that
+    changes what a fault does changes its marker, and the page must be regenerated with it."""
+    from tests import reliability_doc
+
+    rows = reliability_doc.collect()
+    assert len(rows) >= 20 and all(r.tests for r in rows)
+    page = reliability_doc.PAGE.read_text()
+    assert reliability_doc.render(page, rows) == page, "docs/reliability.md is stale: python tests/reliability_doc.py"
+
+
+def test_reliability_doc_refuses_a_fault_without_its_text(tmp_path):
+    import pytest
+
+    from tests import reliability_doc
+
+    (tmp_path / "test_faults.py").write_text('import pytest\n\n@pytest.mark.fault("orphan", note="x")\n'
+                                             'def test_x():\n    pass\n')
+    with pytest.raises(ValueError, match="orphan"):
+        reliability_doc.collect(tmp_path)

@@ -10,6 +10,23 @@ from tsl_rl.control.idqp import IDQPConfig
 from tsl_rl.planners import alip_planner_for
 
 
+@pytest.mark.fault(
+    "sim_divergence",
+    fault=("simulator divergence: non-finite `qpos`/`qvel`/`qacc`, or a MuJoCo warning (bad qpos/qvel/qacc, "
+           "after which MuJoCo itself resets the data; contact or constraint buffer full)"),
+    behaviour=("the world's episode ends as **truncated** (not terminated: it is no fall), its observation and "
+               "reward terms are zeroed (finite), the collector resets it; the other worlds walk on"),
+    counter=("`info/sim_failure` per HL step, `TaskSpaceEnv.sim_failures` over the env's life, "
+             "`faults/sim_failure` per training iteration"),
+    note="fast, reference and ID-QP low levels; NaN and 1e30 velocities injected mid-episode",
+)
+@pytest.mark.fault(
+    "fl_singular",
+    fault="FL KKT singular (e.g. non-finite state)",
+    behaviour="zero torque",
+    counter="`info/ll_fallback`",
+    note="the reference path's KKT solve on the non-finite state",
+)
 @pytest.mark.parametrize("low_level", ["fast", "reference", "idqp"])
 def test_divergence_truncates_flags_counts_and_resets(low_level):
     env = make_env("rabbit", num_worlds=3, low_level=low_level)
@@ -35,6 +52,14 @@ def test_divergence_truncates_flags_counts_and_resets(low_level):
     assert ep == [16, 16 - 9, 16 - 12]  # the failed worlds were reset and walk on
 
 
+@pytest.mark.fault(
+    "idqp_failure",
+    fault="ID-QP solve fails or is infeasible",
+    behaviour=("FL's torques (same KKT system, least squares) clipped to the limits; zero torque if even that "
+               "fails"),
+    counter=("`info/ll_fallback` (ticks in the HL step), `info/ll_fallback_episode`, `faults/ll_fallback` per "
+             "iteration"),
+)
 def test_controller_failure_is_counted_per_episode():
     env = make_env("rabbit", num_worlds=2, low_level="idqp", idqp=IDQPConfig(f_min=1e5))
     td, planner = env.reset(), alip_planner_for(env)
@@ -97,6 +122,22 @@ def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int, inject_
     return n
 
 
+@pytest.mark.fault(
+    "nonfinite_action",
+    fault="NaN / inf action",
+    behaviour=("`ValueError: TaskSpaceEnv: key 'action' holds NaN or inf in worlds [...]`; nothing is stepped. "
+               'Chosen over "end the episode and count it": a policy that emits NaN is a bug to stop on, and '
+               "PPO would otherwise learn from garbage"),
+    counter="the exception",
+    note="on ~3 % of steps, every registered env",
+)
+@pytest.mark.fault(
+    "out_of_bound_action",
+    fault="finite out-of-bound action (up to 1e9)",
+    behaviour="clipped to the robot's bounds",
+    counter="`info/clipped` (entries), logged per iteration",
+    note="asserts the counter equals the number of out-of-bound entries",
+)
 @pytest.mark.parametrize("name", ALL_ENVS)
 def test_fuzz_registered_env(name):
     if name == "digit":  # the compiled TSID (30 QPs per world step): fewer worlds, denser faults
@@ -144,6 +185,16 @@ def test_fuzz_idqp():
     (dict(speed_resample_prob=2.0), "speed_resample_prob"),
     (dict(not_a_key=1), "unknown TaskSpaceConfig keys"),
 ])
+@pytest.mark.fault(
+    "bad_config",
+    fault="bad configuration",
+    behaviour=("`ValueError` before any work starts, naming the value and the valid choices (unknown "
+               "env/robot/low level/collector backend/profile, unknown config keys, empty or reversed "
+               "speed/slope ranges, non-positive step duration, worlds, episode length, reward width, resample "
+               "probability outside [0, 1], ...)"),
+    counter="the exception",
+    note="9 cases",
+)
 def test_bad_env_config_rejected(overrides, match):
     with pytest.raises(ValueError, match=match):
         make_config("rabbit", **overrides)
@@ -151,11 +202,20 @@ def test_bad_env_config_rejected(overrides, match):
 
 @pytest.mark.parametrize("name,slope", [("rabbit", 1000.0), ("walker2d", 34.0), ("walker2d_e2e", -30.0),
                                         ("digit", 55.0), ("digit_e2e", 90.0)])
+@pytest.mark.fault(
+    "slope_beyond_reset",
+    fault=("slopes beyond what a robot's envs reset on (e.g. 1000 deg; walker2d from ~34 deg, Digit from "
+           "~55 deg)"),
+    behaviour=("`ValueError` naming the range and the robot's limit at config time (rabbit 50, walker2d 25, "
+               "digit 50 deg: the measured reset limits, envs/core.py `MAX_SLOPE_DEG`, less 5 deg); before: a "
+               "reset failure that did not name the slope, or zero observations"),
+)
 def test_slopes_beyond_what_reset_handles_are_named(name, slope):
     with pytest.raises(ValueError, match=r"slope_range_deg .* is outside \[-\d+, \d+\] deg"):
         make_config(name, slope_range_deg=(0.0, slope) if slope > 0 else (slope, 0.0))
 
 
+@pytest.mark.fault("bad_config")
 def test_unknown_env_robot_and_gait_rejected():
     import dataclasses  # noqa: PLC0415
 
@@ -170,6 +230,13 @@ def test_unknown_env_robot_and_gait_rejected():
         dataclasses.replace(gait, step_duration=-0.4)
 
 
+@pytest.mark.fault(
+    "missing_or_complex_action",
+    fault="step without an `action` key, or with a complex-valued action",
+    behaviour=("`KeyError` naming the missing key and the expected shape / `ValueError` naming the dtype "
+               "(before: AttributeError on `None.detach`; the imaginary part silently dropped)"),
+    note="every registered env",
+)
 @pytest.mark.parametrize("name", ALL_ENVS)
 def test_missing_or_complex_action_is_a_clear_error(name):
     env = make_env(name, num_worlds=2)

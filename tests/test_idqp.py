@@ -131,6 +131,7 @@ def test_friction_limit_binds():
     assert np.all(qp_logs["info/slip"][-1] < 0.05)
 
 
+@pytest.mark.fault("idqp_failure", note="least normal force 1e5 N: every tick infeasible")
 def test_failed_solve_falls_back_and_is_counted():
     """An infeasible QP (least normal force far above the weight) never raises: every tick uses
     the clipped FL torque and is counted."""
@@ -142,6 +143,7 @@ def test_failed_solve_falls_back_and_is_counted():
     assert np.all(np.abs(logs["action"]) < 10) and not logs["terminated"].any()
 
 
+@pytest.mark.fault("bad_config")
 def test_bad_config_is_rejected():
     with pytest.raises(ValueError, match="friction_margin"):
         IDQPConfig(friction_margin=1.5)

@@ -57,6 +57,15 @@ def _iterations(run: Path) -> list[int]:
         return [int(r["iteration"]) for r in csv.DictReader(f)]
 
 
+@pytest.mark.fault(
+    "soak",
+    fault=("soak: a Digit training under Ray with 2 workers, a worker killed (`ray.kill`) every 3 "
+           'iterations, the trainer SIGTERMed twice and resumed with `resume="auto"`'),
+    behaviour=("metrics hold iterations 1..12 exactly once; the final weights equal, bit for bit, an "
+               "uninterrupted run's without kills (2026-12-18: 78 s for the interrupted run)"),
+    counter="exit 143 per SIGTERM, `RuntimeWarning` per collector restart",
+    note="`-m slow`",
+)
 @pytest.mark.slow
 def test_ray_digit_training_survives_worker_kills_and_two_sigterms(tmp_path):
     env = {**os.environ, "OMP_NUM_THREADS": "1", "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",

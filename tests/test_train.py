@@ -54,6 +54,13 @@ def test_actor_samples_with_the_configured_fixed_std():
     assert torch.all(td["loc"] >= low - 1e-6) and torch.all(td["loc"] <= high + 1e-6)
 
 
+@pytest.mark.fault(
+    "torn_csv_row",
+    fault="torn last row of `metrics.csv` / `eval.csv` (a write cut short, e.g. a full disk)",
+    behaviour=("the row is dropped when the run dir is opened (fewer fields, a non-numeric iteration, or no "
+               "newline at the end), with a warning naming the line; before: `--resume` failed with IndexError"),
+    counter="`RuntimeWarning`",
+)
 def test_torn_last_metrics_row_is_dropped_with_a_warning(tmp_path):
     from tsl_rl.train import _CSV  # noqa: PLC0415
 
@@ -75,6 +82,16 @@ def test_torn_last_metrics_row_is_dropped_with_a_warning(tmp_path):
     assert path.read_text().splitlines() == ["iteration,loss", "1,0.5"]
 
 
+@pytest.mark.fault(
+    "diverging_update",
+    fault="diverging PPO update (`--train.ppo.lr inf`, `1e6`)",
+    behaviour=("a minibatch with a non-finite loss or gradient is skipped (counted as "
+               "`nonfinite_steps_skipped`); non-finite weights after the update are rolled back and the run "
+               "stops with `FloatingPointError` before that iteration's checkpoint, so the newest checkpoint "
+               "stays finite; a critic loss above 1e6 warns; before: NaN weights saved as the newest good "
+               "checkpoint, and lr 1e6 exited 0 with loss_critic 9e14"),
+    counter="`nonfinite_steps_skipped` in metrics.csv; `RuntimeWarning`",
+)
 @pytest.mark.parametrize("lr", [float("inf"), 1e6])
 def test_a_diverging_update_stops_before_it_is_saved(tmp_path, lr):
     """lr inf: non-finite weights are rolled back and the run stops with a clear error before its
@@ -102,6 +119,16 @@ def test_a_diverging_update_stops_before_it_is_saved(tmp_path, lr):
                 assert torch.isfinite(v).all(), (p, part, k)
 
 
+@pytest.mark.fault(
+    "run_dir_lock",
+    fault="two trainings in one run dir",
+    behaviour=('`<run_dir>/.lock` ("host pid") is held for the life of a run; a second run into the dir is '
+               "refused with `RunDirLocked` naming the live pid before anything is written; a lock whose "
+               "process is gone (same host) is taken over with a warning; another host's lock is refused "
+               "(delete it if that run is over); before: both exited 0 and metrics.csv held every iteration "
+               "twice"),
+    counter="`RuntimeWarning` on a stale lock",
+)
 def test_a_run_dir_is_locked_while_its_run_lives(tmp_path):
     import socket  # noqa: PLC0415
     import subprocess  # noqa: PLC0415
@@ -140,6 +167,17 @@ def _tiny_cfg(run_dir, iterations=1, **log):
                                      checkpoint_every=1, **log))
 
 
+@pytest.mark.fault(
+    "used_run_dir",
+    fault=("a fresh run into a run dir that holds another run (metrics.csv, eval.csv or checkpoints), e.g. "
+           "a re-submitted sweep job"),
+    behaviour=("refused with `RunDirNotEmpty` before anything is written, naming the three ways on: `--resume "
+               "RUN_DIR`, `--resume auto` (continue when the dir holds a checkpoint, else start) or "
+               "`--train.log.overwrite` (delete the old run's files first); cluster jobs (`cluster/submit.py`, "
+               "the Slurm and KubeRay templates) run with `--resume auto`; before: the runs' metrics mixed and "
+               "the new run overwrote and pruned the old one's checkpoints"),
+    counter="the exception",
+)
 def test_a_fresh_run_into_a_used_run_dir_is_refused_unless_resumed_or_overwritten(tmp_path):
     import dataclasses  # noqa: PLC0415
 
@@ -165,6 +203,12 @@ def test_a_fresh_run_into_a_used_run_dir_is_refused_unless_resumed_or_overwritte
     assert train(_tiny_cfg(fresh), CueFactory(cfg.policy), resume="auto")["iteration"] == 1
 
 
+@pytest.mark.fault(
+    "foreign_checkpoints",
+    fault="checkpoints of two runs in one dir",
+    behaviour=("each run has a run id (in every checkpoint and its name, `iter_<it>_<id>.pt`); pruning deletes "
+               "only the run's own"),
+)
 def test_pruning_deletes_only_this_runs_checkpoints(tmp_path):
     import dataclasses  # noqa: PLC0415
 
@@ -183,6 +227,17 @@ def test_pruning_deletes_only_this_runs_checkpoints(tmp_path):
     assert names == [foreign.name, f"iter_000004_{run_id}.pt"], names
 
 
+@pytest.mark.fault(
+    "resume_changed_config",
+    fault="`--resume` with changed settings (gamma, std, num_worlds ...)",
+    behaviour=("the run's TrainConfig and recipe (env settings) come from the checkpoint; a changed key is "
+               "refused with `ResumeConfigChanged` listing `key: old -> new` unless it is free (`RESUME_FREE`: "
+               "iterations, logging, threads, Ray address) or named in `--train.allow-change KEY`; allowed "
+               "changes are recorded in `config_history.jsonl` (one entry per start and resume); a refused or "
+               "failed resume (e.g. pointed at a dir without checkpoints) writes nothing into the dir; before: "
+               "accepted silently and config.json / recipe.json rewritten"),
+    counter="`config_history.jsonl`",
+)
 def test_resume_reads_the_runs_config_and_refuses_changes_unless_allowed(tmp_path):
     import dataclasses  # noqa: PLC0415
     import json  # noqa: PLC0415
@@ -216,6 +271,12 @@ def test_resume_reads_the_runs_config_and_refuses_changes_unless_allowed(tmp_pat
     assert not (tmp_path / "nothing").exists()
 
 
+@pytest.mark.fault(
+    "stale_temp_files",
+    fault=("temporary files of interrupted writes (`.<name>.<random>.tmp`, and older checkpoint temporaries "
+           "`.iter_*.pt.<random>`)"),
+    behaviour="deleted when a run takes the run dir's lock",
+)
 def test_stale_temp_files_of_interrupted_writes_are_removed(tmp_path):
     from tsl_rl.io import remove_stale_temps  # noqa: PLC0415
 
@@ -233,6 +294,16 @@ def test_stale_temp_files_of_interrupted_writes_are_removed(tmp_path):
     assert remove_stale_temps(tmp_path / "missing") == []
 
 
+@pytest.mark.fault(
+    "sigterm",
+    fault="SIGTERM (Slurm / Kubernetes preemption)",
+    behaviour=("the running iteration finishes, is checkpointed, and the process exits with status 143 and a "
+               "message naming `--resume`; the resumed run (`--resume auto`) ends with weights bit-identical to "
+               "an uninterrupted run's. An iteration must fit in the scheduler's grace period (Slurm's "
+               "KillWait, 30 s by default; a Digit iteration of 8 worlds x 150 steps takes ~30-60 s here: raise "
+               "the grace time)"),
+    counter="exit status 143",
+)
 def test_sigterm_checkpoints_the_iteration_and_the_resume_is_bit_identical(tmp_path):
     """A SIGTERM (cluster preemption) mid-run: the run checkpoints the iteration it was in, exits
     143, and `resume="auto"` then ends with the same weights as an uninterrupted run."""

@@ -10,6 +10,7 @@ hand-copied checkpoints) are loaded unverified.
 import hashlib
 import io
 import json
+import os
 import pickle
 import warnings
 from pathlib import Path
@@ -119,21 +120,36 @@ def save_actor_only(src, dst) -> str:
     return save(dst, slim)
 
 
-def load_latest_good(folder, pattern: str = "iter_*.pt") -> tuple[Path, dict]:
+DAMAGED_SUFFIX = ".damaged"
+
+
+def load_latest_good(folder, pattern: str = "iter_*.pt", set_aside: bool = False) -> tuple[Path, dict]:
     """Newest checkpoint in `folder` that loads; damaged newer ones are reported (warning) and
-    skipped. Raises CheckpointError when none loads."""
+    skipped. Raises CheckpointError when none loads.
+
+    set_aside: once a good checkpoint is found, rename each damaged newer one (and its digest) to
+    `<name>.damaged`, out of `pattern`: a resumed run would otherwise write its next checkpoint of
+    that iteration over it, and pruning would delete it. The trainer's resume sets it."""
     folder = Path(folder)
     found = sorted(folder.glob(pattern), reverse=True)
     if not found:
         raise CheckpointError(f"no checkpoint ({pattern}) in {folder} to resume from")
-    errors = []
+    errors, damaged = [], []
     for p in found:
         try:
             ck = load(p)
         except CheckpointError as e:
             errors.append(str(e))
-            warnings.warn(f"{e}; trying the previous checkpoint", RuntimeWarning, stacklevel=2)
+            damaged.append(p)
+            warnings.warn(f"{e}; trying the previous checkpoint" + (f" (kept as {p.name}{DAMAGED_SUFFIX})"
+                                                                    if set_aside else ""), RuntimeWarning,
+                          stacklevel=2)
             continue
+        if set_aside:
+            for d in damaged:
+                for f in (d, digest_path(d)):
+                    if f.exists():
+                        os.replace(f, f.with_name(f.name + DAMAGED_SUFFIX))
         return p, ck
     raise CheckpointError(f"no readable checkpoint in {folder}: " + "; ".join(errors))
 

@@ -287,7 +287,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None, rec
         if auto and not list((run_dir / "checkpoints").glob("iter_*.pt")):
             _clear_run(run_dir)  # nothing to continue: the leftovers of a run that never checkpointed go
         elif resume:  # a RUN_DIR, or "auto" with a checkpoint
-            _, ck = ckpt_io.load_latest_good(run_dir / "checkpoints")
+            _, ck = ckpt_io.load_latest_good(run_dir / "checkpoints", set_aside=True)
         else:
             held = _holds_a_run(run_dir)
             if held and not cfg.log.overwrite:
