@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 import tyro
-from torchrl.envs import ExplorationType, set_exploration_type
 
 import envs
 from envs import TrainingEnvFactory
@@ -26,11 +25,10 @@ from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
-from tsl_rl.evaluate import gait_diagnostics, mean_ci95, rollout, speed_rmse, write_table
+from tsl_rl.evaluate import gait_diagnostics, mean_ci95, speed_rmse, write_table
+from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write_text
 from tsl_rl.plots import tracking_and_actions_plot
-from tsl_rl.policy import PolicyConfig
-from tsl_rl.train import load_actor
 
 
 @dataclass
@@ -51,35 +49,6 @@ class Config:
     randomize: bool = False  # evaluate under domain randomization (envs/randomization.py defaults)
 
 
-def training_env_overrides(checkpoint, ck: dict | None = None) -> dict:
-    """The env overrides a checkpoint was trained with (e.g. the end-to-end baseline's PD gains),
-    from its recipe (tsl_rl.checkpoint.checkpoint_recipe); {} when there is none."""
-    over = ckpt_io.checkpoint_recipe(checkpoint, ck).get("env_overrides", {})
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in over.items()}
-
-
-def run_policy(checkpoint, robot: str, worlds: int, seed: int, on_step=None, stop_when_all_fell: bool = False,
-               **env_overrides):
-    """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall).
-
-    The env gets the overrides the checkpoint was trained with (training_env_overrides), then
-    env_overrides (speed_profile, low_level, fl gains, slope ...);
-    on_step(env) -> callable, if given, builds rollout's on_step hook from the TaskSpaceEnv.
-    stop_when_all_fell: end the rollout once every world has fallen (logs then shorter than the episode).
-    Returns (logs from tsl_rl.evaluate.rollout, the TaskSpaceEnv, the checkpoint dict)."""
-    ck = ckpt_io.load(checkpoint)
-    robot = ckpt_io.resolve_env(checkpoint, robot, ck)
-    pcfg = PolicyConfig(**ck["config"]["policy"])
-    overrides = {**training_env_overrides(checkpoint, ck), **env_overrides}
-    env = TrainingEnvFactory(robot, pcfg, num_worlds=worlds, **overrides)()
-    actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
-    with set_exploration_type(ExplorationType.DETERMINISTIC):
-        logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=seed, stop_on_done=False,
-                       on_step=on_step(env.base_env) if on_step is not None else None,
-                       stop_when_all_fell=stop_when_all_fell)
-    return logs, env.base_env, ck
-
-
 def main(cfg: Config) -> dict:
     cfg = dataclasses.replace(cfg, robot=ckpt_io.resolve_env(cfg.checkpoint, cfg.robot))
     over = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
@@ -94,8 +63,8 @@ def main(cfg: Config) -> dict:
     def attach(base_env):
         recorder["rec"] = TrajectoryRecorder(base_env)
 
-    logs, base_env, ck = run_policy(cfg.checkpoint, cfg.robot, cfg.worlds, cfg.seed, speed_profile=SWEEP,
-                                    on_step=attach if cfg.dump else None, **over)
+    logs, base_env, ck = run_policy(cfg.checkpoint, cfg.robot, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory,
+                                    speed_profile=SWEEP, on_step=attach if cfg.dump else None, **over)
     term = logs["terminated"][..., 0]
     e = logs["observation"][..., 4]
     rmse = speed_rmse(logs["observation"], term)

@@ -13,7 +13,6 @@ RMSE, falls, mean |L_CoM| at |v_d| <= 0.5 and at |v_d| = 1) and alip_comparison.
 to W&B.
 """
 
-import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -24,11 +23,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from evaluate_policy import run_policy  # noqa: E402
-
-from envs import episode_steps_for, make_env, scenarios  # noqa: E402
+from envs import TrainingEnvFactory, episode_steps_for, make_env, scenarios  # noqa: E402
 from tsl_rl.evaluate import rollout, speed_rmse, until_fall, write_table  # noqa: E402
+from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
@@ -87,7 +84,7 @@ def main(cfg: Config) -> dict:
     for robot, ckpt in zip(cfg.robots, cfg.checkpoints, strict=True):
         if cfg.seconds:
             over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
-        pol_logs, env, _ = run_policy(ckpt, robot, cfg.worlds, cfg.seed, **over)
+        pol_logs, env, _ = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory, **over)
         alip_env = make_env(robot, num_worlds=cfg.worlds, **over)
         alip_logs = rollout(alip_env, alip_planner_for(alip_env), alip_env.cfg.episode_steps, seed=cfg.seed,
                             stop_on_done=False)

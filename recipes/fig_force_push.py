@@ -13,7 +13,6 @@ results. Writes <out>/force_push_<robot>.csv (one row per episode), force_push_<
 (survival map per phase + speed traces of the longest pushes) and logs them to W&B.
 """
 
-import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -24,12 +23,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from evaluate_policy import run_policy  # noqa: E402
-
-from envs import hl_period  # noqa: E402
+from envs import (
+    TrainingEnvFactory,
+    hl_period,  # noqa: E402
+)
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.evaluate import PushAtPhase, file_sha256, run_cells, until_fall, write_table  # noqa: E402
+from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -73,8 +73,9 @@ def push_cell(checkpoint: str, robot: str, forces: list[float], duration: float,
         pushes["push"] = PushAtPhase(env, forces, duration, phase, warmup_s)
         return pushes["push"]
 
-    logs, env, _ = run_policy(Path(checkpoint), robot, len(forces), seed, on_step=hook, speed_range=(speed, speed),
-                              speed_resample_prob=0.0, episode_steps=steps)
+    logs, env, _ = run_policy(Path(checkpoint), robot, len(forces), seed, env_factory=TrainingEnvFactory,
+                              on_step=hook, speed_range=(speed, speed), speed_resample_prob=0.0,
+                              episode_steps=steps)
     start = pushes["push"].start_s
     term = logs["terminated"][..., 0].astype(bool)
     t = np.arange(1, term.shape[0] + 1) * env.dt_hl

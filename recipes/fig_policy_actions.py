@@ -10,7 +10,6 @@ Deterministic policy, world 0 of `seed`. Writes <out>/policy_actions_<robot>.csv
 per scenario: command, v_avg and the four actions) and .png, and logs them to W&B.
 """
 
-import sys
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -21,11 +20,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from evaluate_policy import run_policy  # noqa: E402
-
-from envs import episode_steps_for  # noqa: E402
+from envs import (
+    TrainingEnvFactory,
+    episode_steps_for,  # noqa: E402
+)
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
+from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -59,8 +59,8 @@ def main(cfg: Config) -> dict:
     scenarios[f"step {v0:+.1f} -> {v1:+.1f} at {t0} s"] = ((0.0, v0), (t0, v1))
     res, t = {}, None
     for name, profile in scenarios.items():
-        logs, env, ck = run_policy(cfg.checkpoint, cfg.robot, 1, cfg.seed, speed_profile=profile,
-                                   episode_steps=episode_steps_for(cfg.seconds, cfg.robot))
+        logs, env, ck = run_policy(cfg.checkpoint, cfg.robot, 1, cfg.seed, env_factory=TrainingEnvFactory,
+                                   speed_profile=profile, episode_steps=episode_steps_for(cfg.seconds, cfg.robot))
         fell = bool(logs["terminated"][..., 0].any())
         res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": logs["info/v_avg"][:, 0, 0],
                      "actions": logs["action"][:, 0], "fell": fell}

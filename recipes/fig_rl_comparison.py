@@ -17,7 +17,6 @@ Writes <out>/rl_comparison_<robot>[_<tag>].csv (per method x speed), ..._trace.c
 instantaneous v of the first checkpoint's world 0 per step) and .png; logs to W&B.
 """
 
-import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -28,12 +27,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from evaluate_policy import run_policy  # noqa: E402
-
-from envs import episode_steps_for  # noqa: E402
+from envs import (
+    TrainingEnvFactory,
+    episode_steps_for,  # noqa: E402
+)
 from envs.scenarios import STAIRS, SWEEP  # noqa: E402
 from tsl_rl.evaluate import write_table  # noqa: E402
+from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -103,7 +103,8 @@ def main(cfg: Config) -> dict:
         steps = episode_steps_for(seconds, name)
         runs, falls = [], 0
         for ck in cks:
-            logs, env, _ = run_policy(ck, name, cfg.worlds, cfg.seed, speed_profile=profile, episode_steps=steps)
+            logs, env, _ = run_policy(ck, name, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory,
+                                      speed_profile=profile, episode_steps=steps)
             runs.append((logs, env.dt_hl))
             falls += int(logs["terminated"][..., 0].any(0).sum())
         for r in per_speed(runs, cfg.settle_s):

@@ -21,7 +21,6 @@ slope_grid_<robot>_cells.csv and slope_grid_<robot>.png (RMSE heatmap, falls mar
 them to W&B.
 """
 
-import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -32,12 +31,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from evaluate_policy import run_policy  # noqa: E402
-
-from envs import episode_steps_for  # noqa: E402
+from envs import (
+    TrainingEnvFactory,
+    episode_steps_for,  # noqa: E402
+)
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.evaluate import episode_table, file_sha256, read_table, run_cells, write_table  # noqa: E402
+from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -78,8 +78,9 @@ def grid_cell(checkpoint: str, robot: str, episodes: int, seed: int, v: float, v
               seconds: float, settle_s: float) -> list[dict]:
     """One cell: `episodes` worlds at constant command (v, vy) on slope alpha -> episode_table rows."""
     kw = {"speed_range_y": (vy, vy)} if robot == "digit" else {}
-    logs, env, _ = run_policy(Path(checkpoint), robot, episodes, seed, speed_range=(v, v), speed_resample_prob=0.0,
-                              slope_range_deg=(alpha, alpha), episode_steps=episode_steps_for(seconds, robot),
+    logs, env, _ = run_policy(Path(checkpoint), robot, episodes, seed, env_factory=TrainingEnvFactory,
+                              speed_range=(v, v), speed_resample_prob=0.0, slope_range_deg=(alpha, alpha),
+                              episode_steps=episode_steps_for(seconds, robot),
                               stop_when_all_fell=True, **kw)
     return episode_table(logs, env.dt_hl, int(round(settle_s / env.dt_hl)),
                          {"robot": robot, "v_x_d": v, "v_y_d": vy, "slope_deg": alpha}, checkpoint)

@@ -15,7 +15,6 @@ condition) and .png, and speed_tracking_rmse.csv (per profile and condition: RMS
 world, settled RMSE, falls, fallbacks), and logs them to W&B.
 """
 
-import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -26,13 +25,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from evaluate_policy import run_policy  # noqa: E402
-
-from envs import episode_steps_for, make_config, scenarios  # noqa: E402
+from envs import TrainingEnvFactory, episode_steps_for, make_config, scenarios  # noqa: E402
 from tsl_rl.control.fl import FLConfig
 from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: E402
 from tsl_rl.evaluate import speed_rmse, until_fall, write_table  # noqa: E402
+from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 
@@ -96,7 +93,7 @@ def evaluate(cfg: Config, profile_name: str):
                     over["idqp"] = FLAT_FOOT_IDQP
                 if cfg.seconds:
                     over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
-                logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, **over)
+                logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory, **over)
                 term = logs["terminated"][..., 0]
                 rmse = speed_rmse(logs["observation"], term)
                 settled = speed_rmse(logs["observation"], term, cfg.settle_steps)

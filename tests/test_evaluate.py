@@ -71,22 +71,22 @@ def test_gait_diagnostics_of_alip_walking():
 def test_headline_tracking_holds_with_half_the_physics_step():
     """The committed RABBIT policy on SWEEP: settled RMSE and falls at 0.5 ms ticks (60 per HL
     step) match those at 1 ms (30 per HL step)."""
-    import sys  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
     import numpy as np  # noqa: PLC0415
 
-    root = Path(__file__).resolve().parents[1]
-    sys.path.insert(0, str(root / "recipes"))
-    from evaluate_policy import run_policy  # noqa: PLC0415
-
+    from envs import TrainingEnvFactory  # noqa: PLC0415
     from envs.scenarios import SWEEP  # noqa: PLC0415
     from tsl_rl.evaluate import speed_rmse  # noqa: PLC0415
+    from tsl_rl.experiment import run_policy  # noqa: PLC0415
+
+    root = Path(__file__).resolve().parents[1]
 
     ck = root / "results/rabbit_ppo/checkpoint_iter525.pt"
     out = {}
     for dt, ticks in ((0.001, 30), (0.0005, 60)):
-        logs, env, _ = run_policy(ck, "rabbit", 2, 900_001, speed_profile=SWEEP, physics_dt=dt, ticks_per_step=ticks)
+        logs, env, _ = run_policy(ck, "rabbit", 2, 900_001, env_factory=TrainingEnvFactory, speed_profile=SWEEP,
+                                  physics_dt=dt, ticks_per_step=ticks)
         assert abs(env.dt_hl - 0.03) < 1e-12
         term = logs["terminated"][..., 0]
         out[dt] = (int(term.any(0).sum()), float(np.nanmax(speed_rmse(logs["observation"], term, 25))))

@@ -170,14 +170,15 @@ def test_make_results_doc_from_committed_csvs(tmp_path):
 def test_evaluation_uses_the_training_env_overrides(tmp_path):
     """A committed end-to-end checkpoint is evaluated with the PD gains it was trained with (from
     the recipe.json beside it), not the env defaults."""
-    import evaluate_policy  # noqa: PLC0415
+    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from tsl_rl.experiment import run_policy, training_env_overrides  # noqa: PLC0415
 
     ck = Path("results/fig_sample_efficiency/rabbit_end_to_end_s0_iter250.pt")
-    over = evaluate_policy.training_env_overrides(ck)
+    over = training_env_overrides(ck)
     assert over["kp"] == (200.0,) * 4 and over["kd"] == (20.0,) * 4
-    logs, env, _ = evaluate_policy.run_policy(ck, "rabbit_e2e", 1, 900_001, episode_steps=3)
+    logs, env, _ = run_policy(ck, "rabbit_e2e", 1, 900_001, env_factory=TrainingEnvFactory, episode_steps=3)
     assert env.cfg.kp == (200.0,) * 4 and np.allclose(env.model.actuator_gainprm[:, 0], 200.0)
-    assert evaluate_policy.training_env_overrides(tmp_path / "none.pt") == {}
+    assert training_env_overrides(tmp_path / "none.pt") == {}
 
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -187,17 +188,18 @@ def test_checkpoints_know_their_robot():
     """A Digit actor loads as Digit without --robot and is refused as Rabbit (both have 9-d
     observations and 4-d actions: before, it loaded into Rabbit and gave plausible numbers); the
     play recipe builds Digit's env and camera (before: AttributeError on env.task.torso_body)."""
-    import evaluate_policy  # noqa: PLC0415
     import play  # noqa: PLC0415
 
+    from envs import TrainingEnvFactory  # noqa: PLC0415
     from tsl_rl.checkpoint import resolve_env, trained_env  # noqa: PLC0415
+    from tsl_rl.experiment import run_policy  # noqa: PLC0415
 
     digit = ROOT / "results/digit_ppo/actor_iter475.pt"
     assert trained_env(digit) == "digit" and resolve_env(digit) == "digit"
     assert trained_env(ROOT / "results/rabbit_ppo/checkpoint_iter525.pt") == "rabbit"  # its run's recipe.json
     assert trained_env(ROOT / "results/digit_e2e/actor_iter495.pt") == "digit_e2e"
     with pytest.raises(ValueError, match="trained on env 'digit', not 'rabbit'"):
-        evaluate_policy.run_policy(digit, "rabbit", 1, 900_001, episode_steps=2)
+        run_policy(digit, "rabbit", 1, 900_001, env_factory=TrainingEnvFactory, episode_steps=2)
     with pytest.raises(ValueError, match="trained on env 'digit'"):
         play.load(play.Config(checkpoint=digit, robot="rabbit", seconds=0.1))
     env, actor = play.load(play.Config(checkpoint=digit, seconds=0.1))

@@ -29,18 +29,20 @@ def test_fl_trained_walker_policy_tracks_sweep_under_flat_foot_idqp():
     on SWEEP, 5 worlds, high and low gains: no fall, RMSE <= 1.5 x its FL RMSE (measured 0.291 vs
     0.223 and 0.277 vs 0.232)."""
     import numpy as np  # noqa: PLC0415
-    from evaluate_policy import run_policy  # noqa: PLC0415
     from fig_speed_tracking import gains  # noqa: PLC0415
 
+    from envs import TrainingEnvFactory  # noqa: PLC0415
     from envs.scenarios import SWEEP  # noqa: PLC0415
     from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: PLC0415
     from tsl_rl.evaluate import speed_rmse  # noqa: PLC0415
+    from tsl_rl.experiment import run_policy  # noqa: PLC0415
 
     ck = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkpoint_iter735.pt"
     for g in ("high", "low"):
         rmse = {}
         for name, over in (("fl", dict(low_level="fast")), ("idqp", dict(low_level="idqp", idqp=FLAT_FOOT_IDQP))):
-            logs, _, _ = run_policy(ck, "walker2d", 5, 900_001, speed_profile=SWEEP, fl=gains("walker2d", g), **over)
+            logs, _, _ = run_policy(ck, "walker2d", 5, 900_001, env_factory=TrainingEnvFactory, speed_profile=SWEEP,
+                                     fl=gains("walker2d", g), **over)
             term = logs["terminated"][..., 0]
             assert not term.any(), (g, name)
             rmse[name] = float(np.nanmax(speed_rmse(logs["observation"], term)))

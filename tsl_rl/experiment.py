@@ -1,0 +1,47 @@
+"""What the recipes share, as library code instead of script imports.
+
+`run_policy` rolls a checkpoint's actor out, deterministically, on the env it was trained on (its
+recipe's env overrides, then the caller's). tsl_rl never imports envs (DESIGN.md), so the env comes
+from an injected factory, as in `tsl_rl.train.train`: recipes pass `envs.TrainingEnvFactory`.
+"""
+
+from __future__ import annotations
+
+from torchrl.envs import ExplorationType, set_exploration_type
+
+from tsl_rl import checkpoint as ckpt_io
+from tsl_rl.evaluate import rollout
+from tsl_rl.policy import PolicyConfig
+from tsl_rl.train import load_actor
+
+
+def training_env_overrides(checkpoint, ck: dict | None = None) -> dict:
+    """The env overrides a checkpoint was trained with (e.g. the end-to-end baseline's PD gains),
+    from its recipe (tsl_rl.checkpoint.checkpoint_recipe); {} when there is none."""
+    over = ckpt_io.checkpoint_recipe(checkpoint, ck).get("env_overrides", {})
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in over.items()}
+
+
+def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, on_step=None,
+               stop_when_all_fell: bool = False, **env_overrides):
+    """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall).
+
+    env_factory(robot, policy_cfg, num_worlds=..., **overrides) -> a callable that builds the
+    training env (`envs.TrainingEnvFactory`). robot "" is the env the checkpoint was trained on; a
+    mismatch is an error (tsl_rl.checkpoint.resolve_env). The env gets the overrides the checkpoint
+    was trained with (training_env_overrides), then env_overrides (speed_profile, low_level, fl
+    gains, slope ...); on_step(env) -> callable, if given, builds rollout's on_step hook from the
+    base env. stop_when_all_fell: end the rollout once every world has fallen (logs then shorter
+    than the episode). Returns (logs from tsl_rl.evaluate.rollout, the base env, the checkpoint dict).
+    """
+    ck = ckpt_io.load(checkpoint)
+    robot = ckpt_io.resolve_env(checkpoint, robot, ck)
+    pcfg = PolicyConfig(**ck["config"]["policy"])
+    overrides = {**training_env_overrides(checkpoint, ck), **env_overrides}
+    env = env_factory(robot, pcfg, num_worlds=worlds, **overrides)()
+    actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=seed, stop_on_done=False,
+                       on_step=on_step(env.base_env) if on_step is not None else None,
+                       stop_when_all_fell=stop_when_all_fell)
+    return logs, env.base_env, ck
