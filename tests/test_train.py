@@ -348,3 +348,69 @@ train(cfg, CueFactory(cfg.policy), resume="auto")
     for part in ("actor", "critic"):
         for k in b[part]:
             assert torch.equal(a[part][k], b[part][k]), (part, k)
+
+
+def _final_weights(run) -> dict:
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    ck = ckpt_io.load_latest_good(run / "checkpoints")[1]
+    return {**{f"a.{k}": v for k, v in ck["actor"].items()}, **{f"c.{k}": v for k, v in ck["critic"].items()}}
+
+
+def test_a_learner_on_copies_of_the_networks_trains_like_the_shared_one(tmp_path, monkeypatch):
+    """The GPU learner's path (train copies, publish their weights and normalizer statistics to the
+    collectors' networks after each update), run on the CPU: 3 iterations end bit-identical to the
+    path every CPU run takes, where the learner trains the collectors' networks themselves."""
+    import tsl_rl.train as train_mod  # noqa: PLC0415
+
+    cfg = _tiny_cfg(tmp_path / "shared", 3)
+    train(cfg, CueFactory(cfg.policy))
+    shared = _final_weights(tmp_path / "shared")
+
+    class CopyingLearner(train_mod.Learner):
+        def __init__(self, actor, critic, device="cpu"):
+            super().__init__(actor, critic, device, separate=True)
+            assert self.l_actor is not actor and self.l_critic is not critic
+
+    monkeypatch.setattr(train_mod, "Learner", CopyingLearner)
+    copy_cfg = _tiny_cfg(tmp_path / "copies", 3)
+    train(copy_cfg, CueFactory(copy_cfg.policy))
+    copies = _final_weights(tmp_path / "copies")
+    assert shared.keys() == copies.keys()
+    assert any("running" in k or "mean" in k for k in shared), "the normalizer statistics are in the weights"
+    for k in shared:
+        assert torch.equal(shared[k], copies[k]), k
+
+
+def test_a_learner_device_is_checked_at_config_time():
+    with pytest.raises(ValueError, match="'tpu'"):
+        TrainConfig(device="tpu")
+    with pytest.raises(ValueError, match="'bogus:x'"):
+        TrainConfig(device="bogus:x")
+    if not torch.cuda.is_available():
+        from tsl_rl.train import Learner  # noqa: PLC0415
+
+        actor, critic = make_actor_critic(PolicyConfig(hidden=8, layers=1), 3, make_env("rabbit").action_spec)
+        with pytest.raises(ValueError, match="no CUDA device"):
+            Learner(actor, critic, "cuda")
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_cuda_learner_trains_and_its_checkpoint_loads_on_the_cpu(tmp_path):
+    """The learner on the GPU, collection on the CPU: the run trains, its checkpoint loads with
+    map_location cpu and resumes, and the CPU run's first update agrees to float tolerance."""
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    cpu_cfg = _tiny_cfg(tmp_path / "cpu", 2)
+    cpu = train(cpu_cfg, CueFactory(cpu_cfg.policy))
+    import dataclasses  # noqa: PLC0415
+
+    gpu_cfg = dataclasses.replace(_tiny_cfg(tmp_path / "gpu", 2), device="cuda")
+    gpu = train(gpu_cfg, CueFactory(gpu_cfg.policy))
+    assert math.isfinite(gpu["loss_critic"]) and abs(gpu["reward_mean"] - cpu["reward_mean"]) < 0.05
+    ck = ckpt_io.load_latest_good(tmp_path / "gpu" / "checkpoints")[1]
+    assert all(v.device.type == "cpu" for v in ck["actor"].values())
+    a, b = _final_weights(tmp_path / "cpu"), _final_weights(tmp_path / "gpu")
+    assert max(float((a[k].float() - b[k].float()).abs().max()) for k in a) < 1e-3
+    more = dataclasses.replace(gpu_cfg, iterations=3)
+    assert train(more, CueFactory(more.policy), resume=str(tmp_path / "gpu"))["iteration"] == 3

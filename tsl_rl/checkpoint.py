@@ -57,7 +57,7 @@ def load(path) -> dict:
     # weights_only: only tensors, containers and plain types are unpickled, so a checkpoint cannot
     # run code when it is loaded (its .sha256 is written by whoever wrote the file: no protection)
     try:
-        return torch.load(io.BytesIO(data), weights_only=True)
+        return torch.load(io.BytesIO(data), weights_only=True, map_location="cpu")  # a GPU learner's too
     except pickle.UnpicklingError as e:
         raise CheckpointError(f"checkpoint {path} holds objects other than tensors, containers and plain types; "
                               f"it is refused unloaded, since unpickling it could run code ({e})") from e

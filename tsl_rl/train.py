@@ -22,6 +22,7 @@ A run dir belongs to one run:
   Preempted (exit status 143); `resume="auto"` continues it.
 """
 
+import copy
 import csv
 import dataclasses
 import io
@@ -78,6 +79,10 @@ class TrainConfig:
     threads: int = 1  # torch threads while collecting (batch-1 LSTM steps: more threads hurt)
     learner_threads: int = 1  # torch threads during the PPO update (2 thrash when the 2nd vCPU is busy)
     collector_restarts: int = 2  # a failed collection (dead worker) is retried on a new collector
+    # the learner's device ("cpu", "cuda", "cuda:1" ...); collection stays on the CPU. On another
+    # device than "cpu" the learner trains copies of the networks there and the collectors' CPU
+    # networks get its weights after every update (results then differ from a CPU run at float level)
+    device: str = "cpu"
     ppo: PPOConfig = field(default_factory=PPOConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     collector: CollectorConfig = field(default_factory=CollectorConfig)
@@ -92,6 +97,43 @@ class TrainConfig:
         if self.iterations < 1 or self.steps_per_iter < 1:
             raise ValueError(f"iterations and steps_per_iter must be >= 1, got {self.iterations}, "
                              f"{self.steps_per_iter}")
+        try:
+            dev = torch.device(self.device)
+        except (RuntimeError, TypeError) as e:
+            raise ValueError(f"device must be a torch device such as 'cpu' or 'cuda', got {self.device!r}") from e
+        if dev.type not in ("cpu", "cuda"):
+            raise ValueError(f"device must be 'cpu' or a 'cuda' device for the learner, got {self.device!r}")
+
+
+class Learner:
+    """Where the PPO update runs. On the CPU the learner trains the collectors' networks
+    themselves (`separate` False: the path every committed run took). Otherwise it trains copies
+    on `device`: batches go there, and after each update the CPU networks, which the collectors
+    and the periodic evaluation use, get the copies' weights and normalizer statistics."""
+
+    def __init__(self, actor, critic, device: str = "cpu", separate: bool | None = None):
+        self.device = torch.device(device)
+        if self.device.type == "cuda" and not torch.cuda.is_available():
+            raise ValueError(f"TrainConfig.device {device!r}: torch sees no CUDA device here "
+                             f"(torch {torch.__version__}); use --train.device cpu")
+        self.separate = self.device.type != "cpu" if separate is None else separate
+        self.actor, self.critic = actor, critic  # the collectors' (CPU) networks
+        if self.separate:
+            self.l_actor = copy.deepcopy(actor).to(self.device)
+            self.l_critic = copy.deepcopy(critic).to(self.device)
+        else:
+            self.l_actor, self.l_critic = actor, critic
+
+    def batch(self, data):
+        """`data` on the learner's device."""
+        return data.to(self.device) if self.separate else data
+
+    def publish(self) -> None:
+        """Copy the learner's weights and buffers (normalizer statistics) to the CPU networks."""
+        if self.separate:
+            with torch.no_grad():
+                for src, dst in ((self.l_actor, self.actor), (self.l_critic, self.critic)):
+                    dst.load_state_dict({k: v.detach().to("cpu") for k, v in src.state_dict().items()})
 
 
 def training_env(base_env, policy_cfg: PolicyConfig):
@@ -200,7 +242,7 @@ def batch_metrics(data) -> dict:
 
 # keys a resume may change without allow_change: how the run is watched and where it runs, not
 # what it computes (iterations: extending a run; its lr schedule then follows the new length)
-RESUME_FREE = ("iterations", "threads", "learner_threads", "collector_restarts", "allow_change",
+RESUME_FREE = ("iterations", "threads", "learner_threads", "collector_restarts", "allow_change", "device",
                "collector.ray_address", "collector.ray_start_timeout_s", "collector.ray_memory_mb",
                "log.run_dir", "log.wandb", "log.wandb_online", "log.wandb_project", "log.checkpoint_every",
                "log.keep_checkpoints", "log.eval_every", "log.progress", "log.overwrite",
@@ -347,13 +389,15 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     actor, critic = make_actor_critic(cfg.policy, obs_dim, probe.action_spec)
     probe.close()
     budget = int(np.ceil(cfg.steps_per_iter / max(1, episode_steps))) + 1
-    ppo = PPO(cfg.ppo, actor, critic, shifted_budget=budget)
     start, frames, wall0 = 0, 0, 0.0
     rng_state = None
     if resume:
         actor.load_state_dict(ck["actor"])
         critic.load_state_dict(ck["critic"])
-        ppo.optim.load_state_dict(ck["optim"])
+    learner = Learner(actor, critic, cfg.device)
+    ppo = PPO(cfg.ppo, learner.l_actor, learner.l_critic, shifted_budget=budget)
+    if resume:
+        ppo.optim.load_state_dict(ck["optim"])  # its state moves to the parameters' device
         start, frames, rng_state = ck["iteration"], ck["frames"], ck["torch_rng"]
         wall0 = ck.get("wall_s", 0.0)
     # the critic's values and recurrent states are the learner's (PPO.update -> critic_pass)
@@ -411,11 +455,13 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
         torch.set_num_threads(cfg.learner_threads)
         lr = cfg.ppo.lr_at(it, cfg.iterations)  # from the config each iteration, also after a resume
         ppo.set_lr(lr)
-        m.update(ppo.update(data))
+        batch = learner.batch(data)
+        m.update(ppo.update(batch))
         m["lr"] = lr
         torch.set_num_threads(cfg.threads)
-        for norm in normalizers(actor, critic):  # after the epochs: log-probs stay consistent
-            norm.update(data["observation"])
+        for norm in normalizers(learner.l_actor, learner.l_critic):  # after the epochs: log-probs stay consistent
+            norm.update(batch["observation"])
+        learner.publish()
         t_learn = time.perf_counter() - t1
         m.update({"iteration": it, "frames": frames, "time_collect_s": t_collect, "time_learn_s": t_learn,
                   "samples_per_s": data.numel() / (t_collect + t_learn), "log_std": std_log(actor),
