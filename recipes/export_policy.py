@@ -18,6 +18,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from envs import TrainingEnvFactory
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.export import DeployedActor, export
+from tsl_rl.observation import ACTION_NAMES, OBS_NAMES
 from tsl_rl.policy import PolicyConfig
 from tsl_rl.train import load_actor
 
@@ -61,14 +62,34 @@ def compare(actor, paths: dict, env, steps: int, seed: int = 0) -> dict:
     return err
 
 
+def deployment_metadata(robot: str, base_env, checkpoint, ck: dict, obs_dim: int) -> dict:
+    """What a deployment loop needs to know about an exported actor: the env it was trained on,
+    the names and order of its inputs and outputs, the action bounds, the HL rate, and the source
+    checkpoint (path, sha256, iteration, samples)."""
+    import hashlib  # noqa: PLC0415
+
+    act_dim = base_env.action_spec.shape[-1]  # the spec is batched over worlds: one world's bounds
+    low = base_env.action_spec.space.low.reshape(-1, act_dim)[0]
+    high = base_env.action_spec.space.high.reshape(-1, act_dim)[0]
+    task_space = obs_dim == len(OBS_NAMES) and low.numel() == len(ACTION_NAMES)
+    return {"robot": robot,
+            "observation": list(OBS_NAMES) if task_space else [f"obs_{i}" for i in range(obs_dim)],
+            "action": list(ACTION_NAMES) if task_space else [f"action_{i}" for i in range(low.numel())],
+            "action_low": [float(x) for x in low], "action_high": [float(x) for x in high],
+            "hl_rate_hz": 1.0 / float(base_env.dt_hl), "checkpoint": str(checkpoint),
+            "checkpoint_sha256": hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest(),
+            "iteration": int(ck.get("iteration", -1)), "frames": int(ck.get("frames", -1))}
+
+
 def main(cfg: Config) -> dict:
     ck = ckpt_io.load(cfg.checkpoint)
     robot = ckpt_io.resolve_env(cfg.checkpoint, cfg.robot, ck)
     pcfg = PolicyConfig(**ck["config"]["policy"])
     env = TrainingEnvFactory(robot, pcfg, num_worlds=3, episode_steps=40)()
     actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
-    paths = export(actor, cfg.out / f"{robot}_{cfg.checkpoint.stem}", env.observation_spec["observation"].shape[-1],
-                   onnx=cfg.onnx)
+    obs_dim = env.observation_spec["observation"].shape[-1]
+    paths = export(actor, cfg.out / f"{robot}_{cfg.checkpoint.stem}", obs_dim, onnx=cfg.onnx,
+                   metadata=deployment_metadata(robot, env.base_env, cfg.checkpoint, ck, obs_dim))
     err = compare(actor, paths, env, cfg.check_steps)
     for k, p in paths.items():
         print(f"{k:>11}: {p}  (max |action - native| over {cfg.check_steps} steps: {err[k]:.2e})")

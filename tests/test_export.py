@@ -19,6 +19,22 @@ def test_exported_actor_matches_native(tmp_path):
     assert out["paths"]["torchscript"].stat().st_size > 10_000 and out["paths"]["onnx"].stat().st_size > 10_000
     assert out["max_abs_err"]["torchscript"] < 1e-5
     assert out["max_abs_err"]["onnx"] < 1e-5
+    # both files say what they are: robot, input and output names, bounds, HL rate, source
+    from tsl_rl.export import read_metadata  # noqa: PLC0415
+
+    meta = [read_metadata(out["paths"][k]) for k in ("torchscript", "onnx")]
+    assert meta[0] == meta[1]
+    m = meta[0]
+    assert m["robot"] == "rabbit" and m["observation"][:2] == ["x", "y"] and m["observation"][-1] == "alpha"
+    assert m["action"] == ["p_sw_x", "p_sw_y", "pitch", "dh"] and len(m["action_low"]) == 4
+    gaps = [hi - lo for lo, hi in zip(m["action_low"], m["action_high"], strict=True)]
+    assert gaps[1] == 0 and gaps[0] > 0 and gaps[2] > 0 and gaps[3] > 0  # planar: no lateral landing offset
+    assert abs(m["hl_rate_hz"] - 1 / 0.03) < 1e-6 and m["iteration"] == 525 and len(m["checkpoint_sha256"]) == 64
+    assert (m["obs_dim"], m["act_dim"], m["inputs"]) == (9, 4, ["obs", "h", "c"])
+    import onnxruntime  # noqa: PLC0415
+
+    custom = onnxruntime.InferenceSession(str(out["paths"]["onnx"])).get_modelmeta().custom_metadata_map
+    assert "tsl_rl" in custom
 
 
 def test_feedforward_actor_is_rejected():

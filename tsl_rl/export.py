@@ -60,19 +60,58 @@ def bound_parent(actor, bound: nn.Module):
     raise ValueError("the actor's head (Linear, SigmoidToBounds, scale) was not found")
 
 
-def export(actor, out_stem, obs_dim: int, onnx: bool = True) -> dict:
-    """Write <out_stem>.ts (TorchScript) and, if onnx, <out_stem>.onnx; returns the paths."""
+METADATA_FILE = "tsl_rl_metadata.json"  # the TorchScript extra file; ONNX: metadata_props["tsl_rl"]
+
+
+def export(actor, out_stem, obs_dim: int, onnx: bool = True, metadata: dict | None = None) -> dict:
+    """Write <out_stem>.ts (TorchScript) and, if onnx, <out_stem>.onnx; returns the paths.
+
+    metadata (JSON-serializable: robot, observation and action names, action bounds, HL rate,
+    source checkpoint ...) goes into both files, so a deployment loop can check what it loaded:
+    the TorchScript extra file METADATA_FILE (`torch.jit.load(path, _extra_files=...)`) and ONNX
+    metadata_props["tsl_rl"] (`onnxruntime.InferenceSession(path).get_modelmeta().custom_metadata_map`),
+    plus the recurrent-state shape, which the exported module fixes."""
+    import json  # noqa: PLC0415
+
     out_stem = Path(out_stem)
     out_stem.parent.mkdir(parents=True, exist_ok=True)
     dep = DeployedActor(actor).eval()
+    meta = {**(metadata or {}), "obs_dim": obs_dim, "act_dim": int(dep.low.numel()),
+            "lstm_layers": dep.num_layers, "lstm_hidden": dep.hidden_size,
+            "inputs": ["obs", "h", "c"], "outputs": ["action", "h_next", "c_next"]}
+    text = json.dumps(meta, sort_keys=True)
     h, c = dep.initial_state(1)
     example = (torch.zeros(1, obs_dim), h, c)
     paths = {"torchscript": out_stem.with_suffix(".ts")}
-    torch.jit.trace(dep, example).save(str(paths["torchscript"]))
+    torch.jit.trace(dep, example).save(str(paths["torchscript"]), _extra_files={METADATA_FILE: text})
     if onnx:
+        import onnx as onnx_lib  # noqa: PLC0415  (optional: the export extra)
+
         paths["onnx"] = out_stem.with_suffix(".onnx")
         torch.onnx.export(dep, example, str(paths["onnx"]), input_names=["obs", "h", "c"],
                           output_names=["action", "h_next", "c_next"], dynamo=False,
                           dynamic_axes={"obs": {0: "batch"}, "h": {1: "batch"}, "c": {1: "batch"},
                                         "action": {0: "batch"}, "h_next": {1: "batch"}, "c_next": {1: "batch"}})
+        model = onnx_lib.load(str(paths["onnx"]))
+        onnx_lib.helper.set_model_props(model, {"tsl_rl": text})
+        onnx_lib.save(model, str(paths["onnx"]))
     return paths
+
+
+def read_metadata(path) -> dict:
+    """The metadata export() wrote into a .ts or .onnx file."""
+    import json  # noqa: PLC0415
+
+    path = Path(path)
+    if path.suffix == ".onnx":
+        import onnx as onnx_lib  # noqa: PLC0415
+
+        props = {p.key: p.value for p in onnx_lib.load(str(path)).metadata_props}
+        if "tsl_rl" not in props:
+            raise ValueError(f"{path} carries no tsl_rl metadata (exported before it was added?)")
+        return json.loads(props["tsl_rl"])
+    extra = {METADATA_FILE: ""}
+    torch.jit.load(str(path), _extra_files=extra)
+    if not extra[METADATA_FILE]:
+        raise ValueError(f"{path} carries no {METADATA_FILE} (exported before it was added?)")
+    return json.loads(extra[METADATA_FILE])

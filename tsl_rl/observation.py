@@ -12,6 +12,8 @@ import numpy as np
 
 OBS_NAMES = ("x", "y", "Lx", "Ly", "e_vx", "e_vy", "vx_d", "vy_d", "alpha")
 OBS_DIM = len(OBS_NAMES)
+# the task-space HL action a: swing-foot landing x, y [m], torso pitch [rad], height offset [m]
+ACTION_NAMES = ("p_sw_x", "p_sw_y", "pitch", "dh")
 
 
 def walking_direction(alpha):
