@@ -1,14 +1,16 @@
 # KubeRay RayJob: a Ray cluster (head + CPU workers) that runs one recipe and is torn down after.
 #   kubectl apply -f cluster/kuberay_rayjob.yaml
-# The image must contain the repository at /app with `pip install -e .` done (torch==2.13.0 first).
+# The image: cluster/Dockerfile (`docker build -f cluster/Dockerfile -t tsl-rl:latest .`, pushed where
+# the cluster pulls from); the runs volume: cluster/pvc.yaml (`kubectl apply -f cluster/pvc.yaml` first).
 apiVersion: ray.io/v1
 kind: RayJob
 metadata:
-  name: tsl-rl-rabbit-default-s0
+  name: tsl-rl-digit-default-s0
 spec:
+  # the main job, Digit's HL policy: 4 worker pods x 16 cores = 64 collector workers
   entrypoint: >-
-    python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress --resume auto
-    --train.collector.backend ray --train.collector.workers 8 --train.collector.ray-address auto
+    python recipes/digit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/digit-default-s0 --train.log.no-progress --resume auto
+    --collector ray --ray-address auto --workers 64
   shutdownAfterJobFinishes: true
   # a failed or preempted job is retried up to 3 times (KubeRay >= 1.2); with --resume auto each
   # retry continues the run from its last checkpoint when /shared/runs is a persistent volume

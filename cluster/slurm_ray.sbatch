@@ -9,7 +9,7 @@
 #SBATCH --ntasks-per-node=1
 #SBATCH --cpus-per-task=32
 #SBATCH --time=08:00:00
-#SBATCH --output=slurm-%x-%j.out
+#SBATCH --output=slurm-%x-%j.out  # in the submit dir, which exists
 # preemption and the time limit: SIGTERM to this batch shell 5 min before the end (forwarded to
 # the trainer, which checkpoints its iteration and exits 143), then the job requeues itself and
 # the requeued job continues the run (--resume auto)
@@ -30,10 +30,11 @@ for node in "${nodes[@]:1}"; do
 done
 sleep 20
 export RAY_ADDRESS="$head_ip:$port"
-# the learner stays on the head; 2 collector workers per worker node, 32 worlds each
-python recipes/rabbit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/rabbit-default-s0 --train.log.no-progress --resume auto \
-  --train.collector.backend ray --train.collector.workers $(( 2 * (${#nodes[@]} - 1) )) \
-  --train.collector.ray-address "$RAY_ADDRESS" &
+mkdir -p /shared/runs
+# the main job, Digit's HL policy (recipes/digit_ppo.py); the learner stays on the head, one
+# collector worker per worker-node core (each a batched env of the preset's worlds)
+python recipes/digit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/digit-default-s0 --train.log.no-progress --resume auto \
+  --collector ray --ray-address "$RAY_ADDRESS" --workers $(( SLURM_CPUS_PER_TASK * (${#nodes[@]} - 1) )) &
 trainer=$!
 trap 'kill -TERM "$trainer" 2>/dev/null' TERM
 status=0

@@ -1,6 +1,7 @@
 """Cluster submission on loopback only: a Ray head on 127.0.0.1 started and stopped here."""
 
 import os
+import shlex
 import socket
 import subprocess
 import sys
@@ -58,10 +59,36 @@ def test_sweep_through_ray_jobs(ray_head, tmp_path, capsys):
 
 
 def test_entrypoint_matches_templates():
-    cmd = submit.entrypoint("recipes/rabbit_ppo.py", "default", 0, "rabbit", output_root="/shared/runs")
+    """The templates run the main job (Digit) with the submitter's command, and that command parses
+    into the Ray collector setup they intend."""
+    cmd = submit.entrypoint("recipes/digit_ppo.py", "default", 0, "digit", output_root="/shared/runs")
     for template in ("cluster/slurm_ray.sbatch", "cluster/kuberay_rayjob.yaml"):
         text = open(template).read()
         assert cmd in text, (template, cmd)
+    sys.path.insert(0, "recipes")
+    import digit_ppo  # noqa: PLC0415
+
+    cfg = digit_ppo.parse([*shlex.split(cmd)[2:], "--collector", "ray", "--ray-address", "auto", "--workers", "64"])
+    assert cfg.resume == "auto" and cfg.train.log.run_dir == "/shared/runs/digit-default-s0"
+    assert (cfg.train.collector.backend, cfg.train.collector.workers) == ("ray", 64)
+
+
+def test_dockerfile_and_volume_are_the_ones_the_rayjob_names():
+    """The image and the claim the RayJob uses exist, and the image installs as the README does
+    (CPU torch 2.13.0 first, then the project). Not built here: no container registry is reachable."""
+    import yaml  # noqa: PLC0415
+
+    job = yaml.safe_load(open("cluster/kuberay_rayjob.yaml"))
+    head = job["spec"]["rayClusterSpec"]["headGroupSpec"]["template"]["spec"]
+    assert head["containers"][0]["image"] == "tsl-rl:latest"
+    pvc = yaml.safe_load(open("cluster/pvc.yaml"))
+    assert pvc["kind"] == "PersistentVolumeClaim" and "ReadWriteMany" in pvc["spec"]["accessModes"]
+    assert head["volumes"][0]["persistentVolumeClaim"]["claimName"] == pvc["metadata"]["name"]
+    docker = open("cluster/Dockerfile").read()
+    assert docker.index("pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu") < docker.index(
+        'pip install -e ".[ray]"')
+    for path in ("pyproject.toml", "setup.py", "tsl_rl", "envs", "recipes"):
+        assert f"COPY {path}" in docker or f" {path} " in docker, path
 
 
 def test_templates_parse():
