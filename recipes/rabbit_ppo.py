@@ -10,8 +10,9 @@ Every train.log.eval_every iterations the deterministic policy runs the SWEEP sp
 and falls. See recipes/task_space_ppo.py for the shared config.
 """
 
-import tyro
-from task_space_ppo import main, presets
+import sys
+
+from task_space_ppo import main, preset_cli
 
 if __name__ == "__main__":
-    main("rabbit", tyro.extras.overridable_config_cli({k: (k, v) for k, v in presets("rabbit").items()}))
+    main("rabbit", preset_cli("rabbit", sys.argv[1:]))

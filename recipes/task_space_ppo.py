@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+import tyro
 
 import envs
 from envs import TrainingEnvFactory
@@ -103,6 +104,29 @@ def presets(robot: str) -> dict:
             run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
             num_worlds=2),
     }
+
+
+def preset_argv(argv, names) -> list[str]:
+    """One preset convention for every training recipe: `--preset NAME` (or `--preset=NAME`) and
+    the positional `NAME` mean the same; returns argv with the preset first and positional (tyro's
+    subcommand form). An unknown name is an error naming the choices."""
+    argv = list(argv)
+    for i, a in enumerate(argv):
+        if a == "--preset" or a.startswith("--preset="):
+            name = a.split("=", 1)[1] if "=" in a else (argv[i + 1] if i + 1 < len(argv) else "")
+            del argv[i:i + (1 if "=" in a else 2)]
+            if name not in names:
+                raise SystemExit(f"unknown preset {name!r}; expected one of {sorted(names)}")
+            return [name, *argv]
+    return argv
+
+
+def preset_cli(robot: str, argv) -> Config:
+    """The planar recipes' command line: a preset of presets(robot) (positional or --preset), then
+    overrides of every Config field (--train.seed 1, --resume auto ...)."""
+    table = presets(robot)
+    return tyro.extras.overridable_config_cli({k: (k, v) for k, v in table.items()},
+                                              args=preset_argv(argv, table))
 
 
 def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:

@@ -3,8 +3,9 @@
     python recipes/walker2d_ppo.py default --train.log.run-dir runs/walker2d_ppo
 """
 
-import tyro
-from task_space_ppo import main, presets
+import sys
+
+from task_space_ppo import main, preset_cli
 
 if __name__ == "__main__":
-    main("walker2d", tyro.extras.overridable_config_cli({k: (k, v) for k, v in presets("walker2d").items()}))
+    main("walker2d", preset_cli("walker2d", sys.argv[1:]))

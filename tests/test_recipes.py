@@ -205,3 +205,18 @@ def test_checkpoints_know_their_robot():
     env, actor = play.load(play.Config(checkpoint=digit, seconds=0.1))
     assert env.base_env.cfg.robot == "digit"
     assert play.tracking_camera(env.base_env).trackbodyid == env.base_env.worlds[0].torso
+
+
+def test_one_preset_convention_across_the_training_recipes():
+    """`--preset NAME`, `--preset=NAME` and the positional NAME give the same config in the planar
+    recipes (as in digit_ppo.py); an unknown name is refused with the choices."""
+    import digit_ppo  # noqa: PLC0415
+    import task_space_ppo  # noqa: PLC0415
+
+    a = task_space_ppo.preset_cli("rabbit", ["slope_w1", "--train.seed", "3"])
+    b = task_space_ppo.preset_cli("rabbit", ["--preset", "slope_w1", "--train.seed", "3"])
+    c = task_space_ppo.preset_cli("rabbit", ["--train.seed", "3", "--preset=slope_w1"])
+    assert a == b == c and a.train.seed == 3 and a.speed_reward_scale == 1.0 and a.slope_min_deg == -20.0
+    with pytest.raises(SystemExit, match="unknown preset 'slopes'"):
+        task_space_ppo.preset_cli("walker2d", ["--preset", "slopes"])
+    assert digit_ppo.parse(["--preset", "quick"]) == digit_ppo.parse(["quick"])
