@@ -1,5 +1,6 @@
 import dataclasses
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -258,6 +259,13 @@ def test_wandb_workspace_plots_only_logged_keys(tmp_path):
     defn = dashboard.load_definition()
     keys = dashboard.metric_keys(defn)
     assert keys <= logged, keys - logged
+    # the media and table panels show what the planar recipe's eval_fn logs (train._log_rich: eval/<name>)
+    import inspect  # noqa: PLC0415
+
+    src = inspect.getsource(task_space_ppo.main)
+    rich = {f"eval/{k.split('/', 1)[1]}" for k in re.findall(r'out\["((?:video|table)/[a-z0-9_]+)"\]', src)}
+    assert dashboard.metric_keys(defn, "media") | dashboard.metric_keys(defn, "table") == rich == {
+        "eval/eval_world0", "eval/eval"}
     pytest.importorskip("wandb_workspaces")
     view = dashboard.build_workspace(defn, "someone", "tsl-rl")._to_model()
     assert len(view.model_dump_json()) > 1000

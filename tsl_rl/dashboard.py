@@ -4,10 +4,12 @@
     python -m tsl_rl.dashboard --entity <you> --project tsl-rl            # print what it would build
     python -m tsl_rl.dashboard --entity <you> --project tsl-rl --save     # create it (online, API key)
 
-The definition lists sections of line plots against the trainer's step (samples); every key is
-one the trainer logs (`train/<metrics.csv column>`, `eval/<eval.csv column>`; tests check them
-against a short training run). Offline runs (`WANDB_MODE=offline`, the default) upload later with
-`wandb sync runs/<run>/wandb/offline-run-*`; the workspace then shows them.
+The definition lists sections of line plots against the trainer's step (samples), plus the
+evaluation's video (media browser) and per-world table; every key is one the trainer logs
+(`train/<metrics.csv column>`, `eval/<eval.csv column>`, and the eval_fn's `video/<name>` and
+`table/<name>` as `eval/<name>`; tests check them against short training runs). Offline runs
+(`WANDB_MODE=offline`, the default) upload later with `wandb sync runs/<run>/wandb/offline-run-*`;
+the workspace then shows them.
 """
 
 import argparse
@@ -29,12 +31,20 @@ def load_definition(path=DEFINITION) -> dict:
         for p in s["panels"]:
             if not p.get("title") or not p.get("y"):
                 raise ValueError(f"{path}: panel {p!r} in section {s['name']!r} needs a title and y keys")
+            if p.get("kind", "line") not in PANEL_KINDS:
+                raise ValueError(f"{path}: panel {p['title']!r} has kind {p['kind']!r}; expected one of {PANEL_KINDS}")
+            if p.get("kind") == "table" and len(p["y"]) != 1:
+                raise ValueError(f"{path}: table panel {p['title']!r} shows one table, got {p['y']}")
     return d
 
 
-def metric_keys(defn: dict) -> set[str]:
-    """Every logged key the definition plots."""
-    return {y for s in defn["sections"] for p in s["panels"] for y in p["y"]}
+PANEL_KINDS = ("line", "media", "table")  # a panel's "kind" (default line): line plot, media browser, table
+
+
+def metric_keys(defn: dict, kind: str = "line") -> set[str]:
+    """Every logged key the definition shows in panels of `kind` (line: scalars; media: videos;
+    table: W&B tables)."""
+    return {y for s in defn["sections"] for p in s["panels"] if p.get("kind", "line") == kind for y in p["y"]}
 
 
 def build_workspace(defn: dict, entity: str, project: str):
@@ -42,9 +52,16 @@ def build_workspace(defn: dict, entity: str, project: str):
     import wandb_workspaces.reports.v2 as wr  # noqa: PLC0415  (optional: the dashboard extra)
     import wandb_workspaces.workspaces as ws  # noqa: PLC0415
 
-    sections = [ws.Section(name=s["name"], is_open=bool(s.get("open", False)), panels=[
-        wr.LinePlot(title=p["title"], x=defn["x"], y=list(p["y"]), title_x=defn.get("x_title", defn["x"]))
-        for p in s["panels"]]) for s in defn["sections"]]
+    def panel(p):
+        kind = p.get("kind", "line")
+        if kind == "media":
+            return wr.MediaBrowser(title=p["title"], media_keys=list(p["y"]), mode="gallery", gallery_axis="step")
+        if kind == "table":
+            return wr.WeavePanelSummaryTable(table_name=p["y"][0])
+        return wr.LinePlot(title=p["title"], x=defn["x"], y=list(p["y"]), title_x=defn.get("x_title", defn["x"]))
+
+    sections = [ws.Section(name=s["name"], is_open=bool(s.get("open", False)), panels=[panel(p) for p in s["panels"]])
+                for s in defn["sections"]]
     return ws.Workspace(entity=entity, project=project, name=defn["name"], sections=sections)
 
 
