@@ -414,3 +414,22 @@ def test_cuda_learner_trains_and_its_checkpoint_loads_on_the_cpu(tmp_path):
     assert max(float((a[k].float() - b[k].float()).abs().max()) for k in a) < 1e-3
     more = dataclasses.replace(gpu_cfg, iterations=3)
     assert train(more, CueFactory(more.policy), resume=str(tmp_path / "gpu"))["iteration"] == 3
+
+
+def test_tensorboard_logs_the_scalars_at_step_samples_and_continues_on_resume(tmp_path):
+    pytest.importorskip("tensorboard")
+    import dataclasses  # noqa: PLC0415
+
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # noqa: PLC0415
+
+    run = tmp_path / "run"
+    cfg = _tiny_cfg(run, 2, tensorboard=True)
+    train(cfg, CueFactory(cfg.policy))
+    train(dataclasses.replace(cfg, iterations=3), CueFactory(cfg.policy), resume="auto")
+    steps = []
+    for events in sorted((run / "tensorboard").rglob("events.out.tfevents.*")):
+        acc = EventAccumulator(str(events))
+        acc.Reload()
+        assert "train/reward_mean" in acc.Tags()["scalars"]
+        steps += [e.step for e in acc.Scalars("train/reward_mean")]
+    assert steps == [512, 1024, 1536]  # 64 worlds x 8 steps per iteration, once each

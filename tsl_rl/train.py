@@ -29,6 +29,7 @@ import io
 import json
 import os
 import re
+import shutil
 import signal
 import sys
 import time
@@ -56,6 +57,9 @@ class LogConfig:
     wandb: bool = True  # through torchrl's WandbLogger; offline unless wandb_online
     wandb_online: bool = False
     wandb_project: str = "tsl-rl"
+    # the same scalars (train/*, eval/*) through torchrl's TensorboardLogger into <run_dir>/tensorboard,
+    # step = samples (needs the `tensorboard` package: the tensorboard extra)
+    tensorboard: bool = False
     checkpoint_every: int = 5  # iterations
     keep_checkpoints: int = 3
     eval_every: int = 10  # iterations; 0 disables periodic evaluation
@@ -244,8 +248,8 @@ def batch_metrics(data) -> dict:
 # what it computes (iterations: extending a run; its lr schedule then follows the new length)
 RESUME_FREE = ("iterations", "threads", "learner_threads", "collector_restarts", "allow_change", "device",
                "collector.ray_address", "collector.ray_start_timeout_s", "collector.ray_memory_mb",
-               "log.run_dir", "log.wandb", "log.wandb_online", "log.wandb_project", "log.checkpoint_every",
-               "log.keep_checkpoints", "log.eval_every", "log.progress", "log.overwrite",
+               "log.run_dir", "log.wandb", "log.wandb_online", "log.wandb_project", "log.tensorboard",
+               "log.checkpoint_every", "log.keep_checkpoints", "log.eval_every", "log.progress", "log.overwrite",
                "recipe.recipe.train", "recipe.recipe.resume", "recipe.recipe.eval_video", "recipe.recipe.eval_worlds",
                "recipe.eval_env")
 RUN_FILES = ("metrics.csv", "eval.csv", "config.json", "recipe.json", "config_history.jsonl")
@@ -309,6 +313,8 @@ def _clear_run(run_dir: Path) -> None:
     for folder in ("checkpoints", "videos"):
         for f in (run_dir / folder).glob("*") if (run_dir / folder).is_dir() else ():
             f.unlink()
+    if (run_dir / "tensorboard").is_dir():  # the old run's event files (one folder per run id)
+        shutil.rmtree(run_dir / "tensorboard")
 
 
 def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None, recipe: dict | None = None) -> dict:
@@ -406,6 +412,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
     sigterm.reinstall()
     logger = _make_logger(cfg, run_dir, run_id, recipe) if cfg.log.wandb else None
+    tb = _tensorboard_logger(run_dir, run_id) if cfg.log.tensorboard else None
     keep = start if resume else None
     metrics_csv, eval_csv = _CSV(run_dir / "metrics.csv", keep), _CSV(run_dir / "eval.csv", keep)
     if rng_state is not None:
@@ -478,6 +485,10 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
                 _log_rich(logger, rich, frames, run_dir, row)
         if logger is not None:
             logger.experiment.log({**row, "samples": frames})
+        if tb is not None:
+            for k, v in row.items():
+                if isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v):
+                    tb.log_scalar(k, float(v), step=frames)
         if bar is None:  # --no-progress (cluster jobs): one line per iteration
             print(_progress_line(m, cfg.iterations), flush=True)
         stop = sigterm.received
@@ -495,6 +506,8 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
         bar.close()
     if logger is not None:
         logger.experiment.finish()
+    if tb is not None:
+        tb.experiment.close()
     if last and last["iteration"] < cfg.iterations:  # only a SIGTERM ends the loop early
         msg = (f"SIGTERM: stopped after iteration {last['iteration']} of {cfg.iterations}, checkpointed to "
                f"{run_dir / 'checkpoints'}; continue with --resume {run_dir} (or --resume auto)")
@@ -590,6 +603,17 @@ def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo,
     # only this run's checkpoints (a dir holds one run, but never delete another's by mistake)
     ckpt_io.prune(run_dir / "checkpoints", cfg.log.keep_checkpoints,
                   pattern=f"iter_*_{run_id}.pt" if run_id else "iter_??????.pt")
+
+
+def _tensorboard_logger(run_dir: Path, run_id: str):
+    """Torchrl's TensorboardLogger writing <run_dir>/tensorboard/<run id>; a resume appends a new
+    event file there (TensorBoard joins them by step)."""
+    try:
+        import torch.utils.tensorboard  # noqa: F401, PLC0415  (fails without the tensorboard package)
+        from torchrl.record.loggers import TensorboardLogger  # noqa: PLC0415
+    except ImportError as e:
+        raise ImportError("LogConfig.tensorboard needs the tensorboard package: pip install -e '.[tensorboard]'") from e
+    return TensorboardLogger(exp_name=run_id or run_dir.name, log_dir=str(run_dir / "tensorboard"))
 
 
 def _log_rich(logger, rich: dict, frames: int, run_dir: Path, row: dict) -> None:
