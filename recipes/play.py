@@ -1,9 +1,11 @@
 """Play a trained HL policy: live in the MuJoCo viewer (where a display exists; Up/Down arrows
-change the speed command by 0.1 m/s), or rendered offscreen to a GIF (anywhere with a GL backend:
-MUJOCO_GL=egl for GPUs/headless EGL, osmesa for software).
+change the speed command by 0.1 m/s), or rendered offscreen to a GIF or MP4 (anywhere with a GL
+backend: MUJOCO_GL=egl for GPUs/headless EGL, osmesa for software). Every registered env plays;
+`--speed-y` sets the lateral command of the 3D envs (digit, digit_e2e).
 
     python recipes/play.py --checkpoint results/rabbit_ppo/checkpoint_iter525.pt --robot rabbit --viewer
     MUJOCO_GL=egl python recipes/play.py --checkpoint ... --out runs/play/rabbit.gif --seconds 6
+    MUJOCO_GL=egl python recipes/play.py --checkpoint results/digit_ppo/actor_iter475.pt --speed-y 0.2 --out digit.mp4
 
 Offscreen: one frame per HL step (33 fps), camera tracking the torso, world 0 of `seed`.
 """
@@ -19,6 +21,7 @@ import torch
 import tyro
 from torchrl.envs import ExplorationType, set_exploration_type
 
+import envs
 from envs import TrainingEnvFactory, episode_steps_for
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.io import atomic_write
@@ -35,10 +38,11 @@ class Config:
     checkpoint: Path
     robot: str = ""  # registered env; "" = the one the checkpoint was trained on (a mismatch is an error)
     speed: float = 0.5  # initial speed command [m/s]
+    speed_y: float = 0.0  # lateral speed command [m/s] (the 3D envs, digit and digit_e2e)
     seconds: float = 9.0
     seed: int = 900_001
-    viewer: bool = False  # live viewer (needs a display) instead of the offscreen GIF
-    out: Path = Path("runs/play/play.gif")
+    viewer: bool = False  # live viewer (needs a display) instead of the offscreen video
+    out: Path = Path("runs/play/play.gif")  # .gif, or .mp4 (H.264 through imageio-ffmpeg: the video extra)
     width: int = 480
     height: int = 320
     wandb: bool = False  # log the GIF as a W&B video (offline unless wandb_online)
@@ -74,16 +78,33 @@ def load(cfg: Config):
     robot = ckpt_io.resolve_env(cfg.checkpoint, cfg.robot, ck)
     pcfg = PolicyConfig(**ck["config"]["policy"])
     steps = episode_steps_for(cfg.seconds, robot)
+    lateral = {}
+    if cfg.speed_y:
+        if not hasattr(envs.make_config(robot), "speed_range_y"):
+            raise ValueError(f"speed_y is a lateral command of the 3D envs; {robot!r} is planar (got {cfg.speed_y})")
+        lateral["speed_range_y"] = (cfg.speed_y, cfg.speed_y)
     env = TrainingEnvFactory(robot, pcfg, num_worlds=1, speed_range=(cfg.speed, cfg.speed),
-                             speed_resample_prob=0.0, episode_steps=steps)()
+                             speed_resample_prob=0.0, episode_steps=steps, **lateral)()
     actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     return env, actor
 
 
-def render_gif(cfg: Config) -> dict:
-    """Offscreen rollout -> GIF; returns frame count and whether the robot fell."""
+VIDEO_SUFFIXES = (".gif", ".mp4")
+
+
+def render_video(cfg: Config) -> dict:
+    """Offscreen rollout -> GIF or MP4 (by cfg.out's suffix), one frame per HL step from the
+    tracking camera; returns the frame count, whether the robot fell, and the path."""
     from PIL import Image  # noqa: PLC0415  (matplotlib's dependency)
 
+    suffix = cfg.out.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise ValueError(f"--out {cfg.out}: the video's suffix must be one of {VIDEO_SUFFIXES}")
+    if suffix == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: PLC0415
+        except ImportError as e:
+            raise ImportError("MP4 output needs imageio-ffmpeg: pip install -e '.[video]' (or write a .gif)") from e
     env, actor = load(cfg)
     base = env.base_env
     renderer = make_renderer(base.model, cfg.height, cfg.width)
@@ -100,10 +121,26 @@ def render_gif(cfg: Config) -> dict:
                 fell = True
                 break
     renderer.close()
-    dt_ms = int(round(1000 * base.dt_hl))
-    atomic_write(cfg.out, lambda tmp: frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
-                                                    duration=dt_ms, loop=0))
+    if suffix == ".gif":
+        dt_ms = int(round(1000 * base.dt_hl))
+        atomic_write(cfg.out, lambda tmp: frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                                                        duration=dt_ms, loop=0))
+    else:
+        def write_mp4(tmp):
+            # "-f mp4": the temporary name has no .mp4 suffix for ffmpeg to go by; H.264 wants even
+            # frame sizes, so macro_block_size 2 (odd sizes padded, not resized to 16s)
+            w = imageio_ffmpeg.write_frames(tmp, (cfg.width, cfg.height), fps=1.0 / base.dt_hl, codec="libx264",
+                                            quality=7, macro_block_size=2, output_params=["-f", "mp4"])
+            w.send(None)
+            for f in frames:
+                w.send(np.ascontiguousarray(np.asarray(f)))
+            w.close()
+
+        atomic_write(cfg.out, write_mp4)
     return {"frames": len(frames), "fell": fell, "path": cfg.out}
+
+
+render_gif = render_video  # the earlier name
 
 
 def run_viewer(cfg: Config) -> None:
@@ -135,7 +172,7 @@ if __name__ == "__main__":
     if c.viewer:
         run_viewer(c)
     else:
-        result = render_gif(c)
+        result = render_video(c)
         print(result)
         if c.wandb:
             from tsl_rl.report import log_figure_run

@@ -220,3 +220,51 @@ def test_one_preset_convention_across_the_training_recipes():
     with pytest.raises(SystemExit, match="unknown preset 'slopes'"):
         task_space_ppo.preset_cli("walker2d", ["--preset", "slopes"])
     assert digit_ppo.parse(["--preset", "quick"]) == digit_ppo.parse(["quick"])
+
+
+PLAY_CHECKPOINTS = {"rabbit": "results/rabbit_ppo/checkpoint_iter525.pt",
+                    "walker2d": "results/walker2d_ppo/checkpoint_iter795.pt",
+                    "rabbit_e2e": "results/fig_sample_efficiency/rabbit_end_to_end_s0_iter250.pt",
+                    "walker2d_e2e": "results/fig_sample_efficiency/walker2d_end_to_end_s0_iter100.pt",
+                    "digit": "results/digit_ppo/actor_iter475.pt", "digit_e2e": "results/digit_e2e/actor_iter495.pt"}
+
+
+@pytest.mark.parametrize("env", sorted(PLAY_CHECKPOINTS))
+def test_play_renders_every_trained_env(env, tmp_path):
+    """play.py takes each env from its checkpoint and renders it offscreen (GIF), the 3D ones with a
+    lateral command; MP4 for one planar and one 3D env."""
+    import play  # noqa: PLC0415
+
+    three_d = env.startswith("digit")
+    suffix = ".mp4" if env in ("rabbit", "digit") else ".gif"
+    cfg = play.Config(checkpoint=ROOT / PLAY_CHECKPOINTS[env], seconds=0.3, out=tmp_path / f"{env}{suffix}",
+                      width=64, height=48, speed_y=0.2 if three_d else 0.0)
+    try:
+        out = play.render_video(cfg)
+    except play.RenderingUnavailable as e:
+        pytest.skip(str(e))
+    assert out["frames"] == 10 and out["path"].stat().st_size > 500
+    if suffix == ".mp4":
+        import imageio_ffmpeg  # noqa: PLC0415
+
+        reader = imageio_ffmpeg.read_frames(str(out["path"]))
+        meta = next(reader)
+        frames = list(reader)
+        assert meta["size"] == (64, 48) and abs(meta["fps"] - 1 / 0.03) < 0.1
+        assert len(frames) == 10 and len(frames[0]) == 64 * 48 * 3
+    if not three_d:
+        with pytest.raises(ValueError, match="speed_y is a lateral command"):
+            play.load(play.Config(checkpoint=ROOT / PLAY_CHECKPOINTS[env], speed_y=0.1))
+    with pytest.raises(ValueError, match="suffix must be one of"):
+        play.render_video(play.Config(checkpoint=ROOT / PLAY_CHECKPOINTS[env], out=tmp_path / "x.avi"))
+
+
+def test_plot_training_writes_the_png_it_is_given(tmp_path):
+    import plot_training  # noqa: PLC0415
+
+    run = ROOT / "results/rabbit_slope/s1"
+    assert plot_training.main(plot_training.Config(run_dir=run, out=tmp_path / "x.png")) == tmp_path / "x.png"
+    assert (tmp_path / "x.png").is_file() and (tmp_path / "metrics.csv").is_file()
+    assert plot_training.main(plot_training.Config(run_dir=run, out=tmp_path / "d")) == tmp_path / "d" / "curves.png"
+    with pytest.raises(ValueError, match="no metrics.csv"):
+        plot_training.main(plot_training.Config(run_dir=tmp_path / "nothing", out=tmp_path / "y.png"))
