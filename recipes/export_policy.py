@@ -15,6 +15,7 @@ import torch
 import tyro
 from torchrl.envs import ExplorationType, set_exploration_type
 
+import tsl_rl
 from envs import TrainingEnvFactory
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.export import DeployedActor, export
@@ -65,7 +66,8 @@ def compare(actor, paths: dict, env, steps: int, seed: int = 0) -> dict:
 def deployment_metadata(robot: str, base_env, checkpoint, ck: dict, obs_dim: int) -> dict:
     """What a deployment loop needs to know about an exported actor: the env it was trained on,
     the names and order of its inputs and outputs, the action bounds, the HL rate, and the source
-    checkpoint (path, sha256, iteration, samples)."""
+    checkpoint (path, sha256, iteration, samples) and the project versions that trained and exported
+    it ("unknown" for checkpoints older than the version field)."""
     import hashlib  # noqa: PLC0415
 
     act_dim = base_env.action_spec.shape[-1]  # the spec is batched over worlds: one world's bounds
@@ -78,7 +80,8 @@ def deployment_metadata(robot: str, base_env, checkpoint, ck: dict, obs_dim: int
             "action_low": [float(x) for x in low], "action_high": [float(x) for x in high],
             "hl_rate_hz": 1.0 / float(base_env.dt_hl), "checkpoint": str(checkpoint),
             "checkpoint_sha256": hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest(),
-            "iteration": int(ck.get("iteration", -1)), "frames": int(ck.get("frames", -1))}
+            "iteration": int(ck.get("iteration", -1)), "frames": int(ck.get("frames", -1)),
+            "trained_with": str(ck.get("tsl_rl_version", "unknown")), "exported_with": tsl_rl.__version__}
 
 
 def main(cfg: Config) -> dict:

@@ -168,7 +168,8 @@ def test_save_actor_only_keeps_the_actor_and_the_recipe(tmp_path):
     (run / "recipe.json").write_text(json.dumps({"robot": "rabbit", "env_overrides": {"kp": [1.0]}}))
     save_actor_only(src, tmp_path / "actor.pt")
     slim = load(tmp_path / "actor.pt")  # digest verified
-    assert set(slim) == {"iteration", "frames", "wall_s", "actor", "config", "note"}
+    assert set(slim) == {"iteration", "frames", "wall_s", "actor", "config", "recipe", "note"}
+    assert slim["recipe"]["robot"] == "rabbit"  # from recipe.json when the checkpoint has none
     assert torch.equal(slim["actor"]["w"], actor["w"]) and slim["iteration"] == 10
     assert json.loads((tmp_path / "actor.recipe.json").read_text())["env_overrides"] == {"kp": [1.0]}
     bad = run / "checkpoints" / "bad.pt"

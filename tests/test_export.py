@@ -31,6 +31,9 @@ def test_exported_actor_matches_native(tmp_path):
     assert gaps[1] == 0 and gaps[0] > 0 and gaps[2] > 0 and gaps[3] > 0  # planar: no lateral landing offset
     assert abs(m["hl_rate_hz"] - 1 / 0.03) < 1e-6 and m["iteration"] == 525 and len(m["checkpoint_sha256"]) == 64
     assert (m["obs_dim"], m["act_dim"], m["inputs"]) == (9, 4, ["obs", "h", "c"])
+    import tsl_rl  # noqa: PLC0415
+
+    assert m["exported_with"] == tsl_rl.__version__ and m["trained_with"] == "unknown"  # committed before the field
     import onnxruntime  # noqa: PLC0415
 
     custom = onnxruntime.InferenceSession(str(out["paths"]["onnx"])).get_modelmeta().custom_metadata_map

@@ -218,8 +218,12 @@ def test_pruning_deletes_only_this_runs_checkpoints(tmp_path):
     cfg = _tiny_cfg(run, 2, keep_checkpoints=1)
     train(cfg, CueFactory(cfg.policy))
     (own,) = (run / "checkpoints").glob("iter_*.pt")
-    run_id = ckpt_io.load(own)["run_id"]
+    ck = ckpt_io.load(own)
+    run_id = ck["run_id"]
     assert own.name == f"iter_000002_{run_id}.pt"
+    import tsl_rl  # noqa: PLC0415
+
+    assert ck["tsl_rl_version"] == tsl_rl.__version__ != "unknown"  # the installed project's version
     foreign = run / "checkpoints" / "iter_000001_deadbeef.pt"
     ckpt_io.save(foreign, {"iteration": 1})  # another run's checkpoint, copied in by hand
     train(dataclasses.replace(cfg, iterations=4), CueFactory(cfg.policy), resume=str(run))

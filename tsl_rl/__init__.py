@@ -1,0 +1,8 @@
+"""tsl-rl: TorchRL experiments for hierarchical bipedal locomotion (see README.md, DESIGN.md)."""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("tsl-rl")
+except PackageNotFoundError:  # run from a source tree that was never pip-installed
+    __version__ = "unknown"

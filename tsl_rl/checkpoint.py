@@ -102,7 +102,8 @@ def resolve_env(path, requested: str = "", ck: dict | None = None) -> str:
 
 def save_actor_only(src, dst) -> str:
     """A small, evaluable copy of training checkpoint `src` at `dst`: iteration, frames, wall time,
-    actor weights and config (no critic, optimizer or RNG: it cannot resume training), with a note
+    actor weights, config, recipe (robot, env and its overrides), run id and project version (no
+    critic, optimizer or RNG: it cannot resume training), with a note
     naming the full checkpoint's sha256, and the run's recipe.json copied to <dst stem>.recipe.json
     (the env overrides the recipes need to rebuild the training env). Returns dst's digest."""
     src, dst = Path(src), Path(dst)
@@ -114,7 +115,9 @@ def save_actor_only(src, dst) -> str:
     if not recipe.is_file():
         raise CheckpointError(f"no recipe.json in the run folder {src.parent.parent} of {src}")
     full = hashlib.sha256(src.read_bytes()).hexdigest()
-    slim = {k: ck[k] for k in ("iteration", "frames", "wall_s", "actor", "config") if k in ck}
+    slim = {k: ck[k] for k in ("iteration", "frames", "wall_s", "actor", "config", "recipe", "run_id",
+                               "tsl_rl_version") if k in ck}
+    slim.setdefault("recipe", json.loads(recipe.read_text()))  # self-describing without the sidecar too
     slim["note"] = f"actor only (no critic / optimizer: not resumable); full checkpoint sha256 {full}"
     atomic_write_text(dst.with_suffix(".recipe.json"), recipe.read_text())
     return save(dst, slim)

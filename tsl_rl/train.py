@@ -42,6 +42,7 @@ import numpy as np
 import torch
 from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
 
+import tsl_rl
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, check_workers, make_collector, seed_collector
 from tsl_rl.io import RunDirLock, atomic_write, atomic_write_text, remove_stale_temps
@@ -596,7 +597,7 @@ def _checkpoint(run_dir: Path, cfg: TrainConfig, it, frames, actor, critic, ppo,
                 recipe) -> None:
     ck = {"iteration": it, "frames": frames, "wall_s": wall_s, "actor": actor.state_dict(),
           "critic": critic.state_dict(), "optim": ppo.optim.state_dict(), "torch_rng": torch.get_rng_state(),
-          "config": config_to_dict(cfg), "run_id": run_id}
+          "config": config_to_dict(cfg), "run_id": run_id, "tsl_rl_version": tsl_rl.__version__}
     if recipe is not None:
         ck["recipe"] = recipe
     ckpt_io.save(run_dir / "checkpoints" / checkpoint_name(it, run_id), ck)
