@@ -54,8 +54,9 @@ class Config:
     wandb: bool = True
     wandb_online: bool = False
     profiles: tuple[str, ...] = ("SWEEP", "AGGRESSIVE")  # names in envs/scenarios.py
-    idqp_flat_foot: bool = True  # IDQP = tsl_rl.control.idqp.FLAT_FOOT_IDQP (flat feet: 1 cm CoP bound);
-    # False: the point-force formulation (IDQPConfig defaults)
+    # IDQP = tsl_rl.control.idqp.FLAT_FOOT_IDQP (flat feet: 1 cm CoP bound); False: the point-force
+    # formulation (IDQPConfig defaults)
+    idqp_flat_foot: bool = True
 
     def __post_init__(self):
         if len(self.checkpoints) != len(self.robots):
@@ -167,4 +168,4 @@ def main(cfg: Config) -> dict:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(Config))
+    main(tyro.cli(Config, description=__doc__))

@@ -7,7 +7,7 @@ Gymnasium's MuJoCo tasks give float64 observations: they are cast to float32 (To
 DoubleToFloat), the policy's dtype. Discrete action spaces (CartPole) are refused with a clear
 error: the policy is a bounded Gaussian over a Box.
 
-Pendulum-v1 budget and the return it reached are recorded in bench/results.md.
+Pendulum-v1 budget and the return it reached are recorded in bench/results_pendulum.md.
 """
 
 from dataclasses import dataclass, field
@@ -66,4 +66,4 @@ def main(cfg: Config) -> dict:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(Config))
+    main(tyro.cli(Config, description=__doc__))

@@ -236,4 +236,4 @@ def digit_section(r: Path) -> list[str]:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(Config))
+    main(tyro.cli(Config, description=__doc__))

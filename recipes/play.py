@@ -168,7 +168,7 @@ def run_viewer(cfg: Config) -> None:
 
 
 if __name__ == "__main__":
-    c = tyro.cli(Config)
+    c = tyro.cli(Config, description=__doc__)
     if c.viewer:
         run_viewer(c)
     else:

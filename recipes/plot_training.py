@@ -48,4 +48,4 @@ def main(cfg: Config) -> Path:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(Config))
+    main(tyro.cli(Config, description=__doc__))

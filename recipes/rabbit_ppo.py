@@ -15,4 +15,4 @@ import sys
 from task_space_ppo import main, preset_cli
 
 if __name__ == "__main__":
-    main("rabbit", preset_cli("rabbit", sys.argv[1:]))
+    main("rabbit", preset_cli("rabbit", sys.argv[1:], description=__doc__))

@@ -26,15 +26,16 @@ class Config:
     train: TrainConfig = field(default_factory=TrainConfig)
     num_worlds: int = 32  # worlds per batched env (per worker)
     eval_worlds: int = 5  # evaluation worlds (initial states), deterministic policy
-    slope_max_deg: float = 0.0  # training slopes drawn from [slope_min_deg, slope_max_deg]
-    slope_min_deg: float = 0.0  # (deg; negative = downhill)
+    slope_max_deg: float = 0.0  # deg, upper end of the training slopes (one per episode, uniform)
+    slope_min_deg: float = 0.0  # deg, lower end of the training slopes; negative = downhill
     speed_reward_scale: float = 1.0  # m/s, width of the speed reward exp(-(e / scale)^2) (paper: 1)
     speed_resample_prob: float = 0.01  # training: per-HL-step probability of a new speed command
     speed_ramp_prob: float = 0.0  # training: fraction of the new commands reached by a 0.5-2 s linear ramp
     eval_seed: int = 900_001  # env seed of the eval worlds; training uses seed * 100003 + iteration
     resume: str = ""  # RUN_DIR to continue exactly, or "auto": continue train.log.run_dir if it holds a checkpoint
-    env: str = ""  # registered env to train; "" = the recipe's robot (TaskSpaceEnv), "<robot>_e2e" = the
-    # end-to-end joint-PD baseline with the same PPO, collector and evaluation
+    # registered env to train; "" = the recipe's robot (TaskSpaceEnv), "<robot>_e2e" = the end-to-end
+    # joint-PD baseline with the same PPO, collector and evaluation
+    env: str = ""
     randomize: bool = False  # train under domain randomization (envs/randomization.py defaults); eval stays nominal
     eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
 
@@ -79,14 +80,18 @@ PLANAR_PPO = PPOConfig(gamma=0.95, lr=5e-4)
 SLOPE_ITERATIONS = {"rabbit": 550, "walker2d": 800}
 
 
+PRESET_HELP = {
+    "default": "the library defaults (gamma 0.99, lr 3e-4, reward width 1.0), flat ground",
+    "randomized": "'default' under domain randomization",
+    "flat": "the recipe of the committed flat-ground runs (gamma 0.95, lr 5e-4, width 0.5, resample 0.02)",
+    "slope": "'flat' on slopes drawn per episode from -20..20 deg (the paper's planar test range)",
+    "slope_w1": "'slope' with the paper's speed-reward width, 1 m/s",
+    "smoke": "seconds, for tests",
+}
+
+
 def presets(robot: str) -> dict:
-    """Named configs:
-    - 'default': the library defaults (gamma 0.99, lr 3e-4, reward width 1.0), flat ground;
-    - 'randomized': 'default' under domain randomization;
-    - 'flat': the recipe of the committed flat-ground runs (PLANAR_PPO, width 0.5, resample 0.02);
-    - 'slope': 'flat' on slopes drawn per episode from -20..20 deg (the paper's planar test range);
-    - 'slope_w1': 'slope' with the paper's speed-reward width, 1 m/s;
-    - 'smoke': seconds, for tests."""
+    """Named configs, PRESET_HELP says what each is (also in --help)."""
     def planar(name, **kw):
         iters = kw.pop("iterations", 1000)
         return Config(train=TrainConfig(iterations=iters, ppo=dataclasses.replace(PLANAR_PPO),
@@ -121,12 +126,13 @@ def preset_argv(argv, names) -> list[str]:
     return argv
 
 
-def preset_cli(robot: str, argv) -> Config:
+def preset_cli(robot: str, argv, description: str | None = None) -> Config:
     """The planar recipes' command line: a preset of presets(robot) (positional or --preset), then
-    overrides of every Config field (--train.seed 1, --resume auto ...)."""
+    overrides of every Config field (--train.seed 1, --resume auto ...). `description` (the recipe's
+    docstring) heads --help, and each preset's help is PRESET_HELP's line."""
     table = presets(robot)
-    return tyro.extras.overridable_config_cli({k: (k, v) for k, v in table.items()},
-                                              args=preset_argv(argv, table))
+    return tyro.extras.overridable_config_cli({k: (PRESET_HELP[k], v) for k, v in table.items()},
+                                              args=preset_argv(argv, table), description=description)
 
 
 def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:

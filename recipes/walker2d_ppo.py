@@ -8,4 +8,4 @@ import sys
 from task_space_ppo import main, preset_cli
 
 if __name__ == "__main__":
-    main("walker2d", preset_cli("walker2d", sys.argv[1:]))
+    main("walker2d", preset_cli("walker2d", sys.argv[1:], description=__doc__))
