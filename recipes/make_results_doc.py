@@ -58,13 +58,19 @@ def main(cfg: Config) -> str:
              "walking core and its unfinished training are in the last section.", ""]
 
     rows = read(r / "fig_alip_prediction/alip_prediction_summary.csv")
-    body = ["| geometry | low level | steps | RMSE [m/s] | bias [m/s] | RMSE with the actual step time |",
-            "|---|---|---|---|---|---|"]
-    body += [f"| {x['geometry']} | {x['controller']} | {x['steps']} | {fnum(x['rmse_mps'])} | {fnum(x['bias_mps'])} "
-             f"| {fnum(x['rmse_timed_mps'])} |" for x in rows]
+
+    def pert(x: dict) -> str:  # the paper's cells say "none"; summaries before the extra rows have no column
+        p = x.get("perturbation", "none")
+        return "none (paper)" if p == "none" else f"EXTRA: {p}"
+    body = ["| geometry | low level | perturbation | steps | RMSE [m/s] | bias [m/s] | RMSE, actual step time |",
+            "|---|---|---|---|---|---|---|"]
+    body += [f"| {x['geometry']} | {x['controller']} | {pert(x)} | {x['steps']} | {fnum(x['rmse_mps'])} "
+             f"| {fnum(x['bias_mps'])} | {fnum(x['rmse_timed_mps'])} |" for x in rows]
     body += ["", "Differs: in our models neither geometry nor controller matters much (ID-QP equals FL while no "
              "limit binds); the error is dominated by touchdown timing (steps end before the nominal T), as the "
-             "prediction with the actual step time shows."]
+             "prediction with the actual step time shows. The extra rows (not the paper's conditions) perturb what "
+             "the ALIP neglects: heavier legs raise the model error (the RMSE with the actual step time), an "
+             "actuation delay shifts the touchdown timing (results/fig_alip_prediction/README.md)."]
     lines += section("ALIP prediction of L^y (paper Fig. 'Prediction of L^y at the end of each step')",
                      "under non-ideal conditions (real geometry, ID-QP) the ALIP prediction of L^y at the end of "
                      "the step differs significantly from the actual value.", "fig_alip_prediction/alip_prediction.png",

@@ -30,15 +30,21 @@ def test_alip_walk_digit_smoke(tmp_path):
 def test_fig_alip_prediction_smoke(tmp_path):
     import fig_alip_prediction as fig  # noqa: PLC0415
 
-    out = fig.main(fig.Config(seconds=2.0, worlds=1, skip_steps=1, out=tmp_path, wandb=False))
-    summary = {(s["geometry"], s["controller"]): s for s in out["summary"]}
-    assert set(summary) == set(fig.CELLS)
+    cfg = fig.Config(seconds=2.0, worlds=1, skip_steps=1, out=tmp_path, wandb=False)
+    out = fig.main(cfg)
+    summary = {(s["geometry"], s["controller"], s["perturbation"]): s for s in out["summary"]}
+    assert set(summary) == set(fig.CELLS) | set(fig.extra_cells(cfg))
+    assert [s["row"] for s in out["summary"]] == ["paper"] * 4 + ["extra"] * 4  # the paper's cells first, kept
     for s in summary.values():
         assert s["falls"] == 0 and s["steps"] >= 2
         # ALIP with the actual step time predicts the touchdown L^y within 5 % of m H * 1 m/s
         assert s["rmse_timed_mps"] < 0.05 and s["rmse_timed_mps"] <= s["rmse_mps"]
+    delay = summary[("ideal", "FL", "delay 20 ms")]
+    assert delay["low_level"] == "reference"  # the compiled FL has no torque queue
+    # the perturbations change the walk: steps end at other times than in the ideal cell
+    assert delay["step_duration_mean_s"] < summary[("ideal", "FL", "none")]["step_duration_mean_s"] - 0.005
     rows = (tmp_path / "alip_prediction.csv").read_text().splitlines()
-    assert rows[0].startswith("geometry,controller") and len(rows) > 8
+    assert rows[0].startswith("geometry,controller,perturbation") and len(rows) > 16
     assert (tmp_path / "alip_prediction.png").stat().st_size > 1000
 
 
@@ -48,6 +54,23 @@ def test_fig_alip_prediction_rejects_bad_phase():
 
     with pytest.raises(ValueError, match="predict_phase"):
         fig.Config(predict_phase=1.5)
+    with pytest.raises(ValueError, match="leg_mass_scale"):
+        fig.Config(leg_mass_scale=0.0)
+
+
+def test_scale_leg_masses_keeps_the_torso():
+    import fig_alip_prediction as fig  # noqa: PLC0415
+
+    from envs import make_env  # noqa: PLC0415
+
+    env = make_env("rabbit", num_worlds=2)
+    m, torso = env.model, env.task.torso_body
+    before, total = m.body_mass.copy(), float(m.body_subtreemass[torso])
+    fig.scale_leg_masses(env, 1.5)
+    legs = [b for b in range(m.nbody) if b != torso and before[b] > 0]
+    assert m.body_mass[torso] == before[torso] and len(legs) == 4
+    assert all(abs(m.body_mass[b] - 1.5 * before[b]) < 1e-12 for b in legs)
+    assert abs(m.body_subtreemass[torso] - (total + 0.5 * sum(before[b] for b in legs))) < 1e-9
 
 
 RABBIT_CKPT = Path(__file__).resolve().parents[1] / "results/rabbit_ppo/checkpoint_iter525.pt"
