@@ -40,3 +40,16 @@ def test_reliability_doc_refuses_a_fault_without_its_text(tmp_path):
                                              'def test_x():\n    pass\n')
     with pytest.raises(ValueError, match="orphan"):
         reliability_doc.collect(tmp_path)
+
+
+def test_readme_and_docs_cite_only_files_in_the_repository():
+    """README.md and docs/*.md name files by repository path: each must exist (a renamed module or
+    a launch script that was never committed is caught), and none may point outside the repository."""
+    root = Path(__file__).resolve().parents[1]
+    dirs = "bench|cluster|docs|envs|recipes|results|tests|tsl_rl"
+    cited = re.compile(rf"`((?:{dirs})/[\w./-]*\w\.(?:py|md|json|csv|xml|yaml|sh|c|cpp|png))`")
+    for page in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+        text = page.read_text()
+        assert "../shared" not in text, f"{page.name} points outside the repository"
+        missing = sorted({p for p in cited.findall(text) if "<" not in p and not (root / p).exists()})
+        assert not missing, f"{page.name} cites files that do not exist: {missing}"
