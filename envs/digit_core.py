@@ -145,6 +145,15 @@ class DigitCore(WorldsCore):
         return model, C.ROBOT, None, [DigitWorld(model, self.twin) for _ in range(cfg.num_worlds)]
 
     # ------------------------------------------------------------------ reset
+    def alip_parameters(self) -> dict:
+        """What an ALIP planner needs to know about this env (tsl_rl.planners.alip_planner_for):
+        the 3D model, the nominal robot's mass, the ALIP height H, the gait's step duration and
+        width, the action bounds and the HL period."""
+        cfg = self.cfg
+        return {"dims": 3, "mass": self.worlds[0].mass, "height": self.alip_height,
+                "step_duration": cfg.gait.step_duration, "step_width": self.stance_width,
+                "action_low": cfg.action_low, "action_high": cfg.action_high, "hl_period": self.dt_hl}
+
     def _reset_worlds(self, idx):
         for i in idx:  # solver state must not carry over resets (exact resume)
             if self._ft_gait is not None:

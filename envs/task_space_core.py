@@ -131,6 +131,15 @@ class TaskSpaceCore(WorldsCore):
         self.stance_start = np.zeros((n, 3))  # stance contact point at its touchdown
         self._ro = np.zeros((n, World.READOUT))  # per-world state readout (World.readout layout)
 
+    def alip_parameters(self) -> dict:
+        """What an ALIP planner needs to know about this env (tsl_rl.planners.alip_planner_for):
+        the planar model, the robot's mass (the torso's subtree), the nominal height as H, the
+        gait's step duration and the action bounds."""
+        cfg = self.cfg
+        return {"dims": 2, "mass": float(self.model.body_subtreemass[self.task.torso_body]),
+                "height": cfg.gait.nominal_height, "step_duration": cfg.gait.step_duration,
+                "action_low": cfg.action_low, "action_high": cfg.action_high}
+
     def _reset_world(self, i):
         cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
         v = self._new_episode(i)

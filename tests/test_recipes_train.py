@@ -202,7 +202,7 @@ def test_fig_slope_grid_runs_for_digit(digit_smoke_checkpoints, tmp_path):
 
 def test_fig_force_push_and_alip_comparison_run_for_digit(digit_smoke_checkpoints, tmp_path):
     """The push map and the HL-vs-ALIP comparison take Digit checkpoints (the ALIP side is the 3D
-    planner: tsl_rl.planners.alip_planner_for dispatches on the robot; L_CoM is |L| there)."""
+    planner: tsl_rl.planners.alip_planner_for dispatches on the env's alip_parameters(); L_CoM is |L| there)."""
     import fig_alip_comparison as alip_fig  # noqa: PLC0415
     import fig_force_push as push_fig  # noqa: PLC0415
 

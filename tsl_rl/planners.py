@@ -79,16 +79,24 @@ class ALIPPlanner:
 
 
 def alip_planner_for(env, **overrides):
-    """The ALIP planner of `env`: ALIPPlanner for a TaskSpaceEnv-like env (mass from its model, H
-    and T from its gait; overrides: other ALIPPlannerConfig fields, e.g. integral_gain), or
-    ALIP3DPlanner for the 3D Digit env (overrides: ALIP3DPlannerConfig fields)."""
-    if getattr(env.cfg, "robot", "") == "digit":
-        return alip3d_planner_for(env, **overrides)
-    gait = env.cfg.gait
-    return ALIPPlanner(ALIPPlannerConfig(
-        mass=float(env.model.body_subtreemass[env.task.torso_body]), height=gait.nominal_height,
-        step_duration=gait.step_duration, action_low=env.cfg.action_low, action_high=env.cfg.action_high,
-        **overrides))
+    """The ALIP planner of `env`, from what the env declares (its `alip_parameters()`: the model's
+    dimension, mass, H, T, bounds ...): ALIPPlanner for a planar task-space env, ALIP3DPlanner for
+    a 3D one. overrides: other fields of the planner's config (e.g. integral_gain)."""
+    params = _alip_parameters(env)
+    dims = params.pop("dims")
+    if dims == 3:
+        return ALIP3DPlanner(ALIP3DPlannerConfig(**params, **overrides))
+    if dims != 2:
+        raise ValueError(f"alip_parameters()['dims'] must be 2 or 3, got {dims!r}")
+    return ALIPPlanner(ALIPPlannerConfig(**params, **overrides))
+
+
+def _alip_parameters(env) -> dict:
+    base = getattr(env, "base_env", env)  # a TransformedEnv's wrapped env
+    if not hasattr(base, "alip_parameters"):
+        raise TypeError(f"{type(base).__name__} declares no alip_parameters(): the ALIP planner drives task-space "
+                        "envs (e.g. 'rabbit', 'walker2d', 'digit'), not joint-level ones")
+    return dict(base.alip_parameters())
 
 
 @dataclass(frozen=True)
@@ -169,9 +177,9 @@ class ALIP3DPlanner:
 
 
 def alip3d_planner_for(env, **overrides) -> ALIP3DPlanner:
-    """ALIP3DPlanner for a DigitEnv-like env; overrides: other ALIP3DPlannerConfig fields."""
-    gait = env.cfg.gait
-    return ALIP3DPlanner(ALIP3DPlannerConfig(
-        mass=env.worlds[0].mass, height=env.alip_height, step_duration=gait.step_duration,
-        step_width=env.stance_width, action_low=env.cfg.action_low, action_high=env.cfg.action_high,
-        hl_period=env.dt_hl, **overrides))
+    """ALIP3DPlanner for a 3D task-space env (a DigitEnv-like one); overrides: other
+    ALIP3DPlannerConfig fields."""
+    params = _alip_parameters(env)
+    if params.pop("dims") != 3:
+        raise ValueError(f"alip3d_planner_for needs a 3D task-space env, got {type(env).__name__}")
+    return ALIP3DPlanner(ALIP3DPlannerConfig(**params, **overrides))
