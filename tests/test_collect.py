@@ -86,8 +86,10 @@ def test_rollout_policy_is_the_torchrl_modules_step():
         assert torch.equal(b["action"], b["loc"]) == (mode is not ExplorationType.RANDOM)
     assert isinstance(rollout_policy(*make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9,
                                                         _factory()().action_spec)), TensorDictSequential)
-    with pytest.raises(ValueError, match="LSTMModule"):
+    with pytest.raises(ValueError, match="needs recurrent actor and critic"):
         RolloutPolicy(*make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9, _factory()().action_spec))
+    with pytest.raises(ValueError, match="not built by tsl_rl.policy.make_actor_critic"):
+        RolloutPolicy(TensorDictSequential(), TensorDictSequential())
     batches = []
     for fused in (False, True):
         torch.manual_seed(11)
@@ -331,3 +333,24 @@ def test_two_ray_runs_are_bit_identical(tmp_path):
         weights.append(ckpt_io.load_latest_good(tmp_path / run / "checkpoints")[1]["actor"])
     for k in weights[0]:
         assert torch.equal(weights[0][k], weights[1][k]), k
+
+
+def test_named_parts_travel_with_copies_and_keep_the_state_dict_keys():
+    """make_actor_critic names its networks' pieces (tsl_rl.policy.parts) as a plain attribute: a
+    deepcopy's or an unpickled copy's parts are that copy's own modules, and the state_dict keys are
+    the TorchRL modules' (committed checkpoints load unchanged)."""
+    import copy  # noqa: PLC0415
+    import pickle  # noqa: PLC0415
+
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+    from tsl_rl.policy import parts  # noqa: PLC0415
+
+    actor, critic = make_actor_critic(PolicyConfig(hidden=8), 9, _factory()().action_spec)
+    for clone in (copy.deepcopy(actor), pickle.loads(pickle.dumps(actor))):
+        mods = {id(m) for m in clone.modules()}
+        p = parts(clone)
+        assert {id(p.norm), id(p.lstm), id(p.head)} <= mods and not {id(m) for m in actor.modules()} & mods
+    assert parts(critic).head.out_features == 1
+    committed = ckpt_io.load("results/rabbit_ppo/checkpoint_iter525.pt")
+    full, _ = make_actor_critic(PolicyConfig(**committed["config"]["policy"]), 9, _factory()().action_spec)
+    assert set(full.state_dict()) == set(committed["actor"])

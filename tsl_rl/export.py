@@ -11,9 +11,8 @@ from pathlib import Path
 
 import torch
 from torch import nn
-from torchrl.modules import LSTMModule
 
-from tsl_rl.policy import RunningNorm, SigmoidToBounds
+from tsl_rl.policy import parts
 
 
 class DeployedActor(nn.Module):
@@ -21,14 +20,10 @@ class DeployedActor(nn.Module):
 
     def __init__(self, actor):
         super().__init__()
-        norms = [m for m in actor.modules() if isinstance(m, RunningNorm)]
-        lstms = [m for m in actor.modules() if isinstance(m, LSTMModule)]
-        bounds = [m for m in actor.modules() if isinstance(m, SigmoidToBounds)]
-        if len(norms) != 1 or len(lstms) != 1 or len(bounds) != 1:
-            raise ValueError(f"expected a recurrent tsl_rl actor (one RunningNorm, LSTMModule, SigmoidToBounds), "
-                             f"found {len(norms)}, {len(lstms)}, {len(bounds)}")
-        norm, lstm, bound = norms[0], lstms[0].lstm, bounds[0]
-        linear = next(m for m in bound_parent(actor, bound) if isinstance(m, nn.Linear))
+        p = parts(actor)
+        if p.lstm is None:
+            raise ValueError("expected a recurrent tsl_rl actor (PolicyConfig.recurrent); this one is feed-forward")
+        norm, lstm, linear, bound = p.norm, p.lstm.lstm, p.head[0], p.head[1]
         self.register_buffer("mean", norm.mean.float().clone())
         self.register_buffer("std", norm.std().float().clone())
         self.clip = float(norm.clip)
@@ -50,14 +45,6 @@ class DeployedActor(nn.Module):
         """Zero recurrent state (h, c) for `batch` new episodes."""
         z = torch.zeros(self.num_layers, batch, self.hidden_size)
         return z, z.clone()
-
-
-def bound_parent(actor, bound: nn.Module):
-    """Children of the nn.Sequential head that holds `bound` (Linear -> SigmoidToBounds -> scale)."""
-    for m in actor.modules():
-        if isinstance(m, nn.Sequential) and any(child is bound for child in m):
-            return list(m)
-    raise ValueError("the actor's head (Linear, SigmoidToBounds, scale) was not found")
 
 
 METADATA_FILE = "tsl_rl_metadata.json"  # the TorchScript extra file; ONNX: metadata_props["tsl_rl"]

@@ -11,6 +11,7 @@ checkpoints; its statistics are updated by the learner after each PPO update, ne
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictModuleBase, TensorDictSequential
@@ -89,18 +90,47 @@ class SigmoidToBounds(nn.Module):
         return self.low + self.span * torch.sigmoid(x)
 
 
-def _trunk(cfg: PolicyConfig, obs_dim: int, tag: str, norm: RunningNorm) -> TensorDictSequential:
-    """Normalize -> LSTM (or MLP) -> embedding key f"emb_{tag}"."""
+class Parts(NamedTuple):
+    """The pieces of one network of make_actor_critic, named (what the fused collection step, the
+    learner's critic pass and the exporter run): its input normalizer, its LSTMModule (None for
+    a feed-forward net) and its output head (actor: Linear -> SigmoidToBounds -> std; critic: the
+    value Linear)."""
+
+    norm: RunningNorm
+    lstm: LSTMModule | None
+    head: nn.Module
+
+
+PARTS_ATTR = "tsl_parts"  # a plain attribute (not a submodule): the state_dict keys stay TorchRL's
+
+
+def parts(net) -> Parts:
+    """The named Parts of an actor or critic built by make_actor_critic (they travel with deepcopy
+    and pickling, so workers' and the learner's copies have them too)."""
+    p = net.__dict__.get(PARTS_ATTR)
+    if not isinstance(p, Parts):
+        raise ValueError(f"{type(net).__name__} was not built by tsl_rl.policy.make_actor_critic (no named parts)")
+    return p
+
+
+def _attach(net, norm, core, head):
+    net.__dict__[PARTS_ATTR] = Parts(norm, core if isinstance(core, LSTMModule) else None, head)
+    return net
+
+
+def _trunk(cfg: PolicyConfig, obs_dim: int, tag: str, norm: RunningNorm) -> tuple[TensorDictSequential, nn.Module]:
+    """Normalize -> LSTM (or MLP) -> embedding key f"emb_{tag}"; returns (trunk, its LSTMModule or MLP)."""
     mods = [TensorDictModule(norm, in_keys=["observation"], out_keys=[f"obs_n_{tag}"])]
     if cfg.recurrent:
-        mods.append(LSTMModule(input_size=obs_dim, hidden_size=cfg.hidden, num_layers=cfg.layers,
-                               in_keys=[f"obs_n_{tag}", f"rs_h_{tag}", f"rs_c_{tag}"],
-                               out_keys=[f"emb_{tag}", ("next", f"rs_h_{tag}"), ("next", f"rs_c_{tag}")]))
+        core = LSTMModule(input_size=obs_dim, hidden_size=cfg.hidden, num_layers=cfg.layers,
+                          in_keys=[f"obs_n_{tag}", f"rs_h_{tag}", f"rs_c_{tag}"],
+                          out_keys=[f"emb_{tag}", ("next", f"rs_h_{tag}"), ("next", f"rs_c_{tag}")])
+        mods.append(core)
     else:
-        mlp = MLP(in_features=obs_dim, out_features=cfg.hidden, num_cells=[cfg.hidden] * (cfg.layers - 1),
-                  activation_class=nn.ReLU, activate_last_layer=True)
-        mods.append(TensorDictModule(mlp, in_keys=[f"obs_n_{tag}"], out_keys=[f"emb_{tag}"]))
-    return TensorDictSequential(*mods)
+        core = MLP(in_features=obs_dim, out_features=cfg.hidden, num_cells=[cfg.hidden] * (cfg.layers - 1),
+                   activation_class=nn.ReLU, activate_last_layer=True)
+        mods.append(TensorDictModule(core, in_keys=[f"obs_n_{tag}"], out_keys=[f"emb_{tag}"]))
+    return TensorDictSequential(*mods), core
 
 
 def make_actor_critic(cfg: PolicyConfig, obs_dim: int, action_spec):
@@ -115,16 +145,17 @@ def make_actor_critic(cfg: PolicyConfig, obs_dim: int, action_spec):
     with torch.no_grad():  # per-dimension log-std (a buffer when fixed, a Parameter when learned)
         scale.state_independent_scale.copy_(std.log())
     head = nn.Sequential(nn.Linear(cfg.hidden, act_dim), SigmoidToBounds(low, high), scale)
-    actor_net = TensorDictSequential(_trunk(cfg, obs_dim, "a", norm_a),
-                                     TensorDictModule(head, in_keys=["emb_a"], out_keys=["loc", "scale"]))
+    trunk_a, core_a = _trunk(cfg, obs_dim, "a", norm_a)
+    actor_net = TensorDictSequential(trunk_a, TensorDictModule(head, in_keys=["emb_a"], out_keys=["loc", "scale"]))
     actor = ProbabilisticActor(actor_net, in_keys=["loc", "scale"], out_keys=["action"],
                                distribution_class=IndependentNormal, return_log_prob=True)
-    critic = TensorDictSequential(_trunk(cfg, obs_dim, "c", norm_c),
-                                  ValueOperator(nn.Linear(cfg.hidden, 1), in_keys=["emb_c"]))
+    trunk_c, core_c = _trunk(cfg, obs_dim, "c", norm_c)
+    value = nn.Linear(cfg.hidden, 1)
+    critic = TensorDictSequential(trunk_c, ValueOperator(value, in_keys=["emb_c"]))
     with torch.no_grad():  # small initial outputs: mid-range actions, near-zero values
         head[0].weight.mul_(0.01)
         head[0].bias.zero_()
-    return actor, critic
+    return _attach(actor, norm_a, core_a, head), _attach(critic, norm_c, core_c, value)
 
 
 class RolloutPolicy(TensorDictModuleBase):
@@ -151,17 +182,11 @@ class RolloutPolicy(TensorDictModuleBase):
         super().__init__()
         self.actor = actor
         self.critic = critic if collect_critic else None  # not shipped to the workers unless used
-        lstms = [[m for m in net.modules() if isinstance(m, LSTMModule)] for net in (actor, critic)]
-        if any(len(x) != 1 for x in lstms):
-            raise ValueError("RolloutPolicy needs one LSTMModule in each of actor and critic (PolicyConfig.recurrent)")
-        heads = [m for m in actor.modules() if isinstance(m, nn.Sequential) and len(m) == 3
-                 and isinstance(m[2], AddStateIndependentNormalScale)]
-        values = [m for m in critic.modules() if isinstance(m, ValueOperator)]
-        if len(heads) != 1 or len(values) != 1:
-            raise ValueError("RolloutPolicy expects the actor and critic of make_actor_critic")
-        norm_a, norm_c = normalizers(actor, critic)
-        critic_parts = (norm_c, lstms[1][0], values[0].module) if collect_critic else (None, None, None)
-        self._parts = (norm_a, lstms[0][0], heads[0], *critic_parts)  # not re-registered
+        pa, pc = parts(actor), parts(critic)
+        if pa.lstm is None or pc.lstm is None:
+            raise ValueError("RolloutPolicy needs recurrent actor and critic (PolicyConfig.recurrent)")
+        critic_parts = tuple(pc) if collect_critic else (None, None, None)
+        self._parts = (*pa, *critic_parts)  # a tuple: not re-registered as submodules
         self.collect_critic = collect_critic
         critic_state = ["rs_h_c", "rs_c_c"]
         self.learner_keys = () if collect_critic else tuple(critic_state)
@@ -262,14 +287,14 @@ def critic_pass(policy: RolloutPolicy, data) -> None:
 def rollout_policy(actor, critic, collect_critic: bool = True):
     """The collectors' policy: RolloutPolicy for recurrent nets (the critic left to the learner's
     critic_pass unless collect_critic), else the TorchRL modules in a row (critic included)."""
-    if any(isinstance(m, LSTMModule) for m in actor.modules()):
+    if parts(actor).lstm is not None:
         return RolloutPolicy(actor, critic, collect_critic=collect_critic)
     return TensorDictSequential(actor, critic)
 
 
 def normalizers(actor, critic) -> list[RunningNorm]:
     """The RunningNorm modules of an actor-critic (updated together by the learner)."""
-    return [m for net in (actor, critic) for m in net.modules() if isinstance(m, RunningNorm)]
+    return [parts(actor).norm, parts(critic).norm]
 
 
 def primers(actor, critic):
@@ -279,7 +304,4 @@ def primers(actor, critic):
 
 def std_log(actor) -> float:
     """Mean log-std of the actor (for logging)."""
-    for m in actor.modules():
-        if isinstance(m, AddStateIndependentNormalScale):
-            return float(m.state_independent_scale.mean())
-    return math.nan
+    return float(parts(actor).head[2].state_independent_scale.mean())
