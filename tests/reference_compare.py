@@ -5,10 +5,11 @@ import numpy as np
 from envs.reference_gait import load_reference, reference_path
 
 
-def assert_regenerates(robot: str, tmp_path, atol: float) -> None:
+def assert_regenerates(robot: str, tmp_path, atol: float, atol_qvel: float | None = None) -> None:
     """The script is deterministic (two runs here: the same bytes), and its output matches the
     committed file: bit for bit on the machine type that made it; elsewhere (another CPU's
-    floating-point rounding in MuJoCo / pinocchio) the same header and every value within atol."""
+    floating-point rounding in MuJoCo / pinocchio) the same header, the positions within atol and
+    the velocities within atol_qvel (default atol)."""
     import make_reference_gait  # noqa: PLC0415
 
     first = make_reference_gait.main(make_reference_gait.Config(robot=robot, out=tmp_path / "a.csv"))
@@ -19,4 +20,5 @@ def assert_regenerates(robot: str, tmp_path, atol: float) -> None:
     new, old = load_reference(robot, first), load_reference(robot, reference_path(robot))
     assert (new.speed_command, new.qpos.shape, new.qvel.shape) == (old.speed_command, old.qpos.shape, old.qvel.shape)
     assert abs(new.speed - old.speed) < atol and abs(new.cycle_duration - old.cycle_duration) < 1e-9
-    assert np.allclose(new.qpos, old.qpos, rtol=0, atol=atol) and np.allclose(new.qvel, old.qvel, rtol=0, atol=atol)
+    dq, dv = np.abs(new.qpos - old.qpos).max(), np.abs(new.qvel - old.qvel).max()
+    assert dq <= atol and dv <= (atol if atol_qvel is None else atol_qvel), (dq, dv)

@@ -21,8 +21,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
 def test_digit_reference_gait_regenerates_bit_identically(tmp_path):
     from tests.reference_compare import assert_regenerates  # noqa: PLC0415
 
-    # recorded after seconds of TSID walking: last-bit differences across CPUs grow to ~1e-4
-    assert_regenerates("digit", tmp_path, atol=1e-3)
+    # recorded after seconds of TSID walking: last-bit differences across CPUs grow. Measured
+    # against the committed file (2026-12-20, an AMD EPYC machine; the same bytes from a432386's
+    # code and today's): max |dqpos| 2.7e-4, max |dqvel| 2.3e-3 (rad/s or m/s, of ~1 m/s walking)
+    assert_regenerates("digit", tmp_path, atol=1e-3, atol_qvel=1e-2)
 
 
 def test_digit_reference_is_one_forward_walking_cycle():
