@@ -2,7 +2,7 @@
 actuals, contacts) plus the HL steps, in one columnar .npz file for offline analysis.
 
     rec = TrajectoryRecorder(env)          # TaskSpaceEnv (low_level "reference" or "idqp") or DigitEnv
-    logs = tsl_rl.evaluate.rollout(env, policy, steps)
+    logs = tsl_rl.rollout.rollout(env, policy, steps)
     rec.save("run.npz", logs)
 
 Schema (also stored in the file as JSON text under "schema"): each key is one column; rows of
@@ -19,7 +19,7 @@ Schema (also stored in the file as JSON text under "schema"): each key is one co
     tick/y          (R, ny)   the same outputs measured before the tick
     tick/contact    (R, 2)    1.0 where the left / right foot touches the ground
     tick/fallback   (R,)      1.0 where the LL used its documented fallback (ID-QP, TSID)
-    hl/<key>        (T, N, .) tsl_rl.evaluate.rollout's logs: observation, action, reward, done,
+    hl/<key>        (T, N, .) tsl_rl.rollout.rollout's logs: observation, action, reward, done,
                               terminated, info/*, terms/*
 
 Planar outputs (TaskSpaceEnv, see tsl_rl.control.outputs): torso pitch [rad], base height above

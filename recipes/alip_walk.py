@@ -15,10 +15,11 @@ import tyro
 
 from envs import make_env
 from tsl_rl.control.idqp import FLAT_FOOT_IDQP
-from tsl_rl.evaluate import rollout, speed_tracking
 from tsl_rl.io import atomic_write_text
+from tsl_rl.metrics import speed_tracking
 from tsl_rl.planners import alip3d_planner_for, alip_planner_for
 from tsl_rl.plots import speed_plot
+from tsl_rl.rollout import rollout
 
 
 @dataclass

@@ -6,7 +6,7 @@ Deterministic policy (mean action), `worlds` initial states from `seed` (not a t
 Prints speed RMSE (e_vx = v_avg - v_d over each world's episode until a fall; also "settled",
 without the 0.75 s after each command change) and falls; writes
 <out>/<name>.csv (time, command, every world's v_avg, world 0's actions), .png, and
-<name>_gait.csv (per world: tsl_rl.evaluate.gait_diagnostics; means printed as gait/*).
+<name>_gait.csv (per world: tsl_rl.metrics.gait_diagnostics; means printed as gait/*).
 With --dump, also <name>_trajectory.npz: every LL tick (states, torques, task-space references
 and actuals, contacts) and the HL logs, schema in envs/trajectory.py (the planar envs then run
 the reference Python low level, the same rollout as the fast one).
@@ -25,10 +25,11 @@ from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
-from tsl_rl.evaluate import gait_diagnostics, mean_ci95, speed_rmse, write_table
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write_text
+from tsl_rl.metrics import gait_diagnostics, mean_ci95, speed_rmse
 from tsl_rl.plots import tracking_and_actions_plot
+from tsl_rl.tables import write_table
 
 
 @dataclass

@@ -24,11 +24,13 @@ import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
 from envs import TrainingEnvFactory, episode_steps_for, make_env, scenarios  # noqa: E402
-from tsl_rl.evaluate import rollout, speed_rmse, until_fall, write_table  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
+from tsl_rl.metrics import speed_rmse, until_fall  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
+from tsl_rl.rollout import rollout  # noqa: E402
+from tsl_rl.tables import write_table  # noqa: E402
 
 
 @dataclass

@@ -39,10 +39,11 @@ import tyro  # noqa: E402
 from envs import make_env  # noqa: E402
 from envs.randomization import RandomizationConfig  # noqa: E402
 from tsl_rl import alip  # noqa: E402
-from tsl_rl.evaluate import rollout, write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
+from tsl_rl.rollout import rollout  # noqa: E402
+from tsl_rl.tables import write_table  # noqa: E402
 
 # the paper's 2x2 design: (geometry, controller, perturbation)
 CELLS = (("ideal", "FL", "none"), ("ideal", "ID-QP", "none"), ("real", "FL", "none"), ("real", "ID-QP", "none"))

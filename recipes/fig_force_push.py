@@ -6,7 +6,7 @@ grid of forces x durations, started at chosen gait phases, while the speed comma
 
 Each (duration, phase) is one batched env whose worlds carry the forces (x `repeats` initial
 states). A push starts at the first HL step after `warmup_s` where the world's gait phase reaches
-the chosen phase (tsl_rl.evaluate.PushAtPhase); survival is judged until `survive_s` after the
+the chosen phase (tsl_rl.rollout.PushAtPhase); survival is judged until `survive_s` after the
 push ends. Cells run in `workers` processes; finished cells are kept in
 <out>/.force_push_<robot>.progress.jsonl, so a rerun of an interrupted grid resumes it with identical
 results. Writes <out>/force_push_<robot>.csv (one row per episode), force_push_<robot>.png
@@ -28,10 +28,13 @@ from envs import (
     hl_period,  # noqa: E402
 )
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
-from tsl_rl.evaluate import PushAtPhase, file_sha256, run_cells, until_fall, write_table  # noqa: E402
+from tsl_rl.cells import run_cells  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write  # noqa: E402
+from tsl_rl.metrics import until_fall  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
+from tsl_rl.rollout import PushAtPhase  # noqa: E402
+from tsl_rl.tables import file_sha256, write_table  # noqa: E402
 
 
 @dataclass

@@ -32,10 +32,10 @@ from envs import (
     episode_steps_for,  # noqa: E402
 )
 from envs.scenarios import STAIRS, SWEEP  # noqa: E402
-from tsl_rl.evaluate import write_table  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
+from tsl_rl.tables import write_table  # noqa: E402
 
 PROFILES = {"stairs": (STAIRS, 15.0), "sweep": (SWEEP, 9.0)}
 

@@ -39,11 +39,11 @@ from task_space_ppo import main as train_main  # noqa: E402
 from envs import make_config  # noqa: E402
 from envs.digit_end_to_end import default_gains  # noqa: E402
 from envs.robots.digit_model import load_digit  # noqa: E402
-from tsl_rl.evaluate import write_table  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.policy import PolicyConfig  # noqa: E402
 from tsl_rl.ppo import PPOConfig  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
+from tsl_rl.tables import write_table  # noqa: E402
 from tsl_rl.train import LogConfig, TrainConfig  # noqa: E402
 
 # end-to-end knobs of the tuning sweep: (env overrides, policy std as a fraction of the action range)

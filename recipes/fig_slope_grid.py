@@ -16,7 +16,7 @@ without a colour, and the cells CSV also gives the RMSE over the episodes that d
 (slope_max_deg = 0) meet every non-zero slope outside their training distribution.
 Cells run in `workers` processes; each finished cell is kept in <out>/.slope_grid_<robot>.progress.jsonl,
 so a rerun of an interrupted grid (same settings and checkpoint) resumes it with identical results.
-Writes <out>/slope_grid_<robot>.csv (one row per episode: tsl_rl.evaluate.episode_table),
+Writes <out>/slope_grid_<robot>.csv (one row per episode: tsl_rl.tables.episode_table),
 slope_grid_<robot>_cells.csv and slope_grid_<robot>.png (RMSE heatmap, falls marked), and logs
 them to W&B.
 """
@@ -36,10 +36,11 @@ from envs import (
     episode_steps_for,  # noqa: E402
 )
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
-from tsl_rl.evaluate import episode_table, file_sha256, read_table, run_cells, write_table  # noqa: E402
+from tsl_rl.cells import run_cells  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
+from tsl_rl.tables import episode_table, file_sha256, read_table, write_table  # noqa: E402
 
 
 @dataclass

@@ -28,10 +28,11 @@ import tyro  # noqa: E402
 from envs import TrainingEnvFactory, episode_steps_for, make_config, scenarios  # noqa: E402
 from tsl_rl.control.fl import FLConfig
 from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: E402
-from tsl_rl.evaluate import speed_rmse, until_fall, write_table  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
+from tsl_rl.metrics import speed_rmse, until_fall  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
+from tsl_rl.tables import write_table  # noqa: E402
 
 CONTROLLERS = {"FL": "fast", "IDQP": "idqp"}
 GAIN_SCALE = {"high": (1.0, 1.0), "low": (0.25, 0.5)}  # (kp factor, kd factor)

@@ -1,6 +1,6 @@
 import numpy as np
 
-from tsl_rl.evaluate import settled_mask, speed_rmse
+from tsl_rl.metrics import settled_mask, speed_rmse
 
 
 def test_settled_mask_counts_steps_since_command_change():
@@ -35,8 +35,8 @@ def test_push_at_phase_starts_at_the_phase_and_the_push_matters():
     import numpy as np  # noqa: PLC0415
 
     from envs import make_env  # noqa: PLC0415
-    from tsl_rl.evaluate import PushAtPhase, rollout  # noqa: PLC0415
     from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
+    from tsl_rl.rollout import PushAtPhase, rollout  # noqa: PLC0415
 
     env = make_env("rabbit", num_worlds=3, speed_range=(0.5, 0.5), speed_resample_prob=0.0, episode_steps=120)
     push = PushAtPhase(env, [0.0, 150.0, -150.0], 0.3, phase=0.5, after_s=1.0)
@@ -53,8 +53,9 @@ def test_push_at_phase_starts_at_the_phase_and_the_push_matters():
 def test_gait_diagnostics_of_alip_walking():
 
     from envs import make_env  # noqa: PLC0415
-    from tsl_rl.evaluate import gait_diagnostics, rollout  # noqa: PLC0415
+    from tsl_rl.metrics import gait_diagnostics  # noqa: PLC0415
     from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
+    from tsl_rl.rollout import rollout  # noqa: PLC0415
 
     v = 0.5
     env = make_env("rabbit", num_worlds=2, speed_range=(v, v), speed_resample_prob=0.0)
@@ -77,8 +78,8 @@ def test_headline_tracking_holds_with_half_the_physics_step():
 
     from envs import TrainingEnvFactory  # noqa: PLC0415
     from envs.scenarios import SWEEP  # noqa: PLC0415
-    from tsl_rl.evaluate import speed_rmse  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
+    from tsl_rl.metrics import speed_rmse  # noqa: PLC0415
 
     root = Path(__file__).resolve().parents[1]
 
@@ -97,7 +98,7 @@ def test_headline_tracking_holds_with_half_the_physics_step():
 def test_mean_ci95_brackets_the_mean():
     import numpy as np  # noqa: PLC0415
 
-    from tsl_rl.evaluate import mean_ci95  # noqa: PLC0415
+    from tsl_rl.metrics import mean_ci95  # noqa: PLC0415
 
     x = np.random.default_rng(1).normal(2.0, 0.5, size=200)
     m, lo, hi = mean_ci95(x)
@@ -108,8 +109,9 @@ def test_mean_ci95_brackets_the_mean():
 def test_stop_when_all_fell_leaves_the_episode_table_unchanged():
     """Big pushes topple every world; ending the rollout once all have fallen gives the same rows."""
     from envs import make_env  # noqa: PLC0415
-    from tsl_rl.evaluate import PushAtPhase, episode_table, rollout  # noqa: PLC0415
     from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
+    from tsl_rl.rollout import PushAtPhase, rollout  # noqa: PLC0415
+    from tsl_rl.tables import episode_table  # noqa: PLC0415
 
     tables, lengths = [], []
     for stop in (False, True):
@@ -134,7 +136,7 @@ def test_run_cells_is_independent_of_workers_and_resumes_from_its_cache(tmp_path
 
     import pytest  # noqa: PLC0415
 
-    from tsl_rl.evaluate import run_cells  # noqa: PLC0415
+    from tsl_rl.cells import run_cells  # noqa: PLC0415
 
     cells = [{"x": float(x)} for x in range(4)]
     serial = run_cells(_square_cell, cells)

@@ -6,8 +6,8 @@ import torch
 
 from envs import make_env
 from tsl_rl.control.fast import FastLowLevel
-from tsl_rl.evaluate import rollout
 from tsl_rl.planners import alip_planner_for
+from tsl_rl.rollout import rollout
 
 
 @pytest.mark.parametrize("robot", ["rabbit", "walker2d"])

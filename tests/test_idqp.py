@@ -7,8 +7,9 @@ import pytest
 from envs import make_env
 from tsl_rl.control.fl import FeedbackLinearization
 from tsl_rl.control.idqp import FLAT_FOOT_IDQP, IDQPConfig
-from tsl_rl.evaluate import rollout, speed_tracking
+from tsl_rl.metrics import speed_tracking
 from tsl_rl.planners import alip_planner_for
+from tsl_rl.rollout import rollout
 
 
 class Recorder:

@@ -5,8 +5,8 @@ import pytest
 
 from envs import make_env
 from envs.randomization import RandomizationConfig
-from tsl_rl.evaluate import rollout
 from tsl_rl.planners import alip_planner_for
+from tsl_rl.rollout import rollout
 
 DR = RandomizationConfig(enabled=True, obs_noise_std=(0.005,))
 

@@ -34,8 +34,8 @@ def test_fl_trained_walker_policy_tracks_sweep_under_flat_foot_idqp():
     from envs import TrainingEnvFactory  # noqa: PLC0415
     from envs.scenarios import SWEEP  # noqa: PLC0415
     from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: PLC0415
-    from tsl_rl.evaluate import speed_rmse  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
+    from tsl_rl.metrics import speed_rmse  # noqa: PLC0415
 
     ck = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkpoint_iter735.pt"
     for g in ("high", "low"):

@@ -6,8 +6,8 @@ import pytest
 
 from envs import make_env
 from envs.trajectory import TrajectoryRecorder, load
-from tsl_rl.evaluate import rollout
 from tsl_rl.planners import alip3d_planner_for, alip_planner_for
+from tsl_rl.rollout import rollout
 
 
 def test_planar_dump_replays_and_tracks(tmp_path):

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from envs import make_env
-from tsl_rl.evaluate import rollout, speed_tracking
+from tsl_rl.metrics import speed_tracking
 from tsl_rl.planners import alip_planner_for
+from tsl_rl.rollout import rollout
 
 SLIP_LIMIT = 0.010  # m per stance
 CASES = [("rabbit", v) for v in (-0.5, 0.0, 0.25, 0.5, 1.0)] + [("walker2d", v) for v in (-0.5, 0.0, 0.25, 0.5)]

@@ -10,8 +10,8 @@ from __future__ import annotations
 from torchrl.envs import ExplorationType, set_exploration_type
 
 from tsl_rl import checkpoint as ckpt_io
-from tsl_rl.evaluate import rollout
 from tsl_rl.policy import PolicyConfig
+from tsl_rl.rollout import rollout
 from tsl_rl.train import load_actor
 
 
@@ -32,7 +32,7 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, o
     was trained with (training_env_overrides), then env_overrides (speed_profile, low_level, fl
     gains, slope ...); on_step(env) -> callable, if given, builds rollout's on_step hook from the
     base env. stop_when_all_fell: end the rollout once every world has fallen (logs then shorter
-    than the episode). Returns (logs from tsl_rl.evaluate.rollout, the base env, the checkpoint dict).
+    than the episode). Returns (logs from tsl_rl.rollout.rollout, the base env, the checkpoint dict).
     """
     ck = ckpt_io.load(checkpoint)
     robot = ckpt_io.resolve_env(checkpoint, robot, ck)

@@ -1,0 +1,120 @@
+"""Metrics of rollout logs (tsl_rl.rollout.rollout): speed tracking (windowed speed, settled
+and per-world RMSE), gait diagnostics, bootstrap intervals, and masking after a fall."""
+
+import numpy as np
+
+from tsl_rl.observation import walking_direction
+
+
+def windowed_speed(base_pos, dt: float, window: int, alpha):
+    """Average base speed along the slope over `window` steps, from base positions (T, N, 3).
+
+    Returns (T - window, N) [m/s]: entry k is (p[k + window] - p[k]) . d / (window dt).
+    """
+    d = walking_direction(alpha)
+    delta = base_pos[window:] - base_pos[:-window]
+    return np.sum(delta * d, axis=-1) / (window * dt)
+
+
+def speed_tracking(logs: dict, dt: float, window: int, alpha, v_des, last_seconds: float = 5.0) -> dict:
+    """Speed error over the last `last_seconds`, recomputed from base positions."""
+    v = windowed_speed(logs["info/base_pos"], dt, window, alpha)
+    n_last = int(round(last_seconds / dt))
+    err = v[-n_last:] - v_des
+    return {"mean_abs_err": np.mean(np.abs(err), axis=0), "max_abs_err": np.max(np.abs(err), axis=0),
+            "mean_speed": np.mean(v[-n_last:], axis=0)}
+
+
+def settled_mask(v_cmd, settle_steps: int):
+    """(T, N) bool: steps at least `settle_steps` after the last change of the command v_cmd."""
+    v_cmd = np.asarray(v_cmd)
+    since = np.zeros(v_cmd.shape, dtype=int)
+    for k in range(1, len(v_cmd)):
+        since[k] = np.where(v_cmd[k] == v_cmd[k - 1], since[k - 1] + 1, 0)
+    return since >= settle_steps
+
+
+def speed_rmse(obs, terminated, settle_steps: int = 0, axis: str = "x"):
+    """RMSE of e_vx = v_avg - v_d (obs[..., 4]; axis "y": e_vy, obs[..., 5]) per world over the
+    steps before its first fall, excluding the first `settle_steps` after each change of that
+    axis' command. obs (T, N, 9) (the TaskSpaceEnv observation), terminated (T, N). Digit's
+    observation mirrors the lateral quantities with the stance leg (envs/digit_env.py), so v_y^d
+    flips sign at each touchdown: axis "y" detects command changes on |v_y^d| (the error's square
+    is mirror-invariant; a reversal to the same magnitude goes unnoticed)."""
+    if axis not in ("x", "y"):
+        raise ValueError(f"axis must be 'x' or 'y', got {axis!r}")
+    if axis == "x":
+        return tracking_rmse(obs[..., 4], obs[..., 6], terminated, settle_steps)
+    return tracking_rmse(obs[..., 5], np.abs(obs[..., 7]), terminated, settle_steps)
+
+
+def tracking_rmse(error, command, terminated, settle_steps: int = 0):
+    """Per-world RMSE of `error` (T, N) over the steps before each world's first fall, without
+    the first settle_steps after each change of `command` (T, N). Any env: e.g. error =
+    info/v_avg - info/v_des along x."""
+    term = np.asarray(terminated, dtype=int)
+    alive = (np.cumsum(term, axis=0) - term) == 0
+    use = alive & settled_mask(command, settle_steps)
+    e = np.asarray(error)
+    return np.array([np.sqrt(np.mean(e[use[:, i], i] ** 2)) if use[:, i].any() else np.nan
+                     for i in range(e.shape[1])])
+
+
+def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step: int,
+                     settle_steps: int = 25) -> list[dict]:
+    """Per world, over the HL steps before its first fall: touchdowns; step length (base travel
+    between touchdowns [m]) and step duration [s] as mean and std; largest stance slip [m];
+    torque-saturation fraction of LL ticks; non-foot-contact ticks; variance of v_avg_x about its
+    command where the command has been constant for settle_steps [m^2/s^2].
+    Touchdown instants come from info/phase: (k + 1) dt - phase_k T at the first HL step k of a
+    step. Needs TaskSpaceEnv info keys (DigitEnv's: max_slip_m is then nan)."""
+    term = logs["terminated"][..., 0].astype(bool)
+    alive = (np.cumsum(term, axis=0) - term) == 0
+    steps, phase = logs["info/step_count"][..., 0], logs["info/phase"][..., 0]
+    base_x = logs["info/base_pos"][..., 0]
+    settled = settled_mask(logs["observation"][..., 6], settle_steps) & alive
+    e = logs["info/v_avg"][..., 0] - logs["observation"][..., 6]
+    out = []
+    for i in range(term.shape[1]):
+        a = alive[:, i]
+        new_step = np.r_[False, steps[1:, i] > steps[:-1, i]] & a
+        k = np.flatnonzero(new_step)
+        t_td = (k + 1) * dt - phase[k, i] * step_duration
+        dur, length = np.diff(t_td), np.abs(np.diff(base_x[k, i]))
+        n_alive = int(a.sum())
+        out.append({"world": i, "touchdowns": int(len(k)),
+                    "step_length_mean_m": float(length.mean()) if len(length) else np.nan,
+                    "step_length_std_m": float(length.std()) if len(length) else np.nan,
+                    "step_duration_mean_s": float(dur.mean()) if len(dur) else np.nan,
+                    "step_duration_std_s": float(dur.std()) if len(dur) else np.nan,
+                    "max_slip_m": float(logs["info/slip"][a, i, 0].max()) if n_alive and "info/slip" in logs
+                    else np.nan,  # the planar envs' stance slip; Digit's env has none
+                    "saturated_tick_fraction": float(logs["info/saturated"][a, i, 0].sum()
+                                                     / max(1, n_alive * ticks_per_step)),
+                    "non_foot_contact_ticks": int(logs["info/non_foot_contact"][a, i, 0].sum()),
+                    "speed_var_settled": float(np.var(e[settled[:, i], i])) if settled[:, i].any() else np.nan})
+    return out
+
+
+def mean_ci95(x, n_boot: int = 2000, seed: int = 0) -> tuple[float, float, float]:
+    """(mean, low, high): the mean of the finite entries of x and its 95 % percentile-bootstrap
+    interval (episodes or seeds as the resampled units; (mean, nan, nan) for fewer than 2)."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        return float("nan"), float("nan"), float("nan")
+    if len(x) < 2:
+        return float(x.mean()), float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, len(x), size=(n_boot, len(x)))].mean(axis=1)
+    return float(x.mean()), float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+def until_fall(x, terminated):
+    """Copy of x (T, N) with the steps after each world's fall set to nan (for plots: a fallen
+    robot's state is not walking data). terminated (T, N)."""
+    term = np.asarray(terminated, dtype=int)
+    after = (np.cumsum(term, axis=0) - term) > 0
+    out = np.array(x, dtype=float)
+    out[after] = np.nan
+    return out
