@@ -6,6 +6,7 @@ on first use), so a deployment loop can use the numpy cores (envs/task_space_cor
 """
 
 import importlib
+from dataclasses import dataclass
 
 from envs.task_space_core import TaskSpaceConfig
 
@@ -41,6 +42,43 @@ REGISTRY = {
     "digit_e2e": ("envs.digit_end_to_end:DigitEndToEndEnv", _digit_e2e_config),
 }
 ALL_ENVS = tuple(REGISTRY)
+# the robot of each registered env (its geometry variant and the end-to-end baseline included)
+ENV_ROBOT = {"rabbit": "rabbit", "rabbit_real": "rabbit", "walker2d": "walker2d", "rabbit_e2e": "rabbit",
+             "walker2d_e2e": "walker2d", "digit": "digit", "digit_e2e": "digit"}
+
+
+@dataclass(frozen=True)
+class RobotTraits:
+    """What the recipes need to know about a robot, so that they read it here instead of
+    branching on robot names."""
+
+    lateral: bool  # 3D: commands, tracking and grids have a v_y part (planar robots: v_y = 0 only)
+    hidden: int  # LSTM units per layer of its HL policy (the paper: 128 planar, 256 Digit)
+    low_level: str  # the task-space low level's name in figures and tables
+    train_slopes_deg: tuple[float, float]  # the paper's training slopes (Digit 0..10; the planar figures' flat runs)
+    reference_gait_speed: float  # m/s, the end-to-end baseline's recorded reference gait
+
+
+ROBOT_TRAITS = {
+    "rabbit": RobotTraits(lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0),
+                          reference_gait_speed=0.8),
+    "walker2d": RobotTraits(lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0),
+                            reference_gait_speed=0.5),
+    "digit": RobotTraits(lateral=True, hidden=256, low_level="TSID", train_slopes_deg=(0.0, 10.0),
+                         reference_gait_speed=0.8),
+}
+
+
+def robot_of(name: str) -> str:
+    """The robot of registered env `name` (a robot name is its own)."""
+    if name not in ENV_ROBOT:
+        raise ValueError(f"unknown env {name!r}; expected one of {list(REGISTRY)}")
+    return ENV_ROBOT[name]
+
+
+def robot_traits(name: str) -> RobotTraits:
+    """RobotTraits of a robot or of a registered env's robot."""
+    return ROBOT_TRAITS[robot_of(name)]
 
 
 def make_config(name: str, **overrides):

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import tyro
 
-from envs import make_env
+from envs import make_env, robot_traits
 from tsl_rl.control.idqp import FLAT_FOOT_IDQP
 from tsl_rl.io import atomic_write_text
 from tsl_rl.metrics import speed_tracking
-from tsl_rl.planners import alip3d_planner_for, alip_planner_for
+from tsl_rl.planners import alip_planner_for
 from tsl_rl.plots import speed_plot
 from tsl_rl.rollout import rollout
 
@@ -28,7 +28,7 @@ class Config:
 
     robot: str = "rabbit"  # registered env name: rabbit, rabbit_real, walker2d, digit
     speed: float = 0.5  # commanded speed [m/s], constant
-    speed_y: float = 0.0  # lateral command [m/s] (digit only)
+    speed_y: float = 0.0  # lateral command [m/s] (3D robots: digit)
     slope_deg: float = 0.0  # ground slope [deg]
     worlds: int = 5  # worlds (initial states) simulated together
     steps: int = 300  # HL steps (300 = 9 s)
@@ -42,9 +42,10 @@ class Config:
 def main(cfg: Config) -> dict:
     common = dict(num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0,
                   slope_range_deg=(cfg.slope_deg, cfg.slope_deg))
-    if cfg.robot == "digit":
-        env = make_env("digit", speed_range_y=(cfg.speed_y, cfg.speed_y), **common)
-        planner, low_level = alip3d_planner_for(env), "tsid"
+    lateral = robot_traits(cfg.robot).lateral
+    if lateral:
+        env = make_env(cfg.robot, speed_range_y=(cfg.speed_y, cfg.speed_y), **common)
+        planner, low_level = alip_planner_for(env), robot_traits(cfg.robot).low_level.lower()
     else:
         if cfg.speed_y != 0.0:
             raise ValueError(f"speed_y is for the 3D robot; {cfg.robot} is planar (got {cfg.speed_y})")
@@ -71,13 +72,13 @@ def main(cfg: Config) -> dict:
         st = speed_tracking(logs, env.dt_hl, env.window, np.deg2rad(cfg.slope_deg), cfg.speed)
         summary["mean_abs_speed_err_last5s"] = st["mean_abs_err"].round(4).tolist()
         summary["mean_speed_last5s"] = st["mean_speed"].round(4).tolist()
-    if cfg.robot == "digit":
+    if lateral:
         v_y = logs["info/v_avg"][:, :, 1]
         summary["mean_lateral_speed_last5s"] = v_y[-int(round(5.0 / env.dt_hl)):].mean(0).round(4).tolist()
     for k, val in summary.items():
         print(f"{k:>26}: {val}")
     stem = f"alip_walk_{cfg.robot}_{cfg.speed:+.2f}" + ("" if low_level == "fast" else f"_{low_level}")
-    if cfg.robot == "digit":
+    if lateral:
         stem += f"_vy{cfg.speed_y:+.2f}"
     if cfg.slope_deg != 0.0:
         stem += f"_slope{cfg.slope_deg:+.1f}"

@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from envs import TrainingEnvFactory, episode_steps_for, make_env, scenarios  # noqa: E402
+from envs import TrainingEnvFactory, episode_steps_for, make_env, robot_traits, scenarios  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.metrics import speed_rmse, until_fall  # noqa: E402
@@ -102,7 +102,7 @@ def main(cfg: Config) -> dict:
     v_cmd = series[keys[0]][0]
     # L_com: signed L_y for the planar robots, |L| for Digit (_L_com)
     header = ["t_s", "v_cmd"] + [f"{r}/{c}/{q}" for r, c in keys
-                                 for q in ("v_avg", "L_com_norm" if r == "digit" else "L_com_y")]
+                                 for q in ("v_avg", "L_com_norm" if robot_traits(r).lateral else "L_com_y")]
     atomic_write_text(cfg.out / "alip_comparison.csv", ",".join(header) + "\n" + "".join(
         ",".join(f"{x:.5f}" for x in (t[k], v_cmd[k], *(y for key in keys for y in (series[key][1][k],
                                                                                       series[key][2][k]))))
@@ -122,8 +122,8 @@ def main(cfg: Config) -> dict:
         top.set_title(f"{robot}: {cfg.profile}, world 0", fontsize=9)
         top.set_ylabel(r"$\bar v_x$ [m/s]")
         # the planar robots' signed L_y; Digit's norm of its 3 components (_L_com)
-        bottom.set_ylabel(r"$L^y_\mathrm{CoM}$, signed [kg m$^2$/s]" if robot != "digit"
-                          else r"$\|L_\mathrm{CoM}\|$ [kg m$^2$/s]")
+        bottom.set_ylabel(r"$\|L_\mathrm{CoM}\|$ [kg m$^2$/s]" if robot_traits(robot).lateral
+                          else r"$L^y_\mathrm{CoM}$, signed [kg m$^2$/s]")
         bottom.set_xlabel("time [s]")
         for ax in (top, bottom):
             ax.grid(alpha=0.3)

@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from task_space_ppo import Config as RunConfig  # noqa: E402
 from task_space_ppo import main as train_main  # noqa: E402
 
-from envs import make_config  # noqa: E402
+from envs import make_config, robot_traits  # noqa: E402
 from envs.digit_end_to_end import default_gains  # noqa: E402
 from envs.robots.digit_model import load_digit  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
@@ -134,11 +134,11 @@ def train_one(cfg: Config, method: str, seed: int, run_dir: Path, iterations: in
         return
     tcfg = TrainConfig(seed=seed, iterations=iterations, steps_per_iter=cfg.steps_per_iter,
                        ppo=PPOConfig(gamma=0.95, lr=5e-4),
-                       policy=PolicyConfig(std_fraction=std, hidden=256 if cfg.robot == "digit" else 128),
+                       policy=PolicyConfig(std_fraction=std, hidden=robot_traits(cfg.robot).hidden),
                        log=LogConfig(run_dir=str(run_dir), eval_every=cfg.eval_every, progress=False,
                                      wandb=cfg.wandb, wandb_project="tsl-rl-sample-efficiency"))
     rcfg = RunConfig(train=tcfg, num_worlds=cfg.num_worlds, speed_reward_scale=0.5, speed_resample_prob=0.02,
-                     eval_worlds=cfg.eval_worlds, slope_max_deg=10.0 if cfg.robot == "digit" else 0.0,
+                     eval_worlds=cfg.eval_worlds, slope_max_deg=robot_traits(cfg.robot).train_slopes_deg[1],
                      env=f"{cfg.robot}_e2e" if method == "end_to_end" else "",
                      resume="auto")  # continue a checkpointed run; restart one killed before its first
     train_main(cfg.robot, rcfg, env_kw)
@@ -232,7 +232,7 @@ def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
     for ax in axes.flat:
         ax.grid(alpha=0.3)
     axes[0, 1].legend()
-    ll = "TSID" if cfg.robot == "digit" else "FL"
+    ll = robot_traits(cfg.robot).low_level
     fig.suptitle(f"{cfg.robot}: sample efficiency, task-space HL ({ll}) vs end-to-end joint PD (setting '{setting}')")
     fig.tight_layout()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))

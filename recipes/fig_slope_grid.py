@@ -31,10 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from envs import (
-    TrainingEnvFactory,
-    episode_steps_for,  # noqa: E402
-)
+from envs import TrainingEnvFactory, episode_steps_for, robot_traits  # noqa: E402
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.cells import run_cells  # noqa: E402
 from tsl_rl.experiment import run_policy
@@ -66,9 +63,9 @@ class Config:
         if not self.speeds or not self.slopes or self.episodes < 1:
             raise ValueError(f"need at least one speed, one slope and one episode; got speeds {self.speeds}, "
                              f"slopes {self.slopes}, episodes {self.episodes}")
-        if not self.speeds_y or (self.robot != "digit" and any(v != 0.0 for v in self.speeds_y)):
+        if not self.speeds_y or (not robot_traits(self.robot).lateral and any(v != 0.0 for v in self.speeds_y)):
             raise ValueError(f"speeds_y must hold 0 only for the planar robot {self.robot!r} (lateral commands are "
-                             f"Digit's); got {self.speeds_y}")
+                             f"for 3D robots); got {self.speeds_y}")
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1, got {self.workers}")
         if not 0 <= self.settle_s < self.seconds:
@@ -78,7 +75,7 @@ class Config:
 def grid_cell(checkpoint: str, robot: str, episodes: int, seed: int, v: float, vy: float, alpha: float,
               seconds: float, settle_s: float) -> list[dict]:
     """One cell: `episodes` worlds at constant command (v, vy) on slope alpha -> episode_table rows."""
-    kw = {"speed_range_y": (vy, vy)} if robot == "digit" else {}
+    kw = {"speed_range_y": (vy, vy)} if robot_traits(robot).lateral else {}
     logs, env, _ = run_policy(Path(checkpoint), robot, episodes, seed, env_factory=TrainingEnvFactory,
                               speed_range=(v, v), speed_resample_prob=0.0, slope_range_deg=(alpha, alpha),
                               episode_steps=episode_steps_for(seconds, robot),
@@ -90,7 +87,7 @@ def grid_cell(checkpoint: str, robot: str, episodes: int, seed: int, v: float, v
 def main(cfg: Config) -> dict:
     ckpt_io.load(cfg.checkpoint)  # a missing or corrupt checkpoint fails here, before any worker starts
     cfg.out.mkdir(parents=True, exist_ok=True)
-    lateral = cfg.robot == "digit"
+    lateral = robot_traits(cfg.robot).lateral
     stem = f"slope_grid_{cfg.robot}"
     common = {"checkpoint": str(cfg.checkpoint), "robot": cfg.robot, "episodes": cfg.episodes, "seed": cfg.seed,
               "seconds": cfg.seconds, "settle_s": cfg.settle_s}

@@ -21,13 +21,13 @@ import mujoco
 import numpy as np
 import tyro
 
-from envs import make_env
+from envs import ROBOT_TRAITS, make_env
 from envs.reference_gait import reference_path, write_reference
 from tsl_rl.control.tsid import TSIDConfig
 from tsl_rl.io import atomic_write_text
 from tsl_rl.planners import alip3d_planner_for, alip_planner_for
 
-SPEEDS = {"rabbit": 0.8, "walker2d": 0.5, "digit": 0.8}  # m/s
+SPEEDS = {r: t.reference_gait_speed for r, t in ROBOT_TRAITS.items()}  # m/s
 
 
 @dataclass

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import tyro
 
+from envs import robot_traits
 from tsl_rl.io import atomic_write_text
 
 
@@ -98,12 +99,12 @@ def main(cfg: Config) -> str:
 
     for robot in ("rabbit", "walker2d", "digit"):
         cells = read(r / f"fig_slope_grid/slope_grid_{robot}_cells.csv")
-        lateral = robot == "digit"
+        lateral = robot_traits(robot).lateral
         if cells:
             # over the episodes that did not fall (older grids without the column: pre-fall RMSE of every episode)
             rm = np.array([float(c.get("rmse_vx_survivors", c["rmse_vx_mean"])) for c in cells])
             fall = np.array([float(c["fall_fraction"]) for c in cells])
-            trained = (0.0, 10.0) if lateral else (0.0, 0.0)
+            trained = robot_traits(robot).train_slopes_deg
             home = [c for c in cells if trained[0] <= float(c["slope_deg"]) <= trained[1]]
             home_rm = [float(c["rmse_vx_mean"]) for c in home]
             where = "the training slopes 0-10 deg" if lateral else "flat ground (the training terrain)"

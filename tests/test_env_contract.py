@@ -77,3 +77,24 @@ def test_unknown_config_key_rejected():
         TaskSpaceConfig.for_robot("digit2")
     with pytest.raises(ValueError, match="speed_range"):
         make_config("rabbit", speed_range=(1.0, -1.0))
+
+
+def test_every_registered_env_names_its_robot_and_the_robot_its_traits():
+    """The registry says which robot each env drives (ENV_ROBOT, checked against the env's own
+    config) and what the recipes need to know about it (RobotTraits: lateral commands, network
+    width, low level name, training slopes), so recipes need not branch on robot names."""
+    import pytest  # noqa: PLC0415
+
+    import envs  # noqa: PLC0415
+
+    assert set(envs.ENV_ROBOT) == set(envs.REGISTRY)
+    for name in envs.REGISTRY:
+        cfg = envs.make_config(name)
+        assert cfg.robot == envs.robot_of(name), name
+        traits = envs.robot_traits(name)
+        assert traits.lateral == hasattr(cfg, "speed_range_y"), name  # only 3D envs take a lateral command
+        lo, hi = traits.train_slopes_deg
+        assert lo <= hi and traits.hidden in (128, 256) and traits.reference_gait_speed > 0
+    assert envs.robot_traits("digit").low_level == "TSID" and envs.robot_traits("rabbit_real").low_level == "FL"
+    with pytest.raises(ValueError, match="unknown env 'cassie'"):
+        envs.robot_of("cassie")
