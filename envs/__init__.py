@@ -69,6 +69,28 @@ ROBOT_TRAITS = {
 }
 
 
+def register_task_space_env(name: str, robot: str, traits: RobotTraits, max_slope_deg: float | None = None,
+                            replace: bool = False, **defaults) -> None:
+    """Register the planar task-space env `name` of robot `robot` (registered first with
+    envs.robots.register_robot) with the robot's traits, its measured slope limit (else
+    envs.core.DEFAULT_MAX_SLOPE_DEG) and config defaults (e.g. variant="real"). What adding a
+    planar robot takes: its constants and model, then this call (tests/test_env_contract.py builds
+    a toy kneed walker that way)."""
+    from envs.core import MAX_SLOPE_DEG  # noqa: PLC0415
+    from envs.robots import ROBOTS  # noqa: PLC0415
+
+    if robot not in ROBOTS:
+        raise ValueError(f"robot {robot!r} is not registered (envs.robots.register_robot); known: {sorted(ROBOTS)}")
+    if name in REGISTRY and not replace:
+        raise ValueError(f"env {name!r} is already registered; pass replace=True to redefine it")
+    REGISTRY[name] = ("envs.task_space:TaskSpaceEnv",
+                      lambda **kw: TaskSpaceConfig.for_robot(robot, **{**defaults, **kw}))
+    ENV_ROBOT[name] = robot
+    ROBOT_TRAITS[robot] = traits
+    if max_slope_deg is not None:
+        MAX_SLOPE_DEG[robot] = float(max_slope_deg)
+
+
 def robot_of(name: str) -> str:
     """The robot of registered env `name` (a robot name is its own)."""
     if name not in ENV_ROBOT:

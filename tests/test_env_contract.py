@@ -98,3 +98,101 @@ def test_every_registered_env_names_its_robot_and_the_robot_its_traits():
     assert envs.robot_traits("digit").low_level == "TSID" and envs.robot_traits("rabbit_real").low_level == "FL"
     with pytest.raises(ValueError, match="unknown env 'cassie'"):
         envs.robot_of("cassie")
+
+
+TOY_LEG = """
+      <body name="thigh_{s}">
+        <joint name="hip_{s}" type="hinge" axis="0 1 0" range="-2.0 2.0"/>
+        <inertial pos="0 0 -0.1" mass="4" diaginertia="0.15 0.15 0.01"/>
+        <geom name="thigh_{s}" type="capsule" fromto="0 0 0 0 0 -0.35" size="0.005"/>
+        <body name="shin_{s}" pos="0 0 -0.35">
+          <joint name="knee_{s}" type="hinge" axis="0 1 0" range="0 2.5"/>
+          <inertial pos="0 0 -0.15" mass="2" diaginertia="0.06 0.06 0.01"/>
+          <geom name="shin_{s}" type="capsule" fromto="0 0 0 0 0 -0.34" size="0.005"/>
+          <geom name="foot_{s}" type="sphere" pos="0 0 -0.345" size="0.005"/>
+          <site name="foot_{s}" pos="0 0 -0.345" size="0.006"/>
+        </body>
+      </body>"""
+TOY_XML = """<mujoco model="toy">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.001" integrator="implicitfast"/>
+  <default>
+    <joint armature="0.4" damping="0" limited="true"/>
+    <geom contype="1" conaffinity="0" condim="3" friction="1 0.005 0.0001" solref="0.005 1"/>
+    <motor ctrllimited="true" ctrlrange="-100 100"/>
+  </default>
+  <worldbody>
+    <body name="ground" mocap="true">
+      <geom name="floor" type="plane" size="0 0 0.1" contype="0" conaffinity="1"/>
+    </body>
+    <body name="torso" pos="0 0 0.7">
+      <joint name="rootx" type="slide" axis="1 0 0" armature="0" limited="false"/>
+      <joint name="rootz" type="slide" axis="0 0 1" armature="0" limited="false"/>
+      <joint name="rooty" type="hinge" axis="0 1 0" armature="0" limited="false"/>
+      <inertial pos="0 0 0.2" mass="10" diaginertia="0.6 0.6 0.01"/>
+      <geom name="torso" type="capsule" fromto="0 0 0 0 0 0.5" size="0.005"/>
+      <site name="base" pos="0 0 0" size="0.01"/>""" + "".join(TOY_LEG.format(s=s) for s in "lr") + """
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="hip_l" joint="hip_l"/><motor name="knee_l" joint="knee_l"/>
+    <motor name="hip_r" joint="hip_r"/><motor name="knee_r" joint="knee_r"/>
+  </actuator>
+</mujoco>
+"""
+
+
+@pytest.fixture
+def toy_walker(tmp_path):
+    """A planar kneed walker that is not in the repository (22 kg, 0.35 m thighs and shins, point
+    feet), added the way a new robot is: its MJCF, its RobotConstants, register_robot (the generic
+    MJCF builder) and register_task_space_env. Unregistered afterwards."""
+    import envs  # noqa: PLC0415
+    from envs import core, robots  # noqa: PLC0415
+    from envs.robots.spec import RobotConstants  # noqa: PLC0415
+
+    (tmp_path / "toy.xml").write_text(TOY_XML)
+    robot = RobotConstants(
+        name="toy", model_file=str(tmp_path / "toy.xml"), total_mass=22.0, base_site="base", torso_body="torso",
+        foot_bodies=("shin_l", "shin_r"), foot_sites=("foot_l", "foot_r"), foot_geoms=("foot_l", "foot_r"),
+        flat_feet=False, actuators=("hip_l", "knee_l", "hip_r", "knee_r"), torque_limit=100.0,
+        nominal_base_height=0.61, step_duration=0.35, swing_clearance=0.05, stance_half_spread=0.05,
+        action_low=(-0.4, 0.0, -0.3, -0.08), action_high=(0.4, 0.0, 0.3, 0.04),
+        fl_kp=(400.0, 400.0, 900.0, 900.0), fl_kd=(40.0, 40.0, 60.0, 60.0), pitch_limit=1.0, min_base_height=0.42,
+        variants={"ideal": {}}, ik_seed={"hip_l": -0.3, "knee_l": 0.6, "hip_r": -0.3, "knee_r": 0.6},
+        shank_length=0.35)
+    robots.register_robot(robot)
+    envs.register_task_space_env("toy", "toy", envs.RobotTraits(lateral=False, hidden=128, low_level="FL",
+                                                                train_slopes_deg=(0.0, 0.0), reference_gait_speed=0.5),
+                                 max_slope_deg=20.0)
+    yield "toy"
+    for table in (envs.REGISTRY, envs.ENV_ROBOT, envs.ROBOT_TRAITS, robots.ROBOTS, robots.BUILDERS, core.MAX_SLOPE_DEG):
+        table.pop("toy", None)
+
+
+def test_a_new_planar_robot_is_its_constants_model_and_one_registration(toy_walker):
+    """Adding a planar robot needs no edit of the package: the toy walker, registered at run time,
+    walks 9 s at 0.5 m/s under the ALIP planner and the compiled FL without a fall, within
+    0.05 m/s of the command over the last 5 s; its slope limit and duplicate names are checked."""
+    import numpy as np  # noqa: PLC0415
+    import pytest  # noqa: PLC0415
+
+    import envs  # noqa: PLC0415
+    from envs.robots import register_robot  # noqa: PLC0415
+    from tsl_rl.metrics import speed_tracking  # noqa: PLC0415
+    from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
+    from tsl_rl.rollout import rollout  # noqa: PLC0415
+
+    env = envs.make_env(toy_walker, num_worlds=3, speed_range=(0.5, 0.5), speed_resample_prob=0.0)
+    assert abs(float(env.model.body_subtreemass[env.task.torso_body]) - 22.0) < 1e-9
+    logs = rollout(env, alip_planner_for(env), 300, seed=0)
+    assert len(logs["done"]) == 300 and not logs["terminated"].any()
+    st = speed_tracking(logs, env.dt_hl, env.window, 0.0, 0.5)
+    assert np.all(st["mean_abs_err"] < 0.05), st["mean_abs_err"]
+    assert logs["info/step_count"][-1, :, 0].min() >= 20  # it steps: 9 s of 0.35 s steps
+    with pytest.raises(ValueError, match="outside"):
+        envs.make_config(toy_walker, slope_range_deg=(0.0, 25.0))
+    with pytest.raises(ValueError, match="already registered"):
+        register_robot(envs.robots.ROBOTS["toy"])
+    with pytest.raises(ValueError, match="not registered"):
+        envs.register_task_space_env("toy2", "nobody", envs.robot_traits("toy"))

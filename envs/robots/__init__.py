@@ -1,5 +1,10 @@
-"""Robot models: compile a robot's MJCF (with its geometry variant) into an MjModel."""
+"""Robot models: compile a robot's MJCF (with its geometry variant) into an MjModel.
 
+A planar robot is its RobotConstants (envs/robots/<name>/constants.py) plus a model builder,
+(constants, variant) -> MjSpec; `register_robot` adds one (the built-in robots are registered
+below), and `envs.register_task_space_env` gives it a task-space env."""
+
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -29,6 +34,16 @@ def _rabbit_spec(robot: RobotConstants, variant: str) -> mujoco.MjSpec:
             spec.site(geom_name).pos = [0.0, 0.0, -(robot.shank_length - radius)]
         elif geom_name.startswith("shin"):
             geom.fromto = [0.0, 0.0, 0.0, 0.0, 0.0, -(robot.shank_length - 2 * radius)]
+    return spec
+
+
+def mjcf_spec(robot: RobotConstants, variant: str) -> mujoco.MjSpec:
+    """The generic builder: robot.model_file as an MJCF path (absolute, or relative to
+    envs/robots/<name>/), each variant's geoms resized to their radius."""
+    path = Path(robot.model_file)
+    spec = mujoco.MjSpec.from_file(str(path if path.is_absolute() else _HERE / robot.name / path))
+    for geom_name, radius in robot.variants.get(variant, {}).items():
+        spec.geom(geom_name).size[0] = radius
     return spec
 
 
@@ -68,7 +83,24 @@ def load_model(name: str, variant: str | None = None) -> tuple[mujoco.MjModel, R
     variant = variant or next(iter(robot.variants))
     if variant not in robot.variants:
         raise ValueError(f"unknown variant {variant!r} for {name}; expected one of {sorted(robot.variants)}")
-    builders = {"rabbit": lambda: _rabbit_spec(robot, variant), "walker2d": lambda: _walker2d_spec(robot)}
-    if name not in builders:  # a planar robot added to ROBOTS needs its model builder here
-        raise ValueError(f"no model builder for planar robot {name!r}; expected one of {sorted(builders)}")
-    return builders[name]().compile(), robot
+    if name not in BUILDERS:
+        raise ValueError(f"no model builder for planar robot {name!r}; expected one of {sorted(BUILDERS)}")
+    return BUILDERS[name](robot, variant).compile(), robot
+
+
+# robot name -> (constants, variant) -> MjSpec
+BUILDERS: dict[str, Callable[[RobotConstants, str], mujoco.MjSpec]] = {
+    "rabbit": _rabbit_spec, "walker2d": lambda robot, variant: _walker2d_spec(robot)}
+
+
+def register_robot(robot: RobotConstants, build_spec: Callable[[RobotConstants, str], mujoco.MjSpec] = mjcf_spec,
+                   replace: bool = False) -> None:
+    """Add planar robot `robot` (its constants) with its model builder (default: mjcf_spec of
+    robot.model_file). A name already taken is refused unless replace. A registration lives in
+    this process: worker processes see robots registered at import time (in this module)."""
+    if robot.name in ROBOTS and not replace:
+        raise ValueError(f"robot {robot.name!r} is already registered; pass replace=True to redefine it")
+    if not robot.variants:
+        raise ValueError(f"robot {robot.name!r} needs at least one geometry variant (e.g. variants={{'ideal': {{}}}})")
+    ROBOTS[robot.name] = robot
+    BUILDERS[robot.name] = build_spec
