@@ -28,6 +28,7 @@ from task_space_ppo import Config, main
 
 from tsl_rl.collect import CollectorConfig
 from tsl_rl.policy import PolicyConfig
+from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig
 
 PRESETS = ("default", "paper", "quick", "smoke")
@@ -37,7 +38,8 @@ def digit_preset(name: str) -> Config:
     """'default' (the long run, multiprocess over the cores), 'paper' (one recipe from the first
     iteration to the last, no mid-run changes: full 300-step episodes, 36 worlds per iteration =
     10,800 samples, commands redrawn with probability 0.02 per HL step of which half are reached
-    by 0.5-2 s ramps, slopes 0-10 deg, the paper's reward width 1 m/s, 2 x 256 LSTMs), 'quick' (a
+    by 0.5-2 s ramps, slopes 0-10 deg, the paper's reward width 1 m/s, 2 x 256 LSTMs, gamma 0.95),
+    'quick' (a
     few minutes: 2 iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke'
     (tests)."""
     if name not in PRESETS:
@@ -51,7 +53,9 @@ def digit_preset(name: str) -> Config:
                       num_worlds=8, eval_worlds=2, slope_max_deg=10.0)
     if name == "paper":
         workers = 2  # fixed, so that the batch (and the run) is the same on any machine
-        return Config(train=TrainConfig(iterations=300, steps_per_iter=300, policy=policy,
+        # gamma 0.95, as every committed run (planar and the iteration-475 Digit run): at the library's
+        # 0.99 the critic did not learn in 43 iterations (results/digit_ppo/README.md, critic diagnosis)
+        return Config(train=TrainConfig(iterations=300, steps_per_iter=300, policy=policy, ppo=PPOConfig(gamma=0.95),
                                         collector=CollectorConfig(backend="multiprocess", workers=workers),
                                         log=LogConfig(run_dir="runs/digit_paper", eval_every=10)),
                       num_worlds=36 // workers, eval_worlds=5, slope_max_deg=10.0, speed_reward_scale=1.0,

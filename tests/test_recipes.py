@@ -291,3 +291,18 @@ def test_plot_training_writes_the_png_it_is_given(tmp_path):
     assert plot_training.main(plot_training.Config(run_dir=run, out=tmp_path / "d")) == tmp_path / "d" / "curves.png"
     with pytest.raises(ValueError, match="no metrics.csv"):
         plot_training.main(plot_training.Config(run_dir=tmp_path / "nothing", out=tmp_path / "y.png"))
+
+
+def test_digit_paper_preset_is_the_documented_recipe():
+    """`digit_ppo.py --preset paper` is one recipe from the first iteration to the last: 300-step
+    episodes, 36 worlds (2 workers x 18) = 10,800 samples, the paper's command and slope ranges and
+    reward width, commands redrawn 0.02 per step with half as ramps, gamma 0.95 (at 0.99 the critic
+    did not learn: results/digit_ppo/README.md)."""
+    import digit_ppo  # noqa: PLC0415
+
+    cfg = digit_ppo.parse(["--preset", "paper"])
+    t = cfg.train
+    assert (t.steps_per_iter, t.collector.workers * cfg.num_worlds, t.iterations) == (300, 36, 300)
+    assert (t.ppo.gamma, t.ppo.lr, t.policy.hidden) == (0.95, 3e-4, 256)
+    assert (cfg.slope_min_deg, cfg.slope_max_deg, cfg.speed_reward_scale) == (0.0, 10.0, 1.0)
+    assert (cfg.speed_resample_prob, cfg.speed_ramp_prob) == (0.02, 0.5)
