@@ -1,18 +1,22 @@
-"""Evaluate a trained HL policy on the SWEEP speed profile (-1..1 m/s, step changes).
+"""Evaluate a trained HL policy on a speed profile: SWEEP (-1..1 m/s, step changes; the default),
+STAIRS (0..1 m/s in 0.25 m/s stairs of 3 s) or AGGRESSIVE (envs/scenarios.py).
 
     python recipes/evaluate_policy.py --checkpoint runs/rabbit_ppo/checkpoints/iter_000400.pt --robot rabbit
+    python recipes/evaluate_policy.py --checkpoint <ckpt> --profile STAIRS --settle-steps 50 --seed 424242
 
 Deterministic policy (mean action), `worlds` initial states from `seed` (not a training seed).
 Prints speed RMSE (e_vx = v_avg - v_d over each world's episode until a fall; also "settled",
 without the 0.75 s after each command change) and falls; writes
 <out>/<name>.csv (time, command, every world's v_avg, world 0's actions), .png, and
-<name>_gait.csv (per world: tsl_rl.metrics.gait_diagnostics; means printed as gait/*).
+<name>_gait.csv (per world: tsl_rl.metrics.gait_diagnostics; means printed as gait/*) and
+<name>_summary.json (what is printed). The episode lasts the profile (SWEEP 9 s, STAIRS 15 s).
 With --dump, also <name>_trajectory.npz: every LL tick (states, torques, task-space references
 and actuals, contacts) and the HL logs, schema in envs/trajectory.py (the planar envs then run
 the reference Python low level, the same rollout as the fast one).
 """
 
 import dataclasses
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,9 +24,8 @@ import numpy as np
 import tyro
 
 import envs
-from envs import TrainingEnvFactory
+from envs import TrainingEnvFactory, scenarios
 from envs.randomization import RandomizationConfig
-from envs.scenarios import SWEEP
 from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.experiment import run_policy
@@ -48,6 +51,17 @@ class Config:
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
     dump: bool = False  # write <out>/<name>_trajectory.npz (envs/trajectory.py)
     randomize: bool = False  # evaluate under domain randomization (envs/randomization.py defaults)
+    profile: str = "SWEEP"  # one of PROFILES (envs/scenarios.py)
+
+    def __post_init__(self):
+        if self.profile not in PROFILES:
+            raise ValueError(f"profile must be one of {sorted(PROFILES)}, got {self.profile!r}")
+        if self.worlds < 1 or self.settle_steps < 0:
+            raise ValueError(f"need worlds >= 1 and settle_steps >= 0, got {self.worlds}, {self.settle_steps}")
+
+
+# profile -> seconds it lasts (the last command is held as long as the ones before it)
+PROFILES = {"SWEEP": 9.0, "STAIRS": 15.0, "AGGRESSIVE": 9.0}
 
 
 def main(cfg: Config) -> dict:
@@ -64,16 +78,20 @@ def main(cfg: Config) -> dict:
     def attach(base_env):
         recorder["rec"] = TrajectoryRecorder(base_env)
 
+    steps = envs.episode_steps_for(PROFILES[cfg.profile], cfg.robot)
     logs, base_env, ck = run_policy(cfg.checkpoint, cfg.robot, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory,
-                                    speed_profile=SWEEP, on_step=attach if cfg.dump else None, **over)
+                                    speed_profile=getattr(scenarios, cfg.profile), episode_steps=steps,
+                                    on_step=attach if cfg.dump else None, **over)
     term = logs["terminated"][..., 0]
     e = logs["observation"][..., 4]
     rmse = speed_rmse(logs["observation"], term)
     settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
-    summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "randomized": cfg.randomize,
+    summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "profile": cfg.profile,
+               "settle_steps": cfg.settle_steps, "randomized": cfg.randomize,
                "iteration": ck["iteration"],
                "frames": ck["frames"],
                "wall_min": ck.get("wall_s", float("nan")) / 60, "falls": int(term.any(0).sum()),
+               "fell_per_world": term.any(0).astype(int).tolist(),
                "speed_rmse_per_world": np.round(rmse, 4).tolist(), "speed_rmse_max": float(np.nanmax(rmse)),
                "speed_rmse_settled_per_world": np.round(settled, 4).tolist(),
                "speed_rmse_settled_max": float(np.nanmax(settled)),
@@ -103,6 +121,7 @@ def main(cfg: Config) -> dict:
         summary["trajectory"] = str(recorder["rec"].save(cfg.out / f"{stem}_trajectory.npz", logs))
         print(f"wrote {summary['trajectory']}")
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
+    atomic_write_text(cfg.out / f"{stem}_summary.json", json.dumps(summary, indent=1) + "\n")
     tracking_and_actions_plot(t, logs["observation"][:, 0, 6], v, a, names, cfg.out / f"{stem}.png",
                               f"{cfg.robot}: policy {cfg.checkpoint.stem} ({ck['frames']} samples), "
                               f"RMSE {np.nanmax(rmse):.3f} (settled {np.nanmax(settled):.3f}) m/s, "

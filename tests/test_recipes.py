@@ -306,3 +306,40 @@ def test_digit_paper_preset_is_the_documented_recipe():
     assert (t.ppo.gamma, t.ppo.lr, t.policy.hidden) == (0.95, 3e-4, 256)
     assert (cfg.slope_min_deg, cfg.slope_max_deg, cfg.speed_reward_scale) == (0.0, 10.0, 1.0)
     assert (cfg.speed_resample_prob, cfg.speed_ramp_prob) == (0.02, 0.5)
+
+
+def test_digit_acceptance_reads_the_evaluations(tmp_path):
+    """recipes/digit_acceptance.py judges each criterion from the evaluation outputs: on iteration
+    475's committed command grid and push grid it fails where the README says (falls at 1.5 m/s,
+    80 % of pushes), a STAIRS trace within / beyond 0.15 m/s of its stairs passes / fails, and a
+    missing evaluation is 'missing', never a pass."""
+    import json  # noqa: PLC0415
+    import shutil  # noqa: PLC0415
+
+    import digit_acceptance as acc  # noqa: PLC0415
+
+    root = Path(__file__).resolve().parents[1]
+    (tmp_path / "command_grid").mkdir()
+    shutil.copy(root / "results/digit_ppo/command_grid_iter475/slope_grid_digit_cells.csv", tmp_path / "command_grid")
+    (tmp_path / "force_push").mkdir()
+    shutil.copy(root / "results/fig_force_push/force_push_digit.csv", tmp_path / "force_push")
+    rows = {r["criterion"]: r for r in acc.main(acc.Config(folder=tmp_path))}
+    assert rows["command grid: fall fraction, worst cell"]["result"] == "fail"  # 3 of 3 fell at (1.5, +0.5)
+    push = rows["push grid: survived fraction (0 N left out)"]
+    assert push["result"] == "fail" and abs(push["measured"] - 0.8) < 1e-9 and abs(push["margin"] + 0.15) < 1e-9
+    assert rows["SWEEP"]["result"] == rows["slope grid"]["result"] == "missing"
+    assert (tmp_path / "acceptance.csv").is_file()
+
+    (tmp_path / "stairs").mkdir()
+    t = np.arange(1, 501) * 0.03
+    cmd = np.array([next(v for s, v in reversed(acc.STAIRS) if s <= x - 1e-9) for x in t])
+    for offset, verdict in ((0.1, "pass"), (0.2, "fail")):
+        lines = ["t_s,v_cmd,v_avg_0,v_avg_1"] + [f"{a:.5f},{c:.5f},{c + offset:.5f},{c + offset:.5f}"
+                                                 for a, c in zip(t, cmd, strict=True)]
+        (tmp_path / "stairs" / "stairs.csv").write_text("\n".join(lines) + "\n")
+        (tmp_path / "stairs" / "stairs_summary.json").write_text(json.dumps(
+            {"settle_steps": 50, "falls": 0, "fell_per_world": [0, 0], "speed_rmse_settled_max": offset}))
+        rows = {r["criterion"]: r for r in acc.main(acc.Config(folder=tmp_path))}
+        stair = rows["STAIRS: |settled mean v_avg - command|, worst stair"]
+        assert stair["result"] == verdict and abs(stair["measured"] - offset) < 1e-6
+        assert rows["STAIRS: settled RMSE, worst world"]["result"] == rows["STAIRS: falls"]["result"] == "pass"

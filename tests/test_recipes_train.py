@@ -224,6 +224,14 @@ def test_evaluate_policy_runs_for_digit(digit_smoke_checkpoints, tmp_path):
     out = evaluate_policy.main(evaluate_policy.Config(checkpoint=digit_smoke_checkpoints["digit"], robot="digit",
                                                       worlds=1, out=tmp_path, name="digit"))
     assert out["falls"] in (0, 1) and (tmp_path / "digit.csv").is_file() and (tmp_path / "digit_gait.csv").is_file()
+    evaluate_policy.main(evaluate_policy.Config(checkpoint=digit_smoke_checkpoints["digit"], worlds=1, out=tmp_path,
+                                                name="stairs", profile="STAIRS", settle_steps=50))
+    rows = (tmp_path / "stairs.csv").read_text().splitlines()
+    assert len(rows) == 1 + 500 and rows[-1].split(",")[1] == "1.00000"  # 15 s, ending on the 1 m/s stair
+    import json  # noqa: PLC0415
+
+    summary = json.loads((tmp_path / "stairs_summary.json").read_text())
+    assert summary["profile"] == "STAIRS" and summary["settle_steps"] == 50 and len(summary["fell_per_world"]) == 1
 
 
 def test_fig_rl_comparison_runs_for_digit(digit_smoke_checkpoints, tmp_path):

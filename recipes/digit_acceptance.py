@@ -1,0 +1,171 @@
+"""Digit's HL acceptance, read from the evaluation outputs of one checkpoint (no simulation here):
+each criterion with its measured value, its bound, pass / fail and the margin.
+
+    bash results/digit_ppo/acceptance.sh <checkpoint> <seed> <out>   # runs the evaluations into <out>
+    python recipes/digit_acceptance.py --folder <out>                 # this: <out>/acceptance.csv
+
+The folder holds what results/digit_ppo/acceptance.sh writes:
+- `command_grid/slope_grid_digit_cells.csv`: v_x in {-1, -0.5, 0, 0.5, 1, 1.5} x v_y in
+  {-0.5, 0, 0.5} m/s, 9 s, flat. Criteria: no fall, and settled v_x and v_y RMSE <= 0.15 m/s in
+  every cell.
+- `sweep/sweep_summary.json` and `stairs/stairs_summary.json` + `stairs/stairs.csv`
+  (recipes/evaluate_policy.py, settle 1.5 s). Criteria: no fall, settled RMSE <= 0.2 m/s; on
+  STAIRS, each stair's settled mean v_avg within 0.15 m/s of its command (over the worlds).
+- `slope_grid/slope_grid_digit_cells.csv`: 9 v_x in [-1, 1] x 5 v_y x 5 slopes in -10..10 deg.
+  Criteria: falls <= 5 % overall; on 0..10 deg, v_x RMSE <= 0.25 m/s in every cell with
+  v_x^d >= 0.
+- `force_push/force_push_digit.csv`: the push grid at v_d = 0.5 m/s. Criterion: >= 95 % of the
+  pushed episodes survive (the 0 N column left out). The recovery criterion (windowed v_avg
+  within 0.15 m/s of v_d from 3 s after the push ends) is reported as not measured: the push
+  grid does not record the speed after the push yet.
+A missing input is reported as such ("missing"), never as a pass. The tracking RMSEs are those
+of the recipes: e_vx = v_avg - v_d with the env's base-position velocity window, without the
+first 1.5 s after each command change, up to each episode's fall.
+"""
+
+import csv
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import tyro
+
+from envs.scenarios import STAIRS
+from tsl_rl.tables import write_table
+
+SETTLE_S = 1.5
+HL_DT = 0.03  # s, Digit's HL period (33.3 Hz)
+
+
+@dataclass
+class Config:
+    """Digit acceptance from evaluation outputs."""
+
+    folder: Path  # what results/digit_ppo/acceptance.sh wrote
+    out: Path | None = None  # the table (default <folder>/acceptance.csv)
+
+
+def _rows(path: Path) -> list[dict]:
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+def _f(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def criterion(name: str, measured: float, bound: float, kind: str, detail: str = "") -> dict:
+    """One row: measured against bound (kind "<=" or ">="), the result and the margin (positive =
+    inside the bound by that much)."""
+    if not math.isfinite(measured):
+        return {"criterion": name, "measured": measured, "bound": bound, "result": "missing", "margin": math.nan,
+                "detail": detail}
+    margin = bound - measured if kind == "<=" else measured - bound
+    return {"criterion": name, "measured": measured, "bound": bound, "result": "pass" if margin >= 0 else "fail",
+            "margin": margin, "detail": detail}
+
+
+def missing(name: str, why: str) -> dict:
+    return {"criterion": name, "measured": math.nan, "bound": math.nan, "result": "missing", "margin": math.nan,
+            "detail": why}
+
+
+def command_grid(folder: Path) -> list[dict]:
+    path = folder / "command_grid" / "slope_grid_digit_cells.csv"
+    if not path.is_file():
+        return [missing("command grid", f"{path} not found")]
+    cells = _rows(path)
+    falls = max(_f(c["fall_fraction"]) for c in cells)
+    worst_x = max(cells, key=lambda c: _f(c["rmse_vx_mean"]))
+    worst_y = max(cells, key=lambda c: _f(c["rmse_vy_mean"]))
+    where = lambda c: f"v_x {c['v_x_d']}, v_y {c['v_y_d']}"  # noqa: E731
+    return [criterion("command grid: fall fraction, worst cell", falls, 0.0, "<=", f"{len(cells)} cells"),
+            criterion("command grid: settled v_x RMSE, worst cell", _f(worst_x["rmse_vx_mean"]), 0.15, "<=",
+                      where(worst_x)),
+            criterion("command grid: settled v_y RMSE, worst cell", _f(worst_y["rmse_vy_mean"]), 0.15, "<=",
+                      where(worst_y))]
+
+
+def stair_means(path: Path, settle_s: float = SETTLE_S) -> list[tuple[float, float]]:
+    """(command, settled mean v_avg over the worlds) per STAIRS stair, from evaluate_policy's CSV."""
+    rows = _rows(path)
+    t = np.array([_f(r["t_s"]) for r in rows])
+    v = np.array([[_f(r[k]) for k in rows[0] if k.startswith("v_avg_")] for r in rows])
+    starts = [s for s, _ in STAIRS] + [math.inf]
+    out = []
+    for (t0, cmd), t1 in zip(STAIRS, starts[1:], strict=True):
+        use = (t > t0 + settle_s) & (t <= t1)
+        out.append((cmd, float(v[use].mean()) if use.any() else math.nan))
+    return out
+
+
+def profiles(folder: Path) -> list[dict]:
+    out = []
+    for name in ("sweep", "stairs"):
+        path = folder / name / f"{name}_summary.json"
+        if not path.is_file():
+            out.append(missing(f"{name.upper()}", f"{path} not found"))
+            continue
+        s = json.loads(path.read_text())
+        if s.get("settle_steps") != round(SETTLE_S / HL_DT):
+            out.append(missing(f"{name.upper()}: settled RMSE", f"settle_steps {s.get('settle_steps')}, expected "
+                                                                 f"{round(SETTLE_S / HL_DT)} (1.5 s)"))
+            continue
+        out.append(criterion(f"{name.upper()}: falls", float(s["falls"]), 0.0, "<=", f"{len(s['fell_per_world'])} "
+                                                                                    "worlds"))
+        out.append(criterion(f"{name.upper()}: settled RMSE, worst world", float(s["speed_rmse_settled_max"]), 0.2,
+                             "<="))
+    csv_path = folder / "stairs" / "stairs.csv"
+    if csv_path.is_file():
+        worst = max(stair_means(csv_path), key=lambda cv: abs(cv[1] - cv[0]))
+        out.append(criterion("STAIRS: |settled mean v_avg - command|, worst stair", abs(worst[1] - worst[0]), 0.15,
+                             "<=", f"stair {worst[0]} m/s: {worst[1]:.3f}"))
+    else:
+        out.append(missing("STAIRS: per-stair mean", f"{csv_path} not found"))
+    return out
+
+
+def slope_grid(folder: Path) -> list[dict]:
+    path = folder / "slope_grid" / "slope_grid_digit_cells.csv"
+    if not path.is_file():
+        return [missing("slope grid", f"{path} not found")]
+    cells = _rows(path)
+    falls = float(np.mean([_f(c["fall_fraction"]) for c in cells]))
+    home = [c for c in cells if 0.0 <= _f(c["slope_deg"]) <= 10.0 and _f(c["v_x_d"]) >= 0.0]
+    worst = max(home, key=lambda c: _f(c["rmse_vx_mean"]) if math.isfinite(_f(c["rmse_vx_mean"])) else math.inf)
+    rm = _f(worst["rmse_vx_mean"])
+    return [criterion("slope grid: fall fraction, all cells", falls, 0.05, "<=", f"{len(cells)} cells"),
+            criterion("slope grid: v_x RMSE on 0..10 deg with v_x^d >= 0, worst cell", rm if math.isfinite(rm) else
+                      math.inf, 0.25, "<=", f"v_x {worst['v_x_d']}, v_y {worst['v_y_d']}, slope {worst['slope_deg']}"
+                      + ("" if math.isfinite(rm) else " (every episode fell)"))]
+
+
+def push_grid(folder: Path) -> list[dict]:
+    path = folder / "force_push" / "force_push_digit.csv"
+    if not path.is_file():
+        return [missing("push grid", f"{path} not found")]
+    pushed = [r for r in _rows(path) if _f(r["force_n"]) != 0.0]
+    ok = float(np.mean([_f(r["survived"]) for r in pushed]))
+    return [criterion("push grid: survived fraction (0 N left out)", ok, 0.95, ">=", f"{len(pushed)} pushed episodes"),
+            missing("push grid: v_avg within 0.15 m/s of v_d 3 s after pushes <= 0.5 s",
+                    "not recorded by fig_force_push yet")]
+
+
+def main(cfg: Config) -> list[dict]:
+    if not cfg.folder.is_dir():
+        raise FileNotFoundError(f"folder {cfg.folder} does not exist")
+    rows = command_grid(cfg.folder) + profiles(cfg.folder) + slope_grid(cfg.folder) + push_grid(cfg.folder)
+    write_table(cfg.out or cfg.folder / "acceptance.csv", rows)
+    for r in rows:
+        print(f"{r['result']:>7}  {r['criterion']}: {r['measured']:.3f} (bound {r['bound']:.3f}, margin "
+              f"{r['margin']:+.3f}) {r['detail']}")
+    return rows
+
+
+if __name__ == "__main__":
+    main(tyro.cli(Config, description=__doc__))
