@@ -15,9 +15,9 @@ The folder holds what results/digit_ppo/acceptance.sh writes:
   Criteria: falls <= 5 % overall; on 0..10 deg, v_x RMSE <= 0.25 m/s in every cell with
   v_x^d >= 0.
 - `force_push/force_push_digit.csv`: the push grid at v_d = 0.5 m/s. Criterion: >= 95 % of the
-  pushed episodes survive (the 0 N column left out). The recovery criterion (windowed v_avg
-  within 0.15 m/s of v_d from 3 s after the push ends) is reported as not measured: the push
-  grid does not record the speed after the push yet.
+  pushed episodes survive (the 0 N column left out); after pushes of <= 0.5 s the windowed v_avg
+  stays within 0.15 m/s of v_d from 3 s after the push ends (column v_err_recovered, over 2 s; a
+  fall counts as not recovered; grids from before that column report it missing).
 A missing input is reported as such ("missing"), never as a pass. The tracking RMSEs are those
 of the recipes: e_vx = v_avg - v_d with the env's base-position velocity window, without the
 first 1.5 s after each command change, up to each episode's fall.
@@ -62,7 +62,7 @@ def _f(x) -> float:
 def criterion(name: str, measured: float, bound: float, kind: str, detail: str = "") -> dict:
     """One row: measured against bound (kind "<=" or ">="), the result and the margin (positive =
     inside the bound by that much)."""
-    if not math.isfinite(measured):
+    if math.isnan(measured):  # inf (e.g. a fallen episode's recovery) is measured, and fails a "<=" bound
         return {"criterion": name, "measured": measured, "bound": bound, "result": "missing", "margin": math.nan,
                 "detail": detail}
     margin = bound - measured if kind == "<=" else measured - bound
@@ -151,9 +151,15 @@ def push_grid(folder: Path) -> list[dict]:
         return [missing("push grid", f"{path} not found")]
     pushed = [r for r in _rows(path) if _f(r["force_n"]) != 0.0]
     ok = float(np.mean([_f(r["survived"]) for r in pushed]))
-    return [criterion("push grid: survived fraction (0 N left out)", ok, 0.95, ">=", f"{len(pushed)} pushed episodes"),
-            missing("push grid: v_avg within 0.15 m/s of v_d 3 s after pushes <= 0.5 s",
-                    "not recorded by fig_force_push yet")]
+    out = [criterion("push grid: survived fraction (0 N left out)", ok, 0.95, ">=", f"{len(pushed)} pushed episodes")]
+    name = "push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"
+    short = [r for r in pushed if _f(r["duration_s"]) <= 0.5]
+    if not short or "v_err_recovered" not in short[0]:
+        return out + [missing(name, "no v_err_recovered column (a push grid from before 2026-12-20)")]
+    # a fallen episode has not recovered: it counts as infinitely far from v_d
+    errs = [_f(r["v_err_recovered"]) if _f(r["survived"]) else math.inf for r in short]
+    worst = max(errs, key=lambda e: e if math.isfinite(e) else math.inf)
+    return out + [criterion(name, worst, 0.15, "<=", f"{len(short)} pushed episodes of <= 0.5 s")]
 
 
 def main(cfg: Config) -> list[dict]:

@@ -7,7 +7,9 @@ grid of forces x durations, started at chosen gait phases, while the speed comma
 Each (duration, phase) is one batched env whose worlds carry the forces (x `repeats` initial
 states). A push starts at the first HL step after `warmup_s` where the world's gait phase reaches
 the chosen phase (tsl_rl.rollout.PushAtPhase); survival is judged until `survive_s` after the
-push ends. Cells run in `workers` processes; finished cells are kept in
+push ends; each survivor's recovery is the largest |v_avg - v_d| from `recover_s` after the push
+ends, over `recover_window_s` (column v_err_recovered; nan when the episode fell or does not
+last that long). Cells run in `workers` processes; finished cells are kept in
 <out>/.force_push_<robot>.progress.jsonl, so a rerun of an interrupted grid resumes it with identical
 results. Writes <out>/force_push_<robot>.csv (one row per episode), force_push_<robot>.png
 (survival map per phase + speed traces of the longest pushes) and logs them to W&B.
@@ -50,6 +52,8 @@ class Config:
     speed: float = 0.5  # commanded speed, held [m/s]
     warmup_s: float = 2.0
     survive_s: float = 3.0  # judged this long after the push ends
+    recover_s: float = 3.0  # recovery measured from this long after the push ends ...
+    recover_window_s: float = 2.0  # ... over this window (the episode runs to its end)
     seed: int = 900_001
     out: Path = Path("results/fig_force_push")
     workers: int = 1  # processes over the (duration, phase) cells; results do not depend on it
@@ -61,15 +65,19 @@ class Config:
             raise ValueError("need at least one force, duration and phase, and repeats >= 1")
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1, got {self.workers}")
-        if min(self.durations) < 0 or self.warmup_s < 0 or self.survive_s < 0:
-            raise ValueError(f"durations, warmup_s and survive_s must be >= 0, got {self.durations}, "
-                             f"{self.warmup_s}, {self.survive_s}")
+        if min(self.durations) < 0 or self.warmup_s < 0 or self.survive_s < 0 or self.recover_s < 0 \
+                or self.recover_window_s <= 0:
+            raise ValueError(f"durations, warmup_s, survive_s and recover_s must be >= 0 and recover_window_s > 0, "
+                             f"got {self.durations}, {self.warmup_s}, {self.survive_s}, {self.recover_s}, "
+                             f"{self.recover_window_s}")
 
 
 def push_cell(checkpoint: str, robot: str, forces: list[float], duration: float, phase: float, repeats: int,
-              speed: float, warmup_s: float, survive_s: float, seed: int, sha: str) -> dict:
+              speed: float, warmup_s: float, survive_s: float, seed: int, sha: str, recover_s: float = 3.0,
+              recover_window_s: float = 2.0) -> dict:
     """One (duration, phase): a batched env whose worlds carry `forces` -> episode rows and the v_avg traces."""
-    steps = int(np.ceil((warmup_s + 0.4 + duration + survive_s) / hl_period(robot))) + 1
+    after = max(survive_s, recover_s + recover_window_s)
+    steps = int(np.ceil((warmup_s + 0.4 + duration + after) / hl_period(robot))) + 1
     pushes = {}
 
     def hook(env):
@@ -82,15 +90,20 @@ def push_cell(checkpoint: str, robot: str, forces: list[float], duration: float,
     start = pushes["push"].start_s
     term = logs["terminated"][..., 0].astype(bool)
     t = np.arange(1, term.shape[0] + 1) * env.dt_hl
+    v_err = np.abs(logs["info/v_avg"][..., 0] - speed)
     rows = []
     for i in range(len(forces)):
         judged = t <= start[i] + duration + survive_s + 1e-9
         fell_at = t[term[:, i]][0] if term[:, i].any() else np.nan
+        t0 = start[i] + duration + recover_s
+        window = (t >= t0 - 1e-9) & (t <= t0 + recover_window_s + 1e-9)
+        recovered = (float(v_err[window, i].max()) if window.any() and not term[:, i].any()
+                     and t[-1] >= t0 + recover_window_s - 1e-9 else float("nan"))
         rows.append({"robot": robot, "checkpoint": Path(checkpoint).name, "checkpoint_sha256": sha,
                      "force_n": float(forces[i]), "duration_s": float(duration), "phase": phase,
                      "repeat": i % repeats, "push_start_s": float(start[i]),
                      "survived": int(not term[judged, i].any() and np.isfinite(start[i])),
-                     "t_fall_s": float(fell_at)})
+                     "t_fall_s": float(fell_at), "v_err_recovered": recovered})
     v = until_fall(logs["info/v_avg"][..., 0], term)
     return {"rows": rows, "trace": {"t": t.tolist(), "v": v.tolist(), "start": start.tolist(), "dur": duration}}
 
@@ -103,7 +116,7 @@ def main(cfg: Config) -> dict:
     stem = f"force_push_{cfg.robot}"
     common = {"checkpoint": str(cfg.checkpoint), "robot": cfg.robot, "forces": forces.tolist(), "repeats": cfg.repeats,
               "speed": cfg.speed, "warmup_s": cfg.warmup_s, "survive_s": cfg.survive_s, "seed": cfg.seed,
-              "sha": sha[:12]}
+              "sha": sha[:12], "recover_s": cfg.recover_s, "recover_window_s": cfg.recover_window_s}
     grid = [{**common, "duration": d, "phase": p} for p in cfg.phases for d in cfg.durations]
     cache = cfg.out / f".{stem}.progress.jsonl"  # finished cells; an interrupted grid resumes from it
 

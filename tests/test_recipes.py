@@ -160,10 +160,14 @@ def test_fig_force_push_smoke(tmp_path):
     import fig_force_push as fig  # noqa: PLC0415
 
     out = fig.main(fig.Config(checkpoint=RABBIT_CKPT, forces=(0.0, 40.0), durations=(0.15,), phases=(0.5,),
-                              repeats=1, warmup_s=0.6, survive_s=0.6, out=tmp_path, wandb=False))
+                              repeats=1, warmup_s=0.6, survive_s=0.6, recover_s=1.0, recover_window_s=0.5,
+                              out=tmp_path, wandb=False))
     assert [r["force_n"] for r in out["rows"]] == [0.0, 40.0]
     assert all(r["push_start_s"] >= 0.6 for r in out["rows"]) and out["rows"][0]["survived"] == 1
+    # recovery: the largest |v_avg - v_d| over 1.0-1.5 s after the push ended, for survivors
+    assert all(r["v_err_recovered"] < 1.0 for r in out["rows"] if r["survived"])
     assert (tmp_path / "force_push_rabbit.png").stat().st_size > 1000
+    assert "v_err_recovered" in (tmp_path / "force_push_rabbit.csv").read_text().splitlines()[0]
 
 
 def test_play_renders_gif_offscreen(tmp_path):
@@ -328,6 +332,25 @@ def test_digit_acceptance_reads_the_evaluations(tmp_path):
     push = rows["push grid: survived fraction (0 N left out)"]
     assert push["result"] == "fail" and abs(push["measured"] - 0.8) < 1e-9 and abs(push["margin"] + 0.15) < 1e-9
     assert rows["SWEEP"]["result"] == rows["slope grid"]["result"] == "missing"
+    assert rows["push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"]["result"] == "missing"
+    grid = (tmp_path / "force_push" / "force_push_digit.csv").read_text().splitlines()  # as a new grid writes it
+    short = [i for i, r in enumerate(grid[1:], 1) if r.split(",")[4] in ("0.15", "0.5")]  # duration_s
+    survived = [i for i in short if grid[i].split(",")[8] == "1"]
+    recovery = "push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"
+    for slow, verdict in ((0.1, "pass"), (0.3, "fail")):
+        lines = [grid[0] + ",v_err_recovered"] + [r + (f",{slow}" if i == survived[0] else ",0.05")
+                                                 for i, r in enumerate(grid[1:], 1)]
+        for i in short:  # every short push survived, for the pass case
+            lines[i] = lines[i].split(",")
+            lines[i][8] = "1"
+            lines[i] = ",".join(lines[i])
+        (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(lines) + "\n")
+        rows = {r["criterion"]: r for r in acc.main(acc.Config(folder=tmp_path))}
+        assert rows[recovery]["result"] == verdict and abs(rows[recovery]["measured"] - slow) < 1e-12
+    lines[short[0]] = ",".join(lines[short[0]].split(",")[:8] + ["0", "3.1", "nan"])  # one short push fell
+    (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(lines) + "\n")
+    rows = {r["criterion"]: r for r in acc.main(acc.Config(folder=tmp_path))}
+    assert rows[recovery]["result"] == "fail" and rows[recovery]["measured"] == float("inf")
     assert (tmp_path / "acceptance.csv").is_file()
 
     (tmp_path / "stairs").mkdir()
