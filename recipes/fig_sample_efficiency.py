@@ -14,8 +14,10 @@ run uses the PPO settings of the committed task-space runs (gamma 0.95, lr 5e-4,
 command resampling 0.02 per step); evaluation every `eval_every` iterations on the SWEEP speed
 profile (-1..1 m/s), 5 worlds seeded apart from training, deterministic policy. Outputs:
 <out>/sample_efficiency_<robot>.csv (one row per run x evaluation), ..._reach.csv (samples each
-run needed to reach each RMSE threshold) and ..._<robot>.png (normalized return and penalized
-RMSE vs samples, RMSE vs wall time; mean and min-max over seeds), logged to W&B. Digit runs use
+run needed to reach each RMSE threshold) and ..._<robot>.png (metrics common to both methods:
+fall-penalized RMSE, settled RMSE and fall rate on SWEEP, against samples and against wall time;
+mean and min-max over seeds; each env's own reward is not comparable and is not plotted), logged
+to W&B. Digit runs use
 the paper's 2 x 256 LSTM and its training slopes (0-10 deg) for both methods (digit_ppo.py's
 default preset); the planar robots 2 x 128 on flat ground.
 """
@@ -159,14 +161,26 @@ def collect_rows(cfg: Config) -> list[dict]:
             if not (run / "eval.csv").exists():
                 continue
             wall = {int(m["iteration"]): m["wall_s"] for m in _read(run / "metrics.csv")}
+            worlds = _eval_worlds(run, cfg.eval_worlds)
             for e in _read(run / "eval.csv"):
                 it = int(e["iteration"])
                 rows.append({"method": method, "seed": seed, "iteration": it, "samples": int(e["frames"]),
                              "wall_s": round(wall.get(it, np.nan), 1),
                              "normalized_return": e["return"] / steps, "falls": int(e["falls"]),
+                             "fall_rate": int(e["falls"]) / worlds,
                              "speed_rmse_penalized": e.get("speed_rmse_penalized", np.nan),
                              "speed_rmse_settled": e.get("speed_rmse_settled", np.nan)})
     return rows
+
+
+def _eval_worlds(run: Path, default: int) -> int:
+    """The periodic evaluation's worlds of a run (its recipe.json), else `default`."""
+    import json  # noqa: PLC0415
+
+    recipe = run / "recipe.json"
+    if recipe.is_file():
+        return int(json.loads(recipe.read_text()).get("recipe", {}).get("eval_worlds", default))
+    return default
 
 
 def reach_table(rows: list[dict]) -> list[dict]:
@@ -190,14 +204,20 @@ def reach_table(rows: list[dict]) -> list[dict]:
     return out
 
 
+# the panels: metrics common to both methods (each env's own reward is not: it is left out)
+PANELS = (("speed_rmse_penalized", "fall-penalized SWEEP RMSE", "RMSE [m/s] (after a fall: v = 0)"),
+          ("speed_rmse_settled", "settled SWEEP RMSE (evaluations without a fall)", "RMSE [m/s]"),
+          ("fall_rate", "fall rate on SWEEP", "worlds that fell / evaluation worlds"))
+
+
 def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
-    """2 x 2: normalized return, penalized RMSE and settled RMSE (evaluations without a fall) vs
-    samples, penalized RMSE vs wall time. Thin lines: seeds; thick: mean over the seeds that reached
-    that evaluation; band: their min-max."""
-    fig, axes = plt.subplots(2, 2, figsize=(13, 8.5))
+    """2 x 3: the common metrics (PANELS: fall-penalized RMSE, settled RMSE of evaluations without a
+    fall, fall rate) against samples (top) and wall time (bottom). Thin lines: seeds; thick: mean
+    over the seeds that reached that evaluation; band: their min-max."""
+    fig, axes = plt.subplots(2, 3, figsize=(17, 8.5))
     colors = {"task_space": "tab:blue", "end_to_end": "tab:red"}
-    panels = ((axes[0, 0], "normalized_return", "samples"), (axes[0, 1], "speed_rmse_penalized", "samples"),
-              (axes[1, 0], "speed_rmse_settled", "samples"), (axes[1, 1], "speed_rmse_penalized", "wall_s"))
+    panels = [(axes[r, c], key, xkey) for r, xkey in enumerate(("samples", "wall_s"))
+              for c, (key, _, _) in enumerate(PANELS)]
     for method in METHODS:
         rs = [r for r in rows if r["method"] == method]
         seeds = sorted({r["seed"] for r in rs})
@@ -221,17 +241,13 @@ def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
             hi = np.array([np.nanmax(v) if np.isfinite(v).any() else np.nan for v in y])
             ax.plot(x, mean, color=colors[method], lw=2, label=label)
             ax.fill_between(x, lo, hi, color=colors[method], alpha=0.15)
-    axes[0, 0].set(xlabel="samples [M]", ylabel="eval return / episode steps (each env's own reward)",
-                   title="normalized return")
-    axes[0, 1].set(xlabel="samples [M]", ylabel="RMSE [m/s] (after a fall: v = 0)",
-                   title="speed tracking on SWEEP, fall-penalized")
-    axes[1, 0].set(xlabel="samples [M]", ylabel="RMSE [m/s]",
-                   title="settled speed RMSE (evaluations without a fall)")
-    axes[1, 1].set(xlabel="wall time [min] (this machine, 2 runs sharing 2 vCPUs)", ylabel="RMSE [m/s]",
-                   title="fall-penalized RMSE vs wall time")
+    for c, (_, title, ylabel) in enumerate(PANELS):
+        axes[0, c].set(xlabel="samples [M]", ylabel=ylabel, title=title)
+        axes[1, c].set(xlabel="wall time [min] (this machine, runs sharing 2 vCPUs)", ylabel=ylabel,
+                       title=f"{title}, against wall time")
     for ax in axes.flat:
         ax.grid(alpha=0.3)
-    axes[0, 1].legend()
+    axes[0, 0].legend()
     ll = robot_traits(cfg.robot).low_level
     fig.suptitle(f"{cfg.robot}: sample efficiency, task-space HL ({ll}) vs end-to-end joint PD (setting '{setting}')")
     fig.tight_layout()
