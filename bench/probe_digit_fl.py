@@ -1,4 +1,4 @@
-"""Probe for Digit's "FL for training" route (issue: Digit at training speed): the TSID's cost and
+"""Probe for Digit's "FL for training" route (for Digit at training speed): the TSID's cost and
 stance equalities solved without its inequality rows (torque and toe-motor limits, friction cone,
 CoP) as one KKT solve, torques clipped to the limits, under the 3D ALIP planner for 9 s. The
 Python TSID is patched in this process only (nothing of it is library code).

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Digit end-to-end baseline, short probe (session 5): does the same PPO learn on digit_e2e?
+# Digit end-to-end baseline, short probe (2026-12-12): does the same PPO learn on digit_e2e?
 cd "$(dirname "$0")/../.."  # the repository root
 if [ -f runs/digit_e2e_probe/metrics.csv ]; then R="--resume runs/digit_e2e_probe"; else R=""; fi
 OMP_NUM_THREADS=1 nice -n 10 python recipes/digit_ppo.py --env digit_e2e --collector single --train.log.run-dir runs/digit_e2e_probe \
