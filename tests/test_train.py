@@ -437,3 +437,22 @@ def test_tensorboard_logs_the_scalars_at_step_samples_and_continues_on_resume(tm
         assert "train/reward_mean" in acc.Tags()["scalars"]
         steps += [e.step for e in acc.Scalars("train/reward_mean")]
     assert steps == [512, 1024, 1536]  # 64 worlds x 8 steps per iteration, once each
+
+
+def test_gradient_noise_estimates_recover_a_known_noise_scale():
+    """tsl_rl.ppo.gradient_noise on synthetic minibatch gradients g_i = G + noise of per-sample
+    covariance sigma^2 I over B_small samples: the estimates of |G|^2 and tr(S) come back within
+    a few percent, so B_simple = tr(S) / |G|^2 = sigma^2 / a^2 (here 400 samples)."""
+    from tsl_rl.ppo import gradient_noise  # noqa: PLC0415
+
+    gen = torch.Generator().manual_seed(0)
+    d, a, sigma, b_small, n = 20_000, 0.05, 1.0, 200, 8
+    G = torch.full((d,), a)
+    grads = [(G + torch.randn(d, generator=gen) * sigma / b_small**0.5, b_small) for _ in range(n)]
+    est = gradient_noise(grads)
+    assert abs(est["grad_sq_est"] / (d * a * a) - 1) < 0.05
+    assert abs(est["grad_trace_cov_est"] / (d * sigma**2) - 1) < 0.05
+    assert abs(est["grad_trace_cov_est"] / est["grad_sq_est"] / (sigma**2 / a**2) - 1) < 0.1
+    # a short last minibatch is left out; fewer than 2 minibatches give nan
+    assert gradient_noise(grads + [(G, 7)]) == est
+    assert all(v != v for v in gradient_noise(grads[:1]).values())

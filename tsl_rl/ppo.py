@@ -117,7 +117,8 @@ class PPO:
         # weights and optimizer state before the update: a non-finite result is rolled back to them
         # before the error, so nothing non-finite can reach a checkpoint
         before = ([p.detach().clone() for p in self.loss.parameters()], copy.deepcopy(self.optim.state_dict()))
-        for _ in range(cfg.epochs):
+        first_grads: list[tuple[torch.Tensor, int]] = []  # the actor's unclipped gradients of the 1st epoch
+        for epoch in range(cfg.epochs):
             perm = torch.randperm(n_seg)
             kls = []
             for start in range(0, n_seg, cfg.minibatch_segments):
@@ -126,6 +127,9 @@ class PPO:
                 total = sum(v for k, v in out.items() if k.startswith("loss_"))
                 self.optim.zero_grad(set_to_none=True)
                 total.backward()
+                if epoch == 0:
+                    first_grads.append((torch.cat([p.grad.reshape(-1) for p in self.actor_params
+                                                   if p.grad is not None]), mb.numel()))
                 grad = torch.nn.utils.clip_grad_norm_(self.actor_params, cfg.max_grad_norm)
                 grad_c = torch.nn.utils.clip_grad_norm_(self.critic_params, cfg.max_grad_norm)
                 if not (torch.isfinite(total) and torch.isfinite(grad) and torch.isfinite(grad_c)):
@@ -160,4 +164,30 @@ class PPO:
                           f"(lr {self.optim.param_groups[0]['lr']}?)", RuntimeWarning, stacklevel=2)
         metrics["kl_early_stop"] = stopped_early
         metrics["advantage_abs"] = float(data["advantage"].abs().mean())
+        metrics.update(gradient_noise(first_grads))
         return metrics
+
+
+def gradient_noise(grads: list[tuple[torch.Tensor, int]]) -> dict:
+    """The actor's gradient noise (McCandlish et al. 2018, "An Empirical Model of Large-Batch
+    Training", appendix A) from the first epoch's minibatch gradients g_i of B_small samples each,
+    taken at the same weights up to that epoch's steps, and their mean, the gradient of the whole
+    batch of B_big = n B_small samples:
+        |G|^2  ~ (B_big |g_big|^2 - B_small mean|g_i|^2) / (B_big - B_small)
+        tr(S)  ~ (mean|g_i|^2 - |g_big|^2) / (1 / B_small - 1 / B_big)
+    Logged as grad_sq_est and grad_trace_cov_est; the noise scale B_simple = tr(S) / |G|^2 (in
+    samples) is the batch size beyond which more samples per step stop helping. Each iteration's
+    estimates are noisy: average both over iterations before dividing. Nan with fewer than 2
+    equal minibatches. Reads the gradients only (no effect on the update)."""
+    sizes = {b for _, b in grads}
+    if len(grads) < 2 or len(sizes) != 1:
+        grads = [(g, b) for g, b in grads if b == max(sizes, default=0)]  # a short last minibatch is left out
+    if len(grads) < 2:
+        return {"grad_sq_est": float("nan"), "grad_trace_cov_est": float("nan")}
+    b_small = grads[0][1]
+    b_big = b_small * len(grads)
+    g = torch.stack([x for x, _ in grads]).double()
+    small_sq = float((g * g).sum(-1).mean())
+    big_sq = float(g.mean(0).pow(2).sum())
+    return {"grad_sq_est": (b_big * big_sq - b_small * small_sq) / (b_big - b_small),
+            "grad_trace_cov_est": (small_sq - big_sq) / (1.0 / b_small - 1.0 / b_big)}
