@@ -19,7 +19,37 @@ from tsl_rl.control.idqp import IDQPConfig, InverseDynamicsQP, foot_half_length,
 from tsl_rl.gait import Gait, GaitConfig
 from tsl_rl.observation import OBS_DIM, alip_observation
 
-LOW_LEVELS = ("fast", "reference", "idqp")
+
+def _idqp(core):
+    cfg, w0 = core.cfg, core.worlds[0]
+    mu = cfg.idqp.mu or model_friction(core.model, core.task, w0.floor_geom, w0.foot_geom)
+    sole = foot_half_length(core.model, w0.foot_geom) if core.task.flat_feet else 0.0
+    return InverseDynamicsQP(core.model, core.task, cfg.fl.kp, cfg.fl.kd, cfg.idqp, mu, sole)
+
+
+# The planar tick controllers, by TaskSpaceConfig.low_level: factory(core) -> a controller with
+# __call__(d, stance, normal, y_d, yd_d, ydd_d) -> (torques, saturated entries) and a
+# `last_fallback` flag (tsl_rl/control/fl.py), called once per 1 ms tick by the Python loop
+# (TaskSpaceCore._hl_step_reference). "fast" is not one of them: the compiled C loop runs the
+# gait, FL and physics of a whole HL step (tsl_rl/control/fast.py).
+TICK_CONTROLLERS = {
+    "reference": lambda core: FeedbackLinearization(core.model, core.task, core.cfg.fl),
+    "idqp": _idqp,
+}
+LOW_LEVELS = ("fast", *TICK_CONTROLLERS)  # the built-in ones; low_levels() adds the registered
+
+
+def low_levels() -> tuple[str, ...]:
+    """Every planar low level name this process knows: "fast" and the tick controllers."""
+    return ("fast", *TICK_CONTROLLERS)
+
+
+def register_low_level(name: str, factory, replace: bool = False) -> None:
+    """Add a planar tick controller: `TaskSpaceConfig(low_level=name)` then runs factory(core) in
+    the Python per-tick loop. A registration lives in this process."""
+    if name == "fast" or (name in TICK_CONTROLLERS and not replace):
+        raise ValueError(f"low level {name!r} is already registered; pass replace=True to redefine it")
+    TICK_CONTROLLERS[name] = factory
 REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "L_com": 1, "phase": 1, "step_count": 1,
              "episode_step": 1, "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
@@ -85,8 +115,8 @@ class TaskSpaceConfig:
         validate_common(self)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
-        if self.low_level not in LOW_LEVELS:
-            raise ValueError(f"low_level must be one of {LOW_LEVELS}, got {self.low_level!r}")
+        if self.low_level not in low_levels():
+            raise ValueError(f"low_level must be one of {low_levels()}, got {self.low_level!r}")
         if self.randomization.enabled and self.randomization.delay_ticks[1] > 0 and self.low_level == "fast":
             raise ValueError("randomization.delay_ticks > 0 needs a Python low level ('reference' or 'idqp'): "
                              "the fast C path has no torque queue")
@@ -107,13 +137,8 @@ class TaskSpaceCore(WorldsCore):
         cfg = self.cfg
         n = cfg.num_worlds
         self.gaits = [Gait(cfg.gait) for _ in range(n)]
-        if cfg.low_level == "idqp":
-            w0 = self.worlds[0]
-            mu = cfg.idqp.mu or model_friction(self.model, self.task, w0.floor_geom, w0.foot_geom)
-            sole = foot_half_length(self.model, w0.foot_geom) if self.task.flat_feet else 0.0
-            self.controller = InverseDynamicsQP(self.model, self.task, cfg.fl.kp, cfg.fl.kd, cfg.idqp, mu, sole)
-        else:
-            self.controller = FeedbackLinearization(self.model, self.task, cfg.fl)
+        # the per-tick controller ("fast" keeps the Python FL beside its compiled loop, as before)
+        self.controller = TICK_CONTROLLERS["reference" if cfg.low_level == "fast" else cfg.low_level](self)
         self.fast = None
         if cfg.low_level == "fast":
             w0 = self.worlds[0]

@@ -196,3 +196,40 @@ def test_a_new_planar_robot_is_its_constants_model_and_one_registration(toy_walk
         register_robot(envs.robots.ROBOTS["toy"])
     with pytest.raises(ValueError, match="not registered"):
         envs.register_task_space_env("toy2", "nobody", envs.robot_traits("toy"))
+
+
+def test_a_planar_low_level_is_one_registration():
+    """envs.task_space_core.register_low_level adds a tick controller by name: the Python per-tick
+    loop calls it 30 times per HL step (here a wrapper around the FL that counts its calls, so the
+    walk is the reference FL's); an unknown name is refused with the choices."""
+    import pytest  # noqa: PLC0415
+
+    import envs  # noqa: PLC0415
+    from envs import task_space_core as core  # noqa: PLC0415
+    from tsl_rl.control.fl import FeedbackLinearization  # noqa: PLC0415
+
+    class CountingFL(FeedbackLinearization):
+        calls = 0
+
+        def __call__(self, *args):
+            CountingFL.calls += 1
+            return super().__call__(*args)
+
+    core.register_low_level("counting_fl", lambda c: CountingFL(c.model, c.task, c.cfg.fl))
+    try:
+        env = envs.make_env("rabbit", num_worlds=2, low_level="counting_fl")
+        ref = envs.make_env("rabbit", num_worlds=2, low_level="reference")
+        outs = []
+        for e in (env, ref):
+            e.set_seed(3)
+            td = e.reset()
+            td["action"] = torch.zeros(2, 4)
+            outs.append(e.step(td)["next", "observation"])
+        assert CountingFL.calls == 2 * 30 and torch.equal(outs[0], outs[1])
+        with pytest.raises(ValueError, match="already registered"):
+            core.register_low_level("idqp", lambda c: None)
+    finally:
+        core.TICK_CONTROLLERS.pop("counting_fl", None)
+    with pytest.raises(ValueError, match="low_level must be one of"):
+        envs.make_config("rabbit", low_level="counting_fl")
+    assert core.low_levels() == core.LOW_LEVELS == ("fast", "reference", "idqp")
