@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Digit HL acceptance: every evaluation of one checkpoint on one held-out seed, then the table
-# (recipes/digit_acceptance.py -> OUT/acceptance.csv). Run once per final checkpoint and seed:
+# Digit HL acceptance: every evaluation of one checkpoint on one held-out seed, the other Digit
+# figures (ALIP comparison, policy actions), then the table (recipes/digit_acceptance.py ->
+# OUT/acceptance.csv). Run once per final checkpoint and seed:
 #   bash results/digit_ppo/acceptance.sh CHECKPOINT SEED OUT [WORKERS]
 # e.g. bash results/digit_ppo/acceptance.sh runs/digit_paper_s1/checkpoints/iter_000300_<id>.pt 424242 results/digit_ppo/paper_s1_seed424242 2
 set -euo pipefail
@@ -22,4 +23,7 @@ $grid --speeds -1 -0.75 -0.5 -0.25 0 0.25 0.5 0.75 1 --speeds-y -0.5 -0.25 0 0.2
 # push grid: 8 forces x 5 durations x 3 phases x 2 initial states at v_d = 0.5 m/s
 python recipes/fig_force_push.py --robot digit --checkpoint "$ck" --repeats 2 --seed "$seed" --workers "$workers" \
   --out "$out/force_push" --no-wandb
+# the other Digit figures from the same checkpoint: ALIP comparison (SWEEP) and policy actions
+python recipes/fig_alip_comparison.py --robots digit --checkpoints "$ck" --seed "$seed" --out "$out/alip_comparison" --no-wandb
+python recipes/fig_policy_actions.py --checkpoint "$ck" --seed "$seed" --out "$out/policy_actions" --no-wandb
 python recipes/digit_acceptance.py --folder "$out"
