@@ -50,6 +50,9 @@ def test_readme_and_docs_cite_only_files_in_the_repository():
     cited = re.compile(rf"`((?:{dirs})/[\w./-]*\w\.(?:py|md|json|csv|xml|yaml|sh|c|cpp|png))`")
     for page in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
         text = page.read_text()
-        assert "../shared" not in text, f"{page.name} points outside the repository"
+        # relative links (docs/results.md's ../results/...) must resolve inside the repository
+        outside = [p for p in re.findall(r"(?:\.\./)+[\w./-]+", text)
+                   if not (page.parent / p).resolve().is_relative_to(root)]
+        assert not outside, f"{page.name} points outside the repository: {outside}"
         missing = sorted({p for p in cited.findall(text) if "<" not in p and not (root / p).exists()})
         assert not missing, f"{page.name} cites files that do not exist: {missing}"

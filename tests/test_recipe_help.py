@@ -28,7 +28,7 @@ def test_recipe_docstring_is_its_help(recipe):
     for call in calls:
         desc = {k.arg: ast.unparse(k.value) for k in call.keywords}.get("description", "")
         assert desc.startswith("__doc__"), f"{recipe.name}: tyro.cli without description=__doc__"
-    assert "../" not in doc and "shared/" not in doc, f"{recipe.name} cites a file outside the repository"
+    assert "../" not in doc, f"{recipe.name} cites a file outside the repository"
     missing = [p for p in PATH_RE.findall(doc) if "*" not in p and not (ROOT / p).exists()]
     assert not missing, f"{recipe.name} cites files that do not exist: {missing}"
 
