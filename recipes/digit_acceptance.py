@@ -32,11 +32,11 @@ from pathlib import Path
 import numpy as np
 import tyro
 
+from envs import hl_period
 from envs.scenarios import STAIRS
 from tsl_rl.tables import write_table
 
 SETTLE_S = 1.5
-HL_DT = 0.03  # s, Digit's HL period (33.3 Hz)
 
 
 @dataclass
@@ -112,9 +112,10 @@ def profiles(folder: Path) -> list[dict]:
             out.append(missing(f"{name.upper()}", f"{path} not found"))
             continue
         s = json.loads(path.read_text())
-        if s.get("settle_steps") != round(SETTLE_S / HL_DT):
+        settle_steps = round(SETTLE_S / hl_period("digit"))
+        if s.get("settle_steps") != settle_steps:
             out.append(missing(f"{name.upper()}: settled RMSE", f"settle_steps {s.get('settle_steps')}, expected "
-                                                                 f"{round(SETTLE_S / HL_DT)} (1.5 s)"))
+                                                                 f"{settle_steps} (1.5 s)"))
             continue
         out.append(criterion(f"{name.upper()}: falls", float(s["falls"]), 0.0, "<=", f"{len(s['fell_per_world'])} "
                                                                                     "worlds"))
