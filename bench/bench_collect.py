@@ -6,9 +6,9 @@ Rows: env.step loop with a fixed action (the env's own rate, TorchRL EnvBase inc
 same loop replaying the trainer's collector's actions from its seed (the same episodes and
 resets as that collector, checked reward for reward); Collector (single process) with the LSTM
 actor+critic (2x128 each) and random exploration, as TorchRL's module chain
-(TensorDictSequential(actor, critic)), as the fused tsl_rl.policy.RolloutPolicy with the critic
-in the loop (same numbers), and as the trainer collects (RolloutPolicy, actor only; the critic's
-pass is the learner's `critic_pass`, timed on its own and printed); MultiSyncCollector and
+(TensorDictSequential(actor, critic)), as the fused tsl_rl.policy.RolloutPolicy (ActorCritic.step) with the
+critic in the loop (same numbers), and as the trainer collects (RolloutPolicy, actor only; the
+critic's pass is the learner's `ActorCritic.critic_pass`, timed on its own and printed); MultiSyncCollector and
 RayCollector with 2 workers each holding one batched env, with the trainer's policy.
 ratio = samples/s / the env's own samples/s with the fixed action (the first row). Appends rows
 to bench/results_collect.md.
@@ -28,7 +28,7 @@ from tensordict.nn import TensorDictSequential
 
 from envs import TrainingEnvFactory, make_env
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.policy import PolicyConfig, RolloutPolicy, critic_pass, make_actor_critic, rollout_policy
+from tsl_rl.policy import ActorCritic, PolicyConfig
 
 
 def env_alone(robot, worlds, steps, repeats):
@@ -52,12 +52,12 @@ def collector_rate(robot, worlds, steps, backend, workers, repeats, policy_kind=
     pcfg = PolicyConfig()
     factory = TrainingEnvFactory(robot, pcfg, num_worlds=worlds)
     probe = factory()
-    actor, critic = make_actor_critic(pcfg, probe.observation_spec["observation"].shape[-1], probe.action_spec)
+    ac = ActorCritic(pcfg, probe.observation_spec["observation"].shape[-1], probe.action_spec)
     n = workers if backend != "single" else 1
     fpb = worlds * steps * n
-    policy = {"chain": lambda: TensorDictSequential(actor, critic),
-              "critic": lambda: rollout_policy(actor, critic, collect_critic=True),
-              "trainer": lambda: rollout_policy(actor, critic, collect_critic=False)}[policy_kind]()
+    policy = {"chain": lambda: TensorDictSequential(ac.actor, ac.critic),
+              "critic": lambda: ac.collection_policy(collect_critic=True),
+              "trainer": lambda: ac.collection_policy(collect_critic=False)}[policy_kind]()
     col = make_collector(CollectorConfig(backend=backend, workers=workers), factory, policy,
                          frames_per_batch=fpb, total_frames=fpb * (repeats + 2))
     it = iter(col)
@@ -77,7 +77,7 @@ def collector_rate(robot, worlds, steps, backend, workers, repeats, policy_kind=
             for _ in range(repeats):
                 batch = keep["data"].clone()
                 t0 = time.perf_counter()
-                critic_pass(RolloutPolicy(actor, critic), batch)
+                ac.critic_pass(batch)
                 times.append(time.perf_counter() - t0)
             keep["critic_pass_s"] = min(times)
     return max(rates)

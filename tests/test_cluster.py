@@ -113,7 +113,7 @@ def test_collector_workers_spread_over_two_nodes():
 
     from envs import TrainingEnvFactory
     from tsl_rl.collect import CollectorConfig, make_collector
-    from tsl_rl.policy import PolicyConfig, make_actor_critic
+    from tsl_rl.policy import ActorCritic, PolicyConfig
 
     os.environ.update({k: RAY_ENV[k] for k in ("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "RAY_AUTH_MODE",
                                                "RAY_USAGE_STATS_ENABLED")})
@@ -124,7 +124,8 @@ def test_collector_workers_spread_over_two_nodes():
         ray.init(address=cluster.address, runtime_env={"env_vars": {"PYTHONPATH": here}}, log_to_driver=False)
         pcfg = PolicyConfig(hidden=8, layers=1)
         factory = TrainingEnvFactory("rabbit", pcfg, num_worlds=1)
-        actor, critic = make_actor_critic(pcfg, 9, factory().action_spec)
+        ac = ActorCritic(pcfg, 9, factory().action_spec)
+        actor, critic = ac.actor, ac.critic
         col = make_collector(CollectorConfig(backend="ray", workers=2, ray_address=cluster.address,
                                              ray_cpus_per_worker=0.5, ray_memory_mb=256, ray_start_timeout_s=120),
                              factory, TensorDictSequential(actor, critic), frames_per_batch=8, total_frames=80)

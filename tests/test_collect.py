@@ -10,7 +10,7 @@ from torchrl.modules import set_recurrent_mode
 
 from envs import TrainingEnvFactory
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.policy import PolicyConfig, RolloutPolicy, critic_pass, make_actor_critic, normalizers, rollout_policy
+from tsl_rl.policy import ActorCritic, PolicyConfig, RolloutPolicy
 from tsl_rl.ppo import PPO, PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, train
 
@@ -24,12 +24,12 @@ def _factory():
 
 def _actor_critic():
     env = _factory()()
-    return make_actor_critic(POLICY, 9, env.action_spec)
+    return ActorCritic(POLICY, 9, env.action_spec)
 
 
 def _batch(backend: str, workers: int, fused: bool = True):
-    actor, critic = _actor_critic()
-    policy = rollout_policy(actor, critic) if fused else TensorDictSequential(actor, critic)
+    ac = _actor_critic()
+    policy = ac.collection_policy(collect_critic=True) if fused else TensorDictSequential(ac.actor, ac.critic)
     cfg = CollectorConfig(backend=backend, workers=workers)
     n = workers if backend != "single" else 1
     col = make_collector(cfg, _factory(), policy, frames_per_batch=2 * T * n, total_frames=2 * T * n * 10)
@@ -65,31 +65,35 @@ def test_rollout_policy_is_the_torchrl_modules_step():
     """The fused collection policy gives bit-identical outputs to TensorDictSequential(actor,
     critic) in every exploration mode (sampled actions included, from the same RNG state), with
     recurrent states reset exactly where is_init is set; and a collected batch is the same."""
-    actor, critic = _actor_critic()
-    for norm in normalizers(actor, critic):
+    ac = _actor_critic()
+    for norm in ac.normalizers():
         norm.update(torch.randn(200, 9) * 2 + 0.5)
-    ref, fast = TensorDictSequential(actor, critic), rollout_policy(actor, critic)
+    ref, fast = TensorDictSequential(ac.actor, ac.critic), ac.collection_policy(collect_critic=True)
     td = _factory()().reset()
     for k in ("rs_h_a", "rs_c_a", "rs_h_c", "rs_c_c"):
         td[k] = torch.randn_like(td[k])
     td["is_init"][0] = False  # world 0 carries its state, world 1 starts an episode
     for mode in (ExplorationType.RANDOM, ExplorationType.DETERMINISTIC, None):
         outs = []
-        for pol in (ref, fast):
+        for pol in (ref, fast, lambda td: ac.step(td, critic=True)):
             torch.manual_seed(5)
             with torch.no_grad(), set_exploration_type(mode):
                 outs.append(pol(td.clone()))
-        a, b = outs
+        a, b, c = outs
+        assert all(torch.equal(b[k], c[k]) for k in b.keys(True, True))  # the policy is ActorCritic.step
         assert set(a.keys(True, True)) - set(b.keys(True, True)) == {"obs_n_a", "emb_a", "obs_n_c", "emb_c"}
         for k in b.keys(True, True):
             assert torch.equal(a[k], b[k]), (mode, k)
         assert torch.equal(b["action"], b["loc"]) == (mode is not ExplorationType.RANDOM)
-    assert isinstance(rollout_policy(*make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9,
-                                                        _factory()().action_spec)), TensorDictSequential)
-    with pytest.raises(ValueError, match="needs recurrent actor and critic"):
-        RolloutPolicy(*make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9, _factory()().action_spec))
-    with pytest.raises(ValueError, match="not built by tsl_rl.policy.make_actor_critic"):
+    ff = ActorCritic(PolicyConfig(hidden=8, recurrent=False), 9, _factory()().action_spec)
+    assert isinstance(ff.collection_policy(), TensorDictSequential)
+    with pytest.raises(ValueError, match="needs recurrent networks"):
+        RolloutPolicy(ff.actor, ff.critic)
+    with pytest.raises(ValueError, match="needs recurrent networks"):
+        ff.step(td.clone())
+    with pytest.raises(ValueError, match="not built by tsl_rl.policy.ActorCritic"):
         RolloutPolicy(TensorDictSequential(), TensorDictSequential())
+    assert "critic" not in dict(ac.collection_policy().named_children())  # the trainer's: the actor's weights only
     batches = []
     for fused in (False, True):
         torch.manual_seed(11)
@@ -105,13 +109,13 @@ def test_gae_never_reads_the_next_recurrent_states():
     without ("next", rs_*), truncations inside the rows included."""
     from torchrl.collectors import Collector
 
-    actor, critic = _actor_critic()
+    ac = _actor_critic()
     factory = TrainingEnvFactory("rabbit", POLICY, num_worlds=3, episode_steps=20)
-    col = Collector(factory, rollout_policy(actor, critic), frames_per_batch=3 * 70, total_frames=3 * 70)
+    col = Collector(factory, ac.collection_policy(collect_critic=True), frames_per_batch=3 * 70, total_frames=3 * 70)
     data = next(iter(col))
     col.shutdown()
     assert data["next", "truncated"].sum() >= 3 and "rs_h_c" in data["next"].keys()
-    ppo = PPO(PPOConfig(), actor, critic, shifted_budget=5)
+    ppo = PPO(PPOConfig(), ac, shifted_budget=5)
     full, dropped = data.clone(), data.clone().exclude(*[("next", k) for k in ("rs_h_a", "rs_c_a", "rs_h_c", "rs_c_c")])
     with torch.no_grad(), set_recurrent_mode(True):
         ppo.gae(full)
@@ -129,24 +133,24 @@ def test_learner_critic_pass_is_what_a_collecting_critic_gives(layers):
 
     pcfg = dataclasses.replace(POLICY, layers=layers)
     factory = TrainingEnvFactory("rabbit", pcfg, num_worlds=3, episode_steps=20)
-    actor, critic = make_actor_critic(pcfg, 9, factory().action_spec)
-    for norm in normalizers(actor, critic):
+    ac = ActorCritic(pcfg, 9, factory().action_spec)
+    for norm in ac.normalizers():
         norm.update(torch.randn(200, 9) * 2 + 0.5)
     batches = []
     for collect_critic in (True, False):
         torch.manual_seed(3)
-        col = make_collector(CollectorConfig(), factory, rollout_policy(actor, critic, collect_critic=collect_critic),
+        col = make_collector(CollectorConfig(), factory, ac.collection_policy(collect_critic=collect_critic),
                              frames_per_batch=3 * 70, total_frames=3 * 70)
         batches.append(next(iter(col)))
         col.shutdown()
     ref, fast = batches
     assert ref["next", "truncated"].sum() >= 3
     assert "state_value" not in fast.keys() and "rs_h_c" not in fast.keys() and "rs_h_c" not in fast["next"].keys()
-    ppo = PPO(PPOConfig(), actor, critic, shifted_budget=5)
+    ppo = PPO(PPOConfig(), ac, shifted_budget=5)
     with torch.no_grad(), set_recurrent_mode(True):
         ppo.gae(ref)
-    ppo_fast = PPO(PPOConfig(), actor, critic)
-    critic_pass(ppo_fast._critic_steps, fast)
+    ppo_fast = PPO(PPOConfig(), ac)
+    ac.critic_pass(fast)
     with torch.no_grad():
         ppo_fast.gae_given_values(fast)
     for k in ("action", "action_log_prob", "rs_h_c", "rs_c_c", "rs_h_a"):
@@ -155,28 +159,29 @@ def test_learner_critic_pass_is_what_a_collecting_critic_gives(layers):
         torch.testing.assert_close(fast[k], ref[k], rtol=1e-5, atol=1e-5, msg=str(k))
     assert fast["rs_h_c"].shape == (3, 70, layers, POLICY.hidden)
     with pytest.raises(ValueError, match="start with a reset"):
-        critic_pass(ppo_fast._critic_steps, fast[:, 1:])
-    with pytest.raises(ValueError, match="collect_critic=True"):
-        critic_pass(rollout_policy(actor, critic, collect_critic=False), fast)
+        ac.critic_pass(fast[:, 1:])
+    ff = ActorCritic(PolicyConfig(hidden=8, recurrent=False), 9, factory().action_spec)
+    with pytest.raises(ValueError, match="recurrent critic"):
+        ff.critic_pass(fast)
     with pytest.raises(ValueError, match="state_value"):  # a feed-forward critic is collected with the actor
-        PPO(PPOConfig(), *make_actor_critic(PolicyConfig(hidden=8, recurrent=False), 9,
-                                            factory().action_spec)).update(fast.exclude("state_value"))
+        PPO(PPOConfig(), ff).update(fast.exclude("state_value"))
 
 
 @pytest.mark.parametrize("backend", ["ray", "multiprocess"])
 def test_workers_get_weights_and_shared_normalization(backend, ray_local):
-    actor, critic = _actor_critic()
-    policy = rollout_policy(actor, critic, collect_critic=False)  # what train() collects with
+    ac = _actor_critic()
+    actor = ac.actor
+    policy = ac.collection_policy(collect_critic=False)  # what train() collects with
     col = make_collector(CollectorConfig(backend=backend, workers=2), _factory(), policy,
                          frames_per_batch=2 * 2 * T, total_frames=2 * 2 * T * 10)
-    ppo = PPO(PPOConfig(epochs=1, segment_length=T, minibatch_segments=4), actor, critic)
+    ppo = PPO(PPOConfig(epochs=1, segment_length=T, minibatch_segments=4), ac)
     it = iter(col)
     for _ in range(2):  # two training iterations through RayCollector
         data = next(it).reshape(-1, T)
         assert bool(data["is_init"][:, 0].all())  # every batch starts with a reset (Ray: reset_at_each_iter)
         before = {k: v.clone() for k, v in actor.state_dict().items()}
         ppo.update(data)
-        for norm in normalizers(actor, critic):
+        for norm in ac.normalizers():
             norm.update(data["observation"])
         col.update_policy_weights_()
     data = next(it).reshape(-1, T)
@@ -184,7 +189,7 @@ def test_workers_get_weights_and_shared_normalization(backend, ray_local):
     changed = [k for k, v in actor.state_dict().items() if not torch.equal(v, before[k])]
     assert any("weight" in k for k in changed) and any("mean" in k for k in changed)
     # every worker normalized with the driver's current statistics and acted with its weights
-    norm_a = normalizers(actor, critic)[0]
+    norm_a = ac.normalizers()[0]
     assert norm_a.count > 0
     with torch.no_grad(), set_recurrent_mode(True):  # the driver's actor, normalizer included
         again = actor(data.clone().exclude("loc", "scale", "action"))
@@ -336,7 +341,7 @@ def test_two_ray_runs_are_bit_identical(tmp_path):
 
 
 def test_named_parts_travel_with_copies_and_keep_the_state_dict_keys():
-    """make_actor_critic names its networks' pieces (tsl_rl.policy.parts) as a plain attribute: a
+    """ActorCritic names its networks' pieces (tsl_rl.policy.parts) as a plain attribute: a
     deepcopy's or an unpickled copy's parts are that copy's own modules, and the state_dict keys are
     the TorchRL modules' (committed checkpoints load unchanged)."""
     import copy  # noqa: PLC0415
@@ -345,12 +350,39 @@ def test_named_parts_travel_with_copies_and_keep_the_state_dict_keys():
     from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
     from tsl_rl.policy import parts  # noqa: PLC0415
 
-    actor, critic = make_actor_critic(PolicyConfig(hidden=8), 9, _factory()().action_spec)
+    ac = ActorCritic(PolicyConfig(hidden=8), 9, _factory()().action_spec)
+    actor, critic = ac.actor, ac.critic
     for clone in (copy.deepcopy(actor), pickle.loads(pickle.dumps(actor))):
         mods = {id(m) for m in clone.modules()}
         p = parts(clone)
         assert {id(p.norm), id(p.lstm), id(p.head)} <= mods and not {id(m) for m in actor.modules()} & mods
     assert parts(critic).head.out_features == 1
     committed = ckpt_io.load("results/rabbit_ppo/checkpoint_iter525.pt")
-    full, _ = make_actor_critic(PolicyConfig(**committed["config"]["policy"]), 9, _factory()().action_spec)
-    assert set(full.state_dict()) == set(committed["actor"])
+    full = ActorCritic(PolicyConfig(**committed["config"]["policy"]), 9, _factory()().action_spec)
+    assert set(full.actor.state_dict()) == set(committed["actor"])
+    assert set(full.critic.state_dict()) == set(committed["critic"])
+
+
+def test_sequence_is_the_step_over_segments():
+    """ActorCritic.sequence (the loss's recurrent-mode forward) gives, over collected segments
+    restarted from their stored states, the collection step's locs and log-probs and the critic
+    pass's values; and the PPO loss on that batch sees a ratio of 1 at the collecting weights."""
+    factory = TrainingEnvFactory("rabbit", POLICY, num_worlds=3, episode_steps=20)
+    ac = ActorCritic(POLICY, 9, factory().action_spec)
+    for norm in ac.normalizers():
+        norm.update(torch.randn(200, 9) * 2 + 0.5)
+    torch.manual_seed(3)
+    col = make_collector(CollectorConfig(), factory, ac.collection_policy(), frames_per_batch=3 * 60,
+                         total_frames=3 * 60)
+    data = next(iter(col)).reshape(-1, 60)
+    col.shutdown()
+    ac.critic_pass(data)
+    segs = data.reshape(-1, 15)  # segments that start mid-episode, from the stored states
+    out = ac.sequence(segs.clone().exclude("loc", "scale", "action_log_prob", "state_value"))
+    torch.testing.assert_close(out["loc"], segs["loc"], rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(out["state_value"], segs["state_value"], rtol=1e-5, atol=1e-5)
+    ppo = PPO(PPOConfig(), ac)
+    with torch.no_grad():
+        ppo.gae_given_values(segs)
+        loss = ppo.loss(segs)
+    assert float(loss["kl_approx"].abs()) < 1e-6 and float(loss["clip_fraction"]) == 0.0

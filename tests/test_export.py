@@ -43,10 +43,10 @@ def test_exported_actor_matches_native(tmp_path):
 def test_feedforward_actor_is_rejected():
     from envs import make_env  # noqa: PLC0415
     from tsl_rl.export import DeployedActor  # noqa: PLC0415
-    from tsl_rl.policy import PolicyConfig, make_actor_critic  # noqa: PLC0415
+    from tsl_rl.policy import ActorCritic, PolicyConfig  # noqa: PLC0415
 
     spec = make_env("rabbit", num_worlds=1).action_spec
-    actor, _ = make_actor_critic(PolicyConfig(recurrent=False, hidden=8), 9, spec)
+    actor = ActorCritic(PolicyConfig(recurrent=False, hidden=8), 9, spec).actor
     with pytest.raises(ValueError, match="expected a recurrent tsl_rl actor"):
         DeployedActor(actor)
 

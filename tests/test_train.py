@@ -6,7 +6,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 
 from envs import make_env
 from tests.memory_env import CueEnv
-from tsl_rl.policy import PolicyConfig, make_actor_critic
+from tsl_rl.policy import ActorCritic, PolicyConfig
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, train, training_env
 
@@ -43,7 +43,7 @@ def test_lstm_solves_memory_task_and_feedforward_does_not(tmp_path):
 def test_actor_samples_with_the_configured_fixed_std():
     env = make_env("rabbit", num_worlds=2)
     cfg = PolicyConfig(std_fraction=0.1)
-    actor, _ = make_actor_critic(cfg, 9, env.action_spec)
+    actor = ActorCritic(cfg, 9, env.action_spec).actor
     tenv = training_env(env, cfg)
     with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
         td = actor(tenv.reset())
@@ -372,9 +372,9 @@ def test_a_learner_on_copies_of_the_networks_trains_like_the_shared_one(tmp_path
     shared = _final_weights(tmp_path / "shared")
 
     class CopyingLearner(train_mod.Learner):
-        def __init__(self, actor, critic, device="cpu"):
-            super().__init__(actor, critic, device, separate=True)
-            assert self.l_actor is not actor and self.l_critic is not critic
+        def __init__(self, ac, device="cpu"):
+            super().__init__(ac, device, separate=True)
+            assert self.l_ac is not ac and self.l_ac.actor is not ac.actor and self.l_ac.critic is not ac.critic
 
     monkeypatch.setattr(train_mod, "Learner", CopyingLearner)
     copy_cfg = _tiny_cfg(tmp_path / "copies", 3)
@@ -394,9 +394,9 @@ def test_a_learner_device_is_checked_at_config_time():
     if not torch.cuda.is_available():
         from tsl_rl.train import Learner  # noqa: PLC0415
 
-        actor, critic = make_actor_critic(PolicyConfig(hidden=8, layers=1), 3, make_env("rabbit").action_spec)
+        ac = ActorCritic(PolicyConfig(hidden=8, layers=1), 3, make_env("rabbit").action_spec)
         with pytest.raises(ValueError, match="no CUDA device"):
-            Learner(actor, critic, "cuda")
+            Learner(ac, "cuda")
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")

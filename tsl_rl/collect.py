@@ -9,8 +9,8 @@ The ("next", ...) copies of the keys the policy writes under "next" (its recurre
 dropped from every batch (DropNextKeys; in Ray's workers before the transfer): they equal the
 root keys of the following step, the loss and GAE never read them (the advantages are the same
 to the bit), and with 2 x 128-unit LSTMs they were half of a batch's bytes. The trainer's policy
-collects without the critic (tsl_rl.policy.RolloutPolicy, collect_critic=False): the primers'
-zero copies of the critic's state are dropped as well, and the learner's critic_pass writes the
+collects without the critic (tsl_rl.policy.ActorCritic.collection_policy(collect_critic=False)): the
+primers' zero copies of the critic's state are dropped as well, and the learner's critic_pass writes the
 critic's states and values over the whole batch.
 """
 

@@ -1,4 +1,4 @@
-"""LSTM actor-critic built from TorchRL modules (seed paper: recurrent net, 2 hidden layers of 128
+"""The LSTM actor-critic, `ActorCritic`, built from TorchRL modules (seed paper: recurrent net, 2 hidden layers of 128
 units for planar robots / 256 for Digit, sigmoid-bounded output scaled to the action bounds,
 fixed covariance, input normalization).
 
@@ -17,7 +17,7 @@ import torch
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torch import nn
 from torchrl.envs.utils import ExplorationType, exploration_type
-from torchrl.modules import MLP, IndependentNormal, LSTMModule, ProbabilisticActor, ValueOperator
+from torchrl.modules import MLP, IndependentNormal, LSTMModule, ProbabilisticActor, ValueOperator, set_recurrent_mode
 from torchrl.modules.utils import get_primers_from_module
 
 
@@ -91,7 +91,7 @@ class SigmoidToBounds(nn.Module):
 
 
 class Parts(NamedTuple):
-    """The pieces of one network of make_actor_critic, named (what the fused collection step, the
+    """The pieces of one network of ActorCritic, named (what the fused collection step, the
     learner's critic pass and the exporter run): its input normalizer, its LSTMModule (None for
     a feed-forward net) and its output head (actor: Linear -> SigmoidToBounds -> std; critic: the
     value Linear)."""
@@ -105,11 +105,11 @@ PARTS_ATTR = "tsl_parts"  # a plain attribute (not a submodule): the state_dict 
 
 
 def parts(net) -> Parts:
-    """The named Parts of an actor or critic built by make_actor_critic (they travel with deepcopy
+    """The named Parts of an actor or critic built by ActorCritic (they travel with deepcopy
     and pickling, so workers' and the learner's copies have them too)."""
     p = net.__dict__.get(PARTS_ATTR)
     if not isinstance(p, Parts):
-        raise ValueError(f"{type(net).__name__} was not built by tsl_rl.policy.make_actor_critic (no named parts)")
+        raise ValueError(f"{type(net).__name__} was not built by tsl_rl.policy.ActorCritic (no named parts)")
     return p
 
 
@@ -133,9 +133,10 @@ def _trunk(cfg: PolicyConfig, obs_dim: int, tag: str, norm: RunningNorm) -> tupl
     return TensorDictSequential(*mods), core
 
 
-def make_actor_critic(cfg: PolicyConfig, obs_dim: int, action_spec):
-    """Returns (actor, critic): a ProbabilisticActor (IndependentNormal, sigmoid-bounded mean,
-    state-independent std) and a ValueOperator, each with its own trunk and normalizer."""
+def _networks(cfg: PolicyConfig, obs_dim: int, action_spec):
+    """(actor, critic): a ProbabilisticActor (IndependentNormal, sigmoid-bounded mean,
+    state-independent std) and a ValueOperator, each with its own trunk and normalizer, their
+    Parts attached."""
     low = action_spec.space.low.reshape(-1, action_spec.shape[-1])[0].float()
     high = action_spec.space.high.reshape(-1, action_spec.shape[-1])[0].float()
     act_dim = low.shape[-1]
@@ -158,150 +159,197 @@ def make_actor_critic(cfg: PolicyConfig, obs_dim: int, action_spec):
     return _attach(actor, norm_a, core_a, head), _attach(critic, norm_c, core_c, value)
 
 
+def _lstm_step(lstm: nn.LSTM, x, h, c, reset):
+    """One step of `lstm` for a batch: x [B, in], state (h, c) [B, layers, H] zeroed where reset
+    [B, 1, 1] (as LSTMModule does at is_init outside recurrent mode). Returns (y [B, H], h, c)."""
+    h = torch.where(reset, 0.0, h).transpose(0, 1).contiguous()  # (layers, B, H)
+    c = torch.where(reset, 0.0, c).transpose(0, 1).contiguous()
+    y, (h, c) = lstm(x.unsqueeze(1), (h, c))
+    return y[:, 0], h.transpose(0, 1), c.transpose(0, 1)
+
+
+def _actor_step(pa: Parts, x, h, c, reset):
+    """The actor's step: (loc, scale, h, c) from observations x [B, obs]."""
+    emb, h, c = _lstm_step(pa.lstm.lstm, pa.norm(x), h, c, reset)
+    loc, scale = pa.head(emb)
+    return loc, scale, h, c
+
+
+def _critic_step(pc: Parts, x, h, c, reset):
+    """The critic's step: (V [B, 1], h, c) from observations x [B, obs]."""
+    emb, h, c = _lstm_step(pc.lstm.lstm, pc.norm(x), h, c, reset)
+    return pc.head(emb), h, c
+
+
+def _step(pa: Parts, pc: Parts | None, tensordict):
+    """One HL step of the actor (and of the critic unless pc is None) on a collection tensordict
+    (any batch shape), in place: "loc", "scale", "action", "action_log_prob" (and "state_value")
+    and the ("next", "rs_*") states. Exploration follows tensordict's interaction type (random:
+    loc + scale * N(0, 1), as rsample draws it; unset or deterministic/mode/mean: loc)."""
+    shape = tensordict.batch_size
+    obs = tensordict.get("observation")
+    x = obs.reshape(-1, obs.shape[-1])
+    reset = tensordict.get("is_init").reshape(-1, 1, 1)
+
+    def state(key):
+        t = tensordict.get(key)
+        return t.reshape(-1, *t.shape[-2:])
+
+    loc, scale, ha, ca = _actor_step(pa, x, state("rs_h_a"), state("rs_c_a"), reset)
+    if exploration_type() == ExplorationType.RANDOM:
+        action = loc + torch.empty_like(loc).normal_() * scale
+    else:
+        action = loc
+    log_prob = (-((action - loc) ** 2) / (2 * scale**2) - scale.log() - 0.5 * math.log(2 * math.pi)).sum(-1)
+    out = {"loc": loc, "scale": scale, "action": action, "action_log_prob": log_prob,
+           ("next", "rs_h_a"): ha, ("next", "rs_c_a"): ca}
+    if pc is not None:
+        value, hc, cc = _critic_step(pc, x, state("rs_h_c"), state("rs_c_c"), reset)
+        out.update({"state_value": value, ("next", "rs_h_c"): hc, ("next", "rs_c_c"): cc})
+    for k, v in out.items():
+        tensordict.set(k, v.reshape(*shape, *v.shape[1:]))
+    return tensordict
+
+
 class RolloutPolicy(TensorDictModuleBase):
-    """Collection-time step of make_actor_critic's recurrent actor (and, with collect_critic, its
-    critic) in one module.
+    """What the collectors run: ActorCritic.step as a TensorDict module (made by
+    ActorCritic.collection_policy). Only the networks it steps are its submodules, so weight
+    updates ship the actor's weights alone when the critic is left to the learner.
 
     With collect_critic: the same keys and numbers as TensorDictSequential(actor, critic) on one
     step ("loc", "scale", "action", "action_log_prob", "state_value", ("next", "rs_*")), minus the
     intermediate keys ("obs_n_*", "emb_*") that the loss recomputes anyway. Without it (what the
     trainer collects with) the critic stays out of the 33 Hz loop: its values and recurrent states
-    are computed by the learner over the whole batch (critic_pass, the same per-step numbers), so
-    a worker runs one LSTM per step instead of two, and only the actor is a submodule, so weight
-    updates ship the actor's weights alone; `learner_keys` names the critic's state keys the
-    learner writes (the collectors drop the env's zero copies). It runs the same parameters (the
-    actor, and with collect_critic the critic, are its submodules, so weight updates see them),
-    without the ~10 TensorDict module calls, reshapes and key look-ups per step that cost several
-    times the LSTM itself (bench/README.md). Recurrent states are zeroed
-    where "is_init" is set, as LSTMModule does outside recurrent mode; exploration follows
-    tensordict's interaction type (random: loc + scale * N(0, 1), as rsample draws it; unset or
-    deterministic/mode/mean: loc).
+    are computed by the learner over the whole batch (ActorCritic.critic_pass, the same per-step
+    numbers), so a worker runs one LSTM per step instead of two; `learner_keys` names the critic's
+    state keys the learner writes (the collectors drop the env's zero copies). It runs the
+    parameters of the networks themselves, without the ~10 TensorDict module calls, reshapes and
+    key look-ups per step that cost several times the LSTM itself (bench/README.md).
     """
 
-    def __init__(self, actor, critic, collect_critic: bool = True):
+    def __init__(self, actor, critic=None):
         super().__init__()
         self.actor = actor
-        self.critic = critic if collect_critic else None  # not shipped to the workers unless used
-        pa, pc = parts(actor), parts(critic)
-        if pa.lstm is None or pc.lstm is None:
-            raise ValueError("RolloutPolicy needs recurrent actor and critic (PolicyConfig.recurrent)")
-        critic_parts = tuple(pc) if collect_critic else (None, None, None)
-        self._parts = (*pa, *critic_parts)  # a tuple: not re-registered as submodules
-        self.collect_critic = collect_critic
+        self.critic = critic  # None: not shipped to the workers
+        pa = parts(actor)
+        pc = parts(critic) if critic is not None else None
+        if pa.lstm is None or (pc is not None and pc.lstm is None):
+            raise ValueError("RolloutPolicy needs recurrent networks (PolicyConfig.recurrent)")
+        self._parts = (pa, pc)  # a tuple: not re-registered as submodules
+        self.collect_critic = critic is not None
         critic_state = ["rs_h_c", "rs_c_c"]
-        self.learner_keys = () if collect_critic else tuple(critic_state)
-        states = ["rs_h_a", "rs_c_a", *(critic_state if collect_critic else [])]
+        self.learner_keys = () if self.collect_critic else tuple(critic_state)
+        states = ["rs_h_a", "rs_c_a", *(critic_state if self.collect_critic else [])]
         self.in_keys = ["observation", "is_init", *states]
         self.out_keys = ["loc", "scale", "action", "action_log_prob",
-                         *(["state_value"] if collect_critic else []), *[("next", k) for k in states]]
-
-    @staticmethod
-    def _lstm_step(module, x, h, c, reset):
-        h = torch.where(reset, 0.0, h).transpose(0, 1).contiguous()  # (layers, B, H)
-        c = torch.where(reset, 0.0, c).transpose(0, 1).contiguous()
-        y, (h, c) = module.lstm(x.unsqueeze(1), (h, c))
-        return y[:, 0], h.transpose(0, 1), c.transpose(0, 1)
-
-    def critic_step(self, x, h, c, reset):
-        """V(x) and the critic's next state from state (h, c) [B, layers, H], zeroed where reset."""
-        _, _, _, norm_c, lstm_c, value = self._parts
-        emb_c, h, c = self._lstm_step(lstm_c, norm_c(x), h, c, reset)
-        return value(emb_c), h, c
+                         *(["state_value"] if self.collect_critic else []), *[("next", k) for k in states]]
 
     def forward(self, tensordict):
-        norm_a, lstm_a, head, _, _, _ = self._parts
-        shape = tensordict.batch_size
-        obs = tensordict.get("observation")
-        x = obs.reshape(-1, obs.shape[-1])
-        reset = tensordict.get("is_init").reshape(-1, 1, 1)
+        return _step(*self._parts, tensordict)
 
-        def state(key):
-            t = tensordict.get(key)
-            return t.reshape(-1, *t.shape[-2:])
 
-        emb_a, ha, ca = self._lstm_step(lstm_a, norm_a(x), state("rs_h_a"), state("rs_c_a"), reset)
-        loc, scale = head(emb_a)
-        if exploration_type() == ExplorationType.RANDOM:
-            action = loc + torch.empty_like(loc).normal_() * scale
-        else:
-            action = loc
-        log_prob = (-((action - loc) ** 2) / (2 * scale**2) - scale.log() - 0.5 * math.log(2 * math.pi)).sum(-1)
-        out = {"loc": loc, "scale": scale, "action": action, "action_log_prob": log_prob,
-               ("next", "rs_h_a"): ha, ("next", "rs_c_a"): ca}
-        if self.collect_critic:
-            value, hc, cc = self.critic_step(x, state("rs_h_c"), state("rs_c_c"), reset)
-            out.update({"state_value": value, ("next", "rs_h_c"): hc, ("next", "rs_c_c"): cc})
-        for k, v in out.items():
-            tensordict.set(k, v.reshape(*shape, *v.shape[1:]))
+class ActorCritic(nn.Module):
+    """The HL policy's actor-critic (PolicyConfig: an LSTM, or a ReLU MLP, per network), one
+    object for the three computations that run it:
+
+    - `step(td)`: one HL step of the actor (with `critic=True` of the critic too) for a batch of
+      worlds, the recurrent state carried in the tensordict and zeroed at "is_init". The
+      collectors run it through `collection_policy()`; `critic_pass` loops the same step.
+    - `sequence(td)`: both networks over [B, T] segments in recurrent mode (TorchRL's LSTMModule,
+      split at is_init, from the state stored at each segment's first step): what the PPO loss
+      runs (ClipPPOLoss trains `actor` and `critic`, and calls them in recurrent mode).
+    - `critic_pass(data)`: the critic over a batch collected without it, step by step.
+
+    `actor` (a ProbabilisticActor) and `critic` (a ValueOperator chain) are the TorchRL modules
+    the loss trains and checkpoints save (their state_dict keys are TorchRL's); their Parts
+    (`tsl_rl.policy.parts`) name the normalizer, LSTM and head that `step` runs.
+    """
+
+    def __init__(self, cfg: PolicyConfig, obs_dim: int, action_spec):
+        super().__init__()
+        self.actor, self.critic = _networks(cfg, obs_dim, action_spec)
+
+    @property
+    def recurrent(self) -> bool:
+        return parts(self.actor).lstm is not None
+
+    def step(self, tensordict, critic: bool = False):
+        """One HL step in place (see RolloutPolicy for the keys); recurrent networks only."""
+        if not self.recurrent:
+            raise ValueError("ActorCritic.step needs recurrent networks (PolicyConfig.recurrent); "
+                             "feed-forward ones run as TensorDictSequential(actor, critic)")
+        return _step(parts(self.actor), parts(self.critic) if critic else None, tensordict)
+
+    def sequence(self, tensordict):
+        """Actor and critic over [B, T] segments in recurrent mode, in place ("loc", "scale",
+        "action", "action_log_prob", "state_value"): the loss's forward."""
+        with set_recurrent_mode(True):
+            self.actor(tensordict)
+            self.critic(tensordict)
         return tensordict
 
+    def collection_policy(self, collect_critic: bool = False):
+        """The collectors' policy: `step` as a RolloutPolicy for recurrent nets (the critic left
+        to the learner's critic_pass unless collect_critic), else the TorchRL modules in a row
+        (critic included)."""
+        if self.recurrent:
+            return RolloutPolicy(self.actor, self.critic if collect_critic else None)
+        return TensorDictSequential(self.actor, self.critic)
 
-@torch.no_grad()
-def critic_pass(policy: RolloutPolicy, data) -> None:
-    """The critic over a batch collected without it ([rows, T], time last), in place: "rs_h_c" /
-    "rs_c_c" (its recurrent state before each step, zero where is_init, as a collecting critic
-    stores them), "state_value" and ("next", "state_value") = V(next observation) with the state
-    after the step, so that GAE needs no value network. The same per-step LSTM computation as
-    RolloutPolicy(collect_critic=True), batched over all rows (the states bit-identical to what a
-    single Collector's critic stores; the value head runs once over the batch, equal to float
-    rounding)."""
-    rows, T = data.shape
-    obs, is_init = data.get("observation"), data.get("is_init")
-    if not bool(is_init[:, 0].all()):
-        raise ValueError("critic_pass needs rows that start with a reset (is_init at step 0; the collectors' "
-                         "reset_at_each_iter): a critic state carried in from an earlier batch was never tracked")
-    if not policy.collect_critic:
-        raise ValueError("critic_pass needs RolloutPolicy(actor, critic) with collect_critic=True (the critic's step)")
-    _, _, _, norm_c, lstm_c, value = policy._parts
-    lstm = lstm_c.lstm
-    nxt = data.get("next")
-    x = norm_c(obs)  # elementwise: the same numbers as step by step
-    reset = is_init.reshape(rows, T).T.reshape(T, 1, rows, 1)
-    h = obs.new_zeros(lstm.num_layers, rows, lstm.hidden_size)  # (layers, B, H) as nn.LSTM
-    c = torch.zeros_like(h)
-    hs, cs = obs.new_empty(T, *h.shape), obs.new_empty(T, *h.shape)  # before each step
-    h_after, c_after = obs.new_empty(T, *h.shape), obs.new_empty(T, *h.shape)  # after it
-    embs = obs.new_empty(rows, T, lstm.hidden_size)
-    for t in range(T):
-        h, c = torch.where(reset[t], 0.0, h), torch.where(reset[t], 0.0, c)  # as collected
-        hs[t], cs[t] = h, c
-        y, (h, c) = lstm(x[:, t:t + 1], (h, c))
-        h_after[t], c_after[t] = h, c
-        embs[:, t] = y[:, 0]
-    state_value = value(embs)
-    next_value = torch.empty_like(state_value)
-    next_value[:, :-1] = state_value[:, 1:]  # the next observation is the next step's when not done
-    ends = nxt.get("done").squeeze(-1).clone()
-    ends[:, -1] = True  # the bootstrap of the batch's last step
-    r, t_end = ends.nonzero(as_tuple=True)
-    # V(next obs) with the state after the step, where the episode ended or the batch does
-    y, _ = lstm(norm_c(nxt.get("observation")[r, t_end]).unsqueeze(1),
-                (h_after[t_end, :, r].transpose(0, 1).contiguous(), c_after[t_end, :, r].transpose(0, 1).contiguous()))
-    next_value[r, t_end] = value(y[:, 0])
-    data.set("rs_h_c", hs.permute(2, 0, 1, 3))  # (rows, T, layers, H)
-    data.set("rs_c_c", cs.permute(2, 0, 1, 3))
-    data.set("state_value", state_value)
-    nxt.set("state_value", next_value)
+    @torch.no_grad()
+    def critic_pass(self, data) -> None:
+        """The critic over a batch collected without it ([rows, T], time last), in place: "rs_h_c"
+        / "rs_c_c" (its recurrent state before each step, zero where is_init, as a collecting
+        critic stores them), "state_value" and ("next", "state_value") = V(next observation) with
+        the state after the step, so that GAE needs no value network. The per-step computation is
+        `step`'s critic, batched over all rows (the states bit-identical to what a single
+        Collector's critic stores; the value head runs once over the batch, equal to float
+        rounding)."""
+        pc = parts(self.critic)
+        if pc.lstm is None:
+            raise ValueError("critic_pass needs a recurrent critic (PolicyConfig.recurrent); a feed-forward "
+                             "critic is collected with the actor")
+        rows, T = data.shape
+        obs, is_init = data.get("observation"), data.get("is_init")
+        if not bool(is_init[:, 0].all()):
+            raise ValueError("critic_pass needs rows that start with a reset (is_init at step 0; the collectors' "
+                             "reset_at_each_iter): a critic state carried in from an earlier batch was never tracked")
+        lstm, value = pc.lstm.lstm, pc.head
+        nxt = data.get("next")
+        x = pc.norm(obs)  # elementwise: the same numbers as step by step
+        reset = is_init.reshape(rows, T, 1, 1)
+        h = obs.new_zeros(rows, lstm.num_layers, lstm.hidden_size)  # [B, layers, H], as the batch stores it
+        c = torch.zeros_like(h)
+        hs, cs = obs.new_empty(rows, T, *h.shape[1:]), obs.new_empty(rows, T, *h.shape[1:])  # before each step
+        h_after, c_after = torch.empty_like(hs), torch.empty_like(cs)  # after it
+        embs = obs.new_empty(rows, T, lstm.hidden_size)
+        for t in range(T):  # step()'s LSTM step, all rows at once
+            hs[:, t], cs[:, t] = torch.where(reset[:, t], 0.0, h), torch.where(reset[:, t], 0.0, c)  # as collected
+            embs[:, t], h, c = _lstm_step(lstm, x[:, t], h, c, reset[:, t])
+            h_after[:, t], c_after[:, t] = h, c
+        state_value = value(embs)
+        next_value = torch.empty_like(state_value)
+        next_value[:, :-1] = state_value[:, 1:]  # the next observation is the next step's when not done
+        ends = nxt.get("done").squeeze(-1).clone()
+        ends[:, -1] = True  # the bootstrap of the batch's last step
+        r, t_end = ends.nonzero(as_tuple=True)
+        # V(next obs) with the state after the step, where the episode ended or the batch does
+        y, _, _ = _lstm_step(lstm, pc.norm(nxt.get("observation")[r, t_end]), h_after[r, t_end], c_after[r, t_end],
+                             torch.zeros(r.numel(), 1, 1, dtype=torch.bool))
+        next_value[r, t_end] = value(y)
+        data.set("rs_h_c", hs)  # (rows, T, layers, H)
+        data.set("rs_c_c", cs)
+        data.set("state_value", state_value)
+        nxt.set("state_value", next_value)
 
+    def normalizers(self) -> list[RunningNorm]:
+        """The RunningNorm modules of both networks (updated together by the learner)."""
+        return [parts(self.actor).norm, parts(self.critic).norm]
 
-def rollout_policy(actor, critic, collect_critic: bool = True):
-    """The collectors' policy: RolloutPolicy for recurrent nets (the critic left to the learner's
-    critic_pass unless collect_critic), else the TorchRL modules in a row (critic included)."""
-    if parts(actor).lstm is not None:
-        return RolloutPolicy(actor, critic, collect_critic=collect_critic)
-    return TensorDictSequential(actor, critic)
+    def primers(self):
+        """TensorDictPrimer transforms for the recurrent states (None for feed-forward nets)."""
+        return get_primers_from_module(TensorDictSequential(self.actor, self.critic))
 
-
-def normalizers(actor, critic) -> list[RunningNorm]:
-    """The RunningNorm modules of an actor-critic (updated together by the learner)."""
-    return [parts(actor).norm, parts(critic).norm]
-
-
-def primers(actor, critic):
-    """TensorDictPrimer transforms for the recurrent states (None for feed-forward nets)."""
-    return get_primers_from_module(TensorDictSequential(actor, critic))
-
-
-def std_log(actor) -> float:
-    """Mean log-std of the actor (for logging)."""
-    return float(parts(actor).head[2].state_independent_scale.mean())
+    def std_log(self) -> float:
+        """Mean log-std of the actor (for logging)."""
+        return float(parts(self.actor).head[2].state_independent_scale.mean())

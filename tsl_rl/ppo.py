@@ -1,7 +1,7 @@
 """One PPO update on recurrent sequences: GAE + ClipPPOLoss.
 
-The critic's values come from tsl_rl.policy.critic_pass over the whole batch when it was
-collected without the critic (the trainer's RolloutPolicy): one step loop of the critic's LSTM
+The critic's values come from ActorCritic.critic_pass over the whole batch when it was
+collected without the critic (the trainer's collection policy): one step loop of the critic's LSTM
 over all rows, cheaper than the recurrent-mode GAE pass it replaces (0.23 vs 0.28 s for 64 x 150
 samples, bench/README.md); batches collected with the critic (TorchRL's module chain,
 feed-forward nets) keep GAE's own recurrent pass (shifted).
@@ -19,7 +19,7 @@ from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from tsl_rl.policy import RolloutPolicy, critic_pass
+from tsl_rl.policy import ActorCritic
 
 
 @dataclass(frozen=True)
@@ -70,23 +70,21 @@ CRITIC_LOSS_WARN = 1e6
 
 
 class PPO:
-    """Owns the loss, the GAE estimator and the optimizer of one actor-critic."""
+    """Owns the loss, the GAE estimator and the optimizer of one ActorCritic. The loss trains its
+    `actor` and `critic` modules in recurrent mode (ActorCritic.sequence's computation)."""
 
-    def __init__(self, cfg: PPOConfig, actor, critic, shifted_budget: int = 2):
-        self.cfg = cfg
+    def __init__(self, cfg: PPOConfig, ac: ActorCritic, shifted_budget: int = 2):
+        self.cfg, self.ac = cfg, ac
+        actor, critic = ac.actor, ac.critic
         self.loss = ClipPPOLoss(actor, critic, clip_epsilon=cfg.clip_epsilon, entropy_coeff=cfg.entropy_coeff,
                                 critic_coeff=cfg.critic_coeff, loss_critic_type="l2",
                                 normalize_advantage=cfg.normalize_advantage)
         # shifted=True: V(next)[t] == V[t+1] with a recurrent critic (torchrl_api.md section 3)
         self.gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, shifted=True,
                        shifted_budget=shifted_budget)
-        # batches collected without the critic (RolloutPolicy(collect_critic=False)): critic_pass
-        # writes the values, states and bootstraps, GAE reads them
+        # batches collected without the critic (ac.collection_policy(collect_critic=False)):
+        # ac.critic_pass writes the values, states and bootstraps, GAE reads them
         self.gae_given_values = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=None)
-        try:
-            self._critic_steps = RolloutPolicy(actor, critic)
-        except ValueError:  # feed-forward nets: always collected with their critic
-            self._critic_steps = None
         self.optim = torch.optim.Adam(self.loss.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
         # actor and critic gradients are clipped separately: with one global norm, a large early
         # value loss scaled the policy gradient down to nothing (KL ~1e-4 per update)
@@ -100,9 +98,9 @@ class PPO:
         """PPO epochs over `data` ([rows, T] with time last). Returns mean metrics."""
         cfg = self.cfg
         if "state_value" not in data.keys():
-            if self._critic_steps is None:
-                raise ValueError("a batch without state_value needs a recurrent critic (critic_pass)")
-            critic_pass(self._critic_steps, data)
+            if not self.ac.recurrent:  # feed-forward nets are always collected with their critic
+                raise ValueError("a batch without state_value needs a recurrent critic (ActorCritic.critic_pass)")
+            self.ac.critic_pass(data)
             with torch.no_grad():
                 self.gae_given_values(data)
         else:

@@ -46,7 +46,7 @@ import tsl_rl
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, check_workers, make_collector, seed_collector
 from tsl_rl.io import RunDirLock, atomic_write, atomic_write_text, remove_stale_temps
-from tsl_rl.policy import PolicyConfig, make_actor_critic, normalizers, primers, rollout_policy, std_log
+from tsl_rl.policy import ActorCritic, PolicyConfig
 from tsl_rl.ppo import PPO, PPOConfig
 
 
@@ -116,18 +116,14 @@ class Learner:
     on `device`: batches go there, and after each update the CPU networks, which the collectors
     and the periodic evaluation use, get the copies' weights and normalizer statistics."""
 
-    def __init__(self, actor, critic, device: str = "cpu", separate: bool | None = None):
+    def __init__(self, ac: ActorCritic, device: str = "cpu", separate: bool | None = None):
         self.device = torch.device(device)
         if self.device.type == "cuda" and not torch.cuda.is_available():
             raise ValueError(f"TrainConfig.device {device!r}: torch sees no CUDA device here "
                              f"(torch {torch.__version__}); use --train.device cpu")
         self.separate = self.device.type != "cpu" if separate is None else separate
-        self.actor, self.critic = actor, critic  # the collectors' (CPU) networks
-        if self.separate:
-            self.l_actor = copy.deepcopy(actor).to(self.device)
-            self.l_critic = copy.deepcopy(critic).to(self.device)
-        else:
-            self.l_actor, self.l_critic = actor, critic
+        self.ac = ac  # the collectors' (CPU) networks
+        self.l_ac = copy.deepcopy(ac).to(self.device) if self.separate else ac  # the ones the PPO update trains
 
     def batch(self, data):
         """`data` on the learner's device."""
@@ -137,16 +133,14 @@ class Learner:
         """Copy the learner's weights and buffers (normalizer statistics) to the CPU networks."""
         if self.separate:
             with torch.no_grad():
-                for src, dst in ((self.l_actor, self.actor), (self.l_critic, self.critic)):
+                for src, dst in ((self.l_ac.actor, self.ac.actor), (self.l_ac.critic, self.ac.critic)):
                     dst.load_state_dict({k: v.detach().to("cpu") for k, v in src.state_dict().items()})
 
 
 def training_env(base_env, policy_cfg: PolicyConfig):
     """base_env + InitTracker + RewardSum + recurrent-state primers for policy_cfg's networks."""
     env = TransformedEnv(base_env, Compose(InitTracker(), RewardSum()))
-    actor, critic = make_actor_critic(policy_cfg, base_env.observation_spec["observation"].shape[-1],
-                                      base_env.action_spec)
-    prim = primers(actor, critic)
+    prim = ActorCritic(policy_cfg, base_env.observation_spec["observation"].shape[-1], base_env.action_spec).primers()
     if prim is not None and len(prim) > 0:
         env.append_transform(prim)
     return env
@@ -393,7 +387,8 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     rows = probe.batch_size.numel() if len(probe.batch_size) else 1
     episode_steps = getattr(getattr(probe, "base_env", probe), "cfg", None)
     episode_steps = getattr(episode_steps, "episode_steps", cfg.steps_per_iter)
-    actor, critic = make_actor_critic(cfg.policy, obs_dim, probe.action_spec)
+    ac = ActorCritic(cfg.policy, obs_dim, probe.action_spec)
+    actor, critic = ac.actor, ac.critic
     probe.close()
     budget = int(np.ceil(cfg.steps_per_iter / max(1, episode_steps))) + 1
     start, frames, wall0 = 0, 0, 0.0
@@ -401,14 +396,14 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     if resume:
         actor.load_state_dict(ck["actor"])
         critic.load_state_dict(ck["critic"])
-    learner = Learner(actor, critic, cfg.device)
-    ppo = PPO(cfg.ppo, learner.l_actor, learner.l_critic, shifted_budget=budget)
+    learner = Learner(ac, cfg.device)
+    ppo = PPO(cfg.ppo, learner.l_ac, shifted_budget=budget)
     if resume:
         ppo.optim.load_state_dict(ck["optim"])  # its state moves to the parameters' device
         start, frames, rng_state = ck["iteration"], ck["frames"], ck["torch_rng"]
         wall0 = ck.get("wall_s", 0.0)
-    # the critic's values and recurrent states are the learner's (PPO.update -> critic_pass)
-    policy = rollout_policy(actor, critic, collect_critic=False)
+    # the critic's values and recurrent states are the learner's (PPO.update -> ac.critic_pass)
+    policy = ac.collection_policy(collect_critic=False)
     fpb = rows * cfg.steps_per_iter * (cfg.collector.workers if cfg.collector.backend != "single" else 1)
     collector = make_collector(cfg.collector, env_fn, policy, fpb, total_frames=fpb * (cfg.iterations + 1))
     sigterm.reinstall()
@@ -467,12 +462,12 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
         m.update(ppo.update(batch))
         m["lr"] = lr
         torch.set_num_threads(cfg.threads)
-        for norm in normalizers(learner.l_actor, learner.l_critic):  # after the epochs: log-probs stay consistent
+        for norm in learner.l_ac.normalizers():  # after the epochs: log-probs stay consistent
             norm.update(batch["observation"])
         learner.publish()
         t_learn = time.perf_counter() - t1
         m.update({"iteration": it, "frames": frames, "time_collect_s": t_collect, "time_learn_s": t_learn,
-                  "samples_per_s": data.numel() / (t_collect + t_learn), "log_std": std_log(actor),
+                  "samples_per_s": data.numel() / (t_collect + t_learn), "log_std": ac.std_log(),
                   "wall_s": wall0 + time.perf_counter() - t_start, "learner_share": t_learn / (t_collect + t_learn)})
         metrics_csv.write(m)
         row = {f"train/{k}": v for k, v in m.items()}  # one W&B history row per iteration
@@ -664,6 +659,6 @@ def load_actor(checkpoint: str, obs_dim: int, action_spec):
     Raises tsl_rl.checkpoint.CheckpointError naming a missing, corrupt or truncated file."""
     ck = ckpt_io.load(checkpoint)
     pcfg = PolicyConfig(**ck["config"]["policy"])
-    actor, _ = make_actor_critic(pcfg, obs_dim, action_spec)
+    actor = ActorCritic(pcfg, obs_dim, action_spec).actor
     actor.load_state_dict(ck["actor"])
     return actor, ck["config"]
