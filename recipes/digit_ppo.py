@@ -36,12 +36,11 @@ PRESETS = ("default", "paper", "quick", "smoke")
 
 def digit_preset(name: str) -> Config:
     """'default' (the long run, multiprocess over the cores), 'paper' (one recipe from the first
-    iteration to the last, no mid-run changes: full 300-step episodes, 36 worlds per iteration =
-    10,800 samples, commands redrawn with probability 0.02 per HL step of which half are reached
-    by 0.5-2 s ramps, slopes 0-10 deg, the paper's reward width 1 m/s, 2 x 256 LSTMs, gamma 0.95),
-    'quick' (a
-    few minutes: 2 iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke'
-    (tests)."""
+    iteration to the last, no mid-run changes: 600 iterations of full 300-step episodes, 36 worlds
+    per iteration = 10,800 samples, 6.48M in all; commands redrawn with probability 0.02 per HL
+    step, half of them reached by 0.5-2 s ramps; slopes 0-10 deg, the paper's reward width 1 m/s,
+    2 x 256 LSTMs, gamma 0.95), 'quick' (a few minutes: 2 iterations of 2 x 4 worlds x 30 HL
+    steps, one evaluation episode) and 'smoke' (tests)."""
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; expected one of {PRESETS}")
     policy = PolicyConfig(hidden=256)
@@ -55,7 +54,10 @@ def digit_preset(name: str) -> Config:
         workers = 2  # fixed, so that the batch (and the run) is the same on any machine
         # gamma 0.95, as every committed run (planar and the iteration-475 Digit run): at the library's
         # 0.99 the critic did not learn in 43 iterations (results/digit_ppo/README.md, critic diagnosis)
-        return Config(train=TrainConfig(iterations=300, steps_per_iter=300, policy=policy, ppo=PPOConfig(gamma=0.95),
+        # 600 iterations = 6.48M samples, the budget of the planar runs that tracked (5-7M samples;
+        # results/training.md); nothing in the recipe depends on the iteration count (constant lr),
+        # so a run extended with --train.iterations is the same run up to where it stopped
+        return Config(train=TrainConfig(iterations=600, steps_per_iter=300, policy=policy, ppo=PPOConfig(gamma=0.95),
                                         collector=CollectorConfig(backend="multiprocess", workers=workers),
                                         log=LogConfig(run_dir="runs/digit_paper", eval_every=10)),
                       num_worlds=36 // workers, eval_worlds=5, slope_max_deg=10.0, speed_reward_scale=1.0,

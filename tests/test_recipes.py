@@ -306,8 +306,10 @@ def test_digit_paper_preset_is_the_documented_recipe():
 
     cfg = digit_ppo.parse(["--preset", "paper"])
     t = cfg.train
-    assert (t.steps_per_iter, t.collector.workers * cfg.num_worlds, t.iterations) == (300, 36, 300)
+    assert (t.steps_per_iter, t.collector.workers * cfg.num_worlds, t.iterations) == (300, 36, 600)
     assert (t.ppo.gamma, t.ppo.lr, t.policy.hidden) == (0.95, 3e-4, 256)
+    # nothing depends on the iteration count, so a run to iteration 300 is the first half of one to 600
+    assert t.ppo.lr_final <= 0 and t.ppo.lr_at(1, 300) == t.ppo.lr_at(300, 600) == t.ppo.lr
     assert (cfg.slope_min_deg, cfg.slope_max_deg, cfg.speed_reward_scale) == (0.0, 10.0, 1.0)
     assert (cfg.speed_resample_prob, cfg.speed_ramp_prob) == (0.02, 0.5)
 
