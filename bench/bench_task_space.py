@@ -106,7 +106,7 @@ def bench(robot: str, worlds: int, steps: int, low_levels) -> list[dict]:
         if "tsid_compiled" in low_levels or "fast" in low_levels:
             e, _, _, t_e = run_env(robot, worlds, steps, "tsid_compiled")
             runs["tsid_compiled"] = (e, t_e)
-        ticks = worlds * steps * env.cfg.ticks_per_step
+        ticks = worlds * steps * env.cfg.episode.ticks_per_step
         rows = []
         for name, (e, t_e) in runs.items():
             drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, e.worlds, strict=True))
@@ -126,7 +126,7 @@ def bench(robot: str, worlds: int, steps: int, low_levels) -> list[dict]:
         t_qp_phys, qp_datas = replay(qp_env.model, qp_init, qp_ctrls)
         runs["idqp"] = (t_qp, qp_env, t_qp_phys, qp_datas)
     n = worlds * steps
-    ticks = n * env.cfg.ticks_per_step
+    ticks = n * env.cfg.episode.ticks_per_step
     rows = []
     for name in low_levels:
         t_env, e, t_ph, ds = runs[name]

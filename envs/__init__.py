@@ -133,9 +133,9 @@ def hl_period(name: str, **overrides) -> float:
     if cfg.robot == "digit":
         from envs.robots.digit.constants import ROBOT  # noqa: PLC0415
 
-        return cfg.ticks_per_step * (cfg.physics_dt or ROBOT.physics_dt)
-    dt = cfg.physics_dt or float(load_model(cfg.robot, cfg.variant)[0].opt.timestep)
-    return cfg.ticks_per_step * dt
+        return cfg.episode.ticks_per_step * (cfg.episode.physics_dt or ROBOT.physics_dt)
+    dt = cfg.episode.physics_dt or float(load_model(cfg.robot, cfg.variant)[0].opt.timestep)
+    return cfg.episode.ticks_per_step * dt
 
 
 def episode_steps_for(seconds: float, name: str, **overrides) -> int:

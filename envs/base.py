@@ -7,7 +7,7 @@ from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from envs.core import SIM_WARNINGS, WorldsCore, replace_checked, validate_common  # noqa: F401  (re-exported)
+from envs.core import SIM_WARNINGS, WorldsCore, validate_common  # noqa: F401  (re-exported)
 
 
 class WorldsEnv(WorldsCore, EnvBase):

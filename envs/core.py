@@ -3,7 +3,6 @@ speed commands, the average-velocity window, simulator-failure checks and config
 envs/base.py's WorldsEnv puts TorchRL's EnvBase (specs, TensorDicts) on top; a deployment loop can
 drive a core alone (recipes/run_exported.py)."""
 
-import dataclasses
 
 import mujoco
 import numpy as np
@@ -16,16 +15,6 @@ SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
     "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"))
 
 
-def replace_checked(base, **overrides):
-    """dataclasses.replace(base, **overrides); an unknown key raises ValueError listing the valid
-    ones (no silent defaults for typos)."""
-    names = {f.name for f in dataclasses.fields(base)}
-    unknown = sorted(set(overrides) - names)
-    if unknown:
-        raise ValueError(f"unknown {type(base).__name__} keys {unknown}; valid keys: {sorted(names)}")
-    return dataclasses.replace(base, **overrides)
-
-
 # |slope| [deg] each robot's envs are accepted on: measured 2026-12-18 (reset, then 3 HL steps of
 # the mid-range action without a simulator failure, both signs, 5 deg grid): rabbit 60 (real
 # geometry 55), walker2d 30 (its stand pose stops converging at ~34), digit 55, every joint-PD
@@ -35,40 +24,17 @@ DEFAULT_MAX_SLOPE_DEG = 45.0  # a robot without a measurement
 
 
 def validate_common(cfg) -> None:
-    """Checks of the fields every world env config has; ValueError names the field and value."""
+    """Checks of the fields every world env config has beyond its parts (each part of
+    envs/config.py checks its own fields); ValueError names the field and value."""
     if cfg.num_worlds < 1:
         raise ValueError(f"num_worlds must be >= 1, got {cfg.num_worlds}")
-    if cfg.ticks_per_step < 1 or cfg.episode_steps < 1:
-        raise ValueError(f"ticks_per_step and episode_steps must be >= 1, got "
-                         f"{cfg.ticks_per_step}, {cfg.episode_steps}")
-    for name in ("speed_range", "slope_range_deg"):
-        value = getattr(cfg, name)
-        if len(value) != 2 or not all(np.isfinite(value)):
-            raise ValueError(f"{name} must be (low, high) with finite entries, got {value!r}")
-    if cfg.speed_range[0] > cfg.speed_range[1]:
-        raise ValueError(f"speed_range must be (low, high) with low <= high, got {cfg.speed_range}")
-    if cfg.slope_range_deg[0] > cfg.slope_range_deg[1]:
-        raise ValueError(f"slope_range_deg must be (low, high), got {cfg.slope_range_deg}")
+    slopes = cfg.terrain.slope_range_deg
     limit = MAX_SLOPE_DEG.get(getattr(cfg, "robot", ""), DEFAULT_MAX_SLOPE_DEG)
-    if max(abs(float(x)) for x in cfg.slope_range_deg) > limit:
-        raise ValueError(f"slope_range_deg {tuple(cfg.slope_range_deg)} is outside [-{limit:g}, {limit:g}] deg, the "
+    if max(abs(float(x)) for x in slopes) > limit:
+        raise ValueError(f"slope_range_deg {tuple(slopes)} is outside [-{limit:g}, {limit:g}] deg, the "
                          f"slopes robot {getattr(cfg, 'robot', '?')!r} resets and steps on (MAX_SLOPE_DEG)")
-    if cfg.physics_dt < 0 or cfg.physics_dt > 0.005:
-        raise ValueError(f"physics_dt must be in (0, 0.005] s (0 keeps the model's), got {cfg.physics_dt}")
-    if cfg.ground_friction < 0:
-        raise ValueError(f"ground_friction must be >= 0 (0 keeps the model's), got {cfg.ground_friction}")
-    if not cfg.speed_reward_scale > 0:
-        raise ValueError(f"speed_reward_scale must be > 0 m/s, got {cfg.speed_reward_scale}")
-    if not 0 <= cfg.speed_resample_prob <= 1:
-        raise ValueError(f"speed_resample_prob must be in [0, 1], got {cfg.speed_resample_prob}")
-    if not 0 <= cfg.speed_ramp_prob <= 1:
-        raise ValueError(f"speed_ramp_prob must be in [0, 1], got {cfg.speed_ramp_prob}")
-    lo, hi = cfg.speed_ramp_s
-    if not 0 < lo <= hi < 60:
-        raise ValueError(f"speed_ramp_s must be (low, high) seconds with 0 < low <= high < 60, got {cfg.speed_ramp_s}")
     if cfg.extra:
         raise ValueError(f"unknown {type(cfg).__name__} extra keys {sorted(cfg.extra)}")
-
 
 
 class WorldsCore:
@@ -84,14 +50,14 @@ class WorldsCore:
         self.cfg = cfg
         n = cfg.num_worlds
         self.model, self.robot, self.task, self.worlds = self._build_worlds(cfg, model)
-        if cfg.ground_friction > 0:
+        if cfg.terrain.ground_friction > 0:
             w0 = self.worlds[0]
-            self.model.geom_friction[[w0.floor_geom, *w0.foot_geom], 0] = cfg.ground_friction
-        self.dt_hl = cfg.ticks_per_step * float(self.model.opt.timestep)
+            self.model.geom_friction[[w0.floor_geom, *w0.foot_geom], 0] = cfg.terrain.ground_friction
+        self.dt_hl = cfg.episode.ticks_per_step * float(self.model.opt.timestep)
         self.window = max(1, round(window_s / self.dt_hl))  # HL steps of the v_avg window
         self.low = np.asarray(action_low, dtype=float)
         self.high = np.asarray(action_high, dtype=float)
-        self.weights = np.asarray(cfg.reward_weights, dtype=float)
+        self.weights = np.asarray(cfg.reward.reward_weights, dtype=float)
         self._rng = np.random.default_rng(0)
         self.v_des = np.zeros((n, 2))
         # command ramps in progress: start and target (v_x, v_y), steps done and in all (0: none)
@@ -113,8 +79,8 @@ class WorldsCore:
         if model is None:
             model = load_model(cfg.robot, cfg.variant)[0]
         robot = get_robot(cfg.robot)
-        if cfg.physics_dt > 0:  # e.g. 0.0005 with ticks_per_step=60 keeps the 33.3 Hz HL rate
-            model.opt.timestep = cfg.physics_dt
+        if cfg.episode.physics_dt > 0:  # e.g. 0.0005 with ticks_per_step=60 keeps the 33.3 Hz HL rate
+            model.opt.timestep = cfg.episode.physics_dt
         task = task_model(model, robot)
         return model, robot, task, [World(model, robot, task) for _ in range(cfg.num_worlds)]
 
@@ -162,23 +128,23 @@ class WorldsCore:
     def _sample_speed(self):
         """(v_x, v_y) [m/s]: v_x uniform in speed_range; v_y uniform in the config's
         speed_range_y where it has one wider than a point (3D), else 0 (and no draw)."""
-        lo, hi = self.cfg.speed_range
+        lo, hi = self.cfg.commands.speed_range
         vx = self._rng.uniform(lo, hi)
         lo_y, hi_y = getattr(self.cfg, "speed_range_y", (0.0, 0.0))
         return (vx, self._rng.uniform(lo_y, hi_y) if hi_y > lo_y else lo_y)
 
     def _profile_speed(self, t):
         """(v_x, v_y) of speed_profile at t [s]: entries (t, v_x) or (t, v_x, v_y), piecewise constant."""
-        v = self.cfg.speed_profile[0][1:]
-        for entry in self.cfg.speed_profile:
+        v = self.cfg.commands.speed_profile[0][1:]
+        for entry in self.cfg.commands.speed_profile:
             if t >= entry[0] - 1e-9:
                 v = entry[1:]
         return (float(v[0]), float(v[1]) if len(v) > 1 else 0.0)
 
     def _new_episode(self, i) -> float:
         """Slope and speed command of world i's new episode (drawn in this order); returns v_x."""
-        self.alpha[i] = np.deg2rad(self._rng.uniform(*self.cfg.slope_range_deg))
-        self.v_des[i] = self._profile_speed(0.0) if self.cfg.speed_profile else self._sample_speed()
+        self.alpha[i] = np.deg2rad(self._rng.uniform(*self.cfg.terrain.slope_range_deg))
+        self.v_des[i] = self._profile_speed(0.0) if self.cfg.commands.speed_profile else self._sample_speed()
         self.hist_count[i] = 0
         self.episode_step[i] = 0
         self._ramp_len[i] = 0
@@ -191,16 +157,16 @@ class WorldsCore:
     def _advance_commands(self):
         cfg, n = self.cfg, self.cfg.num_worlds
         self.episode_step += 1
-        if cfg.speed_profile:  # speed command schedule
+        if cfg.commands.speed_profile:  # speed command schedule
             for i in range(n):
                 self.v_des[i] = self._profile_speed(self.episode_step[i] * self.dt_hl)
-        elif cfg.speed_resample_prob > 0:
-            change = self._rng.random(n) < cfg.speed_resample_prob
+        elif cfg.commands.speed_resample_prob > 0:
+            change = self._rng.random(n) < cfg.commands.speed_resample_prob
             for i in np.flatnonzero(change):
                 target = self._sample_speed()
                 # draws only when ramps are on: runs without them keep their random sequence
-                if cfg.speed_ramp_prob > 0 and self._rng.random() < cfg.speed_ramp_prob:
-                    steps = max(1, int(round(self._rng.uniform(*cfg.speed_ramp_s) / self.dt_hl)))
+                if cfg.commands.speed_ramp_prob > 0 and self._rng.random() < cfg.commands.speed_ramp_prob:
+                    steps = max(1, int(round(self._rng.uniform(*cfg.commands.speed_ramp_s) / self.dt_hl)))
                     self._ramp_from[i], self._ramp_to[i] = self.v_des[i], target
                     self._ramp_k[i], self._ramp_len[i] = 0, steps
                 else:
@@ -260,6 +226,6 @@ class WorldsCore:
     def _done_arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """(terminated, truncated) per world: a fall ends as terminated; the episode length or a
         simulator failure as truncated (never both)."""
-        truncated = (self.episode_step >= self.cfg.episode_steps) | self.sim_failed
+        truncated = (self.episode_step >= self.cfg.episode.episode_steps) | self.sim_failed
         terminated = self.terminated & ~self.sim_failed
         return terminated, truncated & ~terminated

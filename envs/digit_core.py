@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.core import WorldsCore, replace_checked, validate_common
+from envs.config import Commands, Episode, Reward, Terrain, replace_checked
+from envs.core import WorldsCore, validate_common
 from envs.randomization import RandomizationConfig, Randomizer
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import XML_PATH, load_digit
@@ -37,8 +38,9 @@ def validate_digit(cfg) -> None:
     """Checks every Digit env config shares: lateral command range, the model's physics step."""
     if len(cfg.speed_range_y) != 2 or cfg.speed_range_y[0] > cfg.speed_range_y[1]:
         raise ValueError(f"speed_range_y must be (low, high) with low <= high, got {cfg.speed_range_y}")
-    if cfg.physics_dt not in (0.0, C.ROBOT.physics_dt):
-        raise ValueError(f"Digit runs at the model's {C.ROBOT.physics_dt} s step; got physics_dt {cfg.physics_dt}")
+    if cfg.episode.physics_dt not in (0.0, C.ROBOT.physics_dt):
+        raise ValueError(f"Digit runs at the model's {C.ROBOT.physics_dt} s step; got physics_dt "
+                         f"{cfg.episode.physics_dt}")
 
 
 @dataclass(frozen=True)
@@ -54,24 +56,16 @@ class DigitConfig:
     action_low: tuple[float, ...] = (-0.6, -0.6, -0.2, -0.10)
     action_high: tuple[float, ...] = (0.6, 0.05, 0.2, 0.05)
     min_step_width: float = 0.10  # m, swing landing at least this far beside the stance sole
-    pitch_limit: float = C.ROBOT.pitch_limit  # rad (also applied to roll)
-    min_base_height: float = C.ROBOT.min_base_height  # m
+    # pitch_limit also applies to roll; the model's 1 ms step only
+    episode: Episode = field(default_factory=lambda: Episode(pitch_limit=C.ROBOT.pitch_limit,
+                                                             min_base_height=C.ROBOT.min_base_height))
     num_worlds: int = 4
-    ticks_per_step: int = 30
-    episode_steps: int = 300
-    reward_weights: tuple[float, float, float, float] = (0.3, 0.3, 0.2, 0.2)  # paper, Digit
-    speed_reward_scale: float = 1.0
-    speed_range: tuple[float, float] = C.ROBOT.speed_range_x
+    # (r_vx, r_vy, r_Lcom, r_a): the paper's Digit weights
+    reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.3, 0.3, 0.2, 0.2)))
+    # v_x range; speed_profile ((t s, v_x, v_y m/s), ...)
+    commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
     speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
-    speed_resample_prob: float = 0.01
-    # fraction of the resampled commands reached by a linear ramp (of speed_ramp_s seconds, drawn
-    # uniformly) instead of a step; 0: every change is a step
-    speed_ramp_prob: float = 0.0
-    speed_ramp_s: tuple[float, float] = (0.5, 2.0)
-    speed_profile: tuple[tuple[float, ...], ...] = ()  # ((t s, v_x, v_y m/s), ...)
-    slope_range_deg: tuple[float, float] = (0.0, 10.0)  # paper's training range
-    ground_friction: float = 0.0
-    physics_dt: float = 0.0
+    terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # paper's training range
     init_qvel_std: float = 0.02
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
     low_level: str = "compiled"  # one of DIGIT_LOW_LEVELS: compiled (C++) or python (reference) TSID
@@ -253,7 +247,7 @@ class DigitCore(WorldsCore):
             self._hl_step_compiled(i, g, w, slope)
             return
         saturated = non_foot = fallback = 0
-        for _ in range(cfg.ticks_per_step):
+        for _ in range(cfg.episode.ticks_per_step):
             if g.phase >= cfg.gait.touchdown_min_phase and w.foot_force(g.swing) > 0.0:
                 self._touchdown(i)
             pc = w.sole_pos(g.stance)
@@ -277,7 +271,7 @@ class DigitCore(WorldsCore):
         st.push_force[:] = [float(f) for f in w.push_force]
         st.push_t0, st.push_t1 = w.push_window
         st.swing_rot[:] = slope.ravel().tolist()
-        out = self.controller.hl_step(i, w.m, w.d, self._ft_gait, st, self.cfg.ticks_per_step)
+        out = self.controller.hl_step(i, w.m, w.d, self._ft_gait, st, self.cfg.episode.ticks_per_step)
         fast_tsid.FastTSID.struct_to_gait(st, g)
         self.stance[i] = g.stance
         self.info["saturated"][i] = out.saturated
@@ -310,8 +304,8 @@ class DigitCore(WorldsCore):
             self._L[i] = L
             roll, pitch, _ = torso_rpy(w.d.qpos[3:7])
             height = base[k, 2] - pc[2]
-            self.terminated[i] = (not np.all(np.isfinite(w.d.qpos))) or abs(pitch) >= cfg.pitch_limit \
-                or abs(roll) >= cfg.pitch_limit or height < cfg.min_base_height
+            self.terminated[i] = (not np.all(np.isfinite(w.d.qpos))) or abs(pitch) >= cfg.episode.pitch_limit \
+                or abs(roll) >= cfg.episode.pitch_limit or height < cfg.episode.min_base_height
         v_avg = self._average_velocity(idx, base)
         sign = np.where(self.stance[idx] == 1, -1.0, 1.0)
         rel = self.info["com_rel"][idx]
@@ -322,7 +316,7 @@ class DigitCore(WorldsCore):
                                          v_avg * mirror, v_des * mirror, self.alpha[idx])
         if self.randomizer is not None:
             self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
-        err = (v_avg - v_des) / cfg.speed_reward_scale
+        err = (v_avg - v_des) / cfg.reward.speed_reward_scale
         self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
         self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
         self.terms[idx, 2] = np.exp(-np.sum(self.info["L_com"][idx] ** 2, axis=-1))

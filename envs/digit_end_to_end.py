@@ -47,7 +47,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.base import WorldsEnv, replace_checked
+from envs.base import WorldsEnv
+from envs.config import Commands, Episode, Reward, Terrain, replace_checked
 from envs.digit_core import DigitConfig, tilt_about, torso_rpy, validate_digit
 from envs.end_to_end import JointPDSteps, make_position_servos, validate_joint_pd
 from envs.reference_gait import load_reference
@@ -79,28 +80,20 @@ class DigitEndToEndConfig:
     robot: str = "digit"
     kp: tuple[float, ...] = ()  # N m/rad per motor in actuator order; () = default_gains
     kd: tuple[float, ...] = ()
-    pitch_limit: float = C.ROBOT.pitch_limit  # rad (also applied to roll)
-    min_base_height: float = C.ROBOT.min_base_height  # m
+    # pitch_limit also applies to roll
+    episode: Episode = field(default_factory=lambda: Episode(pitch_limit=C.ROBOT.pitch_limit,
+                                                             min_base_height=C.ROBOT.min_base_height))
     num_worlds: int = 8
-    ticks_per_step: int = 30
-    episode_steps: int = 300
     action_half_range: float = 1.0  # rad about the reference's mean motor angles (or about the reference)
     action_residual: bool = False
-    reward_weights: tuple[float, ...] = (0.3 / 0.9, 0.2 / 0.9, 0.2 / 0.9, 0.2 / 0.9)
+    # (r_orient, r_joint, r_vx, r_vy)
+    reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.3 / 0.9, 0.2 / 0.9, 0.2 / 0.9, 0.2 / 0.9)))
     sigma_orient: float = 0.2  # rad
     sigma_joint: float = 0.3  # rad
-    speed_reward_scale: float = 1.0  # m/s, sigma_v
-    speed_range: tuple[float, float] = C.ROBOT.speed_range_x
+    # v_x range; speed_profile ((t s, v_x, v_y m/s), ...)
+    commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
     speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
-    speed_resample_prob: float = 0.01
-    # fraction of the resampled commands reached by a linear ramp (of speed_ramp_s seconds, drawn
-    # uniformly) instead of a step; 0: every change is a step
-    speed_ramp_prob: float = 0.0
-    speed_ramp_s: tuple[float, float] = (0.5, 2.0)
-    speed_profile: tuple[tuple[float, ...], ...] = ()  # ((t s, v_x, v_y m/s), ...)
-    slope_range_deg: tuple[float, float] = (0.0, 10.0)  # DigitEnv's training range
-    ground_friction: float = 0.0
-    physics_dt: float = 0.0
+    terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # DigitEnv's training range
     init: str = "reference"  # reference | stand
     init_qpos_std: float = 0.02  # rad per motor ("reference" init)
     init_qvel_std: float = 0.05  # rad/s per motor
@@ -192,7 +185,7 @@ class DigitEndToEndEnv(JointPDSteps, WorldsEnv):
     def _pd_step(self, i, target):
         """ticks_per_step ticks with PD targets `target`: one C call unless a push is active."""
         w = self.worlds[i]
-        d, m, n = w.d, self.model, self.cfg.ticks_per_step
+        d, m, n = w.d, self.model, self.cfg.episode.ticks_per_step
         t0, t1 = w.push_window
         if t1 > t0 and d.time < t1 and d.time + n * w.dt > t0:
             for _ in range(n):
@@ -226,7 +219,7 @@ class DigitEndToEndEnv(JointPDSteps, WorldsEnv):
             qpos[:, self.joint_qpos], qvel[:, self.joint_dof],
             np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx]], axis=1)
         q_ref = self.reference.at(self.phase[idx])[0][:, self.joint_qpos]
-        err = (v_avg - self.v_des[idx]) / cfg.speed_reward_scale
+        err = (v_avg - self.v_des[idx]) / cfg.reward.speed_reward_scale
         self.terms[idx, 0] = np.exp(-np.sum(rpy**2, axis=1) / cfg.sigma_orient**2)
         self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
         self.terms[idx, 2] = np.exp(-err[:, 0] ** 2)
@@ -234,7 +227,8 @@ class DigitEndToEndEnv(JointPDSteps, WorldsEnv):
         self._episode_info(idx, v_avg, base)
         finite = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
         tilt = np.maximum(np.abs(rpy[:, 0]), np.abs(rpy[:, 1]))
-        self.terminated[idx] = ~finite | (tilt >= cfg.pitch_limit) | (base[:, 2] - low_sole < cfg.min_base_height)
+        ep = cfg.episode
+        self.terminated[idx] = ~finite | (tilt >= ep.pitch_limit) | (base[:, 2] - low_sole < ep.min_base_height)
 
 
 class _NoTwin:

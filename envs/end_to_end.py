@@ -46,7 +46,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.base import WorldsEnv, replace_checked, validate_common
+from envs.base import WorldsEnv, validate_common
+from envs.config import Commands, Episode, Reward, Terrain, replace_checked
 from envs.reference_gait import load_reference
 from envs.robots import get_robot, load_model
 
@@ -71,8 +72,9 @@ def validate_joint_pd(cfg, reward_terms) -> None:
         raise ValueError(f"init must be one of {INITS}, got {cfg.init!r}")
     if not cfg.action_half_range > 0:
         raise ValueError(f"action_half_range must be > 0 rad, got {cfg.action_half_range}")
-    if len(cfg.reward_weights) != len(reward_terms):
-        raise ValueError(f"reward_weights needs {len(reward_terms)} entries {reward_terms}, got {cfg.reward_weights}")
+    if len(cfg.reward.reward_weights) != len(reward_terms):
+        raise ValueError(f"reward_weights needs {len(reward_terms)} entries {reward_terms}, got "
+                         f"{cfg.reward.reward_weights}")
 
 
 @dataclass(frozen=True)
@@ -83,27 +85,16 @@ class EndToEndConfig:
     variant: str
     kp: tuple[float, ...]  # N m/rad per motor (model actuator order)
     kd: tuple[float, ...]  # N m s/rad per motor
-    pitch_limit: float  # rad
-    min_base_height: float  # m
+    episode: Episode  # 300 policy steps of 30 ticks (33.3 Hz, 9 s); fall limits from the robot's constants
     num_worlds: int = 16
-    ticks_per_step: int = 30  # 1 ms ticks per policy step: 33.3 Hz
-    episode_steps: int = 300  # 9 s
     action_half_range: float = 1.0  # rad about the reference's mean joint angles (or about the reference)
     action_residual: bool = False  # targets = reference(phase) + action (Siekmann 2020: fixed offset)
-    reward_weights: tuple[float, float, float] = (0.3 / 0.7, 0.2 / 0.7, 0.2 / 0.7)
+    # (r_pitch, r_joint, r_vx); speed width sigma_v as TaskSpaceEnv's
+    reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.3 / 0.7, 0.2 / 0.7, 0.2 / 0.7)))
     sigma_pitch: float = 0.2  # rad
     sigma_joint: float = 0.3  # rad
-    speed_reward_scale: float = 1.0  # m/s, sigma_v of r_vx (as TaskSpaceEnv)
-    speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
-    speed_resample_prob: float = 0.01  # per step
-    # fraction of the resampled commands reached by a linear ramp (of speed_ramp_s seconds, drawn
-    # uniformly) instead of a step; 0: every change is a step
-    speed_ramp_prob: float = 0.0
-    speed_ramp_s: tuple[float, float] = (0.5, 2.0)
-    speed_profile: tuple[tuple[float, float], ...] = ()
-    slope_range_deg: tuple[float, float] = (0.0, 0.0)
-    ground_friction: float = 0.0
-    physics_dt: float = 0.0
+    commands: Commands = field(default_factory=Commands)  # v_x in [-1, 1] m/s
+    terrain: Terrain = field(default_factory=Terrain)  # flat
     init: str = "reference"  # reference | stand
     init_qpos_std: float = 0.02  # rad per joint ("reference" init)
     init_qvel_std: float = 0.05  # rad/s per joint
@@ -116,8 +107,8 @@ class EndToEndConfig:
         if robot not in DEFAULT_GAINS:
             raise ValueError(f"no end-to-end defaults for robot {robot!r}; expected one of {sorted(DEFAULT_GAINS)}")
         kp, kd = DEFAULT_GAINS[robot]
-        base = cls(robot=robot, variant=next(iter(r.variants)), kp=kp, kd=kd, pitch_limit=r.pitch_limit,
-                   min_base_height=r.min_base_height)
+        base = cls(robot=robot, variant=next(iter(r.variants)), kp=kp, kd=kd,
+                   episode=Episode(pitch_limit=r.pitch_limit, min_base_height=r.min_base_height))
         return replace_checked(base, **overrides)
 
     def __post_init__(self):
@@ -260,7 +251,7 @@ class EndToEndEnv(JointPDSteps, WorldsEnv):
         """ticks_per_step ticks with PD targets `target`: one C call unless a push is active
         (World.step applies pushes tick by tick)."""
         w = self.worlds[i]
-        d, m, n = w.d, self.model, self.cfg.ticks_per_step
+        d, m, n = w.d, self.model, self.cfg.episode.ticks_per_step
         d.ctrl[:] = target
         t0, t1 = w.push_window
         if t1 > t0 and d.time < t1 and d.time + n * w.dt > t0:
@@ -300,8 +291,9 @@ class EndToEndEnv(JointPDSteps, WorldsEnv):
         q_ref = self.reference.at(self.phase[idx])[0][:, self.joint_qpos]
         self.terms[idx, 0] = np.exp(-(pitch / cfg.sigma_pitch) ** 2)
         self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
-        self.terms[idx, 2] = np.exp(-((v_avg[:, 0] - self.v_des[idx, 0]) / cfg.speed_reward_scale) ** 2)
+        self.terms[idx, 2] = np.exp(-((v_avg[:, 0] - self.v_des[idx, 0]) / cfg.reward.speed_reward_scale) ** 2)
         self._episode_info(idx, v_avg, base)
         finite = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
         height = base[:, 2] - low_foot[:, 2]
-        self.terminated[idx] = ~finite | (np.abs(pitch) >= cfg.pitch_limit) | (height < cfg.min_base_height)
+        ep = cfg.episode
+        self.terminated[idx] = ~finite | (np.abs(pitch) >= ep.pitch_limit) | (height < ep.min_base_height)

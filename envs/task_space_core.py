@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from envs.core import WorldsCore, replace_checked, validate_common
+from envs.config import Commands, Episode, Reward, Terrain, replace_checked
+from envs.core import WorldsCore, validate_common
 from envs.randomization import RandomizationConfig, Randomizer
 from envs.robots import get_robot
 from envs.world import World
@@ -68,25 +69,14 @@ class TaskSpaceConfig:
     fl: FLConfig
     action_low: tuple[float, ...]
     action_high: tuple[float, ...]
-    pitch_limit: float  # rad
-    min_base_height: float  # m
+    episode: Episode  # 300 HL steps of 30 ticks; fall limits from the robot's constants
     num_worlds: int = 16
     low_level: str = "fast"  # "fast": C gait + FL; "reference": Python gait + FL; "idqp": Python gait + ID-QP
     idqp: IDQPConfig = field(default_factory=IDQPConfig)  # used when low_level == "idqp"
-    ticks_per_step: int = 30  # LL ticks (1 ms) per HL step: 33.3 Hz HL
-    episode_steps: int = 300  # HL steps per episode (9 s)
-    reward_weights: tuple[float, float, float, float] = (0.6, 0.0, 0.2, 0.2)  # paper, planar
-    speed_reward_scale: float = 1.0  # m/s, width sigma_v of r_vx, r_vy (paper: 1)
-    speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
-    speed_resample_prob: float = 0.01  # per HL step (mean 3 s between changes)
-    # fraction of the resampled commands reached by a linear ramp (of speed_ramp_s seconds, drawn
-    # uniformly) instead of a step; 0: every change is a step
-    speed_ramp_prob: float = 0.0
-    speed_ramp_s: tuple[float, float] = (0.5, 2.0)
-    speed_profile: tuple[tuple[float, float], ...] = ()  # ((t s, v m/s), ...) overrides sampling
-    slope_range_deg: tuple[float, float] = (0.0, 0.0)
-    ground_friction: float = 0.0  # sliding friction of floor and feet; 0 keeps the model's
-    physics_dt: float = 0.0  # s, MuJoCo timestep (= LL tick); 0 keeps the model's 1 ms
+    # (r_vx, r_vy, r_Lcom, r_a): the paper's planar weights
+    reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.6, 0.0, 0.2, 0.2)))
+    commands: Commands = field(default_factory=Commands)  # v_x in [-1, 1] m/s; profile ((t s, v m/s), ...)
+    terrain: Terrain = field(default_factory=Terrain)  # flat
     init_height_std: float = 0.01  # m
     init_pitch_std: float = 0.03  # rad
     init_spread_std: float = 0.01  # m
@@ -106,8 +96,7 @@ class TaskSpaceConfig:
             fl=FLConfig(kp=r.fl_kp, kd=r.fl_kd),
             action_low=r.action_low,
             action_high=r.action_high,
-            pitch_limit=r.pitch_limit,
-            min_base_height=r.min_base_height,
+            episode=Episode(pitch_limit=r.pitch_limit, min_base_height=r.min_base_height),
         )
         return replace_checked(base, **overrides)
 
@@ -222,7 +211,7 @@ class TaskSpaceCore(WorldsCore):
         w, s = self.worlds[i], self.fast_state[i]
         s.push_force[:] = w.push_force.tolist()
         s.push_t0, s.push_t1 = w.push_window
-        out = self.fast.hl_step(w.d, s, action, self.cfg.ticks_per_step, model=w.m)
+        out = self.fast.hl_step(w.d, s, action, self.cfg.episode.ticks_per_step, model=w.m)
         self.info["saturated"][i] = out.saturated
         self.info["non_foot_contact"][i] = out.non_foot
         self.info["slip"][i] = s.slip_max
@@ -233,7 +222,7 @@ class TaskSpaceCore(WorldsCore):
         g.set_command(action, w.point_velocity(w.base_pos(), self.task.torso_body)[0])
         td_min, dt = cfg.gait.touchdown_min_phase, w.dt
         saturated = non_foot = fallback = 0
-        for _ in range(cfg.ticks_per_step):
+        for _ in range(cfg.episode.ticks_per_step):
             if w.foot_in_contact(g.swing):
                 if g.phase >= td_min:
                     self._touchdown(i)
@@ -294,7 +283,7 @@ class TaskSpaceCore(WorldsCore):
                                          np.stack([zeros, L], -1), v_avg, self.v_des[idx], self.alpha[idx])
         if self.randomizer is not None:
             self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
-        err = (v_avg - self.v_des[idx]) / cfg.speed_reward_scale
+        err = (v_avg - self.v_des[idx]) / cfg.reward.speed_reward_scale
         self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
         self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
         self.terms[idx, 2] = np.exp(-np.sum(L_com**2, axis=-1))
@@ -307,4 +296,5 @@ class TaskSpaceCore(WorldsCore):
         info["L_com"][idx, 0] = L_com[:, 1]
         info["episode_step"][idx, 0] = self.episode_step[idx]
         height = base[:, 2] - pc[:, 2]
-        self.terminated[idx] = (r[:, 14] < 0.5) | (np.abs(pitch) >= cfg.pitch_limit) | (height < cfg.min_base_height)
+        ep = cfg.episode
+        self.terminated[idx] = (r[:, 14] < 0.5) | (np.abs(pitch) >= ep.pitch_limit) | (height < ep.min_base_height)

@@ -112,7 +112,7 @@ class TrajectoryRecorder:
 
     def schema(self) -> dict:
         return {"format": "tsl-rl trajectory dump v1 (see envs/trajectory.py)", "outputs": list(self.outputs),
-                "env": type(self.env).__name__, "ticks_per_step": int(self.env.cfg.ticks_per_step),
+                "env": type(self.env).__name__, "ticks_per_step": int(self.env.cfg.episode.ticks_per_step),
                 "dt_tick_s": float(self.env.model.opt.timestep),
                 "actuators": [self.env.model.actuator(k).name for k in range(self.env.model.nu)]}
 

@@ -67,7 +67,7 @@ def main(cfg: Config) -> dict:
                "saturated_ticks": int(logs["info/saturated"].sum()),
                "non_foot_contact_ticks": int(logs["info/non_foot_contact"].sum()),
                "low_level": low_level, "ll_fallback_ticks": int(logs["info/ll_fallback"].sum()),
-               "ll_ticks": int(logs["done"].size * env.cfg.ticks_per_step)}
+               "ll_ticks": int(logs["done"].size * env.cfg.episode.ticks_per_step)}
     if n * env.dt_hl > 5.0 + env.window * env.dt_hl:
         st = speed_tracking(logs, env.dt_hl, env.window, np.deg2rad(cfg.slope_deg), cfg.speed)
         summary["mean_abs_speed_err_last5s"] = st["mean_abs_err"].round(4).tolist()

@@ -88,7 +88,7 @@ def main(cfg: Config) -> dict:
             over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
         pol_logs, env, _ = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory, **over)
         alip_env = make_env(robot, num_worlds=cfg.worlds, **over)
-        alip_logs = rollout(alip_env, alip_planner_for(alip_env), alip_env.cfg.episode_steps, seed=cfg.seed,
+        alip_logs = rollout(alip_env, alip_planner_for(alip_env), alip_env.cfg.episode.episode_steps, seed=cfg.seed,
                             stop_on_done=False)
         t = np.arange(1, len(pol_logs["done"]) + 1) * env.dt_hl
         for name, logs in (("HL-RL", pol_logs), ("ALIP", alip_logs)):

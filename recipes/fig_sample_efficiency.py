@@ -154,7 +154,7 @@ def _read(path: Path) -> list[dict]:
 def collect_rows(cfg: Config) -> list[dict]:
     """One row per (method, seed, evaluation) from the run directories."""
     rows = []
-    steps = make_config(cfg.robot).episode_steps
+    steps = make_config(cfg.robot).episode.episode_steps
     for method in METHODS:
         for seed in cfg.seeds:
             run = cfg.runs_root / f"{cfg.robot}_{method}_s{seed}"
@@ -269,7 +269,7 @@ def tune(cfg: Config) -> list[dict]:
         table.append({"setting": setting, "overrides": str(_e2e_overrides(cfg.robot, setting)),
                       "samples": int(last["frames"]),
                       "speed_rmse_penalized": round(last["speed_rmse_penalized"], 4), "falls": int(last["falls"]),
-                      "normalized_return": round(last["return"] / make_config(cfg.robot).episode_steps, 4),
+                      "normalized_return": round(last["return"] / make_config(cfg.robot).episode.episode_steps, 4),
                       "train_episode_length": round(float(np.mean(lengths)), 1) if lengths else np.nan})
     table.sort(key=lambda r: (r["falls"] > 0, r["speed_rmse_penalized"] if r["falls"] == 0 else 0.0,
                               -r["train_episode_length"]))

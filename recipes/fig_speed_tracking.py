@@ -104,7 +104,7 @@ def evaluate(cfg: Config, profile_name: str):
                               "falls": int(term.any(0).sum()), "worlds": cfg.worlds,
                               "rmse_mps": float(np.nanmax(rmse)), "rmse_settled_mps": float(np.nanmax(settled)),
                               "ll_fallback_ticks": int(logs["info/ll_fallback"].sum()),
-                              "ticks": int(term.size * env.cfg.ticks_per_step),
+                              "ticks": int(term.size * env.cfg.episode.ticks_per_step),
                               "saturated_ticks": int(logs["info/saturated"].sum())})
                 t = np.arange(1, len(term) + 1) * env.dt_hl
                 # the plotted world: the first that did not fall (world 0 if none did: then up to its fall)

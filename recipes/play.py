@@ -113,7 +113,7 @@ def render_video(cfg: Config) -> dict:
     env.set_seed(cfg.seed)
     td = env.reset()
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        for _ in range(base.cfg.episode_steps):
+        for _ in range(base.cfg.episode.episode_steps):
             renderer.update_scene(base.worlds[0].d, camera=cam)
             frames.append(Image.fromarray(renderer.render()))
             out, td = env.step_and_maybe_reset(actor(td))

@@ -151,7 +151,7 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
                                   **env_kw)()
-    steps = eval_env.base_env.cfg.episode_steps
+    steps = eval_env.base_env.cfg.episode.episode_steps
     train_env_cfg = envs.make_config(name, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     # recipe.json (written by train once a resume's checkpoint is validated, and compared on resume)
     recipe = {"robot": robot, "env": name, "env_overrides": env_overrides or {}, "recipe": config_to_dict(cfg),

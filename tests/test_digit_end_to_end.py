@@ -45,7 +45,7 @@ def test_observation_layout_and_reward_terms():
     env = make_env("digit_e2e", num_worlds=2, slope_range_deg=(0.0, 0.0))
     env.set_seed(0)
     td = env.rollout(4, break_when_any_done=False)
-    assert abs(sum(env.cfg.reward_weights) - 1.0) < 1e-9 and env.REWARD_TERMS == REWARD_TERMS
+    assert abs(sum(env.cfg.reward.reward_weights) - 1.0) < 1e-9 and env.REWARD_TERMS == REWARD_TERMS
     obs = td["next", "observation"][:, -1].numpy()
     assert obs.shape == (2, OBS_DIM) == (2, 55)
     for i, w in enumerate(env.worlds):

@@ -42,7 +42,7 @@ def test_observation_layout_and_weights():
     env = make_env("rabbit_e2e", num_worlds=3)
     env.set_seed(0)
     td = env.rollout(5, break_when_any_done=False)
-    assert abs(sum(env.cfg.reward_weights) - 1.0) < 1e-9 and env.REWARD_TERMS == REWARD_TERMS
+    assert abs(sum(env.cfg.reward.reward_weights) - 1.0) < 1e-9 and env.REWARD_TERMS == REWARD_TERMS
     obs = td["next", "observation"][:, -1].numpy()
     nj = env.nj
     for i, world in enumerate(env.worlds):
@@ -74,7 +74,7 @@ def test_pd_runs_at_the_physics_rate_with_torque_limit():
     out = env.step(td)["next"]
     at_limit = np.sum(np.abs(d.actuator_force) >= np.array(env.task.torque_limit) - 1e-9)
     assert out["info", "saturated"].item() == at_limit
-    assert d.time == pytest.approx(env.cfg.ticks_per_step * m.opt.timestep)
+    assert d.time == pytest.approx(env.cfg.episode.ticks_per_step * m.opt.timestep)
 
 
 def test_reference_init_puts_a_foot_on_the_ground_at_random_phases():

@@ -33,7 +33,7 @@ def test_reward_terms_sum_to_reward(name):
     td = env.rollout(4, break_when_any_done=False)
     assert set(td["next", "reward_terms"].keys()) == set(env.REWARD_TERMS)
     terms = torch.cat([td["next", "reward_terms", k] for k in env.REWARD_TERMS], dim=-1)
-    w = torch.tensor(env.cfg.reward_weights, dtype=torch.float32)
+    w = torch.tensor(env.cfg.reward.reward_weights, dtype=torch.float32)
     assert torch.allclose((terms * w).sum(-1, keepdim=True), td["next", "reward"], atol=1e-6)
 
 
@@ -77,6 +77,40 @@ def test_unknown_config_key_rejected():
         TaskSpaceConfig.for_robot("digit2")
     with pytest.raises(ValueError, match="speed_range"):
         make_config("rabbit", speed_range=(1.0, -1.0))
+
+
+def test_env_configs_are_composed_of_shared_parts_and_serialize_flat():
+    """Every env config holds the same parts (commands, episode, terrain, reward; envs/config.py),
+    each checking its own fields for every env; configs still take flat keys and serialize flat,
+    so a recipe.json written before the parts (the Digit paper run's, 2026-12-20) reads back equal
+    and its resume compares equal."""
+    import json  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from envs.config import Commands, Episode, Reward, Terrain, flat_keys  # noqa: PLC0415
+    from tsl_rl.train import config_to_dict  # noqa: PLC0415
+
+    parts = {"commands": Commands, "episode": Episode, "terrain": Terrain, "reward": Reward}
+    for name in ALL_ENVS:
+        cfg = make_config(name, episode_steps=7, speed_ramp_prob=0.5, slope_range_deg=(0.0, 5.0))
+        assert all(isinstance(getattr(cfg, k), c) for k, c in parts.items()), name
+        got = (cfg.episode.episode_steps, cfg.commands.speed_ramp_prob, cfg.terrain.slope_range_deg)
+        assert got == (7, 0.5, (0, 5)), name
+        d = config_to_dict(cfg)
+        assert not set(parts) & set(d) and set(d) == set(flat_keys(cfg)), name
+        with pytest.raises(ValueError, match="speed_ramp_s"):
+            make_config(name, speed_ramp_s=(0.0, 1.0))
+        with pytest.raises(ValueError, match="ticks_per_step and episode_steps"):
+            make_config(name, episode_steps=0)
+
+    def tuples(v):
+        return tuple(tuples(x) for x in v) if isinstance(v, list) else v
+
+    rec = json.loads((Path(__file__).resolve().parents[1] / "results/digit_ppo/paper_s1/recipe.json").read_text())
+    old = rec["train_env"]
+    flat = {k: tuples(v) for k, v in old.items() if not isinstance(v, dict) and k != "robot"}
+    assert {"speed_range", "episode_steps", "slope_range_deg", "reward_weights"} <= set(flat)
+    assert config_to_dict(make_config("digit", **flat)) == old
 
 
 def test_every_registered_env_names_its_robot_and_the_robot_its_traits():

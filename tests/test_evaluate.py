@@ -60,7 +60,7 @@ def test_gait_diagnostics_of_alip_walking():
     v = 0.5
     env = make_env("rabbit", num_worlds=2, speed_range=(v, v), speed_resample_prob=0.0)
     logs = rollout(env, alip_planner_for(env), 300, seed=0)
-    for d in gait_diagnostics(logs, env.dt_hl, env.cfg.gait.step_duration, env.cfg.ticks_per_step):
+    for d in gait_diagnostics(logs, env.dt_hl, env.cfg.gait.step_duration, env.cfg.episode.ticks_per_step):
         assert d["touchdowns"] == logs["info/step_count"][-1, d["world"], 0]
         assert 0.3 < d["step_duration_mean_s"] < 0.45 and d["step_duration_std_s"] < 0.02
         # periodic gait: step length = speed x step duration

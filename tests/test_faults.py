@@ -65,8 +65,8 @@ def test_controller_failure_is_counted_per_episode():
     td, planner = env.reset(), alip_planner_for(env)
     for _ in range(5):
         td = env.step(planner(td))["next"]
-    ticks = 5 * env.cfg.ticks_per_step
-    assert td["info", "ll_fallback"].view(-1).tolist() == [env.cfg.ticks_per_step] * 2
+    ticks = 5 * env.cfg.episode.ticks_per_step
+    assert td["info", "ll_fallback"].view(-1).tolist() == [env.cfg.episode.ticks_per_step] * 2
     assert td["info", "ll_fallback_episode"].view(-1).tolist() == [ticks] * 2
 
 

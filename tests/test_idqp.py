@@ -82,7 +82,7 @@ def test_idqp_walks_under_alip(robot, speed):
     assert np.all(logs["info/slip"][-1] < 0.010)
     err = speed_tracking(logs, env.dt_hl, env.window, 0.0, speed)["mean_abs_err"]
     assert np.all(err < 0.05), err
-    ticks = 300 * env.cfg.ticks_per_step * env.cfg.num_worlds
+    ticks = 300 * env.cfg.episode.ticks_per_step * env.cfg.num_worlds
     assert logs["info/ll_fallback"].sum() < 1e-3 * ticks
 
 
@@ -96,7 +96,7 @@ def test_flat_foot_idqp_walks_under_alip(robot, speed):
     assert not logs["terminated"].any() and logs["info/non_foot_contact"].sum() == 0
     err = speed_tracking(logs, env.dt_hl, env.window, 0.0, speed)["mean_abs_err"]
     assert np.all(err < 0.05), err
-    assert logs["info/ll_fallback"].sum() < 1e-3 * 300 * env.cfg.ticks_per_step * env.cfg.num_worlds
+    assert logs["info/ll_fallback"].sum() < 1e-3 * 300 * env.cfg.episode.ticks_per_step * env.cfg.num_worlds
 
 
 def _alip_run(low_level, speed, **kw):
@@ -139,7 +139,7 @@ def test_failed_solve_falls_back_and_is_counted():
     env = make_env("rabbit", num_worlds=1, low_level="idqp", speed_range=(0.3, 0.3), speed_resample_prob=0.0,
                    idqp=IDQPConfig(f_min=1e5))
     logs = rollout(env, alip_planner_for(env), 10, seed=0)
-    assert logs["info/ll_fallback"].sum() == 10 * env.cfg.ticks_per_step
+    assert logs["info/ll_fallback"].sum() == 10 * env.cfg.episode.ticks_per_step
     assert env.controller.n_fallbacks == env.controller.n_solves > 0
     assert np.all(np.abs(logs["action"]) < 10) and not logs["terminated"].any()
 

@@ -41,7 +41,7 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, o
     env = env_factory(robot, pcfg, num_worlds=worlds, **overrides)()
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
-        logs = rollout(env, actor, env.base_env.cfg.episode_steps, seed=seed, stop_on_done=False,
+        logs = rollout(env, actor, env.base_env.cfg.episode.episode_steps, seed=seed, stop_on_done=False,
                        on_step=on_step(env.base_env) if on_step is not None else None,
                        stop_when_all_fell=stop_when_all_fell)
     return logs, env.base_env, ck

@@ -154,9 +154,28 @@ def _is_number(text: str) -> bool:
     return True
 
 
+def _as_dict(obj):
+    """dataclasses.asdict, except that the fields of a dataclass whose class is marked `PART` (the
+    parts env configs are composed of, envs/config.py) stand in place of the part."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        out = {}
+        for f in dataclasses.fields(obj):
+            value = getattr(obj, f.name)
+            if getattr(type(value), "PART", False):
+                out.update(_as_dict(value))
+            else:
+                out[f.name] = _as_dict(value)
+        return out
+    if isinstance(obj, (list, tuple)):
+        return [_as_dict(x) for x in obj]
+    if isinstance(obj, dict):
+        return {k: _as_dict(v) for k, v in obj.items()}
+    return obj
+
+
 def config_to_dict(cfg) -> dict:
-    """Nested dataclass -> JSON-able dict."""
-    return json.loads(json.dumps(dataclasses.asdict(cfg), default=str))
+    """Nested dataclass -> JSON-able dict (parts flattened into their config)."""
+    return json.loads(json.dumps(_as_dict(cfg), default=str))
 
 
 class _CSV:
@@ -385,8 +404,8 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     probe = env_fn()
     obs_dim = probe.observation_spec["observation"].shape[-1]
     rows = probe.batch_size.numel() if len(probe.batch_size) else 1
-    episode_steps = getattr(getattr(probe, "base_env", probe), "cfg", None)
-    episode_steps = getattr(episode_steps, "episode_steps", cfg.steps_per_iter)
+    env_cfg = getattr(getattr(probe, "base_env", probe), "cfg", None)  # a world env's config (envs/config.py)
+    episode_steps = getattr(getattr(env_cfg, "episode", None), "episode_steps", cfg.steps_per_iter)
     ac = ActorCritic(cfg.policy, obs_dim, probe.action_spec)
     actor, critic = ac.actor, ac.critic
     probe.close()

@@ -1,0 +1,140 @@
+"""The parts every world env config is composed of, and how a config is built from flat keys.
+
+Each env config (TaskSpaceConfig, DigitConfig, EndToEndConfig, DigitEndToEndConfig) holds these
+parts as fields, with its own defaults, instead of repeating their fields:
+- `Commands`: the speed commands (range, resampling, ramps, a fixed profile);
+- `Episode`: HL steps per episode, LL ticks per HL step, the physics step, the fall limits;
+- `Terrain`: the slope range and the ground friction;
+- `Reward`: the reward weights and the speed-reward width.
+Each part checks its own fields once, for every env.
+
+A config is still addressed with flat keys (`make_config("rabbit", speed_range=(0, 1),
+episode_steps=100)`, `replace_checked(cfg, slope_range_deg=...)`), and it serializes flat
+(`tsl_rl.train.config_to_dict` puts the fields of a class marked `PART` in place of the part: the
+layout of every recipe.json written before the parts existed, so resumed runs compare equal). A
+part's field names are unique across the parts and the configs that hold them.
+"""
+
+import dataclasses
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+
+def _pair(name: str, value, positive: bool = False) -> None:
+    if len(value) != 2 or not all(np.isfinite(value)):
+        raise ValueError(f"{name} must be (low, high) with finite entries, got {value!r}")
+    if value[0] > value[1]:
+        raise ValueError(f"{name} must be (low, high) with low <= high, got {tuple(value)}")
+
+
+@dataclass(frozen=True)
+class Commands:
+    """Speed commands: v_x drawn from `speed_range` at reset and redrawn with probability
+    `speed_resample_prob` per HL step (a 3D config adds its own v_y range); a fraction
+    `speed_ramp_prob` of the redrawn commands is reached by a linear ramp of speed_ramp_s seconds
+    (drawn uniformly) instead of a step. A non-empty `speed_profile` ((t s, v_x[, v_y]) ...)
+    replaces the sampling."""
+
+    PART: ClassVar[bool] = True
+
+    speed_range: tuple[float, float] = (-1.0, 1.0)  # m/s
+    speed_resample_prob: float = 0.01  # per HL step (mean 3 s between changes)
+    speed_ramp_prob: float = 0.0  # 0: every change is a step
+    speed_ramp_s: tuple[float, float] = (0.5, 2.0)
+    speed_profile: tuple[tuple[float, ...], ...] = ()
+
+    def __post_init__(self):
+        _pair("speed_range", self.speed_range)
+        if not 0 <= self.speed_resample_prob <= 1:
+            raise ValueError(f"speed_resample_prob must be in [0, 1], got {self.speed_resample_prob}")
+        if not 0 <= self.speed_ramp_prob <= 1:
+            raise ValueError(f"speed_ramp_prob must be in [0, 1], got {self.speed_ramp_prob}")
+        lo, hi = self.speed_ramp_s
+        if not 0 < lo <= hi < 60:
+            raise ValueError(f"speed_ramp_s must be (low, high) seconds with 0 < low <= high < 60, got "
+                             f"{self.speed_ramp_s}")
+
+
+@dataclass(frozen=True)
+class Episode:
+    """Episode length, control rates and termination: an episode ends after `episode_steps` HL
+    steps, or on a fall (|pitch| (and for Digit |roll|) >= pitch_limit, or the base lower than
+    min_base_height)."""
+
+    PART: ClassVar[bool] = True
+
+    pitch_limit: float  # rad
+    min_base_height: float  # m
+    ticks_per_step: int = 30  # LL ticks (physics steps) per HL step: 33.3 Hz HL at 1 ms
+    episode_steps: int = 300  # HL steps per episode (9 s)
+    physics_dt: float = 0.0  # s, MuJoCo timestep (= LL tick); 0 keeps the model's 1 ms
+
+    def __post_init__(self):
+        if self.ticks_per_step < 1 or self.episode_steps < 1:
+            raise ValueError(f"ticks_per_step and episode_steps must be >= 1, got "
+                             f"{self.ticks_per_step}, {self.episode_steps}")
+        if self.physics_dt < 0 or self.physics_dt > 0.005:
+            raise ValueError(f"physics_dt must be in (0, 0.005] s (0 keeps the model's), got {self.physics_dt}")
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """The ground: one slope per episode drawn uniformly from slope_range_deg, and its friction."""
+
+    PART: ClassVar[bool] = True
+
+    slope_range_deg: tuple[float, float] = (0.0, 0.0)
+    ground_friction: float = 0.0  # sliding friction of floor and feet; 0 keeps the model's
+
+    def __post_init__(self):
+        _pair("slope_range_deg", self.slope_range_deg)
+        if self.ground_friction < 0:
+            raise ValueError(f"ground_friction must be >= 0 (0 keeps the model's), got {self.ground_friction}")
+
+
+@dataclass(frozen=True)
+class Reward:
+    """Weights of the env's named reward terms (in its REWARD_TERMS order) and the width sigma_v of
+    its speed terms exp(-(e_v / sigma_v)^2)."""
+
+    PART: ClassVar[bool] = True
+
+    reward_weights: tuple[float, ...]
+    speed_reward_scale: float = 1.0  # m/s (paper: 1)
+
+    def __post_init__(self):
+        if not self.speed_reward_scale > 0:
+            raise ValueError(f"speed_reward_scale must be > 0 m/s, got {self.speed_reward_scale}")
+
+
+def _parts(cfg) -> dict[str, type]:
+    """{field name: part class} of the parts a config holds."""
+    return {f.name: type(getattr(cfg, f.name)) for f in dataclasses.fields(cfg)
+            if getattr(type(getattr(cfg, f.name)), "PART", False)}
+
+
+def flat_keys(cfg) -> list[str]:
+    """Every key a config takes: its own fields (not the parts) and its parts' fields."""
+    parts = _parts(cfg)
+    own = [f.name for f in dataclasses.fields(cfg) if f.name not in parts]
+    return own + [f.name for p in parts.values() for f in dataclasses.fields(p)]
+
+
+def replace_checked(base, **overrides):
+    """`base` with `overrides`, given as flat keys (a part's fields, or a whole part by its field
+    name) or as the config's own fields; an unknown key raises ValueError listing the valid ones
+    (no silent defaults for typos)."""
+    parts = _parts(base)
+    owner = {f.name: name for name, p in parts.items() for f in dataclasses.fields(p)}
+    own = {f.name for f in dataclasses.fields(base)}
+    unknown = sorted(set(overrides) - own - set(owner))
+    if unknown:
+        raise ValueError(f"unknown {type(base).__name__} keys {unknown}; valid keys: {sorted(flat_keys(base))}")
+    top = {k: v for k, v in overrides.items() if k in own}
+    for name in parts:
+        sub = {k: v for k, v in overrides.items() if owner.get(k) == name}
+        if sub:
+            top[name] = dataclasses.replace(top.get(name, getattr(base, name)), **sub)
+    return dataclasses.replace(base, **top)
