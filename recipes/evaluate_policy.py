@@ -96,8 +96,9 @@ def main(cfg: Config) -> dict:
                "speed_rmse_settled_per_world": np.round(settled, 4).tolist(),
                "speed_rmse_settled_max": float(np.nanmax(settled)),
                "speed_rmse_settled_mean_ci95": np.round(mean_ci95(settled), 4).tolist()}
-    gait = gait_diagnostics(logs, base_env.dt_hl, base_env.cfg.gait.step_duration, base_env.cfg.ticks_per_step,
-                            cfg.settle_steps)
+    # gait diagnostics need a task-space env's gait (an end-to-end env has no touchdown clock): nan there
+    gait = (gait_diagnostics(logs, base_env.dt_hl, base_env.cfg.gait.step_duration, base_env.cfg.episode.ticks_per_step,
+                             cfg.settle_steps) if hasattr(base_env.cfg, "gait") else [])
     for key in ("step_length_mean_m", "step_duration_mean_s", "max_slip_m", "saturated_tick_fraction",
                 "speed_var_settled"):
         vals = np.array([g[key] for g in gait], dtype=float)
@@ -116,7 +117,8 @@ def main(cfg: Config) -> dict:
     names = ("p_sw_x", "p_sw_y", "pitch", "dh")
     header = "t_s,v_cmd," + ",".join(f"v_avg_{i}" for i in range(cfg.worlds)) + "," + ",".join(names)
     rows = [",".join(f"{x:.5f}" for x in (t[k], logs["observation"][k, 0, 6], *v[k], *a[k])) for k in range(n)]
-    write_table(cfg.out / f"{stem}_gait.csv", gait)
+    if gait:
+        write_table(cfg.out / f"{stem}_gait.csv", gait)
     if cfg.dump:
         summary["trajectory"] = str(recorder["rec"].save(cfg.out / f"{stem}_trajectory.npz", logs))
         print(f"wrote {summary['trajectory']}")

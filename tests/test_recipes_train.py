@@ -232,6 +232,11 @@ def test_evaluate_policy_runs_for_digit(digit_smoke_checkpoints, tmp_path):
 
     summary = json.loads((tmp_path / "stairs_summary.json").read_text())
     assert summary["profile"] == "STAIRS" and summary["settle_steps"] == 50 and len(summary["fell_per_world"]) == 1
+    # an end-to-end checkpoint too (before 2026-12-22 it raised: EndToEndConfig has no gait); no gait table
+    e2e = evaluate_policy.main(evaluate_policy.Config(checkpoint=digit_smoke_checkpoints["digit_e2e"], worlds=1,
+                                                      out=tmp_path, name="e2e"))
+    assert (tmp_path / "e2e.csv").is_file() and not (tmp_path / "e2e_gait.csv").exists()
+    assert e2e["falls"] in (0, 1) and np.isnan(e2e["gait/step_length_mean_m"])
 
 
 def test_fig_rl_comparison_runs_for_digit(digit_smoke_checkpoints, tmp_path):
