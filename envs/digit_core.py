@@ -114,7 +114,7 @@ class DigitCore(WorldsCore):
                 raise ImportError("low_level 'compiled' needs the built _fasttsid extension (`pip install -e .`); "
                                   "or choose low_level='python'")
             self.controller = fast_tsid.FastTSID(self.controller, worlds=n)  # solvers per world
-            self._ft_gait = fast_tsid.FastTSID.gait_params(cfg.gait, self.model, w0.torso, w0.sole, w0.foot_geom,
+            self._ft_gait = fast_tsid.FastTSID.gait_params(cfg.gait, self.model, w0.base_body, w0.sole, w0.foot_geom,
                                                         w0.floor_geom)
             self._ft_state = [fast_tsid.FtGait() for _ in range(n)]
         self.gaits = [Gait3D(cfg.gait) for _ in range(n)]
@@ -198,7 +198,7 @@ class DigitCore(WorldsCore):
         mujoco.mj_jacSite(w.m, w.d, jp, jr, w.sole[leg])
         mujoco.mj_subtreeVel(w.m, w.d)
         p = w.sole_pos(leg)
-        v = jp @ w.d.qvel - w.d.subtree_linvel[w.torso]
+        v = jp @ w.d.qvel - w.d.subtree_linvel[w.base_body]
         return (p - w.com())[:2], v[:2], float(p[2])
 
     @staticmethod
@@ -239,7 +239,7 @@ class DigitCore(WorldsCore):
         a, guard = self._guard_crossing(i, self._to_world(action, self.stance[i]))
         self.info["crossing_guard"][i] = guard
         mujoco.mj_subtreeVel(w.m, w.d)
-        g.set_command(a, w.d.subtree_linvel[w.torso][:2])
+        g.set_command(a, w.d.subtree_linvel[w.base_body][:2])
         slope = _slope_rotation(w.alpha)
         # the compiled controller unwrapped and no recorder: the tick loop in C++; wrappers and
         # recorders (envs/trajectory.py, benches) need the per-tick Python loop
@@ -258,7 +258,7 @@ class DigitCore(WorldsCore):
             tau, sat = ctl(*w.state(), STANCE_NAMES[g.stance], targets)
             saturated += sat
             fallback += ctl.last_fallback
-            w.tick(self._delayed(i, tau))
+            w.step(self._delayed(i, tau))
             non_foot += w.non_foot_contact()
         self.info["saturated"][i] = saturated
         self.info["non_foot_contact"][i] = non_foot
@@ -292,9 +292,9 @@ class DigitCore(WorldsCore):
             pc = w.sole_pos(st)
             mujoco.mj_subtreeVel(w.m, w.d)
             com = w.com()
-            L_com = w.d.subtree_angmom[w.torso].copy()
-            mass = w.m.body_subtreemass[w.torso]  # the simulated (possibly randomized) mass
-            L = L_com + mass * np.cross(com - pc, w.d.subtree_linvel[w.torso])
+            L_com = w.d.subtree_angmom[w.base_body].copy()
+            mass = w.m.body_subtreemass[w.base_body]  # the simulated (possibly randomized) mass
+            L = L_com + mass * np.cross(com - pc, w.d.subtree_linvel[w.base_body])
             base[k] = w.base_pos()
             self.info["com_rel"][i] = com - pc
             self.info["L_com"][i] = L_com

@@ -189,10 +189,10 @@ class DigitEndToEndEnv(JointPDSteps, WorldsEnv):
         t0, t1 = w.push_window
         if t1 > t0 and d.time < t1 and d.time + n * w.dt > t0:
             for _ in range(n):
-                w.tick(target)  # applies the push tick by tick
+                w.step(target)  # applies the push tick by tick
         else:
             d.ctrl[:] = target
-            d.xfrc_applied[w.torso, :3] = 0.0
+            d.xfrc_applied[w.base_body, :3] = 0.0
             mujoco.mj_step(m, d, nstep=n)
         self.info["saturated"][i] = np.sum(np.abs(d.actuator_force) >= self._limit - 1e-9)
         self.info["non_foot_contact"][i] = float(w.non_foot_contact())

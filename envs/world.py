@@ -1,6 +1,15 @@
-"""One MuJoCo world: a planar robot on a slope, 1 kHz stepping, contacts, pushes, state readout.
+"""One MuJoCo world: a robot on a slope, 1 kHz stepping, contacts, pushes, state readout.
 
-Stepping keeps the invariant "mj_step1 has run for the current state": kinematics, M, bias
+`WorldBase` is what every world has, planar (`World`, here) and 3D (`envs.world3d.DigitWorld`):
+the model and its MjData (`m`, `d`, `dt`), the robot's constants, its base body (`base_body`:
+the torso, where pushes act) and mass, the foot and floor geoms, the tilted ground (`set_slope`,
+`alpha`, `normal`, `ground_height`), pushes (`set_push`, applied tick by tick), `step(ctrl)` (one
+physics tick with actuator commands, then `on_step(d)` if set), `foot_in_contact(leg)`,
+`non_foot_contact()`, `base_pos()` and `com()`. The planar World adds the planar task model and
+its readout; DigitWorld adds the pinocchio twin, sole sites and foot forces.
+
+Planar stepping
+keeps the invariant "mj_step1 has run for the current state": kinematics, M, bias
 forces, contacts and velocities always describe the state that is read or controlled. A tick is
 `ctrl -> mj_step2 -> mj_step1` (the same as mj_step, but the readout is never stale).
 
@@ -47,24 +56,21 @@ def task_model(model: mujoco.MjModel, robot: RobotConstants) -> PlanarTaskModel:
     )
 
 
-class World:
-    """A robot on a slope in one MjData."""
+class WorldBase:
+    """What every world has (module docstring); subclasses call `_init_world` and define `step`,
+    `non_foot_contact`, `base_pos` and `com`."""
 
-    def __init__(self, model: mujoco.MjModel, robot: RobotConstants, task: PlanarTaskModel):
-        self.m, self.robot, self.task = model, robot, task
+    def _init_world(self, model: mujoco.MjModel, robot, base_body: int) -> None:
+        self.m, self.robot = model, robot
         self.d = mujoco.MjData(model)
         self.dt = float(model.opt.timestep)
-        self.root_body = int(model.body_rootid[task.torso_body])
-        self.mass = float(model.body_subtreemass[self.root_body])
-        g = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in robot.foot_geoms]
-        self.foot_geom = tuple(g)
-        self._foot_geom_set = np.array(g)
+        self.base_body = int(base_body)  # the torso: pushes act on it
+        self.root_body = int(model.body_rootid[self.base_body])
+        self.mass = float(model.body_subtreemass[self.root_body])  # the whole robot [kg]
+        self.foot_geom = tuple(int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n)) for n in robot.foot_geoms)
         self.floor_geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-        self.base_body = task.torso_body
         self.push_force = np.zeros(3)
         self.push_window = (0.0, 0.0)  # [start, end) in s of world time
-        self._ik_data = mujoco.MjData(model)  # scratch for stand_pose (an MjData costs ~1 ms)
-        self._pose_cache = {}  # slope -> nominal stand pose (IK warm start)
         self.on_step = None  # optional callable(MjData) after every tick of step() (recorders)
         self.set_slope(0.0)
 
@@ -87,21 +93,10 @@ class World:
         self.push_force = np.asarray(force, dtype=float).reshape(3)
         self.push_window = (float(start), float(start) + float(duration))
 
-    # ------------------------------------------------------------------ stepping
-    def forward(self) -> None:
-        """Recompute everything for the current qpos/qvel (restores the step1 invariant)."""
-        mujoco.mj_forward(self.m, self.d)
-
-    def step(self, ctrl) -> None:
-        """One 1 ms tick with torques `ctrl` (nu,) [N m]."""
-        d = self.d
-        d.ctrl[:] = ctrl
+    def _apply_push(self) -> None:
+        """The push force on the base body if world time is in its window, else none."""
         t0, t1 = self.push_window
-        d.xfrc_applied[self.base_body, :3] = self.push_force if t0 <= d.time < t1 else 0.0
-        mujoco.mj_step2(self.m, d)
-        mujoco.mj_step1(self.m, d)
-        if self.on_step is not None:
-            self.on_step(d)
+        self.d.xfrc_applied[self.base_body, :3] = self.push_force if t0 <= self.d.time < t1 else 0.0
 
     # ------------------------------------------------------------------ contacts
     def foot_in_contact(self, leg: int) -> bool:
@@ -111,6 +106,34 @@ class World:
             return False
         geoms = self.d.contact.geom[:ncon]
         return bool(np.any(geoms == self.foot_geom[leg]))
+
+
+class World(WorldBase):
+    """A planar robot on a slope in one MjData."""
+
+    def __init__(self, model: mujoco.MjModel, robot: RobotConstants, task: PlanarTaskModel):
+        self.task = task
+        self._init_world(model, robot, task.torso_body)
+        self._foot_geom_set = np.array(self.foot_geom)
+        self._ik_data = mujoco.MjData(model)  # scratch for stand_pose (an MjData costs ~1 ms)
+        self._pose_cache = {}  # slope -> nominal stand pose (IK warm start)
+
+    # ------------------------------------------------------------------ stepping
+    def forward(self) -> None:
+        """Recompute everything for the current qpos/qvel (restores the step1 invariant)."""
+        mujoco.mj_forward(self.m, self.d)
+
+    def step(self, ctrl) -> None:
+        """One 1 ms tick with torques `ctrl` (nu,) [N m]."""
+        d = self.d
+        d.ctrl[:] = ctrl
+        self._apply_push()
+        mujoco.mj_step2(self.m, d)
+        mujoco.mj_step1(self.m, d)
+        if self.on_step is not None:
+            self.on_step(d)
+
+    # ------------------------------------------------------------------ contacts
 
     def non_foot_contact(self) -> bool:
         """Does any geom other than the feet touch the ground?"""

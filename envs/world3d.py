@@ -12,6 +12,7 @@ import numpy as np
 
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import XML_PATH, load_digit, nominal_qpos
+from envs.world import WorldBase
 from tsl_rl.control.pin_model import PinTwin
 from tsl_rl.control.tsid import TaskSpaceID, TSIDConfig
 
@@ -31,35 +32,14 @@ def make_tsid(model: mujoco.MjModel, twin: PinTwin, cfg: TSIDConfig, posture_q: 
                        sole_half_size=(half[1], half[0]))
 
 
-class DigitWorld:
-    """Digit on a slope in one MjData, with its pinocchio twin."""
+class DigitWorld(WorldBase):
+    """Digit on a slope in one MjData, with its pinocchio twin (the world API: envs.world)."""
 
     def __init__(self, model: mujoco.MjModel | None = None, twin: PinTwin | None = None):
-        self.m = model if model is not None else load_digit()
+        model = model if model is not None else load_digit()
         self.twin = twin if twin is not None else PinTwin(XML_PATH)
-        self.d = mujoco.MjData(self.m)
-        self.dt = float(self.m.opt.timestep)
-        self.robot = C.ROBOT
-        self.torso = self.m.body(C.ROBOT.torso_body).id
-        self.mass = float(self.m.body_subtreemass[self.torso])
+        self._init_world(model, C.ROBOT, model.body(C.ROBOT.torso_body).id)  # the floating torso is the root
         self.sole = tuple(self.m.site(s).id for s in C.ROBOT.foot_sites)
-        self.foot_geom = tuple(self.m.geom(g).id for g in C.ROBOT.foot_geoms)
-        self.floor_geom = self.m.geom("floor").id
-        self.push_force = np.zeros(3)
-        self.push_window = (0.0, 0.0)
-        self.on_step = None  # optional callable(MjData) after every tick (recorders)
-        self.set_slope(0.0)
-
-    def set_slope(self, alpha: float) -> None:
-        """Tilt the ground by alpha [rad] about +y (uphill toward +x)."""
-        self.alpha = float(alpha)
-        q = np.zeros(4)
-        mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), -self.alpha)
-        self.d.mocap_quat[0], self.d.mocap_pos[0] = q, 0.0
-        self.normal = np.array([-np.sin(self.alpha), 0.0, np.cos(self.alpha)])
-
-    def ground_height(self, x: float) -> float:
-        return float(x * np.tan(self.alpha))
 
     def stand(self) -> None:
         """Nominal pose on flat ground, soles touching it, at rest."""
@@ -78,7 +58,7 @@ class DigitWorld:
         return self.d.qpos[:3].copy()
 
     def com(self) -> np.ndarray:
-        return self.d.subtree_com[self.torso].copy()
+        return self.d.subtree_com[self.base_body].copy()
 
     def sole_pos(self, side: int) -> np.ndarray:
         return self.d.site_xpos[self.sole[side]].copy()
@@ -102,16 +82,9 @@ class DigitWorld:
                 return 1
         return 0
 
-    def set_push(self, force, start: float, duration: float) -> None:
-        """Apply `force` (3,) N at the torso CoM during [start, start + duration) s of world time."""
-        self.push_force = np.asarray(force, float)
-        self.push_window = (float(start), float(start) + float(duration))
-
-    def tick(self, tau: np.ndarray) -> None:
+    def step(self, tau: np.ndarray) -> None:
         """One 1 kHz tick: torques, push, mj_step."""
-        t = self.d.time
-        active = self.push_window[0] <= t < self.push_window[1]
-        self.d.xfrc_applied[self.torso, :3] = self.push_force if active else 0.0
+        self._apply_push()
         self.d.ctrl[:] = tau
         mujoco.mj_step(self.m, self.d)
         if self.on_step is not None:

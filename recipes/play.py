@@ -67,7 +67,7 @@ def tracking_camera(env) -> mujoco.MjvCamera:
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     w0 = env.worlds[0]  # Digit's worlds know their torso; the planar envs' task does
-    cam.trackbodyid = w0.torso if hasattr(w0, "torso") else env.task.torso_body
+    cam.trackbodyid = w0.base_body
     cam.distance, cam.azimuth, cam.elevation = 3.0, 90.0, -10.0
     return cam
 

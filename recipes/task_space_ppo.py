@@ -58,7 +58,7 @@ class EvalVideo:
         self.cam = mujoco.MjvCamera()
         self.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         w0 = base_env.worlds[0]
-        self.cam.trackbodyid = w0.torso if hasattr(w0, "torso") else base_env.task.torso_body
+        self.cam.trackbodyid = w0.base_body
         self.cam.distance, self.cam.azimuth, self.cam.elevation = 3.0, 90.0, -10.0
 
     def start(self):

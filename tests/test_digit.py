@@ -78,7 +78,7 @@ def test_tarsus_follows_knee_as_the_four_bar_dictates(model, side):
     w = DigitWorld(model)
     w.stand()
     for _ in range(200):  # no control: the robot sags and the knees move
-        w.tick(np.zeros(model.nu))
+        w.step(np.zeros(model.nu))
     tarsus = w.d.qpos[model.jnt_qposadr[model.joint(f"tarsus_{side}").id]]
     assert abs(tarsus + w.d.qpos[knee_adr]) < 2e-3
 
@@ -134,7 +134,7 @@ def test_tsid_stands_ten_seconds_and_recovers_from_a_push(model, twin):
     peak = 0.0
     for k in range(int(10.0 / w.dt)):
         tau, _ = ctl(*w.state(), "double", targets)
-        w.tick(tau)
+        w.step(tau)
         peak = max(peak, np.linalg.norm(w.com()[:2] - com0))
         if k * w.dt > 0.1:  # after the soles (1.5 deg off flat in the nominal pose) settled
             assert w.foot_force(0) > 20 and w.foot_force(1) > 20, k  # both feet stay loaded

@@ -78,8 +78,8 @@ def test_digit_worlds_draw_their_own_dynamics_and_still_walk(low_level):
                    randomization=dr, low_level=low_level)
     env.set_seed(0)
     td = env.reset()
-    nominal = float(env.model.body_subtreemass[env.worlds[0].torso])
-    masses = [float(w.m.body_subtreemass[w.torso]) for w in env.worlds]
+    nominal = float(env.model.body_subtreemass[env.worlds[0].base_body])
+    masses = [float(w.m.body_subtreemass[w.base_body]) for w in env.worlds]
     assert all(w.m is not env.model for w in env.worlds) and masses[0] != masses[1]
     assert all(0.85 * nominal <= m <= 1.15 * nominal for m in masses)
     assert np.allclose(td["info", "dr_mass_scale"][:, 0].numpy(), np.array(masses) / nominal, atol=1e-4)

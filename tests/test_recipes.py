@@ -231,7 +231,7 @@ def test_checkpoints_know_their_robot():
         play.load(play.Config(checkpoint=digit, robot="rabbit", seconds=0.1))
     env, actor = play.load(play.Config(checkpoint=digit, seconds=0.1))
     assert env.base_env.cfg.robot == "digit"
-    assert play.tracking_camera(env.base_env).trackbodyid == env.base_env.worlds[0].torso
+    assert play.tracking_camera(env.base_env).trackbodyid == env.base_env.worlds[0].base_body
 
 
 def test_one_preset_convention_across_the_training_recipes():

@@ -54,3 +54,26 @@ def test_push_applies_force_in_window():
     for _ in range(10):
         w.step(np.zeros(w.m.nu))
     assert w.d.xfrc_applied[w.base_body, 0] == 0.0
+
+
+def test_one_world_api_for_the_planar_and_the_3d_robot():
+    """World (planar) and DigitWorld (3D) share WorldBase's API (envs/world.py): base body and
+    mass, feet and floor geoms, the tilted ground, pushes applied tick by tick on the base body,
+    step(ctrl), foot contacts."""
+    from envs.world import WorldBase  # noqa: PLC0415
+
+    for name in ("rabbit", "digit"):
+        w = make_env(name, num_worlds=1).worlds[0]
+        assert isinstance(w, WorldBase)
+        assert w.mass == pytest.approx(float(w.m.body_subtreemass[w.root_body])) and w.mass > 10
+        assert len(w.foot_geom) == 2 and w.floor_geom >= 0
+        w.set_slope(np.deg2rad(5.0))
+        assert w.ground_height(1.0) == pytest.approx(np.tan(np.deg2rad(5.0)))
+        w.set_push([30.0, 0.0, 0.0], start=float(w.d.time), duration=0.002)
+        w.step(np.zeros(w.m.nu))
+        assert w.d.xfrc_applied[w.base_body, 0] == 30.0, name  # during the window
+        w.step(np.zeros(w.m.nu))
+        w.step(np.zeros(w.m.nu))
+        assert w.d.xfrc_applied[w.base_body, 0] == 0.0, name  # after it
+        assert isinstance(w.foot_in_contact(0), bool) and w.non_foot_contact() in (0, 1, False, True)
+        assert w.base_pos().shape == (3,) and w.com().shape == (3,)
