@@ -23,7 +23,6 @@ default preset); the planar robots 2 x 128 on flat ground.
 """
 
 import csv
-import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -33,8 +32,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from task_space_ppo import Config as RunConfig  # noqa: E402
 from task_space_ppo import main as train_main  # noqa: E402
 

@@ -65,7 +65,6 @@ def test_entrypoint_matches_templates():
     for template in ("cluster/slurm_ray.sbatch", "cluster/kuberay_rayjob.yaml"):
         text = open(template).read()
         assert cmd in text, (template, cmd)
-    sys.path.insert(0, "recipes")
     import digit_ppo  # noqa: PLC0415
 
     cfg = digit_ppo.parse([*shlex.split(cmd)[2:], "--collector", "ray", "--ray-address", "auto", "--workers", "64"])

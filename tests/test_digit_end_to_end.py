@@ -2,7 +2,6 @@
 tests (specs, seeding, reward sums, fuzzing) run over it through ALL_ENVS in test_env_contract.py
 and test_faults.py."""
 
-import sys
 from pathlib import Path
 
 import mujoco
@@ -14,8 +13,6 @@ from envs import make_env
 from envs.digit_end_to_end import OBS_DIM, REWARD_TERMS, default_gains
 from envs.digit_env import torso_rpy
 from envs.reference_gait import load_reference
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
 
 
 def test_digit_reference_gait_regenerates_bit_identically(tmp_path):

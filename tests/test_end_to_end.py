@@ -1,8 +1,6 @@
 """EndToEndEnv (joint-PD baseline) and its reference gaits. The generic contract tests
 (specs, seeding, fuzzing) run over it through ALL_ENVS in test_env_contract.py / test_faults.py."""
 
-import sys
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -12,8 +10,6 @@ import torch
 from envs import make_env
 from envs.end_to_end import REWARD_TERMS
 from envs.reference_gait import load_reference
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
 
 
 @pytest.mark.parametrize("robot", ["rabbit", "walker2d"])

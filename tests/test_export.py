@@ -4,11 +4,8 @@ recurrent state included (episodes of 40 steps: the state is reset twice)."""
 import sys
 from pathlib import Path
 
+import export_policy
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-
-import export_policy  # noqa: E402
 
 CKPT = Path(__file__).resolve().parents[1] / "results/rabbit_ppo/checkpoint_iter525.pt"
 

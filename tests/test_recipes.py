@@ -1,13 +1,9 @@
 import dataclasses
-import sys
 from pathlib import Path
 
+import alip_walk
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-
-import alip_walk  # noqa: E402
 
 
 def test_alip_walk_smoke(tmp_path):

@@ -4,14 +4,11 @@ import re
 import sys
 from pathlib import Path
 
+import digit_ppo
+import gym_ppo
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-
-import digit_ppo  # noqa: E402
-import gym_ppo  # noqa: E402
-import task_space_ppo  # noqa: E402
+import task_space_ppo
 
 
 @pytest.mark.parametrize("robot", ["rabbit", "walker2d"])

@@ -1,14 +1,10 @@
 """Long runs kept out of CI's default run: `python -m pytest -m slow`."""
 
 import dataclasses
-import sys
 from pathlib import Path
 
+import gym_ppo
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-
-import gym_ppo  # noqa: E402
 
 
 @pytest.mark.slow

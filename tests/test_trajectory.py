@@ -52,11 +52,9 @@ def test_fast_low_level_cannot_be_recorded():
 
 
 def test_evaluate_policy_dump(tmp_path):
-    import sys  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
     root = Path(__file__).resolve().parents[1]
-    sys.path.insert(0, str(root / "recipes"))
     import evaluate_policy  # noqa: PLC0415
 
     ck = root / "results/rabbit_ppo/checkpoint_iter525.pt"
