@@ -58,7 +58,7 @@ q = env.worlds[0].d.qpos.copy()
 phases = np.linspace(0, 1, 41)[:-1]
 msq = np.array([np.mean((q[env.joint_qpos] - env.reference.at(np.array([p]))[0][0, env.joint_qpos]) ** 2)
                 for p in phases])
-w = np.array(env.cfg.reward_weights)
+w = np.array(env.cfg.reward.reward_weights)
 for sj in (0.3, 0.1):
     rj = float(np.mean(np.exp(-msq / sj**2)))
     for sv in (1.0, 0.5):
