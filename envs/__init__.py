@@ -116,6 +116,26 @@ def make_env(name: str, device: str = "cpu", **overrides):
     return env_class(name)(cfg, device=device)
 
 
+# the numpy core under each task-space env class (no torch, no TorchRL): what the Gymnasium
+# adapter and deployment loops drive; the end-to-end envs have none
+CORES = {"envs.task_space:TaskSpaceEnv": "envs.task_space_core:TaskSpaceCore",
+         "envs.digit_env:DigitEnv": "envs.digit_core:DigitCore"}
+
+
+def make_core(name: str, **overrides):
+    """The numpy core of registered task-space env `name` with config overrides (imports neither
+    torch nor TorchRL); ValueError for an env without one."""
+    if name not in REGISTRY:
+        raise ValueError(f"unknown env {name!r}; expected one of {list(REGISTRY)}")
+    path = CORES.get(REGISTRY[name][0])
+    if path is None:
+        with_core = sorted(n for n, (cls, _) in REGISTRY.items() if cls in CORES)
+        raise ValueError(f"env {name!r} has no numpy core (the end-to-end envs are TorchRL-only); "
+                         f"expected one of {with_core}")
+    module, cls = path.split(":")
+    return getattr(importlib.import_module(module), cls)(make_config(name, **overrides))
+
+
 def env_class(name: str):
     """The EnvBase class of registered env `name` (imported on first use)."""
     if name not in REGISTRY:

@@ -38,14 +38,7 @@ def make_core(env: str, num_worlds: int = 1, **overrides):
     if env not in GYM_IDS.values():
         raise ValueError(f"env {env!r} has no Gymnasium adapter; expected one of {sorted(GYM_IDS.values())} "
                          f"(the end-to-end envs are TorchRL-only)")
-    cfg = envs.make_config(env, num_worlds=num_worlds, **overrides)
-    if env == "digit":
-        from envs.digit_core import DigitCore  # noqa: PLC0415  (pinocchio)
-
-        return DigitCore(cfg)
-    from envs.task_space_core import TaskSpaceCore  # noqa: PLC0415
-
-    return TaskSpaceCore(cfg)
+    return envs.make_core(env, num_worlds=num_worlds, **overrides)
 
 
 def _spaces(core, batch: int | None):

@@ -22,7 +22,6 @@ import tyro
 
 import envs
 from envs.core import WorldsCore
-from envs.task_space_core import TaskSpaceCore
 
 
 @dataclass
@@ -44,12 +43,10 @@ def make_core(cfg: Config) -> WorldsCore:
     common = dict(num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0,
                   slope_range_deg=(0.0, 0.0))
     if envs.robot_traits(cfg.robot).lateral:
-        from envs.digit_core import DigitCore  # noqa: PLC0415  (pinocchio, piqp)
-
-        return DigitCore(envs.make_config(cfg.robot, speed_range_y=(cfg.speed_y, cfg.speed_y), **common))
+        return envs.make_core(cfg.robot, speed_range_y=(cfg.speed_y, cfg.speed_y), **common)
     if cfg.speed_y:
         raise ValueError(f"speed_y is a lateral command for 3D robots; {cfg.robot!r} is planar (got {cfg.speed_y})")
-    return TaskSpaceCore(envs.make_config(cfg.robot, **common))
+    return envs.make_core(cfg.robot, **common)
 
 
 def run(cfg: Config, core: WorldsCore | None = None) -> dict:

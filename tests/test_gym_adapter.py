@@ -60,6 +60,13 @@ def test_vector_env_steps_the_same_worlds_as_the_torchrl_env_and_autoresets_in_t
 def test_adapter_refuses_an_env_without_a_numpy_core():
     with pytest.raises(ValueError, match="'rabbit_e2e' has no Gymnasium adapter"):
         ga.make_core("rabbit_e2e")
+    import envs  # noqa: PLC0415
+
+    with pytest.raises(ValueError, match="'digit_e2e' has no numpy core"):
+        envs.make_core("digit_e2e")
+    # the registry names each task-space env's core (no branch on robot names)
+    assert type(envs.make_core("walker2d", num_worlds=1)).__name__ == "TaskSpaceCore"
+    assert type(envs.make_core("digit", num_worlds=1)).__name__ == "DigitCore"
     with pytest.raises(ValueError, match="num_envs must be an integer >= 1, got 0"):
         ga.TaskSpaceVectorEnv("rabbit", num_envs=0)
 
