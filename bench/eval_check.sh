@@ -9,11 +9,15 @@
 # logged array compared), since evaluate_policy.py took end-to-end checkpoints only from dbc7374.
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
+(( $# >= 2 )) || { echo "usage: bash $0 REV REV [REV ...] (the first is the reference)"; exit 2; }
 root=$(pwd); work=$(mktemp -d); outs=()
+cleanup() { for w in "$work"/wt_*; do [ -d "$w" ] && git worktree remove --force "$w"; done; rm -rf "$work"; }
+trap cleanup EXIT
 TASK_SPACE="rabbit_ppo/checkpoint_iter525.pt:2 walker2d_ppo/checkpoint_iter795.pt:2 rabbit_slope/w1_s1/checkpoint_iter550.pt:2 digit_ppo/actor_iter475.pt:1"
 E2E="fig_sample_efficiency/rabbit_end_to_end_s0_iter250.pt:2 digit_e2e/actor_iter495.pt:1"
 for rev in "$@"; do
   sha=$(git rev-parse --short "$rev"); wt=$work/wt_$sha; out=$work/out_$sha
+  [ -e "$out" ] && { echo "$rev is $sha, given already: skipped"; continue; }
   git worktree add -q --detach "$wt" "$sha"
   cp tsl_rl/control/*.so "$wt/tsl_rl/control/"
   mkdir -p "$out"
@@ -48,11 +52,11 @@ ref_name, ref = outs[0][0], pathlib.Path(outs[0][1])
 bad = 0
 for name, d in outs[1:]:
     d = pathlib.Path(d)
-    for f in sorted(ref.iterdir()):
-        g = d / f.name
+    for name_ in sorted({p.name for p in ref.iterdir()} | {p.name for p in d.iterdir()}):
+        f, g = ref / name_, d / name_
         if f.suffix in (".log", ".png"):
             continue
-        if not g.exists():
+        if not (f.exists() and g.exists()):
             same = False
         elif f.suffix == ".npz":
             a, b = np.load(f), np.load(g)

@@ -9,9 +9,13 @@
 # _fasttsid.cpp differ between the commits). About a minute per commit on one core.
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
+(( $# >= 2 )) || { echo "usage: bash $0 REV REV [REV ...] (the first is the reference)"; exit 2; }
 root=$(pwd); src=results/rabbit_slope/w1_s1; work=$(mktemp -d); dirs=()
+cleanup() { for w in "$work"/wt_*; do [ -d "$w" ] && git worktree remove --force "$w"; done; rm -rf "$work"; }
+trap cleanup EXIT
 for rev in "$@"; do
   sha=$(git rev-parse --short "$rev"); wt=$work/wt_$sha; run=$work/run_$sha
+  [ -e "$run" ] && { echo "$rev is $sha, given already: skipped"; continue; }
   git worktree add -q --detach "$wt" "$sha"
   cp tsl_rl/control/*.so "$wt/tsl_rl/control/"
   mkdir -p "$run/checkpoints"

@@ -30,7 +30,7 @@ from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write_text
-from tsl_rl.metrics import gait_diagnostics, mean_ci95, speed_rmse
+from tsl_rl.metrics import gait_diagnostics, mean_ci95, speed_rmse, tracking_rmse
 from tsl_rl.plots import tracking_and_actions_plot
 from tsl_rl.tables import write_table
 
@@ -83,9 +83,15 @@ def main(cfg: Config) -> dict:
                                     speed_profile=getattr(scenarios, cfg.profile), episode_steps=steps,
                                     on_step=attach if cfg.dump else None, **over)
     term = logs["terminated"][..., 0]
-    e = logs["observation"][..., 4]
-    rmse = speed_rmse(logs["observation"], term)
-    settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
+    task_space = hasattr(base_env.cfg, "gait")  # the HL env (its observation is s); else an end-to-end env
+    if task_space:  # e_vx and v_x^d of the observation (the numbers of every committed evaluation)
+        v_cmd = logs["observation"][..., 6]
+        rmse = speed_rmse(logs["observation"], term)
+        settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
+    else:  # an end-to-end observation holds joint states: the env's info, as the periodic evaluation reads it
+        v_cmd = logs["info/v_des"][..., 0]
+        rmse = tracking_rmse(logs["info/v_avg"][..., 0] - v_cmd, v_cmd, term)
+        settled = tracking_rmse(logs["info/v_avg"][..., 0] - v_cmd, v_cmd, term, cfg.settle_steps)
     summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "profile": cfg.profile,
                "settle_steps": cfg.settle_steps, "randomized": cfg.randomize,
                "iteration": ck["iteration"],
@@ -98,7 +104,7 @@ def main(cfg: Config) -> dict:
                "speed_rmse_settled_mean_ci95": np.round(mean_ci95(settled), 4).tolist()}
     # gait diagnostics need a task-space env's gait (an end-to-end env has no touchdown clock): nan there
     gait = (gait_diagnostics(logs, base_env.dt_hl, base_env.cfg.gait.step_duration, base_env.cfg.episode.ticks_per_step,
-                             cfg.settle_steps) if hasattr(base_env.cfg, "gait") else [])
+                             cfg.settle_steps) if task_space else [])
     for key in ("step_length_mean_m", "step_duration_mean_s", "max_slip_m", "saturated_tick_fraction",
                 "speed_var_settled"):
         vals = np.array([g[key] for g in gait], dtype=float)
@@ -109,14 +115,15 @@ def main(cfg: Config) -> dict:
     for k, v in summary.items():
         print(f"{k:>22}: {v}")
     dt = base_env.dt_hl
-    n = len(e)
+    n = len(v_cmd)
     t = np.arange(1, n + 1) * dt
     v = logs["info/v_avg"][..., 0]
     a = logs["action"][:, 0]
     stem = cfg.name or f"{cfg.robot}_{cfg.checkpoint.stem}"
-    names = ("p_sw_x", "p_sw_y", "pitch", "dh")
+    # the HL actions, or an end-to-end policy's motor targets a0 .. a(nj-1)
+    names = ("p_sw_x", "p_sw_y", "pitch", "dh") if task_space else tuple(f"a{j}" for j in range(a.shape[1]))
     header = "t_s,v_cmd," + ",".join(f"v_avg_{i}" for i in range(cfg.worlds)) + "," + ",".join(names)
-    rows = [",".join(f"{x:.5f}" for x in (t[k], logs["observation"][k, 0, 6], *v[k], *a[k])) for k in range(n)]
+    rows = [",".join(f"{x:.5f}" for x in (t[k], v_cmd[k, 0], *v[k], *a[k])) for k in range(n)]
     if gait:
         write_table(cfg.out / f"{stem}_gait.csv", gait)
     if cfg.dump:
@@ -124,7 +131,7 @@ def main(cfg: Config) -> dict:
         print(f"wrote {summary['trajectory']}")
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
     atomic_write_text(cfg.out / f"{stem}_summary.json", json.dumps(summary, indent=1) + "\n")
-    tracking_and_actions_plot(t, logs["observation"][:, 0, 6], v, a, names, cfg.out / f"{stem}.png",
+    tracking_and_actions_plot(t, v_cmd[:, 0], v, a, names, cfg.out / f"{stem}.png",
                               f"{cfg.robot}: policy {cfg.checkpoint.stem} ({ck['frames']} samples), "
                               f"RMSE {np.nanmax(rmse):.3f} (settled {np.nanmax(settled):.3f}) m/s, "
                               f"falls {summary['falls']}")

@@ -234,6 +234,10 @@ def test_evaluate_policy_runs_for_digit(digit_smoke_checkpoints, tmp_path):
                                                       out=tmp_path, name="e2e"))
     assert (tmp_path / "e2e.csv").is_file() and not (tmp_path / "e2e_gait.csv").exists()
     assert e2e["falls"] in (0, 1) and np.isnan(e2e["gait/step_length_mean_m"])
+    header, first = (tmp_path / "e2e.csv").read_text().splitlines()[:2]
+    assert header.endswith(",a19") and first.split(",")[1] == "0.50000"  # 20 motor targets; SWEEP starts at 0.5
+    # its tracking is the env's v_avg against v_des (an end-to-end observation holds joint states)
+    assert e2e["speed_rmse_per_world"][0] > 0
 
 
 def test_fig_rl_comparison_runs_for_digit(digit_smoke_checkpoints, tmp_path):

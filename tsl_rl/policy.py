@@ -335,7 +335,7 @@ class ActorCritic(nn.Module):
         r, t_end = ends.nonzero(as_tuple=True)
         # V(next obs) with the state after the step, where the episode ended or the batch does
         y, _, _ = _lstm_step(lstm, pc.norm(nxt.get("observation")[r, t_end]), h_after[r, t_end], c_after[r, t_end],
-                             torch.zeros(r.numel(), 1, 1, dtype=torch.bool))
+                             h_after.new_zeros(r.numel(), 1, 1, dtype=torch.bool))
         next_value[r, t_end] = value(y)
         data.set("rs_h_c", hs)  # (rows, T, layers, H)
         data.set("rs_c_c", cs)

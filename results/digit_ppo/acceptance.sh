@@ -3,7 +3,7 @@
 # figures (ALIP comparison, policy actions), then the table (recipes/digit_acceptance.py ->
 # OUT/acceptance.csv). Run once per final checkpoint and seed:
 #   bash results/digit_ppo/acceptance.sh CHECKPOINT SEED OUT [WORKERS]
-# e.g. bash results/digit_ppo/acceptance.sh runs/digit_paper_s1/checkpoints/iter_000300_<id>.pt 424242 results/digit_ppo/paper_s1_seed424242 2
+# e.g. bash results/digit_ppo/acceptance.sh runs/digit_paper_s1/checkpoints/iter_000600_<id>.pt 424242 results/digit_ppo/paper_s1_seed424242 2
 set -euo pipefail
 cd "$(dirname "$0")/../.."  # the repository root
 ck=$1; seed=$2; out=$3; workers=${4:-1}
