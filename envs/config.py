@@ -22,7 +22,7 @@ from typing import ClassVar
 import numpy as np
 
 
-def _pair(name: str, value, positive: bool = False) -> None:
+def _pair(name: str, value) -> None:
     if len(value) != 2 or not all(np.isfinite(value)):
         raise ValueError(f"{name} must be (low, high) with finite entries, got {value!r}")
     if value[0] > value[1]:

@@ -3,7 +3,6 @@ speed commands, the average-velocity window, simulator-failure checks and config
 envs/base.py's WorldsEnv puts TorchRL's EnvBase (specs, TensorDicts) on top; a deployment loop can
 drive a core alone (recipes/run_exported.py)."""
 
-
 import mujoco
 import numpy as np
 

@@ -90,8 +90,8 @@ def main(cfg: Config) -> dict:
         settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
     else:  # an end-to-end observation holds joint states: the env's info, as the periodic evaluation reads it
         v_cmd = logs["info/v_des"][..., 0]
-        rmse = tracking_rmse(logs["info/v_avg"][..., 0] - v_cmd, v_cmd, term)
-        settled = tracking_rmse(logs["info/v_avg"][..., 0] - v_cmd, v_cmd, term, cfg.settle_steps)
+        e = logs["info/v_avg"][..., 0] - v_cmd
+        rmse, settled = tracking_rmse(e, v_cmd, term), tracking_rmse(e, v_cmd, term, cfg.settle_steps)
     summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "profile": cfg.profile,
                "settle_steps": cfg.settle_steps, "randomized": cfg.randomize,
                "iteration": ck["iteration"],

@@ -159,11 +159,13 @@ def _networks(cfg: PolicyConfig, obs_dim: int, action_spec):
     return _attach(actor, norm_a, core_a, head), _attach(critic, norm_c, core_c, value)
 
 
-def _lstm_step(lstm: nn.LSTM, x, h, c, reset):
+def _lstm_step(lstm: nn.LSTM, x, h, c, reset=None):
     """One step of `lstm` for a batch: x [B, in], state (h, c) [B, layers, H] zeroed where reset
-    [B, 1, 1] (as LSTMModule does at is_init outside recurrent mode). Returns (y [B, H], h, c)."""
-    h = torch.where(reset, 0.0, h).transpose(0, 1).contiguous()  # (layers, B, H)
-    c = torch.where(reset, 0.0, c).transpose(0, 1).contiguous()
+    [B, 1, 1] (as LSTMModule does at is_init outside recurrent mode; None: already reset).
+    Returns (y [B, H], h, c)."""
+    if reset is not None:
+        h, c = torch.where(reset, 0.0, h), torch.where(reset, 0.0, c)
+    h, c = h.transpose(0, 1).contiguous(), c.transpose(0, 1).contiguous()  # (layers, B, H)
     y, (h, c) = lstm(x.unsqueeze(1), (h, c))
     return y[:, 0], h.transpose(0, 1), c.transpose(0, 1)
 
@@ -236,13 +238,13 @@ class RolloutPolicy(TensorDictModuleBase):
         if pa.lstm is None or (pc is not None and pc.lstm is None):
             raise ValueError("RolloutPolicy needs recurrent networks (PolicyConfig.recurrent)")
         self._parts = (pa, pc)  # a tuple: not re-registered as submodules
-        self.collect_critic = critic is not None
+        with_critic = critic is not None
         critic_state = ["rs_h_c", "rs_c_c"]
-        self.learner_keys = () if self.collect_critic else tuple(critic_state)
-        states = ["rs_h_a", "rs_c_a", *(critic_state if self.collect_critic else [])]
+        self.learner_keys = () if with_critic else tuple(critic_state)
+        states = ["rs_h_a", "rs_c_a", *(critic_state if with_critic else [])]
         self.in_keys = ["observation", "is_init", *states]
         self.out_keys = ["loc", "scale", "action", "action_log_prob",
-                         *(["state_value"] if self.collect_critic else []), *[("next", k) for k in states]]
+                         *(["state_value"] if with_critic else []), *[("next", k) for k in states]]
 
     def forward(self, tensordict):
         return _step(*self._parts, tensordict)
@@ -324,8 +326,9 @@ class ActorCritic(nn.Module):
         h_after, c_after = torch.empty_like(hs), torch.empty_like(cs)  # after it
         embs = obs.new_empty(rows, T, lstm.hidden_size)
         for t in range(T):  # step()'s LSTM step, all rows at once
-            hs[:, t], cs[:, t] = torch.where(reset[:, t], 0.0, h), torch.where(reset[:, t], 0.0, c)  # as collected
-            embs[:, t], h, c = _lstm_step(lstm, x[:, t], h, c, reset[:, t])
+            h, c = torch.where(reset[:, t], 0.0, h), torch.where(reset[:, t], 0.0, c)
+            hs[:, t], cs[:, t] = h, c  # as collected: the state the step starts from
+            embs[:, t], h, c = _lstm_step(lstm, x[:, t], h, c)
             h_after[:, t], c_after[:, t] = h, c
         state_value = value(embs)
         next_value = torch.empty_like(state_value)
@@ -334,8 +337,7 @@ class ActorCritic(nn.Module):
         ends[:, -1] = True  # the bootstrap of the batch's last step
         r, t_end = ends.nonzero(as_tuple=True)
         # V(next obs) with the state after the step, where the episode ended or the batch does
-        y, _, _ = _lstm_step(lstm, pc.norm(nxt.get("observation")[r, t_end]), h_after[r, t_end], c_after[r, t_end],
-                             h_after.new_zeros(r.numel(), 1, 1, dtype=torch.bool))
+        y, _, _ = _lstm_step(lstm, pc.norm(nxt.get("observation")[r, t_end]), h_after[r, t_end], c_after[r, t_end])
         next_value[r, t_end] = value(y)
         data.set("rs_h_c", hs)  # (rows, T, layers, H)
         data.set("rs_c_c", cs)
