@@ -9,17 +9,13 @@
 # logged array compared), since evaluate_policy.py took end-to-end checkpoints only from dbc7374.
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
-(( $# >= 2 )) || { echo "usage: bash $0 REV REV [REV ...] (the first is the reference)"; exit 2; }
-root=$(pwd); work=$(mktemp -d); outs=()
-cleanup() { for w in "$work"/wt_*; do [ -d "$w" ] && git worktree remove --force "$w"; done; rm -rf "$work"; }
-trap cleanup EXIT
+source bench/worktrees.sh  # $work, add_worktree
+root=$(pwd); outs=()
 TASK_SPACE="rabbit_ppo/checkpoint_iter525.pt:2 walker2d_ppo/checkpoint_iter795.pt:2 rabbit_slope/w1_s1/checkpoint_iter550.pt:2 digit_ppo/actor_iter475.pt:1"
 E2E="fig_sample_efficiency/rabbit_end_to_end_s0_iter250.pt:2 digit_e2e/actor_iter495.pt:1"
 for rev in "$@"; do
-  sha=$(git rev-parse --short "$rev"); wt=$work/wt_$sha; out=$work/out_$sha
-  [ -e "$out" ] && { echo "$rev is $sha, given already: skipped"; continue; }
-  git worktree add -q --detach "$wt" "$sha"
-  cp tsl_rl/control/*.so "$wt/tsl_rl/control/"
+  add_worktree "$rev" || continue
+  out=$work/out_$sha
   mkdir -p "$out"
   export PYTHONPATH="$wt" OMP_NUM_THREADS=1 WANDB_MODE=offline
   for spec in $TASK_SPACE; do

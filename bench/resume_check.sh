@@ -9,15 +9,11 @@
 # _fasttsid.cpp differ between the commits). About a minute per commit on one core.
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
-(( $# >= 2 )) || { echo "usage: bash $0 REV REV [REV ...] (the first is the reference)"; exit 2; }
-root=$(pwd); src=results/rabbit_slope/w1_s1; work=$(mktemp -d); dirs=()
-cleanup() { for w in "$work"/wt_*; do [ -d "$w" ] && git worktree remove --force "$w"; done; rm -rf "$work"; }
-trap cleanup EXIT
+source bench/worktrees.sh  # $work, add_worktree
+src=results/rabbit_slope/w1_s1; dirs=()
 for rev in "$@"; do
-  sha=$(git rev-parse --short "$rev"); wt=$work/wt_$sha; run=$work/run_$sha
-  [ -e "$run" ] && { echo "$rev is $sha, given already: skipped"; continue; }
-  git worktree add -q --detach "$wt" "$sha"
-  cp tsl_rl/control/*.so "$wt/tsl_rl/control/"
+  add_worktree "$rev" || continue
+  run=$work/run_$sha
   mkdir -p "$run/checkpoints"
   cp $src/checkpoint_iter550.pt "$run/checkpoints/iter_000550_b7d42df8.pt"
   cp $src/checkpoint_iter550.pt.sha256 "$run/checkpoints/iter_000550_b7d42df8.pt.sha256"
