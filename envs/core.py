@@ -6,9 +6,10 @@ drive a core alone (recipes/run_exported.py)."""
 import mujoco
 import numpy as np
 
+from envs.randomization import Randomizer
 from envs.robots import get_robot, load_model
 from envs.world import World, task_model
-from tsl_rl.observation import average_velocity
+from tsl_rl.observation import alip_observation, average_velocity
 
 SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
     "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"))
@@ -228,3 +229,105 @@ class WorldsCore:
         truncated = (self.episode_step >= self.cfg.episode.episode_steps) | self.sim_failed
         terminated = self.terminated & ~self.sim_failed
         return terminated, truncated & ~terminated
+
+
+class TaskSpaceCoreBase(WorldsCore):
+    """The HL step every task-space core shares (the planar TaskSpaceCore and the 3D DigitCore):
+    the world loop with its simulator-failure checks, the Python per-tick loop (touchdown check,
+    gait references, low-level controller, actuation delay, physics), domain randomization at
+    reset, and the observation / reward tail. A robot's core supplies the hooks:
+
+    - `_begin_hl_step(i, action)` -> the action its tick loop runs (command the gait);
+    - `_compiled_step(i)` -> True where a compiled loop runs the whole HL step, then
+      `_hl_step_compiled(i, action)`;
+    - `_check_touchdown(i)` and `_tick_control(i)` -> (torques, saturated entries) for one tick;
+    - `_observe(idx)`, ending in `_observe_task_space(...)`.
+
+    `self.controller` is the per-tick low level: `__call__(...) -> (torques, saturated)` and a
+    `last_fallback` flag (tsl_rl/control/fl.py, idqp.py, tsid.py, fast_tsid.py)."""
+
+    REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
+
+    def _init_randomization(self, obs_dim: int) -> None:
+        """Randomizer (every world then simulates its own model copy, envs/randomization.py) and the
+        per-world actuation delay and torque queue."""
+        n, w0 = self.cfg.num_worlds, self.worlds[0]
+        self.randomizer = None
+        if self.cfg.randomization.enabled:
+            self.randomizer = Randomizer(self.cfg.randomization, self.model, [w0.floor_geom, *w0.foot_geom], obs_dim)
+            for w in self.worlds:
+                w.m = self.randomizer.model_copy()
+        self.delay = np.zeros(n, dtype=int)  # actuation delay [ticks] of each world's episode
+        self.torque_queue = [[] for _ in range(n)]
+
+    def _randomize_world(self, i: int) -> dict:
+        """Draw world i's episode dynamics (nominal when randomization is off); returns the draw."""
+        w = self.worlds[i]
+        dr = {"mass_scale": 1.0, "friction": 1.0, "torque_scale": 1.0, "delay": 0}
+        if self.randomizer is not None:
+            dr = self.randomizer.apply(w.m, w.d, self._rng)
+        for key in ("mass_scale", "friction", "torque_scale"):
+            self.info[f"dr_{key}"][i] = dr[key]
+        self.delay[i], self.torque_queue[i] = dr["delay"], []
+        return dr
+
+    # ------------------------------------------------------------------ step
+    def _step_core(self, clipped, n_clipped):
+        for i in range(self.cfg.num_worlds):
+            self._run_checked(i, self._hl_step, clipped[i])
+        self.info["clipped"][:, 0] = n_clipped
+        self.info["ll_fallback_episode"] += self.info["ll_fallback"]
+        with np.errstate(invalid="ignore", over="ignore"):
+            self._advance_commands()
+            self._observe(np.arange(self.cfg.num_worlds))
+            self.terms[:, 3] = np.exp(-np.sum((clipped - self.prev_action) ** 2, axis=-1))
+            self.prev_action[:] = clipped
+        self._neutralize_failed(keep=("sim_failure", "episode_step", "ll_fallback", "ll_fallback_episode"))
+
+    def _hl_step(self, i, action):
+        """One HL step of world i: the compiled loop where it applies, else the Python tick loop."""
+        action = self._begin_hl_step(i, action)
+        if self._compiled_step(i):
+            self._hl_step_compiled(i, action)
+        else:
+            self._tick_loop(i)
+
+    def _tick_loop(self, i):
+        """The HL step's ticks in Python (the compiled loops run the same sequence)."""
+        w, ctrl = self.worlds[i], self.controller
+        saturated = non_foot = fallback = 0
+        for _ in range(self.cfg.episode.ticks_per_step):
+            self._check_touchdown(i)
+            u, sat = self._tick_control(i)
+            saturated += sat
+            fallback += ctrl.last_fallback
+            w.step(self._delayed(i, u))
+            non_foot += w.non_foot_contact()
+        self._count_low_level(i, saturated, non_foot, fallback)
+
+    def _count_low_level(self, i, saturated, non_foot, fallbacks) -> None:
+        self.info["saturated"][i] = saturated
+        self.info["non_foot_contact"][i] = non_foot
+        self.info["ll_fallback"][i] = fallbacks
+
+    # ------------------------------------------------------------------ observation
+    def _observe_task_space(self, idx, rel_xy, L_xy, base, L_com, mirror=None) -> np.ndarray:
+        """The ALIP observation, reward terms r_vx, r_vy, r_Lcom and the shared info of worlds idx
+        from the readout: rel_xy and L_xy (len(idx), 2) in the observation's frame, base positions
+        (len(idx), 3), L_com (len(idx), 3); `mirror` (len(idx), 2) maps world velocities into the
+        observation's frame (None: the same frame). Returns the average velocity (len(idx), 2)."""
+        v_avg = self._average_velocity(idx, base)
+        v_des = self.v_des[idx]
+        v_obs, v_des_obs = (v_avg, v_des) if mirror is None else (v_avg * mirror, v_des * mirror)
+        self.obs[idx] = alip_observation(rel_xy, L_xy, v_obs, v_des_obs, self.alpha[idx])
+        if self.randomizer is not None:
+            self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
+        err = (v_avg - v_des) / self.cfg.reward.speed_reward_scale
+        self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
+        self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
+        self.terms[idx, 2] = np.exp(-np.sum(L_com**2, axis=-1))
+        self.info["v_avg"][idx] = v_avg
+        self.info["v_des"][idx] = v_des
+        self.info["base_pos"][idx] = base
+        self.info["episode_step"][idx, 0] = self.episode_step[idx]
+        return v_avg

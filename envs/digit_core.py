@@ -10,8 +10,8 @@ import mujoco
 import numpy as np
 
 from envs.config import Commands, Episode, Reward, Terrain, replace_checked
-from envs.core import WorldsCore, validate_common
-from envs.randomization import RandomizationConfig, Randomizer
+from envs.core import TaskSpaceCoreBase, validate_common
+from envs.randomization import RandomizationConfig
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import XML_PATH, load_digit
 from envs.world3d import DigitWorld, make_tsid
@@ -21,9 +21,9 @@ from tsl_rl.control.pin_model import PinTwin
 from tsl_rl.control.tsid import TSIDConfig, TSIDTargets
 from tsl_rl.gait import GaitConfig
 from tsl_rl.gait3d import Gait3D
-from tsl_rl.observation import OBS_DIM, alip_observation
+from tsl_rl.observation import OBS_DIM
 
-REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
+REWARD_TERMS = TaskSpaceCoreBase.REWARD_TERMS
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "phase": 1, "step_count": 1,
              "episode_step": 1, "stance": 1, "saturated": 1, "clipped": 1, "crossing_guard": 1, "non_foot_contact": 1,
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
@@ -91,7 +91,7 @@ class DigitConfig:
                              f"actuation delay, got delay_ticks {self.randomization.delay_ticks}")
 
 
-class DigitCore(WorldsCore):
+class DigitCore(TaskSpaceCoreBase):
     """Numpy state and dynamics of N Digit worlds (envs/digit_env.py's contract, without TorchRL):
     `DigitCore(cfg)`, then seed_np / reset_np / step_np (envs/core.py)."""
 
@@ -125,13 +125,8 @@ class DigitCore(WorldsCore):
         # CoM offset below the base, kept)
         self.alip_height = float(w0.com()[2] - w0.d.qpos[2] + cfg.gait.nominal_height)
         self._L = np.zeros((n, 3))  # angular momentum about the stance contact (world)
-        self.randomizer = None
-        if cfg.randomization.enabled:  # every world simulates its own model copy (envs/randomization.py)
-            self.randomizer = Randomizer(cfg.randomization, self.model, [w0.floor_geom, *w0.foot_geom], OBS_DIM)
-            for w in self.worlds:
-                w.m = self.randomizer.model_copy()
-        self.delay = np.zeros(n, dtype=int)  # actuation delay [ticks] of each world's episode
-        self.torque_queue = [[] for _ in range(n)]
+        self._slope_rot = np.tile(np.eye(3), (n, 1, 1))  # each world's sole orientation on its slope
+        self._init_randomization(OBS_DIM)
 
     def _build_worlds(self, cfg, model):
         model = model if model is not None else load_digit()
@@ -160,12 +155,7 @@ class DigitCore(WorldsCore):
     def _reset_world(self, i):
         cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
         self._new_episode(i)
-        dr = {"mass_scale": 1.0, "friction": 1.0, "torque_scale": 1.0, "delay": 0}
-        if self.randomizer is not None:
-            dr = self.randomizer.apply(w.m, w.d, rng)
-        for key in ("mass_scale", "friction", "torque_scale"):
-            self.info[f"dr_{key}"][i] = dr[key]
-        self.delay[i], self.torque_queue[i] = dr["delay"], []
+        dr = self._randomize_world(i)
         if self._ft_gait is not None:  # the compiled path keeps its torque queue in the world's FtGait
             st = self._ft_state[i]
             st.delay, st.q_len, st.q_head = int(dr["delay"]), 0, 0
@@ -222,61 +212,47 @@ class DigitCore(WorldsCore):
         return a, int(abs(a[1] - a_world[1]) > 1e-9)
 
     # ------------------------------------------------------------------ step
-    def _step_core(self, clipped, n_clipped):
-        for i in range(self.cfg.num_worlds):
-            self._run_checked(i, self._hl_step, clipped[i])
-        self.info["clipped"][:, 0] = n_clipped
-        self.info["ll_fallback_episode"] += self.info["ll_fallback"]
-        with np.errstate(invalid="ignore", over="ignore"):
-            self._advance_commands()
-            self._observe(np.arange(self.cfg.num_worlds))
-            self.terms[:, 3] = np.exp(-np.sum((clipped - self.prev_action) ** 2, axis=-1))
-            self.prev_action[:] = clipped
-        self._neutralize_failed(keep=("sim_failure", "episode_step", "ll_fallback", "ll_fallback_episode"))
-
-    def _hl_step(self, i, action):
-        cfg, w, g, ctl = self.cfg, self.worlds[i], self.gaits[i], self.controller
+    def _begin_hl_step(self, i, action):
+        """Mirror the action into the world frame, guard the step width, command the gait."""
+        w, g = self.worlds[i], self.gaits[i]
         a, guard = self._guard_crossing(i, self._to_world(action, self.stance[i]))
         self.info["crossing_guard"][i] = guard
         mujoco.mj_subtreeVel(w.m, w.d)
         g.set_command(a, w.d.subtree_linvel[w.base_body][:2])
-        slope = _slope_rotation(w.alpha)
+        self._slope_rot[i] = _slope_rotation(w.alpha)
+        return a
+
+    def _compiled_step(self, i) -> bool:
         # the compiled controller unwrapped and no recorder: the tick loop in C++; wrappers and
         # recorders (envs/trajectory.py, benches) need the per-tick Python loop
-        if self._ft_gait is not None and type(ctl) is fast_tsid.FastTSID and w.on_step is None:
-            self._hl_step_compiled(i, g, w, slope)
-            return
-        saturated = non_foot = fallback = 0
-        for _ in range(cfg.episode.ticks_per_step):
-            if g.phase >= cfg.gait.touchdown_min_phase and w.foot_force(g.swing) > 0.0:
-                self._touchdown(i)
-            pc = w.sole_pos(g.stance)
-            pitch, h, (pos, vel, acc) = g.advance(w.dt, w.com()[0])
-            targets = TSIDTargets(torso_rpy=np.array([0.0, pitch[0], 0.0]), base_height=pc[2] + h[0],
-                                  base_height_rate=h[1], swing_pos=pos, swing_vel=vel, swing_acc=acc,
-                                  swing_rot=slope, swing_xy_from_com=True)
-            tau, sat = ctl(*w.state(), STANCE_NAMES[g.stance], targets)
-            saturated += sat
-            fallback += ctl.last_fallback
-            w.step(self._delayed(i, tau))
-            non_foot += w.non_foot_contact()
-        self.info["saturated"][i] = saturated
-        self.info["non_foot_contact"][i] = non_foot
-        self.info["ll_fallback"][i] = fallback
+        return (self._ft_gait is not None and type(self.controller) is fast_tsid.FastTSID
+                and self.worlds[i].on_step is None)
 
-    def _hl_step_compiled(self, i, g, w, slope):
-        """The tick loop of _hl_step in C++ (same sequence, tsl_rl/control/_fasttsid.cpp)."""
-        st = self._ft_state[i]
+    def _check_touchdown(self, i):
+        g = self.gaits[i]
+        if g.phase >= self.cfg.gait.touchdown_min_phase and self.worlds[i].foot_force(g.swing) > 0.0:
+            self._touchdown(i)
+
+    def _tick_control(self, i):
+        w, g = self.worlds[i], self.gaits[i]
+        pc = w.sole_pos(g.stance)
+        pitch, h, (pos, vel, acc) = g.advance(w.dt, w.com()[0])
+        targets = TSIDTargets(torso_rpy=np.array([0.0, pitch[0], 0.0]), base_height=pc[2] + h[0],
+                              base_height_rate=h[1], swing_pos=pos, swing_vel=vel, swing_acc=acc,
+                              swing_rot=self._slope_rot[i], swing_xy_from_com=True)
+        return self.controller(*w.state(), STANCE_NAMES[g.stance], targets)
+
+    def _hl_step_compiled(self, i, action):
+        """The tick loop in C++ (the same sequence as _tick_loop, tsl_rl/control/_fasttsid.cpp)."""
+        w, g, st = self.worlds[i], self.gaits[i], self._ft_state[i]
         fast_tsid.FastTSID.gait_to_struct(g, st)
         st.push_force[:] = [float(f) for f in w.push_force]
         st.push_t0, st.push_t1 = w.push_window
-        st.swing_rot[:] = slope.ravel().tolist()
+        st.swing_rot[:] = self._slope_rot[i].ravel().tolist()
         out = self.controller.hl_step(i, w.m, w.d, self._ft_gait, st, self.cfg.episode.ticks_per_step)
         fast_tsid.FastTSID.struct_to_gait(st, g)
         self.stance[i] = g.stance
-        self.info["saturated"][i] = out.saturated
-        self.info["non_foot_contact"][i] = out.non_foot
-        self.info["ll_fallback"][i] = out.fallbacks
+        self._count_low_level(i, out.saturated, out.non_foot, out.fallbacks)
 
     def _touchdown(self, i):
         g = self.gaits[i]
@@ -306,25 +282,11 @@ class DigitCore(WorldsCore):
             height = base[k, 2] - pc[2]
             self.terminated[i] = (not np.all(np.isfinite(w.d.qpos))) or abs(pitch) >= cfg.episode.pitch_limit \
                 or abs(roll) >= cfg.episode.pitch_limit or height < cfg.episode.min_base_height
-        v_avg = self._average_velocity(idx, base)
         sign = np.where(self.stance[idx] == 1, -1.0, 1.0)
-        rel = self.info["com_rel"][idx]
-        L = self._L[idx]
-        v_des = self.v_des[idx]
+        rel, L = self.info["com_rel"][idx], self._L[idx]
         mirror = np.stack([np.ones_like(sign), sign], -1)
-        self.obs[idx] = alip_observation(rel[:, :2] * mirror, np.stack([sign * L[:, 0], L[:, 1]], -1),
-                                         v_avg * mirror, v_des * mirror, self.alpha[idx])
-        if self.randomizer is not None:
-            self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
-        err = (v_avg - v_des) / cfg.reward.speed_reward_scale
-        self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
-        self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
-        self.terms[idx, 2] = np.exp(-np.sum(self.info["L_com"][idx] ** 2, axis=-1))
-        self.info["v_avg"][idx] = v_avg
-        self.info["v_des"][idx] = v_des
-        self.info["base_pos"][idx] = base
-        self.info["episode_step"][idx, 0] = self.episode_step[idx]
-
+        self._observe_task_space(idx, rel[:, :2] * mirror, np.stack([sign * L[:, 0], L[:, 1]], -1), base,
+                                 self.info["L_com"][idx], mirror)
 
 def _slope_rotation(alpha: float) -> np.ndarray:
     """Sole orientation flat on the ground tilted by alpha about +y (uphill toward +x)."""

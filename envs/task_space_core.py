@@ -10,15 +10,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from envs.config import Commands, Episode, Reward, Terrain, replace_checked
-from envs.core import WorldsCore, validate_common
-from envs.randomization import RandomizationConfig, Randomizer
+from envs.core import TaskSpaceCoreBase, validate_common
+from envs.randomization import RandomizationConfig
 from envs.robots import get_robot
 from envs.world import World
 from tsl_rl.control.fast import FastLowLevel
 from tsl_rl.control.fl import FeedbackLinearization, FLConfig
 from tsl_rl.control.idqp import IDQPConfig, InverseDynamicsQP, foot_half_length, model_friction
 from tsl_rl.gait import Gait, GaitConfig
-from tsl_rl.observation import OBS_DIM, alip_observation
+from tsl_rl.observation import OBS_DIM
 
 
 def _idqp(core):
@@ -31,7 +31,7 @@ def _idqp(core):
 # The planar tick controllers, by TaskSpaceConfig.low_level: factory(core) -> a controller with
 # __call__(d, stance, normal, y_d, yd_d, ydd_d) -> (torques, saturated entries) and a
 # `last_fallback` flag (tsl_rl/control/fl.py), called once per 1 ms tick by the Python loop
-# (TaskSpaceCore._hl_step_reference). "fast" is not one of them: the compiled C loop runs the
+# (TaskSpaceCoreBase._tick_loop). "fast" is not one of them: the compiled C loop runs the
 # gait, FL and physics of a whole HL step (tsl_rl/control/fast.py).
 TICK_CONTROLLERS = {
     "reference": lambda core: FeedbackLinearization(core.model, core.task, core.cfg.fl),
@@ -51,7 +51,7 @@ def register_low_level(name: str, factory, replace: bool = False) -> None:
     if name == "fast" or (name in TICK_CONTROLLERS and not replace):
         raise ValueError(f"low level {name!r} is already registered; pass replace=True to redefine it")
     TICK_CONTROLLERS[name] = factory
-REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
+REWARD_TERMS = TaskSpaceCoreBase.REWARD_TERMS
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "L_com": 1, "phase": 1, "step_count": 1,
              "episode_step": 1, "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
@@ -111,7 +111,7 @@ class TaskSpaceConfig:
                              "the fast C path has no torque queue")
 
 
-class TaskSpaceCore(WorldsCore):
+class TaskSpaceCore(TaskSpaceCoreBase):
     """Batched HL task-space worlds as numpy arrays (TaskSpaceEnv's contract, without TensorDicts)."""
 
     REWARD_TERMS = REWARD_TERMS
@@ -133,14 +133,7 @@ class TaskSpaceCore(WorldsCore):
             w0 = self.worlds[0]
             self.fast = FastLowLevel(self.model, self.task, cfg.gait, cfg.fl, w0.floor_geom, w0.foot_geom)
             self.fast_state = [None] * n
-        self.randomizer = None
-        if cfg.randomization.enabled:  # every world simulates its own model copy (envs/randomization.py)
-            w0 = self.worlds[0]
-            self.randomizer = Randomizer(cfg.randomization, self.model, [w0.floor_geom, *w0.foot_geom], OBS_DIM)
-            for w in self.worlds:
-                w.m = self.randomizer.model_copy()
-        self.delay = np.zeros(n, dtype=int)  # actuation delay [ticks] of each world's episode
-        self.torque_queue = [[] for _ in range(n)]
+        self._init_randomization(OBS_DIM)
         self.prev_action = np.zeros((n, 4))
         self.stance_start = np.zeros((n, 3))  # stance contact point at its touchdown
         self._ro = np.zeros((n, World.READOUT))  # per-world state readout (World.readout layout)
@@ -157,12 +150,7 @@ class TaskSpaceCore(WorldsCore):
     def _reset_world(self, i):
         cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
         v = self._new_episode(i)
-        dr = {"mass_scale": 1.0, "friction": 1.0, "torque_scale": 1.0, "delay": 0}
-        if self.randomizer is not None:
-            dr = self.randomizer.apply(w.m, w.d, rng)
-        for key in ("mass_scale", "friction", "torque_scale"):
-            self.info[f"dr_{key}"][i] = dr[key]
-        self.delay[i], self.torque_queue[i] = dr["delay"], []
+        self._randomize_world(i)
         w.set_slope(self.alpha[i])
         w.set_push(np.zeros(3), 0.0, 0.0)
         d = w.d
@@ -197,17 +185,16 @@ class TaskSpaceCore(WorldsCore):
         v = w.point_velocity(pc, self.task.foot_body[leg]) - w.point_velocity(pb, self.task.torso_body)
         return (p[0], p[2]), (v[0], v[2])
 
-    def _step_core(self, clipped, n_clipped):
-        hl_step = self._hl_step_fast if self.fast is not None else self._hl_step_reference
-        for i in range(self.cfg.num_worlds):
-            self._run_checked(i, hl_step, clipped[i])
-        self.info["clipped"][:, 0] = n_clipped
-        self.info["ll_fallback_episode"] += self.info["ll_fallback"]
-        with np.errstate(invalid="ignore", over="ignore"):
-            self._after_hl_step(clipped)
-        self._neutralize_failed(keep=("sim_failure", "episode_step", "ll_fallback", "ll_fallback_episode"))
+    def _begin_hl_step(self, i, action):
+        if self.fast is None:  # the Python gait takes the command; the C loop takes it itself
+            w = self.worlds[i]
+            self.gaits[i].set_command(action, w.point_velocity(w.base_pos(), self.task.torso_body)[0])
+        return action
 
-    def _hl_step_fast(self, i, action):
+    def _compiled_step(self, i) -> bool:
+        return self.fast is not None
+
+    def _hl_step_compiled(self, i, action):
         w, s = self.worlds[i], self.fast_state[i]
         s.push_force[:] = w.push_force.tolist()
         s.push_t0, s.push_t1 = w.push_window
@@ -217,26 +204,18 @@ class TaskSpaceCore(WorldsCore):
         self.info["slip"][i] = s.slip_max
         self.info["L_touchdown"][i] = s.L_td
 
-    def _hl_step_reference(self, i, action):
-        cfg, w, g, ctrl = self.cfg, self.worlds[i], self.gaits[i], self.controller
-        g.set_command(action, w.point_velocity(w.base_pos(), self.task.torso_body)[0])
-        td_min, dt = cfg.gait.touchdown_min_phase, w.dt
-        saturated = non_foot = fallback = 0
-        for _ in range(cfg.episode.ticks_per_step):
-            if w.foot_in_contact(g.swing):
-                if g.phase >= td_min:
-                    self._touchdown(i)
-                else:
-                    g.n_scuffs += 1
-            y, yd, ydd = g.advance(dt)
-            u, sat = ctrl(w.d, g.stance, w.normal, y, yd, ydd)
-            saturated += sat
-            fallback += ctrl.last_fallback
-            w.step(self._delayed(i, u))
-            non_foot += w.non_foot_contact()
-        self.info["saturated"][i] = saturated
-        self.info["non_foot_contact"][i] = non_foot
-        self.info["ll_fallback"][i] = fallback
+    def _check_touchdown(self, i):
+        w, g = self.worlds[i], self.gaits[i]
+        if w.foot_in_contact(g.swing):
+            if g.phase >= self.cfg.gait.touchdown_min_phase:
+                self._touchdown(i)
+            else:
+                g.n_scuffs += 1
+
+    def _tick_control(self, i):
+        w, g = self.worlds[i], self.gaits[i]
+        y, yd, ydd = g.advance(w.dt)
+        return self.controller(w.d, g.stance, w.normal, y, yd, ydd)
 
     def _gait_status(self, i):
         """(stance leg, phase, touchdowns) of world i on either low-level path."""
@@ -245,12 +224,6 @@ class TaskSpaceCore(WorldsCore):
             return s.stance, s.t / self.cfg.gait.step_duration, s.n_steps
         g = self.gaits[i]
         return g.stance, g.phase, g.n_steps
-
-    def _after_hl_step(self, action):
-        self._advance_commands()
-        self._observe(np.arange(self.cfg.num_worlds))
-        self.terms[:, 3] = np.exp(-np.sum((action - self.prev_action) ** 2, axis=-1))
-        self.prev_action[:] = action
 
     def _touchdown(self, i):
         w, g = self.worlds[i], self.gaits[i]
@@ -265,7 +238,6 @@ class TaskSpaceCore(WorldsCore):
 
     def _observe(self, idx):
         """Observation, reward terms, info and termination of worlds idx (1-d index array)."""
-        cfg = self.cfg
         ro = self._ro
         for i in idx:
             stance, phase, n_steps = self._gait_status(i)
@@ -277,24 +249,13 @@ class TaskSpaceCore(WorldsCore):
             self.info["step_count"][i] = n_steps
         r = ro[idx]
         base, pc, L, L_com, com, pitch = r[:, 0:3], r[:, 3:6], r[:, 6], r[:, 7:10], r[:, 10:13], r[:, 13]
-        v_avg = self._average_velocity(idx, base)
         zeros = np.zeros(len(idx))
-        self.obs[idx] = alip_observation(np.stack([base[:, 0] - pc[:, 0], zeros], -1),
-                                         np.stack([zeros, L], -1), v_avg, self.v_des[idx], self.alpha[idx])
-        if self.randomizer is not None:
-            self.obs[idx] += self.randomizer.noise(self._rng, self.obs[idx].shape)
-        err = (v_avg - self.v_des[idx]) / cfg.reward.speed_reward_scale
-        self.terms[idx, 0] = np.exp(-err[:, 0] ** 2)
-        self.terms[idx, 1] = np.exp(-err[:, 1] ** 2)
-        self.terms[idx, 2] = np.exp(-np.sum(L_com**2, axis=-1))
+        self._observe_task_space(idx, np.stack([base[:, 0] - pc[:, 0], zeros], -1), np.stack([zeros, L], -1),
+                                 base, L_com)
         info = self.info
-        info["v_avg"][idx] = v_avg
-        info["v_des"][idx] = self.v_des[idx]
-        info["base_pos"][idx] = base
         info["com_x"][idx, 0] = com[:, 0] - pc[:, 0]
         info["com_z"][idx, 0] = com[:, 2] - pc[:, 2]
         info["L_com"][idx, 0] = L_com[:, 1]
-        info["episode_step"][idx, 0] = self.episode_step[idx]
         height = base[:, 2] - pc[:, 2]
-        ep = cfg.episode
+        ep = self.cfg.episode
         self.terminated[idx] = (r[:, 14] < 0.5) | (np.abs(pitch) >= ep.pitch_limit) | (height < ep.min_base_height)

@@ -53,20 +53,20 @@ class TrajectoryRecorder:
         self.digit = hasattr(env, "twin")
         if self.digit:
             self.outputs = DIGIT_OUTPUTS
-            hl_name = "_hl_step"
         else:
             if getattr(env, "fast", None) is not None:
                 raise ValueError("the fast (C) low level has no per-tick hook: build the env with "
                                  "low_level='reference' (same rollout) or 'idqp' to record trajectories")
             self.outputs = PLANAR_OUTPUTS + (FLAT_FOOT_OUTPUTS if env.task.flat_feet else ())
-            hl_name = "_hl_step_reference"
-        hl_step = getattr(env, hl_name)
+        tick_loop = env._tick_loop  # the Python per-tick loop (envs/core.py's TaskSpaceCoreBase)
 
-        def hl(i, action, _orig=hl_step):
+        def loop(i, _orig=tick_loop):
             self._world = i
-            return _orig(i, action)
+            return _orig(i)
 
-        setattr(env, hl_name, hl)
+        env._tick_loop = loop
+        # wrapped, the Digit controller is no longer the bare compiled one: its HL steps take the
+        # Python tick loop (DigitCore._compiled_step)
         self._ctl = env.controller
         env.controller = self
 
