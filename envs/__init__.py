@@ -8,6 +8,7 @@ on first use), so a deployment loop can use the numpy cores (envs/task_space_cor
 import importlib
 from dataclasses import dataclass
 
+from envs.low_level import LOW_LEVELS, low_levels, per_tick_low_level, register_low_level  # noqa: F401
 from envs.task_space_core import TaskSpaceConfig
 
 

@@ -11,10 +11,11 @@ import numpy as np
 
 from envs.config import Commands, Episode, Reward, Terrain, replace_checked
 from envs.core import TaskSpaceCoreBase, validate_common
+from envs.low_level import SPATIAL, low_level
 from envs.randomization import RandomizationConfig
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import XML_PATH, load_digit
-from envs.world3d import DigitWorld, make_tsid
+from envs.world3d import DigitWorld
 from tsl_rl import alip
 from tsl_rl.control import fast_tsid
 from tsl_rl.control.pin_model import PinTwin
@@ -29,9 +30,6 @@ INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "p
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
              "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
 STANCE_NAMES = ("left", "right")
-# "compiled": the whole HL step (3D gait + TSID + ticks) in C++ (tsl_rl/control/fast_tsid.py,
-# pinocchio C++ + ProxQP); "python": the reference Python gait + TSID (pinocchio + piqp), ~11x slower
-DIGIT_LOW_LEVELS = ("compiled", "python")
 
 
 def validate_digit(cfg) -> None:
@@ -68,7 +66,10 @@ class DigitConfig:
     terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # paper's training range
     init_qvel_std: float = 0.02
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
-    low_level: str = "compiled"  # one of DIGIT_LOW_LEVELS: compiled (C++) or python (reference) TSID
+    # envs/low_level.py: "compiled", the whole HL step (3D gait + TSID + ticks) in C++
+    # (tsl_rl/control/fast_tsid.py, pinocchio C++ + ProxQP); "python", the reference Python gait +
+    # TSID (pinocchio + piqp), ~11x slower
+    low_level: str = "compiled"
     extra: dict = field(default_factory=dict)
 
     @classmethod
@@ -84,9 +85,7 @@ class DigitConfig:
         validate_digit(self)
         if self.min_step_width < 0:
             raise ValueError(f"min_step_width must be >= 0 m, got {self.min_step_width}")
-        if self.low_level not in DIGIT_LOW_LEVELS:
-            raise ValueError(f"low_level must be one of {DIGIT_LOW_LEVELS} for Digit, got {self.low_level!r}")
-        if self.low_level == "compiled" and self.randomization.delay_ticks[1] >= fast_tsid.MAXDELAY:
+        if low_level(self.low_level, SPATIAL).compiled and self.randomization.delay_ticks[1] >= fast_tsid.MAXDELAY:
             raise ValueError(f"the compiled Digit low level queues at most {fast_tsid.MAXDELAY - 1} ticks of "
                              f"actuation delay, got delay_ticks {self.randomization.delay_ticks}")
 
@@ -107,13 +106,10 @@ class DigitCore(TaskSpaceCoreBase):
         n = cfg.num_worlds
         w0 = self.worlds[0]
         w0.stand()
-        self.controller = make_tsid(self.model, self.twin, cfg.tsid, w0.state()[0])
+        spec = low_level(cfg.low_level, SPATIAL)
+        self.controller = spec.build(self)  # the per-tick controller (envs/low_level.py)
         self._ft_gait = None
-        if cfg.low_level == "compiled":
-            if not fast_tsid.available():
-                raise ImportError("low_level 'compiled' needs the built _fasttsid extension (`pip install -e .`); "
-                                  "or choose low_level='python'")
-            self.controller = fast_tsid.FastTSID(self.controller, worlds=n)  # solvers per world
+        if spec.compiled:  # the C++ loop of a whole HL step (3D gait + TSID + physics)
             self._ft_gait = fast_tsid.FastTSID.gait_params(cfg.gait, self.model, w0.base_body, w0.sole, w0.foot_geom,
                                                         w0.floor_geom)
             self._ft_state = [fast_tsid.FtGait() for _ in range(n)]

@@ -67,7 +67,7 @@ only the masked worlds.
 import numpy as np
 
 from envs.base import WorldsEnv
-from envs.task_space_core import INFO_KEYS, LOW_LEVELS, REWARD_TERMS, TaskSpaceConfig, TaskSpaceCore  # noqa: F401
+from envs.task_space_core import INFO_KEYS, REWARD_TERMS, TaskSpaceConfig, TaskSpaceCore  # noqa: F401
 from tsl_rl.observation import OBS_DIM
 
 

@@ -11,46 +11,16 @@ import numpy as np
 
 from envs.config import Commands, Episode, Reward, Terrain, replace_checked
 from envs.core import TaskSpaceCoreBase, validate_common
+from envs.low_level import PLANAR, low_level
 from envs.randomization import RandomizationConfig
 from envs.robots import get_robot
 from envs.world import World
 from tsl_rl.control.fast import FastLowLevel
-from tsl_rl.control.fl import FeedbackLinearization, FLConfig
-from tsl_rl.control.idqp import IDQPConfig, InverseDynamicsQP, foot_half_length, model_friction
+from tsl_rl.control.fl import FLConfig
+from tsl_rl.control.idqp import IDQPConfig
 from tsl_rl.gait import Gait, GaitConfig
 from tsl_rl.observation import OBS_DIM
 
-
-def _idqp(core):
-    cfg, w0 = core.cfg, core.worlds[0]
-    mu = cfg.idqp.mu or model_friction(core.model, core.task, w0.floor_geom, w0.foot_geom)
-    sole = foot_half_length(core.model, w0.foot_geom) if core.task.flat_feet else 0.0
-    return InverseDynamicsQP(core.model, core.task, cfg.fl.kp, cfg.fl.kd, cfg.idqp, mu, sole)
-
-
-# The planar tick controllers, by TaskSpaceConfig.low_level: factory(core) -> a controller with
-# __call__(d, stance, normal, y_d, yd_d, ydd_d) -> (torques, saturated entries) and a
-# `last_fallback` flag (tsl_rl/control/fl.py), called once per 1 ms tick by the Python loop
-# (TaskSpaceCoreBase._tick_loop). "fast" is not one of them: the compiled C loop runs the
-# gait, FL and physics of a whole HL step (tsl_rl/control/fast.py).
-TICK_CONTROLLERS = {
-    "reference": lambda core: FeedbackLinearization(core.model, core.task, core.cfg.fl),
-    "idqp": _idqp,
-}
-LOW_LEVELS = ("fast", *TICK_CONTROLLERS)  # the built-in ones; low_levels() adds the registered
-
-
-def low_levels() -> tuple[str, ...]:
-    """Every planar low level name this process knows: "fast" and the tick controllers."""
-    return ("fast", *TICK_CONTROLLERS)
-
-
-def register_low_level(name: str, factory, replace: bool = False) -> None:
-    """Add a planar tick controller: `TaskSpaceConfig(low_level=name)` then runs factory(core) in
-    the Python per-tick loop. A registration lives in this process."""
-    if name == "fast" or (name in TICK_CONTROLLERS and not replace):
-        raise ValueError(f"low level {name!r} is already registered; pass replace=True to redefine it")
-    TICK_CONTROLLERS[name] = factory
 REWARD_TERMS = TaskSpaceCoreBase.REWARD_TERMS
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_x": 1, "com_z": 1, "L_com": 1, "phase": 1, "step_count": 1,
              "episode_step": 1, "L_touchdown": 1, "saturated": 1, "clipped": 1, "non_foot_contact": 1, "slip": 1,
@@ -71,7 +41,8 @@ class TaskSpaceConfig:
     action_high: tuple[float, ...]
     episode: Episode  # 300 HL steps of 30 ticks; fall limits from the robot's constants
     num_worlds: int = 16
-    low_level: str = "fast"  # "fast": C gait + FL; "reference": Python gait + FL; "idqp": Python gait + ID-QP
+    # envs/low_level.py: "fast" C gait + FL; "reference" Python gait + FL; "idqp" Python gait + ID-QP
+    low_level: str = "fast"
     idqp: IDQPConfig = field(default_factory=IDQPConfig)  # used when low_level == "idqp"
     # (r_vx, r_vy, r_Lcom, r_a): the paper's planar weights
     reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.6, 0.0, 0.2, 0.2)))
@@ -104,9 +75,8 @@ class TaskSpaceConfig:
         validate_common(self)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
-        if self.low_level not in low_levels():
-            raise ValueError(f"low_level must be one of {low_levels()}, got {self.low_level!r}")
-        if self.randomization.enabled and self.randomization.delay_ticks[1] > 0 and self.low_level == "fast":
+        compiled = low_level(self.low_level, PLANAR).compiled  # raises for an unknown name
+        if self.randomization.enabled and self.randomization.delay_ticks[1] > 0 and compiled:
             raise ValueError("randomization.delay_ticks > 0 needs a Python low level ('reference' or 'idqp'): "
                              "the fast C path has no torque queue")
 
@@ -126,10 +96,10 @@ class TaskSpaceCore(TaskSpaceCoreBase):
         cfg = self.cfg
         n = cfg.num_worlds
         self.gaits = [Gait(cfg.gait) for _ in range(n)]
-        # the per-tick controller ("fast" keeps the Python FL beside its compiled loop, as before)
-        self.controller = TICK_CONTROLLERS["reference" if cfg.low_level == "fast" else cfg.low_level](self)
+        spec = low_level(cfg.low_level, PLANAR)
+        self.controller = spec.build(self)  # the per-tick controller (envs/low_level.py)
         self.fast = None
-        if cfg.low_level == "fast":
+        if spec.compiled:  # the C loop of a whole HL step (gait + FL + physics)
             w0 = self.worlds[0]
             self.fast = FastLowLevel(self.model, self.task, cfg.gait, cfg.fl, w0.floor_geom, w0.foot_geom)
             self.fast_state = [None] * n

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import tyro
 
-from envs import make_env, robot_traits
+from envs import make_config, make_env, robot_traits
 from tsl_rl.control.idqp import FLAT_FOOT_IDQP
 from tsl_rl.io import atomic_write_text
 from tsl_rl.metrics import speed_tracking
@@ -33,7 +33,9 @@ class Config:
     worlds: int = 5  # worlds (initial states) simulated together
     steps: int = 300  # HL steps (300 = 9 s)
     seed: int = 0
-    low_level: str = "fast"  # fast (C FL), reference (Python FL) or idqp; digit: always TSID
+    # envs/low_level.py; "" = the env's default: planar fast (C FL), reference (Python FL) or idqp;
+    # digit compiled (C++ TSID) or python (Python TSID)
+    low_level: str = ""
     idqp_flat_foot: bool = False  # idqp with tsl_rl.control.idqp.FLAT_FOOT_IDQP (flat-foot wrench, 1 cm CoP)
     integral_gain: float = 0.0  # ALIP planner speed-integral gain; 0 keeps ALIPPlannerConfig's
     out: Path = Path("results/alip_walk")
@@ -43,19 +45,21 @@ def main(cfg: Config) -> dict:
     common = dict(num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0,
                   slope_range_deg=(cfg.slope_deg, cfg.slope_deg))
     lateral = robot_traits(cfg.robot).lateral
+    ll = cfg.low_level or make_config(cfg.robot).low_level
     if lateral:
-        env = make_env(cfg.robot, speed_range_y=(cfg.speed_y, cfg.speed_y), **common)
-        planner, low_level = alip_planner_for(env), robot_traits(cfg.robot).low_level.lower()
+        env = make_env(cfg.robot, speed_range_y=(cfg.speed_y, cfg.speed_y), low_level=ll, **common)
+        # "tsid" (compiled, the default) or "tsid_python" in file names and titles
+        planner, low_level = alip_planner_for(env), "tsid" + ("" if ll == "compiled" else f"_{ll}")
     else:
         if cfg.speed_y != 0.0:
             raise ValueError(f"speed_y is for the 3D robot; {cfg.robot} is planar (got {cfg.speed_y})")
         if cfg.idqp_flat_foot:
-            if cfg.low_level != "idqp":
-                raise ValueError(f"idqp_flat_foot needs low_level 'idqp', got {cfg.low_level!r}")
+            if ll != "idqp":
+                raise ValueError(f"idqp_flat_foot needs low_level 'idqp', got {ll!r}")
             common["idqp"] = FLAT_FOOT_IDQP
-        env = make_env(cfg.robot, low_level=cfg.low_level, **common)
+        env = make_env(cfg.robot, low_level=ll, **common)
         gain = {"integral_gain": cfg.integral_gain} if cfg.integral_gain > 0 else {}
-        planner, low_level = alip_planner_for(env, **gain), cfg.low_level + ("_flatfoot" if cfg.idqp_flat_foot else "")
+        planner, low_level = alip_planner_for(env, **gain), ll + ("_flatfoot" if cfg.idqp_flat_foot else "")
     logs = rollout(env, planner, cfg.steps, seed=cfg.seed)
     n = len(logs["done"])
     t = np.arange(1, n + 1) * env.dt_hl

@@ -70,8 +70,8 @@ def main(cfg: Config) -> dict:
     base = envs.make_config(cfg.robot)
     if hasattr(base, "low_level"):  # task-space envs
         low_level = cfg.low_level or base.low_level
-        if cfg.dump and low_level == "fast":  # the planar C path has no per-tick hook
-            low_level = "reference"
+        if cfg.dump:  # the planar C path has no per-tick hook
+            low_level = envs.per_tick_low_level(low_level)
         over["low_level"] = low_level
     recorder = {}
 

@@ -36,7 +36,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from envs import make_env  # noqa: E402
+from envs import make_env, per_tick_low_level  # noqa: E402
 from envs.randomization import RandomizationConfig  # noqa: E402
 from tsl_rl import alip  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
@@ -49,7 +49,6 @@ from tsl_rl.tables import write_table  # noqa: E402
 CELLS = (("ideal", "FL", "none"), ("ideal", "ID-QP", "none"), ("real", "FL", "none"), ("real", "ID-QP", "none"))
 ENV = {"ideal": "rabbit", "real": "rabbit_real"}
 LOW_LEVEL = {"FL": "fast", "ID-QP": "idqp"}
-DELAY_LOW_LEVEL = {"FL": "reference", "ID-QP": "idqp"}  # the compiled FL has no torque queue
 
 
 def extra_cells(cfg) -> tuple:
@@ -75,7 +74,7 @@ def make_cell_env(cfg, geometry: str, ctrl: str, perturbation: str):
     """The env of one cell, with its perturbation applied; returns (env, low level name)."""
     kw = dict(num_worlds=cfg.worlds, speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0)
     if perturbation.startswith("delay"):
-        ll = DELAY_LOW_LEVEL[ctrl]
+        ll = per_tick_low_level(LOW_LEVEL[ctrl])  # the compiled FL has no torque queue
         hold = dict(mass_scale=(1.0, 1.0), com_offset=0.0, damping_scale=(1.0, 1.0), friction_scale=(1.0, 1.0),
                     torque_scale=(1.0, 1.0))
         kw["randomization"] = RandomizationConfig(enabled=True, delay_ticks=(cfg.delay_ticks,) * 2, **hold)

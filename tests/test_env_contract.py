@@ -233,13 +233,13 @@ def test_a_new_planar_robot_is_its_constants_model_and_one_registration(toy_walk
 
 
 def test_a_planar_low_level_is_one_registration():
-    """envs.task_space_core.register_low_level adds a tick controller by name: the Python per-tick
-    loop calls it 30 times per HL step (here a wrapper around the FL that counts its calls, so the
-    walk is the reference FL's); an unknown name is refused with the choices."""
+    """envs.register_low_level adds a tick controller by name: the Python per-tick loop calls it
+    30 times per HL step (here a wrapper around the FL that counts its calls, so the walk is the
+    reference FL's); an unknown name is refused with the choices."""
     import pytest  # noqa: PLC0415
 
     import envs  # noqa: PLC0415
-    from envs import task_space_core as core  # noqa: PLC0415
+    from envs import low_level as ll  # noqa: PLC0415
     from tsl_rl.control.fl import FeedbackLinearization  # noqa: PLC0415
 
     class CountingFL(FeedbackLinearization):
@@ -249,8 +249,9 @@ def test_a_planar_low_level_is_one_registration():
             CountingFL.calls += 1
             return super().__call__(*args)
 
-    core.register_low_level("counting_fl", lambda c: CountingFL(c.model, c.task, c.cfg.fl))
+    envs.register_low_level("counting_fl", lambda c: CountingFL(c.model, c.task, c.cfg.fl), controller="FL")
     try:
+        assert ll.low_level("counting_fl").controller == "FL" and not ll.low_level("counting_fl").compiled
         env = envs.make_env("rabbit", num_worlds=2, low_level="counting_fl")
         ref = envs.make_env("rabbit", num_worlds=2, low_level="reference")
         outs = []
@@ -261,9 +262,49 @@ def test_a_planar_low_level_is_one_registration():
             outs.append(e.step(td)["next", "observation"])
         assert CountingFL.calls == 2 * 30 and torch.equal(outs[0], outs[1])
         with pytest.raises(ValueError, match="already registered"):
-            core.register_low_level("idqp", lambda c: None)
+            envs.register_low_level("idqp", lambda c: None)
+        with pytest.raises(ValueError, match="low_level must be one of"):  # a planar one is not Digit's
+            envs.make_config("digit", low_level="counting_fl")
     finally:
-        core.TICK_CONTROLLERS.pop("counting_fl", None)
+        ll.unregister_low_level("counting_fl")
     with pytest.raises(ValueError, match="low_level must be one of"):
         envs.make_config("rabbit", low_level="counting_fl")
-    assert core.low_levels() == core.LOW_LEVELS == ("fast", "reference", "idqp")
+    assert envs.low_levels(ll.PLANAR) == ("fast", "reference", "idqp")
+    assert envs.low_levels(ll.SPATIAL) == ("compiled", "python")
+    assert {n: s.controller for n, s in envs.LOW_LEVELS.items()} == {
+        "fast": "FL", "reference": "FL", "idqp": "ID-QP", "compiled": "TSID", "python": "TSID"}
+    assert envs.per_tick_low_level("fast") == "reference" and envs.per_tick_low_level("compiled") == "compiled"
+
+
+def test_a_digit_low_level_is_one_registration():
+    """The same for Digit: a registered 3D tick controller (a call-counting Python TSID) runs in
+    DigitCore's Python tick loop, and walks exactly as the Python TSID does."""
+    import envs  # noqa: PLC0415
+    from envs import low_level as ll  # noqa: PLC0415
+
+    calls = []
+
+    def counting_tsid(core):
+        tsid = ll.LOW_LEVELS["python"].build(core)
+
+        class Counting:
+            def __call__(self, *args):
+                calls.append(1)
+                return tsid(*args)
+
+            def __getattr__(self, name):  # last_fallback, reset ...
+                return getattr(tsid, name)
+
+        return Counting()
+
+    envs.register_low_level("counting_tsid", counting_tsid, controller="TSID", dims=ll.SPATIAL)
+    try:
+        outs = []
+        for name in ("counting_tsid", "python"):
+            core = envs.make_core("digit", num_worlds=1, low_level=name)
+            core.seed_np(4)
+            core.reset_np()
+            outs.append(core.step_np(np.array([[0.05, -0.15, 0.0, 0.0]]))[0])
+        assert len(calls) == 30 and np.array_equal(outs[0], outs[1])
+    finally:
+        ll.unregister_low_level("counting_tsid")
