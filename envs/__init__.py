@@ -13,7 +13,7 @@ from envs.task_space_core import TaskSpaceConfig
 
 
 def _e2e_config(robot, **kw):
-    from envs.end_to_end import EndToEndConfig  # noqa: PLC0415  (imports TorchRL)
+    from envs.end_to_end_core import EndToEndConfig  # noqa: PLC0415
 
     return EndToEndConfig.for_robot(robot, **kw)
 
@@ -25,7 +25,7 @@ def _digit_config(**kw):
 
 
 def _digit_e2e_config(**kw):
-    from envs.digit_end_to_end import DigitEndToEndConfig  # noqa: PLC0415  (imports TorchRL)
+    from envs.digit_end_to_end_core import DigitEndToEndConfig  # noqa: PLC0415  (imports pinocchio)
 
     return DigitEndToEndConfig.for_robot("digit", **kw)
 
@@ -117,21 +117,23 @@ def make_env(name: str, device: str = "cpu", **overrides):
     return env_class(name)(cfg, device=device)
 
 
-# the numpy core under each task-space env class (no torch, no TorchRL): what the Gymnasium
-# adapter and deployment loops drive; the end-to-end envs have none
+# the numpy core under each env class (no torch, no TorchRL): what the Gymnasium adapter and
+# deployment loops drive
 CORES = {"envs.task_space:TaskSpaceEnv": "envs.task_space_core:TaskSpaceCore",
-         "envs.digit_env:DigitEnv": "envs.digit_core:DigitCore"}
+         "envs.digit_env:DigitEnv": "envs.digit_core:DigitCore",
+         "envs.end_to_end:EndToEndEnv": "envs.end_to_end_core:EndToEndCore",
+         "envs.digit_end_to_end:DigitEndToEndEnv": "envs.digit_end_to_end_core:DigitEndToEndCore"}
 
 
 def make_core(name: str, **overrides):
-    """The numpy core of registered task-space env `name` with config overrides (imports neither
-    torch nor TorchRL); ValueError for an env without one."""
+    """The numpy core of registered env `name` with config overrides (imports neither torch nor
+    TorchRL); ValueError for an env class without one in CORES."""
     if name not in REGISTRY:
         raise ValueError(f"unknown env {name!r}; expected one of {list(REGISTRY)}")
     path = CORES.get(REGISTRY[name][0])
     if path is None:
         with_core = sorted(n for n, (cls, _) in REGISTRY.items() if cls in CORES)
-        raise ValueError(f"env {name!r} has no numpy core (the end-to-end envs are TorchRL-only); "
+        raise ValueError(f"env {name!r} has no numpy core (its env class is not in envs.CORES); "
                          f"expected one of {with_core}")
     module, cls = path.split(":")
     return getattr(importlib.import_module(module), cls)(make_config(name, **overrides))

@@ -41,6 +41,16 @@ class WorldsEnv(WorldsCore, EnvBase):
             truncated=Categorical(2, shape=(n, 1), dtype=torch.bool, device=dev),
             shape=(n,), device=dev)
 
+    # EnvBase's two calls over the core's numpy API: every world env is this thin
+    def _reset(self, tensordict=None, **kwargs):
+        self._reset_worlds(np.flatnonzero(self._reset_mask(tensordict)))
+        return self._output(reward=False)
+
+    def _step(self, tensordict):
+        clipped, n_clipped = self._checked_action(tensordict)
+        self._step_core(clipped, n_clipped)
+        return self._output(reward=True)
+
     def _reset_mask(self, tensordict) -> np.ndarray:
         n = self.cfg.num_worlds
         if tensordict is not None and "_reset" in tensordict.keys():

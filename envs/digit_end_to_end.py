@@ -42,200 +42,23 @@ x = 0 (the reference's lateral sway kept), lowered or raised so the lower sole t
 DigitEnv's nominal stand (clock phase 0).
 """
 
-from dataclasses import dataclass, field
-
-import mujoco
-import numpy as np
-
 from envs.base import WorldsEnv
-from envs.config import Commands, Episode, Reward, Terrain, replace_checked
-from envs.digit_core import DigitConfig, tilt_about, torso_rpy, validate_digit
-from envs.end_to_end import JointPDSteps, make_position_servos, validate_joint_pd
-from envs.reference_gait import load_reference
-from envs.robots.digit import constants as C
-from envs.robots.digit_model import SIDES, load_digit
-from envs.world3d import DigitWorld
-
-REWARD_TERMS = ("r_orient", "r_joint", "r_vx", "r_vy")
-INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "phase": 1, "episode_step": 1, "step_count": 1,
-             "saturated": 1, "clipped": 1, "non_foot_contact": 1, "sim_failure": 1}
-OBS_DIM = 1 + 4 + 3 + 3 + 2 * 20 + 2 + 2
-# PD gains per motor: kp = torque limit / GAIN_ERROR_RAD (a target GAIN_ERROR_RAD away saturates the
-# motor), kd = kp / 10. Siekmann's Cassie gains (hip 100, knee 96, foot 50 N m/rad) let Digit's
-# knees sag ~0.6 rad while standing (the TSID's standing knee torque is 59 N m per leg, twice that
-# in single support; the reduced model has no leg springs), and the stand collapsed in 0.7 s.
-GAIN_ERROR_RAD = 0.25
+from envs.digit_end_to_end_core import (  # noqa: F401  (re-exported: the env's public names)
+    GAIN_ERROR_RAD,
+    INFO_KEYS,
+    OBS_DIM,
+    REWARD_TERMS,
+    DigitEndToEndConfig,
+    DigitEndToEndCore,
+    default_gains,
+)
 
 
-def default_gains(model: mujoco.MjModel) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """(kp [N m/rad], kd [N m s/rad]) in actuator order."""
-    kp = model.actuator_ctrlrange[:, 1] / GAIN_ERROR_RAD
-    return tuple(float(k) for k in kp), tuple(float(k) / 10.0 for k in kp)
-
-
-@dataclass(frozen=True)
-class DigitEndToEndConfig:
-    """Configuration of DigitEndToEndEnv (`DigitEndToEndConfig.for_robot("digit", **overrides)`)."""
-
-    robot: str = "digit"
-    kp: tuple[float, ...] = ()  # N m/rad per motor in actuator order; () = default_gains
-    kd: tuple[float, ...] = ()
-    # pitch_limit also applies to roll
-    episode: Episode = field(default_factory=lambda: Episode(pitch_limit=C.ROBOT.pitch_limit,
-                                                             min_base_height=C.ROBOT.min_base_height))
-    num_worlds: int = 8
-    action_half_range: float = 1.0  # rad about the reference's mean motor angles (or about the reference)
-    action_residual: bool = False
-    # (r_orient, r_joint, r_vx, r_vy)
-    reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.3 / 0.9, 0.2 / 0.9, 0.2 / 0.9, 0.2 / 0.9)))
-    sigma_orient: float = 0.2  # rad
-    sigma_joint: float = 0.3  # rad
-    # v_x range; speed_profile ((t s, v_x, v_y m/s), ...)
-    commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
-    speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
-    terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # DigitEnv's training range
-    init: str = "reference"  # reference | stand
-    init_qpos_std: float = 0.02  # rad per motor ("reference" init)
-    init_qvel_std: float = 0.05  # rad/s per motor
-    reference_file: str = ""  # "" = envs/robots/digit/reference_gait.csv
-    extra: dict = field(default_factory=dict)
-
-    @classmethod
-    def for_robot(cls, robot: str = "digit", **overrides) -> "DigitEndToEndConfig":
-        if robot != "digit":
-            raise ValueError(f"DigitEndToEndConfig is for robot 'digit', got {robot!r}")
-        return replace_checked(cls(), **overrides)
-
-    def __post_init__(self):
-        validate_joint_pd(self, REWARD_TERMS)  # kp = kd = () takes default_gains
-        if not (self.sigma_orient > 0 and self.sigma_joint > 0):
-            raise ValueError(f"sigma_orient and sigma_joint must be > 0, got {self.sigma_orient}, {self.sigma_joint}")
-        validate_digit(self)
-
-
-class DigitEndToEndEnv(JointPDSteps, WorldsEnv):
-    """Batched joint-PD env for Digit (see the module docstring for the TensorDict contract)."""
-
-    REWARD_TERMS = REWARD_TERMS
-    INFO_KEYS = INFO_KEYS
+class DigitEndToEndEnv(DigitEndToEndCore, WorldsEnv):
+    """Batched joint-PD env for Digit (see the module docstring for the TensorDict contract): the
+    numpy core (envs/digit_end_to_end_core.py) under TorchRL's EnvBase."""
 
     def __init__(self, cfg: DigitEndToEndConfig, device: str = "cpu"):
-        model = load_digit()
-        self.reference = load_reference("digit", cfg.reference_file or None)
-        nu = model.nu
-        kp, kd = (cfg.kp, cfg.kd) if cfg.kp else default_gains(model)
-        if len(kp) != nu:
-            raise ValueError(f"digit has {nu} motors; kp/kd have {len(kp)} entries")
-        if self.reference.qpos.shape[1] != model.nq:
-            raise ValueError(f"reference gait has {self.reference.qpos.shape[1]} qpos entries, the model {model.nq}; "
-                             "regenerate it with `python recipes/make_reference_gait.py --robot digit`")
-        low, high = self._pd_action_bounds(model, cfg)
-        limit = model.actuator_ctrlrange[:, 1].copy()  # the motor torque limits of the TSID model
-        lo, hi = (self.q_low, self.q_high) if cfg.action_residual else (low, high)
-        self._limit = make_position_servos(model, kp, kd, limit, lo, hi)
-        self.nj = nu
-        # tarsus = -knee (the joint equality); restored after noise on the knee
-        adr = {j: model.jnt_qposadr[model.joint(j).id] for s in SIDES for j in (f"tarsus_{s}", f"knee_{s}")}
-        self._coupled = [(adr[f"tarsus_{s}"], adr[f"knee_{s}"]) for s in SIDES]
-        # v_avg over DigitEnv's window (a stride), so both methods are judged by the same speed
-        super().__init__(cfg, OBS_DIM, low, high, 2 * DigitConfig().gait.step_duration, device, model=model)
-        self.phase = np.zeros(cfg.num_worlds)
-        self.contact = np.zeros((cfg.num_worlds, 2), dtype=bool)
-
-    def _build_worlds(self, cfg, model):
-        model = model if model is not None else load_digit()
-        return model, C.ROBOT, None, [DigitWorld(model, twin=_NO_TWIN) for _ in range(cfg.num_worlds)]
-
-    # ------------------------------------------------------------------ reset
-    def _reset_world(self, i):
-        cfg, rng, w = self.cfg, self._rng, self.worlds[i]
-        self._new_episode(i)
-        w.set_push(np.zeros(3), 0.0, 0.0)
-        if cfg.init == "reference":
-            w.set_slope(self.alpha[i])
-            mujoco.mj_resetData(w.m, w.d)
-            w.set_slope(self.alpha[i])
-            self.phase[i] = rng.uniform()
-            q, v = self.reference.at(self.phase[i])
-            d = w.d
-            d.qpos[:], d.qvel[:] = q, v
-            d.qpos[0] = 0.0
-            d.qpos[3:7] /= np.linalg.norm(d.qpos[3:7])
-            d.qpos[self.joint_qpos] += cfg.init_qpos_std * rng.standard_normal(self.nj)
-            for tarsus, knee in self._coupled:
-                d.qpos[tarsus] = -d.qpos[knee]
-            mujoco.mj_kinematics(w.m, d)
-            gap = min(w.d.site_xpos[s][2] - w.ground_height(w.d.site_xpos[s][0]) for s in w.sole)
-            d.qpos[2] -= gap
-        else:
-            self.phase[i] = 0.0
-            w.set_slope(0.0)
-            w.stand()
-            if self.alpha[i] != 0.0:
-                tilt_about(w, self.alpha[i])
-            w.set_slope(self.alpha[i])
-        d = w.d
-        d.qvel[self.joint_dof] += cfg.init_qvel_std * rng.standard_normal(self.nj)
-        d.ctrl[:] = np.clip(d.qpos[self.joint_qpos], self.model.actuator_ctrlrange[:, 0],
-                            self.model.actuator_ctrlrange[:, 1])
-        mujoco.mj_forward(w.m, d)
-        self.contact[i] = (w.foot_force(0) > 0.0, w.foot_force(1) > 0.0)
-
-    # ------------------------------------------------------------------ step
-    def _pd_step(self, i, target):
-        """ticks_per_step ticks with PD targets `target`: one C call unless a push is active."""
-        w = self.worlds[i]
-        d, m, n = w.d, self.model, self.cfg.episode.ticks_per_step
-        t0, t1 = w.push_window
-        if t1 > t0 and d.time < t1 and d.time + n * w.dt > t0:
-            for _ in range(n):
-                w.step(target)  # applies the push tick by tick
-        else:
-            d.ctrl[:] = target
-            d.xfrc_applied[w.base_body, :3] = 0.0
-            mujoco.mj_step(m, d, nstep=n)
-        self.info["saturated"][i] = np.sum(np.abs(d.actuator_force) >= self._limit - 1e-9)
-        self.info["non_foot_contact"][i] = float(w.non_foot_contact())
-        now = (w.foot_force(0) > 0.0, w.foot_force(1) > 0.0)
-        self.info["step_count"][i] += sum(now[k] and not self.contact[i, k] for k in (0, 1))
-        self.contact[i] = now
-
-    def _observe(self, idx):
-        cfg = self.cfg
-        n = len(idx)
-        base, rpy, low_sole = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)
-        qpos = np.stack([self.worlds[i].d.qpos for i in idx])
-        qvel = np.stack([self.worlds[i].d.qvel for i in idx])
-        for r, i in enumerate(idx):
-            w = self.worlds[i]
-            base[r] = w.base_pos()
-            rpy[r] = torso_rpy(w.d.qpos[3:7])
-            low_sole[r] = min(w.d.site_xpos[s][2] for s in w.sole)
-        v_avg = self._average_velocity(idx, base)
-        ph = 2 * np.pi * self.phase[idx]
-        ground = np.tan(self.alpha[idx]) * base[:, 0]
-        self.obs[idx] = np.concatenate([
-            (base[:, 2] - ground)[:, None], qpos[:, 3:7], qvel[:, 0:3], qvel[:, 3:6],
-            qpos[:, self.joint_qpos], qvel[:, self.joint_dof],
-            np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx]], axis=1)
-        q_ref = self.reference.at(self.phase[idx])[0][:, self.joint_qpos]
-        err = (v_avg - self.v_des[idx]) / cfg.reward.speed_reward_scale
-        self.terms[idx, 0] = np.exp(-np.sum(rpy**2, axis=1) / cfg.sigma_orient**2)
-        self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
-        self.terms[idx, 2] = np.exp(-err[:, 0] ** 2)
-        self.terms[idx, 3] = np.exp(-err[:, 1] ** 2)
-        self._episode_info(idx, v_avg, base)
-        finite = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)
-        tilt = np.maximum(np.abs(rpy[:, 0]), np.abs(rpy[:, 1]))
-        ep = cfg.episode
-        self.terminated[idx] = ~finite | (tilt >= ep.pitch_limit) | (base[:, 2] - low_sole < ep.min_base_height)
-
-
-class _NoTwin:
-    """Stands in for DigitWorld's pinocchio twin: the joint-PD env never asks for the TSID state."""
-
-    def state_from_mujoco(self, qpos, qvel):
-        raise RuntimeError("DigitEndToEndEnv has no pinocchio twin")
-
-
-_NO_TWIN = _NoTwin()
+        model, low, high, window_s = self._prepare(cfg)
+        WorldsEnv.__init__(self, cfg, OBS_DIM, low, high, window_s, device, model=model)
+        self._init_joint_pd()

@@ -50,7 +50,6 @@ The TSID keeps the nominal pinocchio twin, so every drawn quantity is unknown to
 (unlike the planar FL / ID-QP, which read the world's own mass matrix).
 """
 
-import numpy as np
 
 from envs.base import WorldsEnv
 from envs.digit_core import (  # noqa: F401  (re-exported: the env's public names)
@@ -72,12 +71,3 @@ class DigitEnv(DigitCore, WorldsEnv):
     def __init__(self, cfg: DigitConfig, device: str = "cpu"):
         WorldsEnv.__init__(self, cfg, OBS_DIM, cfg.action_low, cfg.action_high, 2 * cfg.gait.step_duration, device)
         self._init_digit()
-
-    def _reset(self, tensordict=None, **kwargs):
-        self._reset_worlds(np.flatnonzero(self._reset_mask(tensordict)))
-        return self._output(reward=False)
-
-    def _step(self, tensordict):
-        clipped, n_clipped = self._checked_action(tensordict)
-        self._step_core(clipped, n_clipped)
-        return self._output(reward=True)

@@ -1,6 +1,7 @@
-"""Gymnasium adapters of the task-space envs, for code outside TorchRL (SB3, CleanRL, your own loop).
+"""Gymnasium adapters of the registered envs, for code outside TorchRL (SB3, CleanRL, your own loop).
 
-Both wrap the numpy cores (envs/task_space_core.py, envs/digit_core.py: the same physics, low
+Both wrap the numpy cores (envs.make_core: envs/task_space_core.py, envs/digit_core.py and the
+end-to-end baselines' envs/end_to_end_core.py, envs/digit_end_to_end_core.py: the same physics, low
 level, observation and reward as the TorchRL env), so they import neither torch nor TorchRL:
 
     import gymnasium as gym
@@ -10,13 +11,15 @@ level, observation and reward as the TorchRL env), so they import neither torch 
     vec = gym.make_vec("tsl_rl/Digit-v0", num_envs=8)             # natively batched: 8 worlds, one core
     env = gym.make("tsl_rl/Walker2D-v0", slope_range_deg=(-5, 5))  # any env config field as a kwarg
 
-Observation: the 9-d reduced state (x, y, Lx, Ly, e_vx, e_vy, vx_d, vy_d, alpha), float32. Action:
-the 4-d task-space command (p_sw_x, p_sw_y, torso pitch, height offset), float32, within the
-robot's bounds (outside them it is clipped and counted in info["clipped"]); one step is one HL step
-(30 ms). Episodes end by a fall (terminated) or the episode length / a simulator failure
-(truncated). The vector env resets finished worlds in the same step (gymnasium's SAME_STEP
-autoreset): the returned observation is the new episode's, the last one is in
-info["final_obs"][i] with info["_final_obs"][i] set.
+Task-space envs (Rabbit, RabbitReal, Walker2D, Digit): observation: the 9-d reduced state (x, y,
+Lx, Ly, e_vx, e_vy, vx_d, vy_d, alpha), float32. Action: the 4-d task-space command (p_sw_x,
+p_sw_y, torso pitch, height offset), float32, within the robot's bounds (outside them it is
+clipped and counted in info["clipped"]); one step is one HL step (30 ms). The end-to-end baselines
+(RabbitE2E, Walker2DE2E, DigitE2E): the observation and PD-target action of envs/end_to_end.py and
+envs/digit_end_to_end.py, also at 33.3 Hz. Episodes end by a fall (terminated) or the episode
+length / a simulator failure (truncated). The vector env resets finished worlds in the same step
+(gymnasium's SAME_STEP autoreset): the returned observation is the new episode's, the last one is
+in info["final_obs"][i] with info["_final_obs"][i] set.
 """
 
 from __future__ import annotations
@@ -28,16 +31,16 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 import envs
 
-# gymnasium id -> registered env name (envs.REGISTRY): the task-space envs
+# gymnasium id -> registered env name (envs.REGISTRY): the task-space envs and the end-to-end baselines
 GYM_IDS = {"tsl_rl/Rabbit-v0": "rabbit", "tsl_rl/RabbitReal-v0": "rabbit_real", "tsl_rl/Walker2D-v0": "walker2d",
-           "tsl_rl/Digit-v0": "digit"}
+           "tsl_rl/Digit-v0": "digit", "tsl_rl/RabbitE2E-v0": "rabbit_e2e", "tsl_rl/Walker2DE2E-v0": "walker2d_e2e",
+           "tsl_rl/DigitE2E-v0": "digit_e2e"}
 
 
 def make_core(env: str, num_worlds: int = 1, **overrides):
-    """The numpy core of task-space env `env` (a name in GYM_IDS' values) with config overrides."""
+    """The numpy core of env `env` (a name in GYM_IDS' values) with config overrides."""
     if env not in GYM_IDS.values():
-        raise ValueError(f"env {env!r} has no Gymnasium adapter; expected one of {sorted(GYM_IDS.values())} "
-                         f"(the end-to-end envs are TorchRL-only)")
+        raise ValueError(f"env {env!r} has no Gymnasium adapter; expected one of {sorted(GYM_IDS.values())}")
     return envs.make_core(env, num_worlds=num_worlds, **overrides)
 
 
@@ -51,7 +54,7 @@ def _spaces(core, batch: int | None):
 
 
 class TaskSpaceGymEnv(gym.Env):
-    """One world of a task-space env as a gymnasium.Env."""
+    """One world of a registered env (task-space or end-to-end) as a gymnasium.Env."""
 
     metadata = {"render_modes": []}
 
@@ -75,7 +78,7 @@ class TaskSpaceGymEnv(gym.Env):
 
 
 class TaskSpaceVectorEnv(VectorEnv):
-    """`num_envs` worlds of a task-space env in one natively batched core (no subprocesses)."""
+    """`num_envs` worlds of a registered env in one natively batched core (no subprocesses)."""
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 

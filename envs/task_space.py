@@ -64,7 +64,6 @@ slope is drawn uniformly from slope_range_deg per episode. Partial resets (`_res
 only the masked worlds.
 """
 
-import numpy as np
 
 from envs.base import WorldsEnv
 from envs.task_space_core import INFO_KEYS, REWARD_TERMS, TaskSpaceConfig, TaskSpaceCore  # noqa: F401
@@ -78,13 +77,3 @@ class TaskSpaceEnv(TaskSpaceCore, WorldsEnv):
     def __init__(self, cfg: TaskSpaceConfig, device: str = "cpu"):
         WorldsEnv.__init__(self, cfg, OBS_DIM, cfg.action_low, cfg.action_high, cfg.gait.step_duration, device)
         self._init_task_space()
-
-    def _reset(self, tensordict=None, **kwargs):
-        for i in np.flatnonzero(self._reset_mask(tensordict)):
-            self._reset_world(i)
-        return self._output(reward=False)
-
-    def _step(self, tensordict):
-        clipped, n_clipped = self._checked_action(tensordict)
-        self._step_core(clipped, n_clipped)
-        return self._output(reward=True)

@@ -27,15 +27,18 @@ def test_every_task_space_env_is_registered_and_passes_gymnasiums_checker():
         env.close()
 
 
-def test_vector_env_steps_the_same_worlds_as_the_torchrl_env_and_autoresets_in_the_same_step():
+@pytest.mark.parametrize("gym_id", ["tsl_rl/Rabbit-v0", "tsl_rl/RabbitE2E-v0"])
+def test_vector_env_steps_the_same_worlds_as_the_torchrl_env_and_autoresets_in_the_same_step(gym_id):
+    """The task-space and the end-to-end env, each through its numpy core."""
     import torch  # noqa: PLC0415
 
     from envs import make_env  # noqa: PLC0415
 
     n, rng = 4, np.random.default_rng(0)
-    vec = gym.make_vec("tsl_rl/Rabbit-v0", num_envs=n, episode_steps=25)
-    assert isinstance(vec, ga.TaskSpaceVectorEnv) and vec.observation_space.shape == (n, 9)
-    ref = make_env("rabbit", num_worlds=n, episode_steps=25)
+    vec = gym.make_vec(gym_id, num_envs=n, episode_steps=25)
+    ref = make_env(ga.GYM_IDS[gym_id], num_worlds=n, episode_steps=25)
+    assert isinstance(vec, ga.TaskSpaceVectorEnv)
+    assert vec.observation_space.shape == (n, ref.observation_spec["observation"].shape[-1])
     ref.set_seed(11)
     td = ref.reset()
     obs, _ = vec.reset(seed=11)
@@ -57,22 +60,31 @@ def test_vector_env_steps_the_same_worlds_as_the_torchrl_env_and_autoresets_in_t
     assert resets >= n  # every world ended at least one episode (25-step episodes)
 
 
-def test_adapter_refuses_an_env_without_a_numpy_core():
-    with pytest.raises(ValueError, match="'rabbit_e2e' has no Gymnasium adapter"):
-        ga.make_core("rabbit_e2e")
+def test_every_registered_env_has_a_numpy_core_and_an_unknown_one_is_refused():
+    with pytest.raises(ValueError, match="'nope' has no Gymnasium adapter"):
+        ga.make_core("nope")
     import envs  # noqa: PLC0415
 
-    with pytest.raises(ValueError, match="'digit_e2e' has no numpy core"):
-        envs.make_core("digit_e2e")
-    # the registry names each task-space env's core (no branch on robot names)
-    assert type(envs.make_core("walker2d", num_worlds=1)).__name__ == "TaskSpaceCore"
-    assert type(envs.make_core("digit", num_worlds=1)).__name__ == "DigitCore"
+    # the registry names each env class's core (no branch on robot names)
+    cores = {"walker2d": "TaskSpaceCore", "digit": "DigitCore", "walker2d_e2e": "EndToEndCore",
+             "digit_e2e": "DigitEndToEndCore"}
+    for name, core in cores.items():
+        assert type(envs.make_core(name, num_worlds=1)).__name__ == core
+    assert set(ga.GYM_IDS.values()) == set(envs.ALL_ENVS)
+    envs.REGISTRY["no_core"] = ("tests.nowhere:NoCoreEnv", lambda **kw: envs.make_config("rabbit", **kw))
+    try:
+        with pytest.raises(ValueError, match="'no_core' has no numpy core"):
+            envs.make_core("no_core")
+    finally:
+        envs.REGISTRY.pop("no_core")
     with pytest.raises(ValueError, match="num_envs must be an integer >= 1, got 0"):
         ga.TaskSpaceVectorEnv("rabbit", num_envs=0)
 
 
 def test_the_adapter_does_not_import_torch():
-    code = ("import sys, gymnasium as gym, envs.gym_adapter; e = gym.make('tsl_rl/Rabbit-v0'); e.reset(seed=0); "
-            "e.step(e.action_space.sample()); print('torch' in sys.modules, 'torchrl' in sys.modules)")
+    code = ("import sys, gymnasium as gym, envs.gym_adapter\n"
+            "for i in ('tsl_rl/Rabbit-v0', 'tsl_rl/RabbitE2E-v0'):\n"
+            "    e = gym.make(i); e.reset(seed=0); e.step(e.action_space.sample())\n"
+            "print('torch' in sys.modules, 'torchrl' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"], out.stdout + out.stderr
