@@ -1,7 +1,9 @@
+
 """Checkpoints: checksummed atomic files, damaged newest file skipped on resume, kill -9 loses at
 most one iteration."""
 
 import csv
+import hashlib
 import os
 import signal
 import subprocess
@@ -176,6 +178,18 @@ def test_save_actor_only_keeps_the_actor_and_the_recipe(tmp_path):
     save(bad, {"config": {}})
     with pytest.raises(CheckpointError, match="lacks"):
         save_actor_only(bad, tmp_path / "bad_actor.pt")
+    # in place, in a results folder (recipe.json beside it): the same actor, and not twice
+    res = tmp_path / "results"
+    res.mkdir()
+    (res / "recipe.json").write_text((run / "recipe.json").read_text())
+    full = res / "checkpoint_iter10.pt"
+    save(full, load(src))
+    full_sha = hashlib.sha256(full.read_bytes()).hexdigest()
+    save_actor_only(full, full)
+    slim = load(full)
+    assert "critic" not in slim and full_sha in slim["note"] and torch.equal(slim["actor"]["w"], actor["w"])
+    with pytest.raises(CheckpointError, match="already actor-only"):
+        save_actor_only(full, full)
 
 
 @pytest.mark.fault(

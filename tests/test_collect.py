@@ -357,10 +357,9 @@ def test_named_parts_travel_with_copies_and_keep_the_state_dict_keys():
         p = parts(clone)
         assert {id(p.norm), id(p.lstm), id(p.head)} <= mods and not {id(m) for m in actor.modules()} & mods
     assert parts(critic).head.out_features == 1
-    committed = ckpt_io.load("results/rabbit_ppo/checkpoint_iter525.pt")
+    committed = ckpt_io.load("results/rabbit_ppo/checkpoint_iter525.pt")  # actor only since 2026-12-22
     full = ActorCritic(PolicyConfig(**committed["config"]["policy"]), 9, _factory()().action_spec)
     assert set(full.actor.state_dict()) == set(committed["actor"])
-    assert set(full.critic.state_dict()) == set(committed["critic"])
 
 
 def test_sequence_is_the_step_over_segments():

@@ -70,13 +70,10 @@ def checkpoint_recipe(path, ck: dict | None = None) -> dict:
     checkpoint's own "recipe" entry (runs since run ids), else the recipe.json of its run:
     <stem>.recipe.json beside a committed checkpoint, recipe.json in its folder, or
     <run>/recipe.json for <run>/checkpoints/iter_*.pt. {} when there is none."""
-    p = Path(path)
     if ck is not None and isinstance(ck.get("recipe"), dict):
         return ck["recipe"]
-    for cand in (p.with_suffix(".recipe.json"), p.parent / "recipe.json", p.parent.parent / "recipe.json"):
-        if cand.is_file():
-            return json.loads(cand.read_text())
-    return {}
+    found = recipe_beside(path)
+    return json.loads(found.read_text()) if found is not None else {}
 
 
 def trained_env(path, ck: dict | None = None) -> str | None:
@@ -100,26 +97,41 @@ def resolve_env(path, requested: str = "", ck: dict | None = None) -> str:
     return requested or own
 
 
+def recipe_beside(path) -> Path | None:
+    """The recipe.json file of checkpoint `path`: its <stem>.recipe.json sidecar, recipe.json in its
+    folder (a results folder) or in its run folder (<run>/checkpoints/<file>); None if none."""
+    path = Path(path)
+    for p in (path.with_suffix(".recipe.json"), path.parent / "recipe.json", path.parent.parent / "recipe.json"):
+        if p.is_file():
+            return p
+    return None
+
+
 def save_actor_only(src, dst) -> str:
     """A small, evaluable copy of training checkpoint `src` at `dst`: iteration, frames, wall time,
     actor weights, config, recipe (robot, env and its overrides), run id and project version (no
-    critic, optimizer or RNG: it cannot resume training), with a note
-    naming the full checkpoint's sha256, and the run's recipe.json copied to <dst stem>.recipe.json
-    (the env overrides the recipes need to rebuild the training env). Returns dst's digest."""
+    critic, optimizer or RNG: it cannot resume training), with a note naming the full
+    checkpoint's sha256; the run's recipe.json (recipe_beside) is copied to <dst stem>.recipe.json
+    unless dst's folder already has one (tools that read the file rather than the checkpoint). dst
+    may be src: the file is then slimmed in place (written atomically). Returns dst's digest."""
     src, dst = Path(src), Path(dst)
     ck = load(src)
     missing = [k for k in ("iteration", "frames", "actor", "config") if k not in ck]
     if missing:
         raise CheckpointError(f"checkpoint {src} lacks {missing}: not a training checkpoint")
-    recipe = src.parent.parent / "recipe.json"
-    if not recipe.is_file():
-        raise CheckpointError(f"no recipe.json in the run folder {src.parent.parent} of {src}")
+    recipe = recipe_beside(src)
+    if recipe is None:
+        raise CheckpointError(f"no recipe.json in the run folder {src.parent.parent}, in {src.parent} or as "
+                              f"{src.with_suffix('.recipe.json').name} for {src}")
+    if "critic" not in ck and "note" in ck:
+        raise CheckpointError(f"checkpoint {src} is already actor-only ({ck['note']})")
     full = hashlib.sha256(src.read_bytes()).hexdigest()
     slim = {k: ck[k] for k in ("iteration", "frames", "wall_s", "actor", "config", "recipe", "run_id",
                                "tsl_rl_version") if k in ck}
     slim.setdefault("recipe", json.loads(recipe.read_text()))  # self-describing without the sidecar too
     slim["note"] = f"actor only (no critic / optimizer: not resumable); full checkpoint sha256 {full}"
-    atomic_write_text(dst.with_suffix(".recipe.json"), recipe.read_text())
+    if recipe_beside(dst) is None:
+        atomic_write_text(dst.with_suffix(".recipe.json"), recipe.read_text())
     return save(dst, slim)
 
 
@@ -164,3 +176,19 @@ def prune(folder, keep: int, pattern: str = "iter_*.pt") -> None:
     for p in sorted(Path(folder).glob(pattern))[:-keep]:
         p.unlink()
         digest_path(p).unlink(missing_ok=True)
+
+
+if __name__ == "__main__":
+    import argparse  # noqa: PLC0415
+
+    ap = argparse.ArgumentParser(prog="python -m tsl_rl.checkpoint",
+                                 description="Write the actor-only copy of training checkpoints (save_actor_only).")
+    ap.add_argument("src", nargs="+", type=Path, help="full training checkpoints")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="the copy's path (one src only); default: each src slimmed in place")
+    a = ap.parse_args()
+    if a.out is not None and len(a.src) != 1:
+        ap.error(f"--out takes one src, got {len(a.src)}")
+    for path in a.src:
+        dst = a.out or path
+        print(f"{dst}: sha256 {save_actor_only(path, dst)}")
