@@ -58,15 +58,16 @@ class RobotTraits:
     low_level: str  # the task-space low level's name in figures and tables
     train_slopes_deg: tuple[float, float]  # the paper's training slopes (Digit 0..10; the planar figures' flat runs)
     reference_gait_speed: float  # m/s, the end-to-end baseline's recorded reference gait
+    physics_dt: float = 0.0  # s, the compiled model's timestep (0: read from the model when needed)
 
 
 ROBOT_TRAITS = {
     "rabbit": RobotTraits(lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0),
-                          reference_gait_speed=0.8),
+                          reference_gait_speed=0.8, physics_dt=0.001),
     "walker2d": RobotTraits(lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0),
-                            reference_gait_speed=0.5),
+                            reference_gait_speed=0.5, physics_dt=0.001),
     "digit": RobotTraits(lateral=True, hidden=256, low_level="TSID", train_slopes_deg=(0.0, 10.0),
-                         reference_gait_speed=0.8),
+                         reference_gait_speed=0.8, physics_dt=0.001),
 }
 
 
@@ -150,14 +151,12 @@ def env_class(name: str):
 def hl_period(name: str, **overrides) -> float:
     """Seconds per HL step of registered env `name` with overrides: ticks_per_step x the physics
     step (physics_dt, or the robot model's timestep)."""
-    from envs.robots import load_model  # noqa: PLC0415
-
     cfg = make_config(name, **overrides)
-    if cfg.robot == "digit":
-        from envs.robots.digit.constants import ROBOT  # noqa: PLC0415
+    dt = cfg.episode.physics_dt or robot_traits(name).physics_dt
+    if not dt:  # a registered robot without the trait: compile its model
+        from envs.robots import load_model  # noqa: PLC0415
 
-        return cfg.episode.ticks_per_step * (cfg.episode.physics_dt or ROBOT.physics_dt)
-    dt = cfg.episode.physics_dt or float(load_model(cfg.robot, cfg.variant)[0].opt.timestep)
+        dt = float(load_model(cfg.robot, cfg.variant)[0].opt.timestep)
     return cfg.episode.ticks_per_step * dt
 
 

@@ -130,6 +130,11 @@ def test_every_registered_env_names_its_robot_and_the_robot_its_traits():
         lo, hi = traits.train_slopes_deg
         assert lo <= hi and traits.hidden in (128, 256) and traits.reference_gait_speed > 0
     assert envs.robot_traits("digit").low_level == "TSID" and envs.robot_traits("rabbit_real").low_level == "FL"
+    for name in envs.REGISTRY:  # the physics_dt trait is each env's compiled timestep (hl_period reads it)
+        core = envs.make_core(name, num_worlds=1)
+        assert envs.robot_traits(name).physics_dt == float(core.model.opt.timestep), name
+        assert envs.hl_period(name) == core.dt_hl, name
+    assert envs.hl_period("walker2d", physics_dt=0.0005, ticks_per_step=60) == 0.03
     with pytest.raises(ValueError, match="unknown env 'cassie'"):
         envs.robot_of("cassie")
 
