@@ -69,15 +69,17 @@ def test_scale_leg_masses_keeps_the_torso():
     assert abs(m.body_subtreemass[torso] - (total + 0.5 * sum(before[b] for b in legs))) < 1e-9
 
 
+# the one committed policy the tests read (a trained Rabbit actor, 0.8 MB); other envs' checkpoints
+# are untrained ones built by tests/conftest.py's actor_checkpoint fixture
 RABBIT_CKPT = Path(__file__).resolve().parents[1] / "results/rabbit_ppo/checkpoint_iter525.pt"
-WALKER_CKPT = Path(__file__).resolve().parents[1] / "results/walker2d_ppo/checkpoint_iter735.pt"
 
 
-def test_fig_speed_tracking_smoke(tmp_path):
+def test_fig_speed_tracking_smoke(tmp_path, actor_checkpoint):
     import fig_speed_tracking as fig  # noqa: PLC0415
     import pytest  # noqa: PLC0415
 
-    out = fig.main(fig.Config(checkpoints=(RABBIT_CKPT, WALKER_CKPT), worlds=1, seconds=0.6, out=tmp_path,
+    out = fig.main(fig.Config(checkpoints=(RABBIT_CKPT, actor_checkpoint("walker2d")), worlds=1, seconds=0.6,
+                              out=tmp_path,
                               wandb=False, profiles=("AGGRESSIVE",)))
     labels = [r["label"] for r in out["table"]]
     assert labels == ["R-FL-high", "R-FL-low", "R-IDQP-high", "R-IDQP-low",
@@ -190,13 +192,13 @@ def test_make_results_doc_from_committed_csvs(tmp_path):
     assert "| ideal | FL |" in text  # the committed ALIP-prediction table
 
 
-def test_evaluation_uses_the_training_env_overrides(tmp_path):
-    """A committed end-to-end checkpoint is evaluated with the PD gains it was trained with (from
-    the recipe.json beside it), not the env defaults."""
+def test_evaluation_uses_the_training_env_overrides(tmp_path, actor_checkpoint):
+    """An end-to-end checkpoint is evaluated with the PD gains it was trained with (from its
+    recipe), not the env defaults."""
     from envs import TrainingEnvFactory  # noqa: PLC0415
     from tsl_rl.experiment import run_policy, training_env_overrides  # noqa: PLC0415
 
-    ck = Path("results/fig_sample_efficiency/rabbit_end_to_end_s0_iter250.pt")
+    ck = actor_checkpoint("rabbit_e2e", kp=(200.0,) * 4, kd=(20.0,) * 4)
     over = training_env_overrides(ck)
     assert over["kp"] == (200.0,) * 4 and over["kd"] == (20.0,) * 4
     logs, env, _ = run_policy(ck, "rabbit_e2e", 1, 900_001, env_factory=TrainingEnvFactory, episode_steps=3)
@@ -207,7 +209,7 @@ def test_evaluation_uses_the_training_env_overrides(tmp_path):
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_checkpoints_know_their_robot():
+def test_checkpoints_know_their_robot(actor_checkpoint):
     """A Digit actor loads as Digit without --robot and is refused as Rabbit (both have 9-d
     observations and 4-d actions: before, it loaded into Rabbit and gave plausible numbers); the
     play recipe builds Digit's env and camera (before: AttributeError on env.task.torso_body)."""
@@ -217,10 +219,10 @@ def test_checkpoints_know_their_robot():
     from tsl_rl.checkpoint import resolve_env, trained_env  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
 
-    digit = ROOT / "results/digit_ppo/actor_iter475.pt"
+    digit = actor_checkpoint("digit")
     assert trained_env(digit) == "digit" and resolve_env(digit) == "digit"
-    assert trained_env(ROOT / "results/rabbit_ppo/checkpoint_iter525.pt") == "rabbit"  # its run's recipe.json
-    assert trained_env(ROOT / "results/digit_e2e/actor_iter495.pt") == "digit_e2e"
+    assert trained_env(RABBIT_CKPT) == "rabbit"  # from its run's recipe.json beside it
+    assert trained_env(actor_checkpoint("digit_e2e")) == "digit_e2e"
     with pytest.raises(ValueError, match="trained on env 'digit', not 'rabbit'"):
         run_policy(digit, "rabbit", 1, 900_001, env_factory=TrainingEnvFactory, episode_steps=2)
     with pytest.raises(ValueError, match="trained on env 'digit'"):
@@ -245,22 +247,16 @@ def test_one_preset_convention_across_the_training_recipes():
     assert digit_ppo.parse(["--preset", "quick"]) == digit_ppo.parse(["quick"])
 
 
-PLAY_CHECKPOINTS = {"rabbit": "results/rabbit_ppo/checkpoint_iter525.pt",
-                    "walker2d": "results/walker2d_ppo/checkpoint_iter795.pt",
-                    "rabbit_e2e": "results/fig_sample_efficiency/rabbit_end_to_end_s0_iter250.pt",
-                    "walker2d_e2e": "results/fig_sample_efficiency/walker2d_end_to_end_s0_iter100.pt",
-                    "digit": "results/digit_ppo/actor_iter475.pt", "digit_e2e": "results/digit_e2e/actor_iter495.pt"}
-
-
-@pytest.mark.parametrize("env", sorted(PLAY_CHECKPOINTS))
-def test_play_renders_every_trained_env(env, tmp_path):
+@pytest.mark.parametrize("env", ["digit", "digit_e2e", "rabbit", "rabbit_e2e", "walker2d", "walker2d_e2e"])
+def test_play_renders_every_trained_env(env, tmp_path, actor_checkpoint):
     """play.py takes each env from its checkpoint and renders it offscreen (GIF), the 3D ones with a
     lateral command; MP4 for one planar and one 3D env."""
     import play  # noqa: PLC0415
 
     three_d = env.startswith("digit")
     suffix = ".mp4" if env in ("rabbit", "digit") else ".gif"
-    cfg = play.Config(checkpoint=ROOT / PLAY_CHECKPOINTS[env], seconds=0.3, out=tmp_path / f"{env}{suffix}",
+    ck = RABBIT_CKPT if env == "rabbit" else actor_checkpoint(env)
+    cfg = play.Config(checkpoint=ck, seconds=0.3, out=tmp_path / f"{env}{suffix}",
                       width=64, height=48, speed_y=0.2 if three_d else 0.0)
     try:
         out = play.render_video(cfg)
@@ -277,9 +273,9 @@ def test_play_renders_every_trained_env(env, tmp_path):
         assert len(frames) == 10 and len(frames[0]) == 64 * 48 * 3
     if not three_d:
         with pytest.raises(ValueError, match="speed_y is a lateral command"):
-            play.load(play.Config(checkpoint=ROOT / PLAY_CHECKPOINTS[env], speed_y=0.1))
+            play.load(play.Config(checkpoint=ck, speed_y=0.1))
     with pytest.raises(ValueError, match="suffix must be one of"):
-        play.render_video(play.Config(checkpoint=ROOT / PLAY_CHECKPOINTS[env], out=tmp_path / "x.avi"))
+        play.render_video(play.Config(checkpoint=ck, out=tmp_path / "x.avi"))
 
 
 def test_plot_training_writes_the_png_it_is_given(tmp_path):

@@ -69,7 +69,10 @@ def checkpoint_recipe(path, ck: dict | None = None) -> dict:
     """The recipe a checkpoint was trained with (robot, env, env overrides, env configs): the
     checkpoint's own "recipe" entry (runs since run ids), else the recipe.json of its run:
     <stem>.recipe.json beside a committed checkpoint, recipe.json in its folder, or
-    <run>/recipe.json for <run>/checkpoints/iter_*.pt. {} when there is none."""
+    <run>/recipe.json for <run>/checkpoints/iter_*.pt. {} when there is none. ck: the loaded
+    checkpoint (read from path when None)."""
+    if ck is None and Path(path).is_file():
+        ck = load(path)
     if ck is not None and isinstance(ck.get("recipe"), dict):
         return ck["recipe"]
     found = recipe_beside(path)
