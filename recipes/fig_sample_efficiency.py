@@ -63,10 +63,15 @@ SETTINGS = {
     "residual_kp_x4": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0}, 0.1),
     # the same with exploration std 0.02 rad: the first policies are then close to the replay that walks
     "residual_kp_x4_std_0.02": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0}, 0.02),
+    # the same on the reference's own conditions: flat ground, forward commands 0.5-1.0 m/s about its
+    # 0.8 m/s, no lateral command (Digit): does a policy near the replay learn to step at all?
+    "residual_kp_x4_std_0.02_flat_fwd": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
+                                          "slope_range_deg": (0.0, 0.0), "speed_range": (0.5, 1.0)}, 0.02),
 }
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
-ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)}}}
+ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
+                            "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)}}}
 METHODS = ("task_space", "end_to_end")
 ROBOTS = ("rabbit", "walker2d", "digit")
 # m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average

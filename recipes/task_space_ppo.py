@@ -144,8 +144,9 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         raise ValueError(f"env {name!r} is not a {robot} env; expected {robot!r} or {robot + '_e2e'!r}")
     if cfg.slope_min_deg > cfg.slope_max_deg:
         raise ValueError(f"slope_min_deg {cfg.slope_min_deg} must be <= slope_max_deg {cfg.slope_max_deg}")
-    env_kw = dict(slope_range_deg=(cfg.slope_min_deg, cfg.slope_max_deg), speed_reward_scale=cfg.speed_reward_scale,
-                  **(env_overrides or {}))
+    # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
+    env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
+              **(env_overrides or {})}
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob)
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
