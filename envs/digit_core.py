@@ -46,14 +46,16 @@ class DigitConfig:
     """Configuration of DigitEnv (`DigitConfig.for_robot("digit", **overrides)`)."""
 
     robot: str = "digit"
+    # the defaults from the robot's constants (envs/robots/digit/constants.py)
     gait: GaitConfig = field(default_factory=lambda: GaitConfig(
-        step_duration=0.4, swing_clearance=0.08, nominal_height=0.97, touchdown_min_phase=0.5))
+        step_duration=C.ROBOT.step_duration, swing_clearance=C.ROBOT.swing_clearance,
+        nominal_height=C.ROBOT.gait_height, touchdown_min_phase=C.ROBOT.touchdown_min_phase))
     tsid: TSIDConfig = field(default_factory=lambda: TSIDConfig(w_com_xy=0.0))
     # (p_sw_x, p_sw_y rel. CoM [m], torso pitch [rad], dh [m]) in the left-stance frame (the
     # swing foot is the right one: p_sw_y < 0)
-    action_low: tuple[float, ...] = (-0.6, -0.6, -0.2, -0.10)
-    action_high: tuple[float, ...] = (0.6, 0.05, 0.2, 0.05)
-    min_step_width: float = 0.10  # m, swing landing at least this far beside the stance sole
+    action_low: tuple[float, ...] = C.ROBOT.action_low
+    action_high: tuple[float, ...] = C.ROBOT.action_high
+    min_step_width: float = C.ROBOT.min_step_width  # m, swing landing at least this far beside the stance sole
     # pitch_limit also applies to roll; the model's 1 ms step only
     episode: Episode = field(default_factory=lambda: Episode(pitch_limit=C.ROBOT.pitch_limit,
                                                              min_base_height=C.ROBOT.min_base_height))

@@ -148,6 +148,16 @@ class DigitConstants:
     min_base_height: float = 0.5  # m
     speed_range_x: tuple[float, float] = (-1.0, 1.5)  # m/s, paper's commands
     speed_range_y: tuple[float, float] = (-0.5, 0.5)
+    # the task-space gait (envs/digit_core.py's DigitConfig reads these as its defaults)
+    step_duration: float = 0.4  # s, T
+    swing_clearance: float = 0.08  # m above the start-end line at T/2
+    gait_height: float = 0.97  # m, the gait's base height above the stance sole (0.03 below the stand)
+    touchdown_min_phase: float = 0.5  # a swing-foot contact before this phase is not a touchdown
+    # HL action (p_sw_x, p_sw_y rel. CoM [m], torso pitch [rad], dh [m]) in the left-stance frame
+    # (the swing foot is the right one: p_sw_y < 0)
+    action_low: tuple[float, float, float, float] = (-0.6, -0.6, -0.2, -0.10)
+    action_high: tuple[float, float, float, float] = (0.6, 0.05, 0.2, 0.05)
+    min_step_width: float = 0.10  # m, swing landing at least this far beside the stance sole
 
 
 ROBOT = DigitConstants()
