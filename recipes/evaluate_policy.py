@@ -47,7 +47,7 @@ class Config:
     # evaluate under another LL without retraining; "" = the env's default (planar: "fast" C FL,
     # or "reference", "idqp"; digit: "compiled" C++ TSID, or "python")
     low_level: str = ""
-    out: Path = Path("results/eval")
+    out: Path = Path("results/eval")  # output folder
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
     dump: bool = False  # write <out>/<name>_trajectory.npz (envs/trajectory.py)
     randomize: bool = False  # evaluate under domain randomization (envs/randomization.py defaults)

@@ -36,7 +36,7 @@ class PPOConfig:
     # linear decay of the learning rate from `lr` at iteration `lr_anneal_start` to `lr_final` at
     # the run's last iteration (Schulman et al. 2017 anneal theirs to 0); lr_final <= 0: constant
     lr_final: float = 0.0
-    lr_anneal_start: int = 0
+    lr_anneal_start: int = 0  # iteration after which the decay starts (with lr_final > 0)
     adam_eps: float = 1e-6  # RSS-2020, roadrunner
     max_grad_norm: float = 0.5  # per network (LearningHumanoidWalking; apex: 0.05 with lr 1e-4)
     entropy_coeff: float = 0.0  # fixed std: the entropy is constant (RSS-2020, apex: 0)
