@@ -153,3 +153,33 @@ def test_run_cells_is_independent_of_workers_and_resumes_from_its_cache(tmp_path
     assert seen == [2, 3] and json.dumps(resumed) == json.dumps(serial)
     with pytest.raises(ValueError, match="other settings"):
         run_cells(_square_cell, cells, cache=cache, key={"grid": 2})
+
+
+def test_speed_response_finds_the_delay_and_the_rates(tmp_path):
+    """A speed that follows a step command 1.2 s late through a 0.4 s ramp: lag 1.2 s (+ half the
+    ramp), correlation near 1, rates 1 / 0.4 m/s per s; a fallen world (NaN) keeps its rows before
+    the fall; the recipe reads evaluate_policy.py's CSV layout and writes one row per world."""
+    import pytest  # noqa: PLC0415
+    import speed_response as sr  # noqa: PLC0415
+
+    from tsl_rl.metrics import speed_response  # noqa: PLC0415
+
+    dt, T = 0.03, 400
+    t = np.arange(1, T + 1) * dt
+    v_cmd = np.where((t > 3) & (t < 7), 1.0, 0.0)
+    ramp = np.clip((t - 3 - 1.2) / 0.4, 0, 1) - np.clip((t - 7 - 1.2) / 0.4, 0, 1)
+    v = np.stack([ramp, np.where(t < 9, ramp, np.nan)], -1)
+    r = speed_response(v_cmd, v, dt)
+    assert np.allclose(r["lag_s"], 1.2 + 0.2, atol=0.04) and np.all(r["corr"] > 0.95)
+    assert np.allclose(r["rate_up"], 2.5, rtol=0.05) and np.allclose(r["rate_down"], 2.5, rtol=0.05)
+    with pytest.raises(ValueError, match="same T"):
+        speed_response(v_cmd[:-1], v, dt)
+    path = tmp_path / "e.csv"
+    lines = ["t_s,v_cmd,v_avg_0,v_avg_1,p_sw_x"] + [
+        f"{a:.5f},{c:.5f},{x:.5f},{'' if np.isnan(y) else f'{y:.5f}'},0.0"
+        for a, c, x, y in zip(t, v_cmd, *v.T, strict=True)]
+    path.write_text("\n".join(lines) + "\n")
+    rows = sr.main(sr.Config(csvs=(path,), out=tmp_path / "r.csv"))
+    assert [r["world"] for r in rows] == [0, 1] and abs(rows[0]["lag_s"] - 1.4) < 0.05
+    with pytest.raises(ValueError, match="no such CSV"):
+        sr.Config(csvs=(tmp_path / "nope.csv",))

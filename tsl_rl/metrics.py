@@ -118,3 +118,39 @@ def until_fall(x, terminated):
     out = np.array(x, dtype=float)
     out[after] = np.nan
     return out
+
+
+def speed_response(v_cmd, v, dt: float, max_lag_s: float = 4.0, rate_window_s: float = 0.3) -> dict:
+    """How fast the walked speed follows a changing command, per world: the delay that best aligns
+    them and how fast the speed changes.
+
+    v_cmd (T,) commanded speed, v (T, N) walked speed (e.g. v_avg, NaN after a fall), dt [s] per
+    row. lag_s: the shift k dt in [0, max_lag_s] maximizing the correlation of v_cmd[t] with
+    v[t + k] (over the rows where v is finite), corr: that correlation (NaN if a world has under
+    2 s of finite rows). rate_up / rate_down [m/s per s]: the largest rise and fall of v over
+    `rate_window_s`. A policy that tracks has a lag near its velocity window's half and rates up to
+    the command's own."""
+    v_cmd, v = np.asarray(v_cmd, float), np.asarray(v, float)
+    if v.ndim != 2 or len(v_cmd) != len(v):
+        raise ValueError(f"v_cmd must be (T,) and v (T, N) with the same T; got {v_cmd.shape} and {v.shape}")
+    T, n = v.shape
+    lags = range(0, min(int(round(max_lag_s / dt)), T - 2) + 1)
+    w = max(1, int(round(rate_window_s / dt)))
+    out = {"lag_s": np.full(n, np.nan), "corr": np.full(n, np.nan), "rate_up": np.full(n, np.nan),
+           "rate_down": np.full(n, np.nan)}
+    for i in range(n):
+        best = (-np.inf, np.nan)
+        for k in lags:
+            a, b = v_cmd[:T - k], v[k:, i]
+            ok = np.isfinite(b)
+            if ok.sum() * dt < 2.0 or np.std(a[ok]) == 0 or np.std(b[ok]) == 0:
+                continue
+            c = float(np.corrcoef(a[ok], b[ok])[0, 1])
+            if c > best[0]:
+                best = (c, k * dt)
+        if np.isfinite(best[0]):
+            out["corr"][i], out["lag_s"][i] = best
+        d = (v[w:, i] - v[:-w, i]) / (w * dt)
+        if np.isfinite(d).any():
+            out["rate_up"][i], out["rate_down"][i] = float(np.nanmax(d)), float(-np.nanmin(d))
+    return out
