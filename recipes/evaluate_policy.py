@@ -4,7 +4,9 @@ STAIRS (0..1 m/s in 0.25 m/s stairs of 3 s) or AGGRESSIVE (envs/scenarios.py).
     python recipes/evaluate_policy.py --checkpoint runs/rabbit_ppo/checkpoints/iter_000400.pt --robot rabbit
     python recipes/evaluate_policy.py --checkpoint <ckpt> --profile STAIRS --settle-steps 50 --seed 424242
 
-Deterministic policy (mean action), `worlds` initial states from `seed` (not a training seed).
+Deterministic policy (mean action), `worlds` initial states from `seed` (not a training seed), on
+the checkpoint's training slope range (one slope per world, in the summary) unless --slope-deg
+sets one for all (0: flat).
 Prints speed RMSE (e_vx = v_avg - v_d over each world's episode until a fall; also "settled",
 without the 0.75 s after each command change) and falls; writes
 <out>/<name>.csv (time, command, every world's v_avg, world 0's actions), .png, and
@@ -52,6 +54,10 @@ class Config:
     dump: bool = False  # write <out>/<name>_trajectory.npz (envs/trajectory.py)
     randomize: bool = False  # evaluate under domain randomization (envs/randomization.py defaults)
     profile: str = "SWEEP"  # one of PROFILES (envs/scenarios.py)
+    # deg, every world on this slope (0: flat, the paper's condition for SWEEP and STAIRS); None:
+    # the checkpoint's training env's slope range, one slope per world drawn from the seed (Digit:
+    # 0..10 deg; the planar recipes: their env's default, flat)
+    slope_deg: float | None = None
 
     def __post_init__(self):
         if self.profile not in PROFILES:
@@ -67,6 +73,8 @@ PROFILES = {"SWEEP": 9.0, "STAIRS": 15.0, "AGGRESSIVE": 9.0}
 def main(cfg: Config) -> dict:
     cfg = dataclasses.replace(cfg, robot=ckpt_io.resolve_env(cfg.checkpoint, cfg.robot))
     over = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
+    if cfg.slope_deg is not None:
+        over["slope_range_deg"] = (cfg.slope_deg, cfg.slope_deg)
     base = envs.make_config(cfg.robot)
     if hasattr(base, "low_level"):  # task-space envs
         low_level = cfg.low_level or base.low_level
@@ -94,6 +102,7 @@ def main(cfg: Config) -> dict:
         rmse, settled = tracking_rmse(e, v_cmd, term), tracking_rmse(e, v_cmd, term, cfg.settle_steps)
     summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "profile": cfg.profile,
                "settle_steps": cfg.settle_steps, "randomized": cfg.randomize,
+               "slope_deg_per_world": np.round(np.rad2deg(base_env.alpha), 3).tolist(),
                "iteration": ck["iteration"],
                "frames": ck["frames"],
                "wall_min": ck.get("wall_s", float("nan")) / 60, "falls": int(term.any(0).sum()),

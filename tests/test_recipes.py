@@ -360,3 +360,15 @@ def test_digit_acceptance_reads_the_evaluations(tmp_path):
         stair = rows["STAIRS: |settled mean v_avg - command|, worst stair"]
         assert stair["result"] == verdict and abs(stair["measured"] - offset) < 1e-6
         assert rows["STAIRS: settled RMSE, worst world"]["result"] == rows["STAIRS: falls"]["result"] == "pass"
+
+
+def test_evaluate_policy_slope_is_explicit(tmp_path, actor_checkpoint):
+    """evaluate_policy.py runs Digit on its training slopes (0..10 deg, one per world) unless
+    --slope-deg sets one (0: flat, as the acceptance's SWEEP and STAIRS); the summary names them."""
+    import evaluate_policy as ev  # noqa: PLC0415
+
+    ck = actor_checkpoint("digit")
+    drawn = ev.main(ev.Config(checkpoint=ck, worlds=2, out=tmp_path, name="drawn"))["slope_deg_per_world"]
+    flat = ev.main(ev.Config(checkpoint=ck, worlds=2, out=tmp_path, name="flat", slope_deg=0.0))
+    assert all(0.0 <= a <= 10.0 for a in drawn) and max(drawn) > 0.5
+    assert flat["slope_deg_per_world"] == [0.0, 0.0]

@@ -11,11 +11,11 @@ export OMP_NUM_THREADS=1 WANDB_MODE=offline
 grid="python recipes/fig_slope_grid.py --robot digit --checkpoint $ck --episodes 3 --seed $seed --workers $workers --no-wandb"
 # command grid: the paper's v_x x v_y ranges, flat, 9 s
 $grid --speeds -1 -0.5 0 0.5 1 1.5 --speeds-y -0.5 0 0.5 --slopes 0 --out "$out/command_grid"
-# SWEEP and STAIRS, 5 worlds, settled = without 1.5 s (50 HL steps) after each command change
+# SWEEP and STAIRS, 5 worlds, flat, settled = without 1.5 s (50 HL steps) after each command change
 for p in SWEEP STAIRS; do
   name=$(echo $p | tr A-Z a-z)
   python recipes/evaluate_policy.py --checkpoint "$ck" --worlds 5 --seed "$seed" --settle-steps 50 --profile $p \
-    --out "$out/$name" --name "$name"
+    --slope-deg 0 --out "$out/$name" --name "$name"
 done
 # slope grid: 9 v_x in [-1, 1] x 5 v_y x 5 slopes in -10..10 deg
 $grid --speeds -1 -0.75 -0.5 -0.25 0 0.25 0.5 0.75 1 --speeds-y -0.5 -0.25 0 0.25 0.5 --slopes -10 -5 0 5 10 \
