@@ -180,6 +180,10 @@ def test_speed_response_finds_the_delay_and_the_rates(tmp_path):
         for a, c, x, y in zip(t, v_cmd, *v.T, strict=True)]
     path.write_text("\n".join(lines) + "\n")
     rows = sr.main(sr.Config(csvs=(path,), out=tmp_path / "r.csv"))
-    assert [r["world"] for r in rows] == [0, 1] and abs(rows[0]["lag_s"] - 1.4) < 0.05
+    assert [r["column"] for r in rows] == ["v_avg_0", "v_avg_1"] and abs(rows[0]["lag_s"] - 1.4) < 0.05
+    (tmp_path / "f.csv").write_text("\n".join(line.rsplit(",", 1)[0].replace("v_avg_0", "R-FL-high")
+                                               .replace("v_avg_1", "R-FL-low") for line in lines) + "\n")
+    rows = sr.main(sr.Config(csvs=(tmp_path / "f.csv",), out=tmp_path / "r2.csv"))  # fig_speed_tracking layout
+    assert [r["column"] for r in rows] == ["R-FL-high", "R-FL-low"] and abs(rows[1]["lag_s"] - 1.4) < 0.05
     with pytest.raises(ValueError, match="no such CSV"):
         sr.Config(csvs=(tmp_path / "nope.csv",))
