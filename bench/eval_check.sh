@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Do committed checkpoints evaluate the same under other code? Evaluates each committed checkpoint
 # below (deterministic SWEEP, seed 900001) under each given commit's code and compares the output
-# CSVs and summaries with the first commit's, byte for byte (summaries without their paths).
+# CSVs and summaries with the first commit's, byte for byte (summaries without their paths, on the
+# keys both commits write).
 #   bash bench/eval_check.sh REV [REV ...]        e.g. bash bench/eval_check.sh 85820a1 HEAD
 # As bench/resume_check.sh: one git worktree per commit, PYTHONPATH pinned to it, this checkout's
 # compiled extensions and checkpoints. The task-space checkpoints go through
@@ -49,7 +50,7 @@ bad = 0
 for name, d in outs[1:]:
     d = pathlib.Path(d)
     for name_ in sorted({p.name for p in ref.iterdir()} | {p.name for p in d.iterdir()}):
-        f, g = ref / name_, d / name_
+        f, g, note = ref / name_, d / name_, ""
         if f.suffix in (".log", ".png"):
             continue
         if not (f.exists() and g.exists()):
@@ -57,12 +58,15 @@ for name, d in outs[1:]:
         elif f.suffix == ".npz":
             a, b = np.load(f), np.load(g)
             same = set(a.files) == set(b.files) and all(np.array_equal(a[k], b[k], equal_nan=True) for k in a.files)
-        elif f.name.endswith("_summary.json"):
+        elif f.name.endswith("_summary.json"):  # the keys both commits write (a new one is listed, not a difference)
             a, b = json.loads(f.read_text()), json.loads(g.read_text())
-            same = {k: v for k, v in a.items() if k != "checkpoint"} == {k: v for k, v in b.items() if k != "checkpoint"}
+            common = (a.keys() & b.keys()) - {"checkpoint"}
+            same = all(a[k] == b[k] for k in common)
+            if a.keys() != b.keys():
+                note = f" (keys only in one: {sorted(a.keys() ^ b.keys())})"
         else:
             same = f.read_bytes() == g.read_bytes()
         bad += not same
-        print(f"{name} vs {ref_name}: {f.name} {'equal' if same else 'DIFFERS'}")
+        print(f"{name} vs {ref_name}: {f.name} {'equal' if same else 'DIFFERS'}{note}")
 sys.exit(1 if bad else 0)
 PY
