@@ -61,7 +61,7 @@ for name, d in outs[1:]:
         elif f.name.endswith("_summary.json"):  # the keys both commits write (a new one is listed, not a difference)
             a, b = json.loads(f.read_text()), json.loads(g.read_text())
             common = (a.keys() & b.keys()) - {"checkpoint"}
-            same = all(a[k] == b[k] for k in common)
+            same = all(json.dumps(a[k]) == json.dumps(b[k]) for k in common)  # NaN equal to NaN
             if a.keys() != b.keys():
                 note = f" (keys only in one: {sorted(a.keys() ^ b.keys())})"
         else:
