@@ -311,11 +311,11 @@ class TaskSpaceCoreBase(WorldsCore):
         self.info["ll_fallback"][i] = fallbacks
 
     # ------------------------------------------------------------------ observation
-    def _observe_task_space(self, idx, rel_xy, L_xy, base, L_com, mirror=None) -> np.ndarray:
+    def _observe_task_space(self, idx, rel_xy, L_xy, base, L_com, mirror=None) -> None:
         """The ALIP observation, reward terms r_vx, r_vy, r_Lcom and the shared info of worlds idx
         from the readout: rel_xy and L_xy (len(idx), 2) in the observation's frame, base positions
         (len(idx), 3), L_com (len(idx), 3); `mirror` (len(idx), 2) maps world velocities into the
-        observation's frame (None: the same frame). Returns the average velocity (len(idx), 2)."""
+        observation's frame (None: the same frame)."""
         v_avg = self._average_velocity(idx, base)
         v_des = self.v_des[idx]
         v_obs, v_des_obs = (v_avg, v_des) if mirror is None else (v_avg * mirror, v_des * mirror)
@@ -330,4 +330,3 @@ class TaskSpaceCoreBase(WorldsCore):
         self.info["v_des"][idx] = v_des
         self.info["base_pos"][idx] = base
         self.info["episode_step"][idx, 0] = self.episode_step[idx]
-        return v_avg
