@@ -7,8 +7,9 @@ loaded when the library is opened.
 
 - `_fastll` (C): the planar gait + feedback linearization + ticks, against mujoco's headers.
 - `_fasttsid` (C++17): Digit's 3D gait + TSID + ticks, against pinocchio's C++ API (the
-  `libpinocchio` wheel that `pin` installs), Eigen (`cmeel-eigen`) and ProxQP's header-only dense
-  solver (`proxsuite`); pyproject.toml's build requirements bring all three.
+  `libpinocchio` wheel that `pin` installs), Eigen (`cmeel-eigen`), ProxQP's header-only dense
+  solver (`proxsuite`) and eiquadprog's active-set solver (`eiquadprog`, libeiquadprog, which
+  fast_tsid.py loads before the library); pyproject.toml's build requirements bring all four.
 """
 
 import os
@@ -46,15 +47,17 @@ def _cmeel_prefix() -> Path:
     """The cmeel prefix holding pinocchio's, Eigen's and proxsuite's headers; a clear error names
     what is missing."""
     need = {"pinocchio/multibody.hpp": "libpinocchio (installed by pin==4.1.0)",
-            "eigen3/Eigen/Core": "cmeel-eigen", "proxsuite/proxqp/dense/dense.hpp": "proxsuite"}
+            "eigen3/Eigen/Core": "cmeel-eigen", "proxsuite/proxqp/dense/dense.hpp": "proxsuite",
+            "eiquadprog/eiquadprog-fast.hpp": "eiquadprog"}
     for entry in sys.path:
         prefix = Path(entry) / "cmeel.prefix"
         if (prefix / "include" / "pinocchio").is_dir():
             missing = [f"{h} (from {pkg})" for h, pkg in need.items() if not (prefix / "include" / h).exists()]
             if missing:
                 raise RuntimeError(f"building _fasttsid: missing headers under {prefix / 'include'}: {missing}")
-            if not (prefix / "lib" / "libpinocchio_default.so").exists():
-                raise RuntimeError(f"building _fasttsid: {prefix / 'lib' / 'libpinocchio_default.so'} not found")
+            for lib in ("libpinocchio_default.so", "libeiquadprog.so"):
+                if not (prefix / "lib" / lib).exists():
+                    raise RuntimeError(f"building _fasttsid: {prefix / 'lib' / lib} not found")
             return prefix
     raise RuntimeError("building _fasttsid: no cmeel.prefix with pinocchio's C++ headers on sys.path "
                        f"({need['pinocchio/multibody.hpp']}); pyproject.toml's build requirements install it")
@@ -73,7 +76,7 @@ def _fasttsid() -> Extension:
         include_dirs=[str(prefix / "include"), str(prefix / "include" / "eigen3"), os.path.join(root, "include")],
         define_macros=PINOCCHIO_DEFINES,
         library_dirs=[str(prefix / "lib"), root],
-        libraries=["pinocchio_default"],
+        libraries=["pinocchio_default", "eiquadprog"],
         # -g0: without debug info (Python's CFLAGS add -g) the library is 0.9 MB instead of 114 MB,
         # which a Ray job's working_dir upload (100 MB limit) could not carry
         extra_compile_args=["-O3", "-std=c++17", "-g0"],

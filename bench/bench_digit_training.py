@@ -1,7 +1,7 @@
 """Digit training throughput under each low level: the same short training run (the main job's
 collector layout per worker: 8 worlds x 150 HL steps per batch, LSTM 2 x 256, one process, one
-thread) with the compiled C++ TSID and with the Python reference, in one process on the same
-machine state.
+thread) with the compiled C++ TSID (QP solver ProxQP, then eiquadprog: TSIDConfig.compiled_qp)
+and with the Python reference, in one process on the same machine state.
 
     python bench/bench_digit_training.py [--iterations 2] [--worlds 8] [--steps 150]
 
@@ -29,20 +29,21 @@ from tsl_rl.policy import PolicyConfig  # noqa: E402
 from tsl_rl.train import LogConfig, TrainConfig  # noqa: E402
 
 
-def run(low_level: str, iterations: int, worlds: int, steps: int, root: Path) -> dict:
-    run_dir = root / low_level
+def run(low_level: str, iterations: int, worlds: int, steps: int, root: Path, qp: str = "proxqp") -> dict:
+    name = low_level if low_level == "python" else f"{low_level} ({qp})"
+    run_dir = root / name.replace(" ", "_").replace("(", "").replace(")", "")
     cfg = Config(train=TrainConfig(iterations=iterations, steps_per_iter=steps, policy=PolicyConfig(hidden=256),
                                    collector=CollectorConfig(backend="single"),
                                    log=LogConfig(run_dir=str(run_dir), wandb=False, progress=False, eval_every=0,
                                                  checkpoint_every=iterations)),
                  num_worlds=worlds, eval_worlds=1, slope_max_deg=10.0, eval_video=False)
-    main("digit", cfg, {"low_level": low_level})
+    main("digit", cfg, {"low_level": low_level, "tsid": {"compiled_qp": qp}})
     with open(run_dir / "metrics.csv") as f:
         rows = list(csv.DictReader(f))
     frames = sum(float(r["frames"]) - (float(rows[i - 1]["frames"]) if i else 0.0) for i, r in enumerate(rows))
     t_col = sum(float(r["time_collect_s"]) for r in rows)
     t_learn = sum(float(r["time_learn_s"]) for r in rows)
-    return {"low_level": low_level, "frames": frames, "collect": frames / t_col, "learn": frames / t_learn,
+    return {"low_level": name, "frames": frames, "collect": frames / t_col, "learn": frames / t_learn,
             "total": frames / (t_col + t_learn), "learner_share": t_learn / (t_col + t_learn)}
 
 
@@ -55,8 +56,9 @@ def main_bench():
     torch.set_num_threads(1)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     with tempfile.TemporaryDirectory() as tmp:
-        rows = [run(ll, a.iterations, a.worlds, a.steps, Path(tmp)) for ll in ("compiled", "python")]
-    base = rows[1]
+        rows = [run("compiled", a.iterations, a.worlds, a.steps, Path(tmp), qp) for qp in ("proxqp", "eiquadprog")]
+        rows.append(run("python", a.iterations, a.worlds, a.steps, Path(tmp)))
+    base = rows[-1]
     head = ("| date | commit | machine | low level | worlds x steps x iterations | collect samples/s | "
             "learner samples/s | total samples/s | learner share | collect vs python | total vs python |")
     lines = [f"| {time.strftime('%Y-%m-%d')} | {commit} | {platform.processor() or platform.machine()} 1thr | "

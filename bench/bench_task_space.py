@@ -2,10 +2,12 @@
 
     python bench/bench_task_space.py [--robots rabbit walker2d digit] [--worlds 16] [--steps 150]
 
-Digit (envs/digit_env.py, 3D ALIP planner at 0.5 m/s) has two low levels: "tsid" (Python gait,
-pinocchio + piqp TSID, the reference) and "tsid_compiled" (the HL step's ticks in C++: pinocchio
-C++ + ProxQP, tsl_rl/control/fast_tsid.py). The reference records its torques for the replay; the
-compiled one runs the same episode (tests/test_fast_tsid.py: same rollout) against that replay.
+Digit (envs/digit_env.py, 3D ALIP planner at 0.5 m/s) has three low levels: "tsid" (Python gait,
+pinocchio + piqp TSID, the reference), "tsid_compiled" (the HL step's ticks in C++: pinocchio
+C++ + ProxQP, tsl_rl/control/fast_tsid.py) and "tsid_compiled_eiquadprog" (the same with
+eiquadprog's active-set QP solver, TSIDConfig.compiled_qp). The reference records its torques for
+the replay; the compiled ones run the same episode (tests/test_fast_tsid.py: same rollout) against
+that replay.
 Both rows give the TSID call alone in us per tick (the compiled one timed inside C++).
 
 The env runs the ALIP planner (planner time included). The reference (Python) low level runs
@@ -35,9 +37,11 @@ from tsl_rl.planners import alip3d_planner_for, alip_planner_for
 
 def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = False):
     if robot == "digit":
+        compiled = low_level.startswith("tsid_compiled")
+        qp = "eiquadprog" if low_level == "tsid_compiled_eiquadprog" else "proxqp"
         env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_range_y=(0.0, 0.0),
                        speed_resample_prob=0.0, slope_range_deg=(0.0, 0.0),
-                       low_level="compiled" if low_level == "tsid_compiled" else "python")
+                       low_level="compiled" if compiled else "python", tsid={"compiled_qp": qp})
     else:
         env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_resample_prob=0.0,
                        low_level=low_level)
@@ -45,16 +49,15 @@ def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = 
     td = env.reset()
     init = [(w.d.qpos.copy(), w.d.qvel.copy(), w.d.mocap_quat.copy()) for w in env.worlds]
     ctrls = [[] for _ in env.worlds]
-    step_name = "tick" if robot == "digit" else "step"
     if record:
         for i, w in enumerate(env.worlds):
-            orig = getattr(w, step_name)
+            orig = w.step  # one world API (WorldBase.step) for the planar and the 3D worlds
 
             def rec(u, _orig=orig, _log=ctrls[i]):
                 _log.append(np.array(u))
                 _orig(u)
 
-            setattr(w, step_name, rec)
+            w.step = rec
     env.controller_time = 0.0
     if low_level == "tsid":  # time the Python TSID calls alone
         ctl = env.controller
@@ -76,7 +79,7 @@ def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = 
         for _ in range(steps):
             td = env.step(planner(td))["next"]
     elapsed = time.perf_counter() - t0
-    if low_level == "tsid_compiled":
+    if low_level.startswith("tsid_compiled"):
         env.controller_time = env.controller.solve_seconds
     return env, init, ctrls, elapsed
 
@@ -103,9 +106,10 @@ def bench(robot: str, worlds: int, steps: int, low_levels) -> list[dict]:
         env, init, ctrls, t_env = run_env(robot, worlds, steps, "tsid", record=True)
         t_ph, datas = replay(env.model, init, ctrls)
         runs = {"tsid": (env, t_env)}
-        if "tsid_compiled" in low_levels or "fast" in low_levels:
-            e, _, _, t_e = run_env(robot, worlds, steps, "tsid_compiled")
-            runs["tsid_compiled"] = (e, t_e)
+        for name in ("tsid_compiled", "tsid_compiled_eiquadprog"):
+            if name in low_levels or "fast" in low_levels:
+                e, _, _, t_e = run_env(robot, worlds, steps, name)
+                runs[name] = (e, t_e)
         ticks = worlds * steps * env.cfg.episode.ticks_per_step
         rows = []
         for name, (e, t_e) in runs.items():

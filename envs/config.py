@@ -124,8 +124,9 @@ def flat_keys(cfg) -> list[str]:
 
 def replace_checked(base, **overrides):
     """`base` with `overrides`, given as flat keys (a part's fields, or a whole part by its field
-    name) or as the config's own fields; an unknown key raises ValueError listing the valid ones
-    (no silent defaults for typos)."""
+    name) or as the config's own fields; a nested config field (Digit's `tsid`, `gait`) also takes
+    a dict of some of its fields (`tsid={"compiled_qp": "eiquadprog"}`). An unknown key raises
+    ValueError listing the valid ones (no silent defaults for typos)."""
     parts = _parts(base)
     owner = {f.name: name for name, p in parts.items() for f in dataclasses.fields(p)}
     own = {f.name for f in dataclasses.fields(base)}
@@ -133,6 +134,14 @@ def replace_checked(base, **overrides):
     if unknown:
         raise ValueError(f"unknown {type(base).__name__} keys {unknown}; valid keys: {sorted(flat_keys(base))}")
     top = {k: v for k, v in overrides.items() if k in own}
+    for k, v in top.items():  # a nested config given as a dict of some of its fields (JSON-friendly)
+        cur = getattr(base, k)
+        if isinstance(v, dict) and dataclasses.is_dataclass(cur):
+            fields = {f.name for f in dataclasses.fields(cur)}
+            if set(v) - fields:
+                raise ValueError(f"unknown {type(cur).__name__} keys {sorted(set(v) - fields)} in {k}={v!r}; "
+                                 f"valid keys: {sorted(fields)}")
+            top[k] = dataclasses.replace(cur, **v)
     for name in parts:
         sub = {k: v for k, v in overrides.items() if owner.get(k) == name}
         if sub:

@@ -186,11 +186,12 @@ def test_tsid_retries_a_failed_updated_solver_fresh_before_the_fallback(model, t
     assert ctl.n_resetups == 2 and ctl.n_fallbacks == 1 and ctl.last_fallback and np.all(np.isfinite(tau))
 
 
-def _walk(vx, vy, seconds=9.0, slope_deg=0.0):
+def _walk(vx, vy, seconds=9.0, slope_deg=0.0, qp="proxqp"):
     from envs import make_env  # noqa: PLC0415
     from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415
 
-    env = make_env("digit", num_worlds=1, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope_deg, slope_deg))
+    env = make_env("digit", num_worlds=1, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope_deg, slope_deg),
+                   tsid={"compiled_qp": qp})
     planner = alip3d_planner_for(env)
     env.set_seed(0)
     td = env.reset()
@@ -218,10 +219,14 @@ def _walk(vx, vy, seconds=9.0, slope_deg=0.0):
     return env, td, np.array(base), np.array(gap)
 
 
+QP_SOLVERS = ["proxqp", "eiquadprog"]  # the compiled TSID's QP solvers (TSIDConfig.compiled_qp)
+
+
+@pytest.mark.parametrize("qp", QP_SOLVERS)
 @pytest.mark.parametrize("vx,vy", [(0.5, 0.0), (0.8, 0.0), (0.0, 0.3), (-0.3, 0.0)])
-def test_alip_planner_walks_digit_nine_seconds(vx, vy):
+def test_alip_planner_walks_digit_nine_seconds(vx, vy, qp):
     """Acceptance: 9 s without a fall, |v_avg - v_d| < 0.15 m/s over the last 5 s, legs never cross."""
-    env, td, base, gap = _walk(vx, vy)
+    env, td, base, gap = _walk(vx, vy, qp=qp)
     k = int(round(5.0 / env.dt_hl))
     v = (base[-1, :2] - base[-1 - k, :2]) / (k * env.dt_hl)
     assert np.linalg.norm(v - np.array([vx, vy])) < 0.15, v
@@ -230,11 +235,12 @@ def test_alip_planner_walks_digit_nine_seconds(vx, vy):
     assert int(td["info", "ll_fallback_episode"][0, 0]) <= 10  # of 9,000 TSID solves
 
 
+@pytest.mark.parametrize("qp", QP_SOLVERS)
 @pytest.mark.parametrize("slope_deg", [10.0, -10.0])
-def test_alip_planner_walks_digit_on_ten_degree_slopes(slope_deg):
+def test_alip_planner_walks_digit_on_ten_degree_slopes(slope_deg, qp):
     """The training range's steepest slope (10 deg uphill) and the same downhill at 0.5 m/s: no
     fall, speed along the slope within 0.1 m/s (measured 0.45 up, 0.50 down)."""
-    env, td, base, gap = _walk(0.5, 0.0, slope_deg=slope_deg)
+    env, td, base, gap = _walk(0.5, 0.0, slope_deg=slope_deg, qp=qp)
     k = int(round(5.0 / env.dt_hl))
     d = base[-1] - base[-1 - k]
     a = np.radians(slope_deg)

@@ -1,6 +1,8 @@
 """The compiled Digit low level (tsl_rl/control/fast_tsid.py) against the Python TSID, its oracle:
 rigid-body terms, torques on recorded walking ticks, whole rollouts, counters and bad input."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -12,6 +14,7 @@ from tsl_rl.control.fast_tsid import FastTSID
 from tsl_rl.planners import alip3d_planner_for
 
 pytestmark = pytest.mark.skipif(not fast_tsid.available(), reason="_fasttsid not built")
+QP_SOLVERS = ["proxqp", "eiquadprog"]  # TSIDConfig.compiled_qp
 
 
 def _env(low_level, vx=0.5, vy=0.0, slope=0.0, worlds=1, **kw):
@@ -58,12 +61,25 @@ def test_compiled_model_has_the_twins_mass_matrix_and_bias(walking_ticks):
         assert np.abs(h - pin.nonLinearEffects(model, data, q, v)).max() < 1e-10
 
 
-def test_compiled_torques_equal_python_on_walking_ticks(walking_ticks):
+def _with_qp(controller, qp):
+    """A FastTSID of the Python `controller` with QP solver `qp` (TSIDConfig.compiled_qp)."""
+    cfg = controller.cfg
+    controller.cfg = dataclasses.replace(cfg, compiled_qp=qp)
+    try:
+        return FastTSID(controller)
+    finally:
+        controller.cfg = cfg
+
+
+@pytest.mark.parametrize("qp", QP_SOLVERS)
+def test_compiled_torques_equal_python_on_walking_ticks(walking_ticks, qp):
     """Acceptance: >= 2,000 recorded ticks (every 50th after a fresh setup, the rest warm-started
-    as in a rollout): median |dtau| <= 0.01 N m, max <= 0.5 N m."""
+    as in a rollout; eiquadprog keeps no state between ticks): median |dtau| <= 0.01 N m, max <=
+    0.5 N m. Measured (2026-12-22): median 6e-7 / 3e-7 N m, max 0.106 N m for both."""
     env, rec = walking_ticks
     assert len(rec) >= 2000 and not any(r[5] for r in rec)
-    fast = FastTSID(env.controller)
+    fast = _with_qp(env.controller, qp)
+    assert fast.qp_solver == qp
     err, fresh = [], 0
     for k, (q, v, stance, targets, tau, _) in enumerate(rec):
         if k % 50 == 0:
@@ -76,11 +92,12 @@ def test_compiled_torques_equal_python_on_walking_ticks(walking_ticks):
     assert np.median(err) <= 0.01 and err.max() <= 0.5, (np.median(err), err.max())
 
 
-def test_compiled_rollout_follows_the_python_one():
+@pytest.mark.parametrize("qp", QP_SOLVERS)
+def test_compiled_rollout_follows_the_python_one(qp):
     """The whole HL step in C++ walks the same episode as the Python loop (3 s at 0.5 m/s)."""
     base = {}
     for ll in ("python", "compiled"):
-        env = _env(ll)
+        env = _env(ll, tsid={"compiled_qp": qp})
         planner, td = alip3d_planner_for(env), env.reset()
         for _ in range(100):
             td = env.step(planner(td))["next"]
@@ -90,11 +107,12 @@ def test_compiled_rollout_follows_the_python_one():
     assert np.abs(base["python"] - base["compiled"]).max() < 1e-4 and steps >= 6
 
 
-def test_compiled_counters_and_bad_input():
-    env = _env("compiled")
+@pytest.mark.parametrize("qp", QP_SOLVERS)
+def test_compiled_counters_and_bad_input(qp):
+    env = _env("compiled", tsid={"compiled_qp": qp})
     env.reset()
     fast = env.controller
-    assert isinstance(fast, FastTSID)
+    assert isinstance(fast, FastTSID) and fast.qp_solver == qp
     w = env.worlds[0]
     q, v = w.state()
     targets = T.TSIDTargets(torso_rpy=np.zeros(3), base_height=0.9)
@@ -104,13 +122,26 @@ def test_compiled_counters_and_bad_input():
     n0 = fast.n_fallbacks
     tau, sat = fast(np.full_like(q, np.nan), v, "left", targets)
     assert fast.last_fallback and fast.n_fallbacks == n0 + 1 and not tau.any() and not sat
-    # a QP that cannot be solved (non-finite references): retried fresh, then the PD fallback
+    # a QP that cannot be solved (non-finite references): the PD fallback, after a fresh ProxQP
+    # setup (eiquadprog keeps no solver state, so it gets no retry)
     bad = T.TSIDTargets(torso_rpy=np.array([np.nan, 0.0, 0.0]), base_height=0.9)
+    r0 = fast.n_resetups
     tau, _ = fast(q, v, "double", bad)
-    assert fast.last_fallback and fast.n_fallbacks == n0 + 2 and fast.n_resetups >= 1
+    assert fast.last_fallback and fast.n_fallbacks == n0 + 2
+    assert fast.n_resetups == r0 + (1 if qp == "proxqp" else 0)
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= fast.limit)
     with pytest.raises(ValueError, match="stance"):
         fast(q, v, "hopping", targets)
+    # the solver recovers on the next solvable QP
+    tau, _ = fast(q, v, "double", targets)
+    assert not fast.last_fallback and np.all(np.isfinite(tau))
+
+
+def test_compiled_qp_solver_is_checked():
+    with pytest.raises(ValueError, match="compiled_qp must be one of.*'osqp'"):
+        T.TSIDConfig(compiled_qp="osqp")
+    with pytest.raises(ValueError, match="unknown TSIDConfig keys \\['qp'\\]"):
+        make_env("digit", num_worlds=1, tsid={"qp": "eiquadprog"})
 
 
 def test_compiled_env_divergence_goes_down_the_sim_failure_path():

@@ -10,7 +10,10 @@
 // QP: the same formulation as the Python TSID (decision variables nudot and the stance wrenches,
 // base dynamics and stance contacts as equalities, torque, toe-motor and wrench-cone rows as
 // inequalities), with the two-sided torque rows written once (ProxQP takes l <= C x <= u).
-// Each stance mode keeps its solver and warm-starts from the previous tick's solution.
+// Two QP solvers, chosen per handle (ft_set_solver): ProxQP's dense solver (0, the default), whose
+// solver per stance mode warm-starts from the previous tick's solution, or eiquadprog's
+// Goldfarb-Idnani dual active-set method (1, EiquadprogFast), which starts each tick from the
+// unconstrained optimum and solves the active set exactly (no warm start to carry).
 
 #include <algorithm>
 #include <array>
@@ -29,6 +32,7 @@
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <proxsuite/proxqp/dense/dense.hpp>
+#include <eiquadprog/eiquadprog-fast.hpp>
 
 #include <mujoco/mujoco.h>
 
@@ -126,6 +130,10 @@ struct Mode {
   MatrixXd P, A, C, At, Jc, cone, B;
   VectorXd c, b, l, u, acc_c, w0;
   std::unique_ptr<pq::dense::QP<double>> qp;
+  // eiquadprog: the one-sided rows CI x + ci0 >= 0 of (l <= C x <= u), and the solution
+  std::unique_ptr<eiquadprog::solvers::EiquadprogFast> gi;
+  MatrixXd CI;
+  VectorXd ci0, ce0, x;
 };
 
 // v = G nu with G a column selection plus the joint couplings (dependent row i = ratio x row of
@@ -147,6 +155,7 @@ struct Tsid {
   // tick (a solver shared by worlds in different states started far from each solution)
   std::vector<std::array<Mode, 3>> worlds;
   bool configured = false;
+  int solver = 0;  // 0 ProxQP, 1 eiquadprog (ft_set_solver)
   long n_solves = 0, n_fallbacks = 0, n_resetups = 0;
   double solve_seconds = 0.0;  // wall time inside ft_solve (bench/: the controller alone)
 };
@@ -215,6 +224,7 @@ void init_mode(Tsid& s, Mode& md, int stance) {
   C(9, 5) = 1.0, C(9, 2) = -mu * cy;
   C(10, 5) = -1.0, C(10, 2) = -mu * cy;
   md.qp.reset();
+  md.gi.reset();
 }
 
 bool finite(const double* x, int n) {
@@ -223,8 +233,42 @@ bool finite(const double* x, int n) {
   return true;
 }
 
-// Solve mode md's QP (assembled in md); warm-started when its solver exists. Returns success.
+// eiquadprog on mode md's QP: the two-sided rows split into one-sided ones (infinite bounds
+// dropped), the equalities as A x - b = 0. The solution goes to md.x. Returns success.
+bool gi_solve(Tsid& s, Mode& md, bool& fresh, int& iters) {
+  const double big = 1e19;
+  int n_one = 0;
+  for (int i = 0; i < md.nin; i++) n_one += (md.u[i] < big) + (md.l[i] > -big);
+  fresh = !md.gi || md.CI.rows() != n_one;
+  if (fresh) {
+    md.gi = std::make_unique<eiquadprog::solvers::EiquadprogFast>();
+    md.gi->reset(md.nx, md.neq, n_one);
+    md.gi->setMaxIter(s.p.max_iter);
+    md.CI.resize(n_one, md.nx);
+    md.ci0.resize(n_one);
+    md.x = VectorXd::Zero(md.nx);
+  }
+  int k = 0;
+  for (int i = 0; i < md.nin; i++) {
+    if (md.u[i] < big) {  // u - C x >= 0
+      md.CI.row(k) = -md.C.row(i);
+      md.ci0[k++] = md.u[i];
+    }
+    if (md.l[i] > -big) {  // C x - l >= 0
+      md.CI.row(k) = md.C.row(i);
+      md.ci0[k++] = -md.l[i];
+    }
+  }
+  md.ce0 = -md.b;
+  auto status = md.gi->solve_quadprog(md.P, md.c, md.A, md.ce0, md.CI, md.ci0, md.x);
+  iters = md.gi->getIteratios();
+  return status == eiquadprog::solvers::EIQUADPROG_FAST_OPTIMAL && md.x.allFinite();
+}
+
+// Solve mode md's QP (assembled in md) with the handle's solver; ProxQP warm-starts when its
+// solver exists. The solution goes to md.x. Returns success.
 bool qp_solve(Tsid& s, Mode& md, bool& fresh, int& iters) {
+  if (s.solver == 1) return gi_solve(s, md, fresh, iters);
   fresh = !md.qp;
   try {
     if (fresh) {
@@ -253,8 +297,8 @@ bool qp_solve(Tsid& s, Mode& md, bool& fresh, int& iters) {
     return false;
   }
   iters = int(md.qp->results.info.iter);
-  return md.qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED &&
-         md.qp->results.x.allFinite();
+  md.x = md.qp->results.x;
+  return md.qp->results.info.status == pq::QPSolverOutput::PROXQP_SOLVED && md.x.allFinite();
 }
 
 }  // namespace
@@ -374,7 +418,17 @@ void ft_reset(void* h, int world) {
   Tsid* s = static_cast<Tsid*>(h);
   for (int i = 0; i < int(s->worlds.size()); i++)
     if (world < 0 || world == i)
-      for (auto& md : s->worlds[i]) md.qp.reset();
+      for (auto& md : s->worlds[i]) md.qp.reset(), md.gi.reset();
+}
+
+// The QP solver of every solve from now on: 0 ProxQP (the default), 1 eiquadprog. The solvers
+// are forgotten. Returns 0, or -1 for an unknown solver.
+int ft_set_solver(void* h, int solver) {
+  Tsid* s = static_cast<Tsid*>(h);
+  if (solver != 0 && solver != 1) return -1;
+  s->solver = solver;
+  ft_reset(h, -1);
+  return 0;
 }
 
 void ft_counters(void* h, long* out) {
@@ -582,7 +636,8 @@ static int solve_impl(Tsid* s, int world, const double* q, const double* v, int 
   }
   FT_TOC(1, 1);
   FT_TIC(2);
-  // solve; an updated solver that fails gets one fresh setup on the same QP before the fallback
+  // solve; an updated ProxQP solver that fails gets one fresh setup on the same QP before the
+  // fallback (eiquadprog keeps no state between ticks: its failure is final)
   bool ok = false, fresh = false;
   for (int attempt = 0; attempt < 2; attempt++) {
     int iters = 0;
@@ -590,14 +645,14 @@ static int solve_impl(Tsid* s, int world, const double* q, const double* v, int 
     res->iterations += iters;
     if (ok) break;
     md.qp.reset();
-    if (fresh) break;
+    if (fresh || s->solver == 1) break;
     s->n_resetups++;
   }
   FT_TOC(2, 2);
   res->fresh = fresh;
   for (int i = 0; i < 12; i++) res->wrench[i] = 0.0;
   if (ok) {
-    const VectorXd& x = md.qp->results.x;
+    const VectorXd& x = md.x;
     VectorXd t = md.At * x + bt;
     for (int a = 0; a < nu; a++) tau[a] = t[a];
     if (single) {

@@ -1,7 +1,8 @@
 """Compiled TSID for the 3D robot (Digit), driven through ctypes: the QP of
 tsl_rl.control.tsid.TaskSpaceID (same formulation, same counters, same fallback) on pinocchio's
-C++ API and ProxQP's dense solver, plus one HL step of the 3D gait + TSID + MuJoCo ticks in C++
-(`_fasttsid.cpp`, built at install time by setup.py).
+C++ API and a QP solver library (TSIDConfig.compiled_qp: ProxQP's dense solver, or eiquadprog's
+active-set solver), plus one HL step of the 3D gait + TSID + MuJoCo ticks in C++ (`_fasttsid.cpp`,
+built at install time by setup.py).
 
 `FastTSID(reference)` copies everything from a configured Python `TaskSpaceID` (the readable
 reference and test oracle): the pinocchio model is rebuilt joint by joint in C++ from the Python
@@ -12,6 +13,7 @@ whole HL step of one world in C++ (no Python per tick).
 """
 
 import ctypes
+import sys
 from pathlib import Path
 
 import mujoco  # noqa: F401  (loads libmujoco, which the library links by soname)
@@ -19,7 +21,7 @@ import numpy as np
 import pinocchio as pin  # noqa: F401  (loads libpinocchio_default, linked by soname)
 
 from tsl_rl.control.fast import extension_path
-from tsl_rl.control.tsid import STANCE_MODES, TaskSpaceID, TSIDTargets
+from tsl_rl.control.tsid import COMPILED_QP_SOLVERS, STANCE_MODES, TaskSpaceID, TSIDTargets
 from tsl_rl.gait import GaitConfig
 from tsl_rl.gait3d import Gait3D
 
@@ -87,6 +89,19 @@ def _library_path() -> Path:
     return extension_path("_fasttsid")
 
 
+def _load_eiquadprog() -> None:
+    """Load libeiquadprog (the `eiquadprog` wheel's, under a cmeel.prefix on sys.path) with global
+    symbols, so the library, which links it by soname, resolves it (it has no Python module that
+    would load it, as `import pinocchio` loads libpinocchio_default)."""
+    for entry in sys.path:
+        lib = Path(entry or ".") / "cmeel.prefix" / "lib" / "libeiquadprog.so"
+        if lib.exists():
+            ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
+            return
+    raise ImportError("the compiled TSID needs libeiquadprog.so from the `eiquadprog` wheel (a dependency of "
+                      "tsl-rl: `pip install -e .`); no cmeel.prefix/lib/libeiquadprog.so on sys.path")
+
+
 _LIB = None
 _P = ctypes.POINTER
 
@@ -95,13 +110,15 @@ def library() -> ctypes.CDLL:
     """The loaded C++ library (loaded once per process)."""
     global _LIB
     if _LIB is None:
+        _load_eiquadprog()
         lib = ctypes.CDLL(str(_library_path()))
         vp, dp = ctypes.c_void_p, _P(_D)
         sig = {"ft_new": ([_D, _D, _D], vp), "ft_free": ([vp], None),
                "ft_add_joint": ([vp, _I, _I, dp, dp, dp, ctypes.c_char_p], _I),
                "ft_add_frame": ([vp, ctypes.c_char_p, _I, dp], _I), "ft_finalize": ([vp, dp], _I),
                "ft_terms": ([vp, dp, dp, dp, dp], None), "ft_configure": ([vp, _P(FtParams), _I], _I),
-               "ft_reset": ([vp, _I], None), "ft_counters": ([vp, _P(_L)], None), "ft_solve_seconds": ([vp], _D),
+               "ft_reset": ([vp, _I], None), "ft_set_solver": ([vp, _I], _I), "ft_counters": ([vp, _P(_L)], None),
+               "ft_solve_seconds": ([vp], _D),
                "ft_solve": ([vp, _I, dp, dp, _I, _P(FtTargets), dp, _P(FtResult)], _I),
                "ft_hl_step": ([vp, _I, vp, vp, _P(FtGaitParams), _P(FtGait), _I, _P(FtOut)], _I)}
         for name, (args, res) in sig.items():
@@ -168,6 +185,9 @@ class FastTSID:
         self.worlds = int(worlds)
         if self.lib.ft_configure(self._h, ctypes.byref(self.params), self.worlds) != 0:
             raise ValueError("compiled TSID: ft_configure rejected the parameters (sizes)")
+        self.qp_solver = reference.cfg.compiled_qp
+        if self.lib.ft_set_solver(self._h, COMPILED_QP_SOLVERS[self.qp_solver]) != 0:
+            raise ValueError(f"compiled TSID: the library does not take QP solver {self.qp_solver!r}")
         self.nu, self.limit = reference.nu, reference.limit
         self.last_fallback, self.last_wrench = False, np.zeros(12)
         self.last_iterations = 0

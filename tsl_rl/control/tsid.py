@@ -35,6 +35,9 @@ from tsl_rl.control.pin_model import PinTwin
 STANCE_MODES = ("left", "right", "double")
 
 
+COMPILED_QP_SOLVERS = {"proxqp": 0, "eiquadprog": 1}  # TSIDConfig.compiled_qp -> _fasttsid's solver id
+
+
 @dataclass(frozen=True)
 class TSIDConfig:
     """Gains [1/s^2, 1/s], weights and contact limits of the TSID."""
@@ -78,6 +81,9 @@ class TSIDConfig:
     # tighter tolerance than piqp's 1e-6 (1e-7: torques within 3e-5 N m of a 1e-11 solve)
     prox_eps_abs: float = 1e-7
     max_iter: int = 200  # typical solves take 10-25 iterations; 1 in 10^4 standing ticks needed 123
+    # the compiled TSID's QP solver (this Python TSID always uses piqp): "proxqp" (ProxQP's dense
+    # solver, warm-started per world and stance) or "eiquadprog" (Goldfarb-Idnani dual active set)
+    compiled_qp: str = "proxqp"
 
     def __post_init__(self):
         gains = (self.kp_torso, self.kd_torso, self.kp_height, self.kd_height, self.kp_com, self.kd_com,
@@ -86,6 +92,9 @@ class TSIDConfig:
                    self.w_leg_posture, self.w_reg, self.w_reg_wrench)
         if min(gains) < 0 or min(weights) < 0:
             raise ValueError(f"TSIDConfig gains and weights must be >= 0, got {self}")
+        if self.compiled_qp not in COMPILED_QP_SOLVERS:
+            raise ValueError(f"TSIDConfig.compiled_qp must be one of {sorted(COMPILED_QP_SOLVERS)}, "
+                             f"got {self.compiled_qp!r}")
         if self.mu <= 0 or not 0 < self.friction_margin <= 1 or self.f_min < 0:
             raise ValueError(f"TSIDConfig: need mu > 0, 0 < friction_margin <= 1, f_min >= 0; got mu={self.mu}, "
                              f"friction_margin={self.friction_margin}, f_min={self.f_min}")
