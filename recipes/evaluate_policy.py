@@ -49,6 +49,8 @@ class Config:
     # evaluate under another LL without retraining; "" = the env's default (planar: "fast" C FL,
     # or "reference", "idqp"; digit: "compiled" C++ TSID, or "python")
     low_level: str = ""
+    # the compiled TSID's QP solver (digit: "proxqp" or "eiquadprog", TSIDConfig.compiled_qp); "" = the default
+    compiled_qp: str = ""
     out: Path = Path("results/eval")  # output folder
     name: str = ""  # output stem; default <robot>_<checkpoint stem>
     dump: bool = False  # write <out>/<name>_trajectory.npz (envs/trajectory.py)
@@ -81,6 +83,11 @@ def main(cfg: Config) -> dict:
         if cfg.dump:  # the planar C path has no per-tick hook
             low_level = envs.per_tick_low_level(low_level)
         over["low_level"] = low_level
+    if cfg.compiled_qp:
+        if not hasattr(base, "tsid"):
+            raise ValueError(f"compiled_qp={cfg.compiled_qp!r} is a TSID setting; env {cfg.robot!r} has no TSID "
+                             f"(expected a Digit task-space env)")
+        over["tsid"] = {"compiled_qp": cfg.compiled_qp}
     recorder = {}
 
     def attach(base_env):
@@ -103,6 +110,7 @@ def main(cfg: Config) -> dict:
     summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "profile": cfg.profile,
                "settle_steps": cfg.settle_steps, "randomized": cfg.randomize,
                "slope_deg_per_world": np.round(np.rad2deg(base_env.alpha), 3).tolist(),
+               **({"compiled_qp": base_env.cfg.tsid.compiled_qp} if hasattr(base_env.cfg, "tsid") else {}),
                "iteration": ck["iteration"],
                "frames": ck["frames"],
                "wall_min": ck.get("wall_s", float("nan")) / 60, "falls": int(term.any(0).sum()),

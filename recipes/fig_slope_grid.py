@@ -58,6 +58,7 @@ class Config:
     wandb: bool = True
     wandb_online: bool = False
     replot: bool = False  # redraw from <out>/slope_grid_<robot>.csv (the committed episodes) without simulating
+    compiled_qp: str = ""  # digit: the compiled TSID's QP solver ("proxqp", "eiquadprog"); "" = the default
 
     def __post_init__(self):
         if not self.speeds or not self.slopes or self.episodes < 1:
@@ -73,9 +74,11 @@ class Config:
 
 
 def grid_cell(checkpoint: str, robot: str, episodes: int, seed: int, v: float, vy: float, alpha: float,
-              seconds: float, settle_s: float) -> list[dict]:
+              seconds: float, settle_s: float, compiled_qp: str = "") -> list[dict]:
     """One cell: `episodes` worlds at constant command (v, vy) on slope alpha -> episode_table rows."""
     kw = {"speed_range_y": (vy, vy)} if robot_traits(robot).lateral else {}
+    if compiled_qp:
+        kw["tsid"] = {"compiled_qp": compiled_qp}
     logs, env, _ = run_policy(Path(checkpoint), robot, episodes, seed, env_factory=TrainingEnvFactory,
                               speed_range=(v, v), speed_resample_prob=0.0, slope_range_deg=(alpha, alpha),
                               episode_steps=episode_steps_for(seconds, robot),
@@ -91,6 +94,8 @@ def main(cfg: Config) -> dict:
     stem = f"slope_grid_{cfg.robot}"
     common = {"checkpoint": str(cfg.checkpoint), "robot": cfg.robot, "episodes": cfg.episodes, "seed": cfg.seed,
               "seconds": cfg.seconds, "settle_s": cfg.settle_s}
+    if cfg.compiled_qp:  # only when set, so that the caches of earlier grids still match
+        common["compiled_qp"] = cfg.compiled_qp
     grid = [{**common, "v": v, "vy": vy, "alpha": a} for a in cfg.slopes for vy in cfg.speeds_y for v in cfg.speeds]
     cache = cfg.out / f".{stem}.progress.jsonl"  # finished cells; an interrupted grid resumes from it
     key = {**common, "checkpoint_sha256": file_sha256(cfg.checkpoint)}

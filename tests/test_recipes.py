@@ -372,3 +372,15 @@ def test_evaluate_policy_slope_is_explicit(tmp_path, actor_checkpoint):
     flat = ev.main(ev.Config(checkpoint=ck, worlds=2, out=tmp_path, name="flat", slope_deg=0.0))
     assert all(0.0 <= a <= 10.0 for a in drawn) and max(drawn) > 0.5
     assert flat["slope_deg_per_world"] == [0.0, 0.0]
+
+
+def test_evaluate_policy_takes_the_compiled_qp_solver(tmp_path, actor_checkpoint):
+    """--compiled-qp picks the compiled TSID's QP solver (the summary names it); a planar env,
+    which has no TSID, refuses it by name."""
+    import evaluate_policy as ev  # noqa: PLC0415
+
+    ck = actor_checkpoint("digit")
+    out = ev.main(ev.Config(checkpoint=ck, worlds=1, out=tmp_path, name="gi", compiled_qp="eiquadprog", slope_deg=0.0))
+    assert out["compiled_qp"] == "eiquadprog"
+    with pytest.raises(ValueError, match="compiled_qp='eiquadprog' is a TSID setting; env 'rabbit'"):
+        ev.main(ev.Config(checkpoint=RABBIT_CKPT, worlds=1, out=tmp_path, compiled_qp="eiquadprog"))
