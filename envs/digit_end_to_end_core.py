@@ -11,7 +11,7 @@ import numpy as np
 from envs.config import Commands, Episode, Reward, Terrain, replace_checked
 from envs.digit_core import DigitConfig, tilt_about, torso_rpy, validate_digit
 from envs.end_to_end_core import JointPDCore, make_position_servos, validate_joint_pd
-from envs.reference_gait import load_reference
+from envs.reference_gait import load_references
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import SIDES, load_digit
 from envs.world3d import DigitWorld
@@ -58,6 +58,9 @@ class DigitEndToEndConfig:
     init_qpos_std: float = 0.02  # rad per motor ("reference" init)
     init_qvel_std: float = 0.05  # rad/s per motor
     reference_file: str = ""  # "" = envs/robots/digit/reference_gait.csv
+    # commanded v_x [m/s] of per-speed reference cycles (envs/robots/digit/reference_gaits/), blended in
+    # the command (envs.reference_gait.ReferenceSet); () = the single reference_file
+    reference_speeds: tuple[float, ...] = ()
     extra: dict = field(default_factory=dict)
 
     @classmethod
@@ -89,7 +92,7 @@ class DigitEndToEndCore(JointPDCore):
     def _prepare(self, cfg):
         """(model with PD servos, action bounds, v_avg window [s]) before the worlds exist."""
         model = load_digit()
-        self.reference = load_reference("digit", cfg.reference_file or None)
+        self.reference = load_references("digit", cfg.reference_file, cfg.reference_speeds)
         nu = model.nu
         kp, kd = (cfg.kp, cfg.kd) if cfg.kp else default_gains(model)
         if len(kp) != nu:
@@ -126,7 +129,7 @@ class DigitEndToEndCore(JointPDCore):
             mujoco.mj_resetData(w.m, w.d)
             w.set_slope(self.alpha[i])
             self.phase[i] = rng.uniform()
-            q, v = self.reference.at(self.phase[i])
+            q, v = self.reference.at(self.phase[i], self.v_des[i, 0])
             d = w.d
             d.qpos[:], d.qvel[:] = q, v
             d.qpos[0] = 0.0
@@ -188,7 +191,7 @@ class DigitEndToEndCore(JointPDCore):
             (base[:, 2] - ground)[:, None], qpos[:, 3:7], qvel[:, 0:3], qvel[:, 3:6],
             qpos[:, self.joint_qpos], qvel[:, self.joint_dof],
             np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx]], axis=1)
-        q_ref = self.reference.at(self.phase[idx])[0][:, self.joint_qpos]
+        q_ref = self.reference.at(self.phase[idx], self.v_des[idx, 0])[0][:, self.joint_qpos]
         err = (v_avg - self.v_des[idx]) / cfg.reward.speed_reward_scale
         self.terms[idx, 0] = np.exp(-np.sum(rpy**2, axis=1) / cfg.sigma_orient**2)
         self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)

@@ -10,7 +10,7 @@ import numpy as np
 
 from envs.config import Commands, Episode, Reward, Terrain, replace_checked
 from envs.core import WorldsCore, validate_common
-from envs.reference_gait import load_reference
+from envs.reference_gait import load_references
 from envs.robots import get_robot, load_model
 
 REWARD_TERMS = ("r_orient", "r_joint", "r_vx")
@@ -61,6 +61,9 @@ class EndToEndConfig:
     init_qpos_std: float = 0.02  # rad per joint ("reference" init)
     init_qvel_std: float = 0.05  # rad/s per joint
     reference_file: str = ""  # "" = envs/robots/<robot>/reference_gait.csv
+    # commanded v_x [m/s] of per-speed reference cycles (envs/robots/<robot>/reference_gaits/), blended
+    # in the command (envs.reference_gait.ReferenceSet); () = the single reference_file
+    reference_speeds: tuple[float, ...] = ()
     extra: dict = field(default_factory=dict)  # reserved; must stay empty
 
     @classmethod
@@ -138,10 +141,12 @@ class JointPDCore(WorldsCore):
         info["episode_step"][idx, 0] = self.episode_step[idx]
 
     def _step_core(self, action, n_clipped):
-        next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration) % 1.0
+        v = self.v_des[:, 0]  # the command in force over this step picks the reference (ReferenceSet)
+        next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration(v)) % 1.0
         target = action
         if self.cfg.action_residual:
-            target = np.clip(self.reference.at(next_phase)[0][:, self.joint_qpos] + action, self.q_low, self.q_high)
+            ref = self.reference.at(next_phase, v)[0][:, self.joint_qpos]
+            target = np.clip(ref + action, self.q_low, self.q_high)
         for i in range(self.cfg.num_worlds):
             self._run_checked(i, self._pd_step, target[i])
         self.info["clipped"][:, 0] = n_clipped
@@ -167,7 +172,7 @@ class EndToEndCore(JointPDCore):
     def _prepare(self, cfg):
         """(model, observation size, action bounds, v_avg window [s]) before the worlds exist."""
         model, robot = load_model(cfg.robot, cfg.variant)
-        self.reference = load_reference(cfg.robot, cfg.reference_file or None)
+        self.reference = load_references(cfg.robot, cfg.reference_file, cfg.reference_speeds)
         nu = model.nu
         if len(cfg.kp) != nu:
             raise ValueError(f"{cfg.robot} has {nu} motors; kp/kd have {len(cfg.kp)} entries")
@@ -196,7 +201,7 @@ class EndToEndCore(JointPDCore):
         d.ctrl[:] = 0.0
         if cfg.init == "reference":
             self.phase[i] = rng.uniform()
-            q, v = self.reference.at(self.phase[i])
+            q, v = self.reference.at(self.phase[i], self.v_des[i, 0])
             d.qpos[:], d.qvel[:] = q, v
             d.qpos[0] = 0.0
             d.qpos[self.joint_qpos] += cfg.init_qpos_std * rng.standard_normal(self.nj)
@@ -256,7 +261,7 @@ class EndToEndCore(JointPDCore):
             (base[:, 2] - ground)[:, None], pitch[:, None], qvel[:, 0:3],
             qpos[:, self.joint_qpos], qvel[:, self.joint_dof],
             np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx, :1]], axis=1)
-        q_ref = self.reference.at(self.phase[idx])[0][:, self.joint_qpos]
+        q_ref = self.reference.at(self.phase[idx], self.v_des[idx, 0])[0][:, self.joint_qpos]
         self.terms[idx, 0] = np.exp(-(pitch / cfg.sigma_pitch) ** 2)
         self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
         self.terms[idx, 2] = np.exp(-((v_avg[:, 0] - self.v_des[idx, 0]) / cfg.reward.speed_reward_scale) ** 2)

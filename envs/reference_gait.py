@@ -1,6 +1,9 @@
 """Reference gaits for the end-to-end baseline: one gait cycle of a robot walking under the
 project's own ALIP planner + FL low level, recorded at 1 kHz by `recipes/make_reference_gait.py`
 and stored as text in `envs/robots/<robot>/reference_gait.csv` (regenerated bit-identically).
+A robot can also have one cycle per commanded forward speed,
+`envs/robots/<robot>/reference_gaits/v<speed>.csv`; a `ReferenceSet` blends them linearly in the
+command (the end-to-end configs' `reference_speeds`).
 
 A cycle starts at a touchdown onto the left leg and ends at the next one (two steps). The file
 holds `samples` rows uniformly spaced in phase [0, 1): phase, qpos (base x made relative to the
@@ -16,8 +19,12 @@ import numpy as np
 _ROBOTS = Path(__file__).parent / "robots"
 
 
-def reference_path(robot: str) -> Path:
-    return _ROBOTS / robot / "reference_gait.csv"
+def reference_path(robot: str, speed: float | None = None) -> Path:
+    """The stored reference of `robot`: its single cycle, or (speed given) its cycle at that
+    commanded forward speed [m/s]."""
+    if speed is None:
+        return _ROBOTS / robot / "reference_gait.csv"
+    return _ROBOTS / robot / "reference_gaits" / f"v{speed:+.2f}.csv"
 
 
 @dataclass(frozen=True)
@@ -80,3 +87,81 @@ def load_reference(robot: str, path=None) -> ReferenceGait:
         raise ValueError(f"{path} holds robot {meta.get('robot')!r}, expected {robot!r}")
     return ReferenceGait(robot=robot, speed_command=float(meta["speed_command"]), speed=float(meta["speed"]),
                          cycle_duration=float(meta["cycle_duration"]), qpos=data[:, 1:1 + nq], qvel=data[:, 1 + nq:])
+
+
+@dataclass(frozen=True)
+class ReferenceSet:
+    """Reference cycles recorded at several commanded forward speeds, keyed and blended by the
+    speed each cycle walks (its measured `speed`: the ALIP planner's cycles walk slower than their
+    command at low speeds, e.g. 0.16 m/s at 0.25), linearly in the env's command v (clamped to
+    that range). At a command between two speeds, the pose at a phase is the weighted mean of
+    both cycles' poses at that phase, and so is the cycle duration. One cycle is the single
+    reference of old, returned unchanged (bit-identical)."""
+
+    gaits: tuple[ReferenceGait, ...]
+
+    def __post_init__(self):
+        if not self.gaits:
+            raise ValueError("a ReferenceSet needs at least one reference gait")
+        speeds = [g.speed for g in self.gaits]
+        if any(b <= a for a, b in zip(speeds, speeds[1:], strict=False)):
+            raise ValueError(f"reference gaits must walk strictly increasing speeds in the order given, got {speeds}")
+        shapes = {(g.qpos.shape, g.qvel.shape) for g in self.gaits}
+        if len(shapes) > 1:
+            raise ValueError(f"reference gaits need the same samples and coordinates, got shapes {sorted(shapes)}")
+
+    @property
+    def speeds(self) -> np.ndarray:
+        """The speed [m/s] each cycle walks (the blend's abscissa)."""
+        return np.array([g.speed for g in self.gaits])
+
+    @property
+    def qpos(self) -> np.ndarray:
+        """Every cycle's qpos rows stacked (the action bounds' mean pose)."""
+        return np.concatenate([g.qpos for g in self.gaits])
+
+    def _weights(self, v) -> np.ndarray:
+        """(N, K) hat-function weights of the K speeds at commands v (N,)."""
+        sp = self.speeds
+        v = np.clip(np.asarray(v, dtype=float), sp[0], sp[-1])
+        return np.stack([np.interp(v, sp, np.eye(len(sp))[k]) for k in range(len(sp))], axis=-1)
+
+    def cycle_duration(self, v=None):
+        """Cycle duration [s] at command v (N,), or the one cycle's."""
+        if len(self.gaits) == 1:
+            return self.gaits[0].cycle_duration
+        return self._weights(v) @ np.array([g.cycle_duration for g in self.gaits])
+
+    def at(self, phase, v=None):
+        """(qpos, qvel) at phase (N,) or a scalar, for command v (the same shape); see
+        ReferenceGait.at."""
+        if len(self.gaits) == 1:
+            return self.gaits[0].at(phase)
+        if v is None:
+            raise ValueError(f"a ReferenceSet of speeds {self.speeds.tolist()} needs the command v")
+        w = self._weights(v)
+        qs, vs = zip(*(g.at(phase) for g in self.gaits), strict=True)
+        return (np.sum([w[..., k, None] * q for k, q in enumerate(qs)], axis=0),
+                np.sum([w[..., k, None] * q for k, q in enumerate(vs)], axis=0))
+
+
+def load_references(robot: str, reference_file: str = "", speeds=()) -> ReferenceSet:
+    """The end-to-end env's references: one cycle per commanded speed in `speeds` (files under
+    envs/robots/<robot>/reference_gaits/), else the single `reference_file` (or the robot's stored
+    reference)."""
+    if speeds and reference_file:
+        raise ValueError(f"give reference_speeds or reference_file, not both (got {tuple(speeds)} and "
+                         f"{reference_file!r})")
+    if not speeds:
+        return ReferenceSet((load_reference(robot, reference_file or None),))
+    gaits = []
+    for v in sorted(speeds):
+        path = reference_path(robot, v)
+        if not path.exists():
+            raise FileNotFoundError(f"no reference gait at {v:+.2f} m/s ({path}); make it with "
+                                    f"`python recipes/make_reference_gait.py --robot {robot} --speeds {v}`")
+        g = load_reference(robot, path)
+        if abs(g.speed_command - v) > 1e-6:
+            raise ValueError(f"{path} was recorded at {g.speed_command} m/s, expected {v}")
+        gaits.append(g)
+    return ReferenceSet(tuple(gaits))

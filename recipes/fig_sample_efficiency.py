@@ -67,11 +67,19 @@ SETTINGS = {
     # 0.8 m/s, no lateral command (Digit): does a policy near the replay learn to step at all?
     "residual_kp_x4_std_0.02_flat_fwd": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
                                           "slope_range_deg": (0.0, 0.0), "speed_range": (0.5, 1.0)}, 0.02),
+    # flat, commands -0.3..1.0 m/s, one reference cycle per forward command (-0.3..0.8 m/s, blended in
+    # the command: envs.reference_gait.ReferenceSet; faster commands keep the 0.8 cycle): the flat_fwd
+    # policy walked its replay's 0.6 m/s at every command. The zero residual here walks -0.15 / 0.05 /
+    # 0.22 / 0.40 / 0.60 m/s at -0.3 / 0 / 0.25 / 0.5 / >= 0.8 without a fall (a 1.0 m/s cycle's replay fell)
+    "residual_kp_x4_std_0.02_per_speed": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
+                                           "slope_range_deg": (0.0, 0.0), "speed_range": (-0.3, 1.0),
+                                           "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8)}, 0.02),
 }
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
-                            "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)}}}
+                            "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)},
+                            "residual_kp_x4_std_0.02_per_speed": {"speed_range_y": (0.0, 0.0)}}}
 METHODS = ("task_space", "end_to_end")
 ROBOTS = ("rabbit", "walker2d", "digit")
 # m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average

@@ -3,6 +3,8 @@
     python recipes/make_reference_gait.py --robot rabbit      # 0.8 m/s (the paper's Digit speed)
     python recipes/make_reference_gait.py --robot walker2d    # 0.5 m/s (the planner's top tested speed)
     python recipes/make_reference_gait.py --robot digit       # 0.8 m/s forward (the paper's reference)
+    python recipes/make_reference_gait.py --robot digit --speeds -0.3 0 0.25 0.5 0.8
+                                      # one cycle per command: envs/robots/digit/reference_gaits/v<speed>.csv
 
 One world starts from the nominal stand pose without noise and walks `seconds` at the command
 under the Python reference low level (1 kHz; Digit: the 3D ALIP planner + TSID); every tick's
@@ -36,6 +38,9 @@ class Config:
 
     robot: str = "rabbit"  # rabbit | walker2d | digit
     speed: float = 0.0  # m/s; 0 takes the robot's default (SPEEDS)
+    # m/s: record one cycle per commanded speed (0 included) to envs/robots/<robot>/reference_gaits/
+    # (the end-to-end configs' reference_speeds) instead of the single reference; --out is then ignored
+    speeds: tuple[float, ...] = ()
     seconds: float = 6.0  # walking time; the last full cycle is kept
     samples: int = 200  # phases per cycle
     out: Path | None = None  # default: envs/robots/<robot>/reference_gait.csv
@@ -50,7 +55,6 @@ def record(robot: str, speed: float, seconds: float, samples: int) -> str:
         raise ValueError(f"unknown robot {robot!r} for a reference gait; expected one of {sorted(SPEEDS)}")
     if not samples >= 10:
         raise ValueError(f"samples must be >= 10, got {samples}")
-    speed = speed or SPEEDS[robot]
     if robot == "digit":
         # the committed reference was recorded with the Python TSID before its regularisation
         # was raised (w_reg 1e-7 -> 1e-4, w_reg_wrench 1e-7 -> 1e-5, d09e670): kept as recorded,
@@ -127,12 +131,18 @@ def _coordinate_names(m: mujoco.MjModel) -> tuple[list[str], list[str]]:
 
 
 def main(cfg: Config) -> Path:
-    out = cfg.out or reference_path(cfg.robot)
-    text = record(cfg.robot, cfg.speed, cfg.seconds, cfg.samples)
-    atomic_write_text(out, text)
-    meta = dict(line[2:].split("=", 1) for line in text.splitlines() if line.startswith("# "))
-    print(f"{cfg.robot}: cycle {float(meta['cycle_duration']):.3f} s, {float(meta['speed']):.3f} m/s "
-          f"(command {meta['speed_command']}) -> {out}")
+    """Record and write the reference(s); returns the (last) file written."""
+    if cfg.speeds:
+        jobs = [(v, reference_path(cfg.robot, v)) for v in cfg.speeds]
+    else:
+        jobs = [(cfg.speed or SPEEDS.get(cfg.robot, 0.0), cfg.out or reference_path(cfg.robot))]
+    for speed, out in jobs:
+        text = record(cfg.robot, speed, cfg.seconds, cfg.samples)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out, text)
+        meta = dict(line[2:].split("=", 1) for line in text.splitlines() if line.startswith("# "))
+        print(f"{cfg.robot}: cycle {float(meta['cycle_duration']):.3f} s, {float(meta['speed']):.3f} m/s "
+              f"(command {meta['speed_command']}) -> {out}")
     return out
 
 

@@ -24,6 +24,14 @@ def test_digit_reference_gait_regenerates_bit_identically(tmp_path):
     assert_regenerates("digit", tmp_path, atol=1e-3, atol_qvel=1e-2)
 
 
+def test_per_speed_reference_regenerates(tmp_path):
+    """The stepping-in-place cycle of the per-speed set (make_reference_gait.py --speeds 0), as the
+    single reference above."""
+    from tests.reference_compare import assert_regenerates  # noqa: PLC0415
+
+    assert_regenerates("digit", tmp_path, atol=1e-3, atol_qvel=1e-2, speed=0.0)
+
+
 def test_digit_reference_is_one_forward_walking_cycle():
     ref = load_reference("digit")
     assert ref.speed_command == 0.8 and abs(ref.speed - 0.8) < 0.06  # measured over the cycle
@@ -120,8 +128,59 @@ def test_residual_action_at_zero_tracks_the_reference():
     phase = env.phase.copy()
     td["action"] = torch.zeros(2, 20)
     env.step(td)
-    nxt = (phase + env.dt_hl / env.reference.cycle_duration) % 1.0
+    nxt = (phase + env.dt_hl / env.reference.cycle_duration()) % 1.0
     assert np.allclose([w.d.ctrl for w in env.worlds], env.reference.at(nxt)[0][:, env.joint_qpos], atol=1e-12)
+
+
+DIGIT_SPEEDS = (-0.3, 0.0, 0.25, 0.5, 0.8)  # the committed per-speed cycles (reference_gaits/)
+
+
+def test_reference_set_blends_the_per_speed_cycles():
+    """The per-speed cycles walk increasing speeds; at a cycle's own speed the set is that cycle,
+    between two it is their weighted mean at the same phase, outside it clamps; a one-cycle set
+    is the single reference, bit for bit."""
+    from envs.reference_gait import ReferenceSet, load_references  # noqa: PLC0415
+
+    refs = load_references("digit", "", DIGIT_SPEEDS)
+    sp = refs.speeds
+    assert np.all(np.diff(sp) > 0) and sp[0] < -0.2 and sp[-1] > 0.75
+    assert [g.speed_command for g in refs.gaits] == list(DIGIT_SPEEDS)
+    phase = np.array([0.0, 0.3, 0.77])
+    for k in (0, 3, 4):
+        q, v = refs.at(phase, np.full(3, sp[k]))
+        assert np.allclose(q, refs.gaits[k].at(phase)[0], atol=1e-12)
+    mid = 0.25 * sp[2] + 0.75 * sp[3]
+    q, _ = refs.at(phase, np.full(3, mid))
+    assert np.allclose(q, 0.25 * refs.gaits[2].at(phase)[0] + 0.75 * refs.gaits[3].at(phase)[0], atol=1e-12)
+    assert np.allclose(refs.at(phase, np.full(3, 5.0))[0], refs.gaits[4].at(phase)[0], atol=1e-12)
+    assert refs.cycle_duration(np.array([mid]))[0] == pytest.approx(
+        0.25 * refs.gaits[2].cycle_duration + 0.75 * refs.gaits[3].cycle_duration)
+    one = load_references("digit")
+    assert np.array_equal(one.at(phase)[0], load_reference("digit").at(phase)[0])
+    assert one.cycle_duration() == load_reference("digit").cycle_duration
+    with pytest.raises(ValueError, match="strictly increasing"):
+        ReferenceSet((refs.gaits[3], refs.gaits[2]))
+    with pytest.raises(FileNotFoundError, match=r"\+0\.60 m/s.*--speeds 0.6"):
+        load_references("digit", "", (0.6,))
+    with pytest.raises(ValueError, match="not both"):
+        load_references("digit", "x.csv", (0.5,))
+
+
+def test_per_speed_references_follow_the_command():
+    """digit_e2e with reference_speeds: the zero residual's PD targets are the blend at each
+    world's command, and the phase advances by the blended cycle duration."""
+    env = make_env("digit_e2e", num_worlds=3, action_residual=True, action_half_range=0.3,
+                   slope_range_deg=(0.0, 0.0), speed_range=(-0.3, 1.0), speed_range_y=(0.0, 0.0),
+                   speed_resample_prob=0.0, reference_speeds=DIGIT_SPEEDS)
+    env.set_seed(0)
+    td = env.reset()
+    phase, v = env.phase.copy(), env.v_des[:, 0].copy()
+    assert len(set(np.round(v, 6))) == 3  # three different commands
+    td["action"] = torch.zeros(3, 20)
+    env.step(td)
+    nxt = (phase + env.dt_hl / env.reference.cycle_duration(v)) % 1.0
+    assert np.allclose(env.phase, nxt, atol=1e-12)
+    assert np.allclose([w.d.ctrl for w in env.worlds], env.reference.at(nxt, v)[0][:, env.joint_qpos], atol=1e-12)
 
 
 @pytest.mark.parametrize("overrides,match", [

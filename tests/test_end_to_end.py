@@ -122,6 +122,6 @@ def test_residual_action_tracks_the_reference_at_zero():
     phase = env.phase.copy()
     td["action"] = torch.zeros(2, 4)
     env.step(td)
-    nxt = (phase + env.dt_hl / env.reference.cycle_duration) % 1.0
+    nxt = (phase + env.dt_hl / env.reference.cycle_duration()) % 1.0
     q_ref = env.reference.at(nxt)[0][:, env.joint_qpos]
     assert np.allclose([w.d.ctrl for w in env.worlds], q_ref, atol=1e-12)
