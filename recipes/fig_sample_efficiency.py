@@ -80,6 +80,8 @@ SETTINGS = {
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
                             "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.02_per_speed": {"speed_range_y": (0.0, 0.0)}}}
+# settings that need per-robot data (Digit's per-speed reference cycles): the robots that have it
+SETTING_ROBOTS = {"residual_kp_x4_std_0.02_per_speed": ("digit",)}
 METHODS = ("task_space", "end_to_end")
 ROBOTS = ("rabbit", "walker2d", "digit")
 # m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average
@@ -117,10 +119,17 @@ class Config:
             raise ValueError(f"unknown tune_settings {unknown}; expected among {sorted(SETTINGS)}")
         if self.e2e_setting not in SETTINGS:
             raise ValueError(f"unknown e2e_setting {self.e2e_setting!r}; expected one of {sorted(SETTINGS)}")
+        for s in {*self.tune_settings, self.e2e_setting} - set(settings_for(self.robot)):
+            raise ValueError(f"setting {s!r} is for robots {SETTING_ROBOTS[s]}, not {self.robot!r}")
         if not self.seeds:
             raise ValueError("need at least one seed")
         if not set(self.methods) <= set(METHODS):
             raise ValueError(f"methods must be among {METHODS}, got {self.methods}")
+
+
+def settings_for(robot: str) -> list[str]:
+    """The SETTINGS keys robot `robot` can train (all but those SETTING_ROBOTS limits to others)."""
+    return [s for s in SETTINGS if robot in SETTING_ROBOTS.get(s, (robot,))]
 
 
 def _e2e_overrides(robot: str, setting: str) -> tuple[dict, float]:
@@ -271,7 +280,7 @@ def tune(cfg: Config) -> list[dict]:
     last 3 iterations (longer first): a policy that still falls must first learn to stay up, and
     its penalized RMSE is then about the standing-still 0.49 m/s whatever it does."""
     table = []
-    for setting in cfg.tune_settings or SETTINGS:
+    for setting in cfg.tune_settings or settings_for(cfg.robot):
         run = cfg.runs_root / f"{cfg.robot}_tune_{setting}"
         train_one(cfg, "end_to_end", 0, run, cfg.tune_iterations, setting)
         last = _read(run / "eval.csv")[-1]

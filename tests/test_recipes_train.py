@@ -127,9 +127,12 @@ def test_fig_sample_efficiency_smoke(tmp_path):
     fig.main(cfg)
     assert (tmp_path / "runs" / "rabbit_end_to_end_s1" / "metrics.csv").read_text() == before
     tuned = fig.main(dataclasses.replace(cfg, mode="tune", tune_iterations=1))["tuning"]
-    assert {r["setting"] for r in tuned} == set(fig.SETTINGS)
+    planar = set(fig.SETTINGS) - set(fig.SETTING_ROBOTS)
+    assert {r["setting"] for r in tuned} == set(fig.settings_for("rabbit")) == planar
     with pytest.raises(ValueError, match="e2e_setting"):
         fig.Config(e2e_setting="nope")
+    with pytest.raises(ValueError, match="is for robots \\('digit',\\), not 'rabbit'"):
+        fig.Config(tune_settings=("residual_kp_x4_std_0.02_per_speed",))
 
 
 def test_fig_sample_efficiency_runs_for_digit(tmp_path):
