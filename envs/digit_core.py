@@ -69,8 +69,8 @@ class DigitConfig:
     init_qvel_std: float = 0.02
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
     # envs/low_level.py: "compiled", the whole HL step (3D gait + TSID + ticks) in C++
-    # (tsl_rl/control/fast_tsid.py, pinocchio C++ + ProxQP); "python", the reference Python gait +
-    # TSID (pinocchio + piqp), ~11x slower
+    # (tsl_rl/control/fast_tsid.py, pinocchio C++ + eiquadprog, or ProxQP: tsid.compiled_qp);
+    # "python", the reference Python gait + TSID (pinocchio + piqp), ~8x slower
     low_level: str = "compiled"
     extra: dict = field(default_factory=dict)
 

@@ -14,8 +14,9 @@ Training draws (v_x, v_y) from [-1.0, 1.5] x [-0.5, 0.5] m/s and slopes from [0,
 paper's ranges). Periodic evaluation runs the SWEEP v_x profile at v_y = 0 on the training slope
 range (one slope per evaluation world, 0..10 deg, drawn from the evaluation seed, the same at every
 evaluation) with seeds never used for training. One Digit world step costs 30 TSID solves; the compiled low level
-(the default, tsl_rl/control/fast_tsid.py) collects ~250 samples/s per core on this machine
-(bench/README.md), the Python reference (DigitConfig low_level="python") ~60. Long runs belong
+(the default, tsl_rl/control/fast_tsid.py, with eiquadprog's QP solver; `--compiled-qp proxqp` takes
+ProxQP's, which every run before 2026-12-22 used) collects ~300 samples/s per core on this machine
+(bench/README.md), the Python reference (DigitConfig low_level="python") ~50. Long runs belong
 on a cluster (cluster/README.md). The shared config and main are recipes/task_space_ppo.py's.
 """
 

@@ -37,6 +37,8 @@ class Config:
     # joint-PD baseline with the same PPO, collector and evaluation
     env: str = ""
     randomize: bool = False  # train under domain randomization (envs/randomization.py defaults); eval stays nominal
+    # Digit's compiled TSID QP solver ("eiquadprog" or "proxqp", TSIDConfig.compiled_qp); "" = the default
+    compiled_qp: str = ""
     eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
 
 
@@ -147,6 +149,11 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
               **(env_overrides or {})}
+    if cfg.compiled_qp:
+        if not hasattr(envs.make_config(name), "tsid"):
+            raise ValueError(f"compiled_qp={cfg.compiled_qp!r} is a TSID setting; env {name!r} has no TSID "
+                             f"(expected a Digit task-space env)")
+        env_kw["tsid"] = {**env_kw.get("tsid", {}), "compiled_qp": cfg.compiled_qp}
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob)
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)

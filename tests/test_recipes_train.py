@@ -52,7 +52,21 @@ def test_digit_ppo_smoke_and_cli(tmp_path):
     assert m["iteration"] == 1 and m["frames"] == 2 * 8
     assert (tmp_path / "eval.csv").read_text().count("\n") == 2
     assert len(list((tmp_path / "checkpoints").glob("iter_*.pt"))) == 1
-    assert json.loads((tmp_path / "recipe.json").read_text())["env"] == "digit"
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["env"] == "digit" and recipe["train_env"]["tsid"]["compiled_qp"] == "eiquadprog"  # the default
+
+
+def test_digit_ppo_takes_the_compiled_qp_solver(tmp_path):
+    """--compiled-qp proxqp trains on ProxQP (recorded in recipe.json, as every run before
+    2026-12-22 used); the end-to-end env, which has no TSID, refuses it by name."""
+    cli = digit_ppo.parse(["--preset", "smoke", "--compiled-qp", "proxqp"])
+    cfg = dataclasses.replace(cli, train=_digit_cfg(tmp_path, 1).train)
+    task_space_ppo.main("digit", cfg)
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["train_env"]["tsid"]["compiled_qp"] == recipe["eval_env"]["tsid"]["compiled_qp"] == "proxqp"
+    e2e = dataclasses.replace(cfg, env="digit_e2e")
+    with pytest.raises(ValueError, match="compiled_qp='proxqp' is a TSID setting; env 'digit_e2e'"):
+        task_space_ppo.main("digit", e2e)
 
 
 def test_digit_ppo_trains_the_end_to_end_baseline(tmp_path):

@@ -19,6 +19,10 @@ if ! ls "$run"/checkpoints/iter_*.pt > /dev/null 2>&1; then
   echo "seeded $run from $ck"
 fi
 if [ -f "$run.log" ]; then n=1; while [ -f "$run.log.$n" ]; do n=$((n + 1)); done; mv "$run.log" "$run.log.$n"; fi
+# the compiled TSID's QP solver the run used: its recipe's, or ProxQP for a run that predates the
+# setting (tsid.compiled_qp, default eiquadprog since 2026-12-22), so that it resumes exactly
+qp=$(python -c "import json, sys; print(json.load(open(sys.argv[1]))['train_env']['tsid'].get('compiled_qp', 'proxqp'))" \
+  "$run/recipe.json")
 OMP_NUM_THREADS=1 nohup nice -n 10 python recipes/digit_ppo.py --preset paper --train.seed "$seed" \
-  --train.log.run-dir "$run" --train.log.no-progress --resume auto > "$run.log" 2>&1 &
+  --train.log.run-dir "$run" --train.log.no-progress --compiled-qp "$qp" --resume auto > "$run.log" 2>&1 &
 echo "resuming $run (pid $!), log $run.log"

@@ -81,9 +81,11 @@ class TSIDConfig:
     # tighter tolerance than piqp's 1e-6 (1e-7: torques within 3e-5 N m of a 1e-11 solve)
     prox_eps_abs: float = 1e-7
     max_iter: int = 200  # typical solves take 10-25 iterations; 1 in 10^4 standing ticks needed 123
-    # the compiled TSID's QP solver (this Python TSID always uses piqp): "proxqp" (ProxQP's dense
-    # solver, warm-started per world and stance) or "eiquadprog" (Goldfarb-Idnani dual active set)
-    compiled_qp: str = "proxqp"
+    # the compiled TSID's QP solver (this Python TSID always uses piqp): "eiquadprog" (Goldfarb-Idnani
+    # dual active set, the default since 2026-12-22: collection 6.75x the Python TSID's against
+    # ProxQP's 4.28x, torques within 3e-7 N m median of piqp's; bench/README.md) or "proxqp"
+    # (ProxQP's dense solver, warm-started per world and stance: every Digit run before that date)
+    compiled_qp: str = "eiquadprog"
 
     def __post_init__(self):
         gains = (self.kp_torso, self.kd_torso, self.kp_height, self.kd_height, self.kp_com, self.kd_com,
