@@ -110,7 +110,13 @@ def test_env_configs_are_composed_of_shared_parts_and_serialize_flat():
     old = rec["train_env"]
     flat = {k: tuples(v) for k, v in old.items() if not isinstance(v, dict) and k != "robot"}
     assert {"speed_range", "episode_steps", "slope_range_deg", "reward_weights"} <= set(flat)
-    assert config_to_dict(make_config("digit", **flat)) == old
+
+    def known(new, ref):  # new's entries at ref's keys: fields added since (at their defaults) dropped
+        return {k: known(v, ref[k]) if isinstance(v, dict) else v for k, v in new.items() if k in ref}
+
+    now = config_to_dict(make_config("digit", **flat))
+    assert known(now, old) == old
+    assert now["tsid"]["compiled_qp"] == "eiquadprog" and "compiled_qp" not in old["tsid"]  # added 2026-12-22
 
 
 def test_every_registered_env_names_its_robot_and_the_robot_its_traits():
