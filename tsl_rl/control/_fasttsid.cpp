@@ -10,10 +10,11 @@
 // QP: the same formulation as the Python TSID (decision variables nudot and the stance wrenches,
 // base dynamics and stance contacts as equalities, torque, toe-motor and wrench-cone rows as
 // inequalities), with the two-sided torque rows written once (ProxQP takes l <= C x <= u).
-// Two QP solvers, chosen per handle (ft_set_solver): ProxQP's dense solver (0, the default), whose
-// solver per stance mode warm-starts from the previous tick's solution, or eiquadprog's
-// Goldfarb-Idnani dual active-set method (1, EiquadprogFast), which starts each tick from the
-// unconstrained optimum and solves the active set exactly (no warm start to carry).
+// Two QP solvers, chosen per handle (ft_set_solver; fast_tsid.py sets TSIDConfig.compiled_qp,
+// eiquadprog by default): ProxQP's dense solver (0, a new handle's), whose solver per stance mode
+// warm-starts from the previous tick's solution, or eiquadprog's Goldfarb-Idnani dual active-set
+// method (1, EiquadprogFast), which starts each tick from the unconstrained optimum and solves the
+// active set exactly (no warm start to carry).
 
 #include <algorithm>
 #include <array>

@@ -122,7 +122,11 @@ def library() -> ctypes.CDLL:
                "ft_solve": ([vp, _I, dp, dp, _I, _P(FtTargets), dp, _P(FtResult)], _I),
                "ft_hl_step": ([vp, _I, vp, vp, _P(FtGaitParams), _P(FtGait), _I, _P(FtOut)], _I)}
         for name, (args, res) in sig.items():
-            fn = getattr(lib, name)
+            try:
+                fn = getattr(lib, name)
+            except AttributeError as e:  # a library built from older sources
+                raise ImportError(f"{_library_path()} has no {name}: it was built from older sources; "
+                                  f"rebuild it with `pip install -e .`") from e
             fn.argtypes, fn.restype = args, res
         _LIB = lib
     return _LIB
