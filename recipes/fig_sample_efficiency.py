@@ -74,14 +74,19 @@ SETTINGS = {
     "residual_kp_x4_std_0.02_per_speed": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
                                            "slope_range_deg": (0.0, 0.0), "speed_range": (-0.3, 1.0),
                                            "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8)}, 0.02),
+    # the same with exploration std 0.05 rad: at 0.02 the policy stayed on its replay for 0.3M samples
+    "residual_kp_x4_std_0.05_per_speed": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
+                                           "slope_range_deg": (0.0, 0.0), "speed_range": (-0.3, 1.0),
+                                           "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05),
 }
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
                             "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)},
-                            "residual_kp_x4_std_0.02_per_speed": {"speed_range_y": (0.0, 0.0)}}}
+                            "residual_kp_x4_std_0.02_per_speed": {"speed_range_y": (0.0, 0.0)},
+                            "residual_kp_x4_std_0.05_per_speed": {"speed_range_y": (0.0, 0.0)}}}
 # settings that need per-robot data (Digit's per-speed reference cycles): the robots that have it
-SETTING_ROBOTS = {"residual_kp_x4_std_0.02_per_speed": ("digit",)}
+SETTING_ROBOTS = {"residual_kp_x4_std_0.02_per_speed": ("digit",), "residual_kp_x4_std_0.05_per_speed": ("digit",)}
 METHODS = ("task_space", "end_to_end")
 ROBOTS = ("rabbit", "walker2d", "digit")
 # m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average
