@@ -112,6 +112,17 @@ def make_config(name: str, **overrides):
     return REGISTRY[name][1](**overrides)
 
 
+def compiled_qp_overrides(name: str, compiled_qp: str) -> dict:
+    """Config overrides that set env `name`'s compiled TSID QP solver (TSIDConfig.compiled_qp);
+    {} for "" (the default). An env without a TSID is refused by name."""
+    if not compiled_qp:
+        return {}
+    if not hasattr(make_config(name), "tsid"):
+        raise ValueError(f"compiled_qp={compiled_qp!r} is a TSID setting; env {name!r} has no TSID "
+                         f"(expected a Digit task-space env)")
+    return {"tsid": {"compiled_qp": compiled_qp}}
+
+
 def make_env(name: str, device: str = "cpu", **overrides):
     """Build registered env `name`; overrides go to its config."""
     cfg = make_config(name, **overrides)  # raises for an unknown name

@@ -83,11 +83,7 @@ def main(cfg: Config) -> dict:
         if cfg.dump:  # the planar C path has no per-tick hook
             low_level = envs.per_tick_low_level(low_level)
         over["low_level"] = low_level
-    if cfg.compiled_qp:
-        if not hasattr(base, "tsid"):
-            raise ValueError(f"compiled_qp={cfg.compiled_qp!r} is a TSID setting; env {cfg.robot!r} has no TSID "
-                             f"(expected a Digit task-space env)")
-        over["tsid"] = {"compiled_qp": cfg.compiled_qp}
+    over.update(envs.compiled_qp_overrides(cfg.robot, cfg.compiled_qp))
     recorder = {}
 
     def attach(base_env):

@@ -149,11 +149,8 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
               **(env_overrides or {})}
-    if cfg.compiled_qp:
-        if not hasattr(envs.make_config(name), "tsid"):
-            raise ValueError(f"compiled_qp={cfg.compiled_qp!r} is a TSID setting; env {name!r} has no TSID "
-                             f"(expected a Digit task-space env)")
-        env_kw["tsid"] = {**env_kw.get("tsid", {}), "compiled_qp": cfg.compiled_qp}
+    for key, value in envs.compiled_qp_overrides(name, cfg.compiled_qp).items():
+        env_kw[key] = {**env_kw.get(key, {}), **value}
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob)
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
