@@ -81,15 +81,21 @@ class Episode:
 
 @dataclass(frozen=True)
 class Terrain:
-    """The ground: one slope per episode drawn uniformly from slope_range_deg, and its friction."""
+    """The ground: one slope per episode, flat with probability slope_flat_prob, else drawn
+    uniformly from slope_range_deg; and its friction."""
 
     PART: ClassVar[bool] = True
 
     slope_range_deg: tuple[float, float] = (0.0, 0.0)
     ground_friction: float = 0.0  # sliding friction of floor and feet; 0 keeps the model's
+    # fraction of the episodes on flat ground (0 deg) whatever the range; 0 draws no extra number,
+    # so runs without it keep their random sequence
+    slope_flat_prob: float = 0.0
 
     def __post_init__(self):
         _pair("slope_range_deg", self.slope_range_deg)
+        if not 0.0 <= self.slope_flat_prob <= 1.0:
+            raise ValueError(f"slope_flat_prob must be in [0, 1], got {self.slope_flat_prob}")
         if self.ground_friction < 0:
             raise ValueError(f"ground_friction must be >= 0 (0 keeps the model's), got {self.ground_friction}")
 

@@ -143,7 +143,10 @@ class WorldsCore:
 
     def _new_episode(self, i) -> float:
         """Slope and speed command of world i's new episode (drawn in this order); returns v_x."""
-        self.alpha[i] = np.deg2rad(self._rng.uniform(*self.cfg.terrain.slope_range_deg))
+        terrain = self.cfg.terrain
+        self.alpha[i] = np.deg2rad(self._rng.uniform(*terrain.slope_range_deg))
+        if terrain.slope_flat_prob > 0 and self._rng.random() < terrain.slope_flat_prob:
+            self.alpha[i] = 0.0
         self.v_des[i] = self._profile_speed(0.0) if self.cfg.commands.speed_profile else self._sample_speed()
         self.hist_count[i] = 0
         self.episode_step[i] = 0

@@ -33,7 +33,7 @@ from tsl_rl.policy import PolicyConfig
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig
 
-PRESETS = ("default", "paper", "quick", "smoke")
+PRESETS = ("default", "paper", "paper2", "quick", "smoke")
 
 
 def digit_preset(name: str) -> Config:
@@ -41,8 +41,10 @@ def digit_preset(name: str) -> Config:
     iteration to the last, no mid-run changes: 600 iterations of full 300-step episodes, 36 worlds
     per iteration = 10,800 samples, 6.48M in all; commands redrawn with probability 0.02 per HL
     step, half of them reached by 0.5-2 s ramps; slopes 0-10 deg, the paper's reward width 1 m/s,
-    2 x 256 LSTMs, gamma 0.95), 'quick' (a few minutes: 2 iterations of 2 x 4 worlds x 30 HL
-    steps, one evaluation episode) and 'smoke' (tests)."""
+    2 x 256 LSTMs, gamma 0.95), 'paper2' ('paper' with a quarter of the episodes on flat
+    ground, the periodic evaluation on flat ground, reward width 0.5 m/s, 900 iterations), 'quick'
+    (a few minutes: 2 iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke'
+    (tests)."""
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; expected one of {PRESETS}")
     policy = PolicyConfig(hidden=256)
@@ -64,6 +66,20 @@ def digit_preset(name: str) -> Config:
                                         log=LogConfig(run_dir="runs/digit_paper", eval_every=10)),
                       num_worlds=36 // workers, eval_worlds=5, slope_max_deg=10.0, speed_reward_scale=1.0,
                       speed_resample_prob=0.02, speed_ramp_prob=0.5)
+    if name == "paper2":
+        # 'paper' with what its seed 1 showed (results/digit_ppo/README.md): after 6.48M samples on
+        # 0..10 deg drawn uniformly it ran away and fell on flat ground, which its periodic evaluation
+        # (on the drawn uphill slopes) never saw, and it changed speed at 0.3 m/s per s on flat.
+        # So: a quarter of the training episodes on flat ground (still the paper's 0..10 deg range),
+        # the periodic SWEEP evaluation on flat ground (the acceptance's SWEEP), and the speed-reward
+        # width of every committed planar run that tracked, 0.5 m/s (the paper's 1 m/s made the
+        # slope-trained Rabbit 4x slower to follow a command: results/rabbit_slope). 900 iterations
+        # = 9.72M samples, under the issue's 10M cap.
+        paper = digit_preset("paper")
+        return dataclasses.replace(
+            paper, train=dataclasses.replace(paper.train, iterations=900,
+                                             log=dataclasses.replace(paper.train.log, run_dir="runs/digit_paper2")),
+            slope_flat_prob=0.25, eval_slope_deg=0.0, speed_reward_scale=0.5)
     if name == "quick":
         return Config(train=TrainConfig(iterations=2, steps_per_iter=30, policy=policy,
                                         log=LogConfig(run_dir="runs/digit_quick", eval_every=2)),
@@ -97,7 +113,7 @@ def parse(argv) -> Config:
         col = dataclasses.replace(col, workers=known.workers)
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, collector=col))
     return tyro.cli(Config, default=cfg, args=rest,
-                    description=__doc__ + "\nPreset options: --preset {default,paper,quick,smoke}, --collector "
+                    description=__doc__ + "\nPreset options: --preset {default,paper,paper2,quick,smoke}, --collector "
                     "{single,multiprocess,ray}, --ray-address ADDR, --workers N.")
 
 

@@ -28,6 +28,9 @@ class Config:
     eval_worlds: int = 5  # evaluation worlds (initial states), deterministic policy
     slope_max_deg: float = 0.0  # deg, upper end of the training slopes (one per episode, uniform)
     slope_min_deg: float = 0.0  # deg, lower end of the training slopes; negative = downhill
+    slope_flat_prob: float = 0.0  # fraction of the training episodes on flat ground instead of a drawn slope
+    # deg, the ground of the periodic SWEEP evaluation; None = the training slopes (one drawn per world)
+    eval_slope_deg: float | None = None
     speed_reward_scale: float = 1.0  # m/s, width of the speed reward exp(-(e / scale)^2) (paper: 1)
     speed_resample_prob: float = 0.01  # training: per-HL-step probability of a new speed command
     speed_ramp_prob: float = 0.0  # training: fraction of the new commands reached by a 0.5-2 s linear ramp
@@ -148,14 +151,17 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         raise ValueError(f"slope_min_deg {cfg.slope_min_deg} must be <= slope_max_deg {cfg.slope_max_deg}")
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
-              **(env_overrides or {})}
+              **({"slope_flat_prob": cfg.slope_flat_prob} if cfg.slope_flat_prob else {}), **(env_overrides or {})}
     for key, value in envs.compiled_qp_overrides(name, cfg.compiled_qp).items():
         env_kw[key] = {**env_kw.get(key, {}), **value}
+    eval_kw = dict(env_kw)
+    if cfg.eval_slope_deg is not None:
+        eval_kw.update(slope_range_deg=(cfg.eval_slope_deg, cfg.eval_slope_deg), slope_flat_prob=0.0)
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob)
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
-                                  **env_kw)()
+                                  **eval_kw)()
     steps = eval_env.base_env.cfg.episode.episode_steps
     train_env_cfg = envs.make_config(name, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     # recipe.json (written by train once a resume's checkpoint is validated, and compared on resume)
