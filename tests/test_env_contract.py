@@ -319,3 +319,24 @@ def test_a_digit_low_level_is_one_registration():
         assert len(calls) == 30 and np.array_equal(outs[0], outs[1])
     finally:
         ll.unregister_low_level("counting_tsid")
+
+
+@pytest.mark.parametrize("name", ["rabbit", "digit"])
+def test_slope_flat_prob_puts_that_fraction_of_episodes_on_flat_ground(name):
+    """Terrain.slope_flat_prob: each episode is flat with that probability, else on a slope drawn
+    from slope_range_deg; at 0 (the default) no extra number is drawn, so the slopes of a run
+    without it are the ones drawn before the field existed; outside [0, 1] is an error naming it."""
+    def slopes(**kw):
+        env = make_env(name, num_worlds=40, slope_range_deg=(2.0, 10.0), **kw)
+        env.set_seed(11)
+        env.reset()
+        return np.rad2deg(env.alpha.copy())
+
+    base, none, half, every = slopes(), slopes(slope_flat_prob=0.0), slopes(slope_flat_prob=0.5), slopes(
+        slope_flat_prob=1.0)
+    assert np.array_equal(base, none) and np.all((base >= 2.0) & (base <= 10.0))
+    assert np.all(every == 0.0)
+    flat = half == 0.0
+    assert 8 <= flat.sum() <= 32 and np.all((half[~flat] >= 2.0) & (half[~flat] <= 10.0))
+    with pytest.raises(ValueError, match=r"slope_flat_prob must be in \[0, 1\], got 1.5"):
+        make_config(name, slope_flat_prob=1.5)

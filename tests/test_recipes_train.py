@@ -371,3 +371,25 @@ def test_gym_ppo_trains_a_gymnasium_mujoco_task_and_refuses_discrete_actions(tmp
     cfg.train = dataclasses.replace(cfg.train, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path / "cp")))
     with pytest.raises(ValueError, match="CartPole-v1: action space .* not supported"):
         gym_ppo.main(cfg)
+
+
+def test_periodic_evaluation_ground_and_flat_training_fraction(tmp_path):
+    """Config.eval_slope_deg puts the periodic SWEEP evaluation on that ground whatever the training
+    slopes (Digit's 'paper' run evaluated on its drawn uphill slopes and never saw its flat-ground
+    falls), and slope_flat_prob reaches the training env; both are recorded in recipe.json. The
+    'paper2' preset evaluates on flat ground and trains a quarter of its episodes there."""
+    cfg = task_space_ppo.presets("rabbit")["smoke"]
+    train = dataclasses.replace(cfg.train, iterations=1,
+                                log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path), eval_every=1))
+    cfg = dataclasses.replace(cfg, slope_max_deg=10.0, slope_flat_prob=0.25, eval_slope_deg=0.0, train=train)
+    task_space_ppo.main("rabbit", cfg)
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["train_env"]["slope_range_deg"] == [0.0, 10.0] and recipe["train_env"]["slope_flat_prob"] == 0.25
+    assert recipe["eval_env"]["slope_range_deg"] == [0.0, 0.0] and recipe["eval_env"]["slope_flat_prob"] == 0.0
+    paper2 = digit_ppo.parse(["--preset", "paper2"])
+    paper = digit_ppo.parse(["--preset", "paper"])
+    assert (paper2.slope_flat_prob, paper2.eval_slope_deg, paper2.speed_reward_scale) == (0.25, 0.0, 0.5)
+    assert (paper.slope_flat_prob, paper.eval_slope_deg) == (0.0, None)  # the seed-1 run's recipe, unchanged
+    assert paper2.train.iterations * paper2.train.steps_per_iter * 36 <= 10_000_000
+    same = ("num_worlds", "eval_worlds", "slope_min_deg", "slope_max_deg", "speed_resample_prob", "speed_ramp_prob")
+    assert all(getattr(paper2, k) == getattr(paper, k) for k in same) and paper2.train.ppo == paper.train.ppo
