@@ -179,4 +179,10 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
             out["video/eval_world0"] = np.stack(video.frames)
         return out
 
-    return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None, recipe=recipe)
+    return train(cfg.train, env_fn, eval_fn, resume=cfg.resume or None, recipe=recipe, rank_eval=sweep_rank)
+
+
+def sweep_rank(ev: dict) -> tuple[float, float]:
+    """The order of periodic SWEEP evaluations that picks a run's best actor (<run_dir>/best_actor.pt):
+    fewest falls, then the lowest fall-penalized RMSE."""
+    return (float(ev["falls"]), float(ev["speed_rmse_penalized"]))

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import pytest
@@ -456,3 +457,54 @@ def test_gradient_noise_estimates_recover_a_known_noise_scale():
     # a short last minibatch is left out; fewer than 2 minibatches give nan
     assert gradient_noise(grads + [(G, 7)]) == est
     assert all(v != v for v in gradient_noise(grads[:1]).values())
+
+
+def test_the_best_periodic_evaluation_keeps_its_actor_across_resumes(tmp_path):
+    """With rank_eval, <run_dir>/best_actor.pt is the actor of the best evaluation so far (fewest
+    falls, then the lowest RMSE; a tie keeps the earlier), actor only, with best_actor.json naming
+    it. A resume reads the best from eval.csv and goes on with the same choice; a best written
+    after the resumed checkpoint is dropped and redone."""
+    import json  # noqa: PLC0415
+
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    # (falls, rmse) of the evaluations at iterations 1, 2, ...: the best is iteration 3
+    scores = [(1, 0.5), (0, 0.9), (0, 0.4), (0, 0.6), (0, 0.4), (0, 0.3)]
+
+    def run(iterations, resume=None):
+        seen = iter(scores[(resume or 0):])
+
+        def eval_fn(actor):
+            falls, rmse = next(seen)
+            return {"falls": falls, "rmse": rmse}
+
+        cfg = dataclasses.replace(_tiny_cfg(tmp_path / "run", iterations), log=dataclasses.replace(
+            _tiny_cfg(tmp_path / "run").log, eval_every=1, keep_checkpoints=10))
+        train(cfg, CueFactory(cfg.policy), eval_fn, resume=str(tmp_path / "run") if resume else None,
+              rank_eval=lambda ev: (ev["falls"], ev["rmse"]))
+
+    def actor_of(path):
+        return ckpt_io.load(path)["actor"]
+
+    def ckpt(it):
+        return next((tmp_path / "run" / "checkpoints").glob(f"iter_{it:06d}_*.pt"))
+
+    run(4)
+    meta = json.loads((tmp_path / "run" / "best_actor.json").read_text())
+    assert (meta["iteration"], meta["eval"]["rmse"]) == (3, 0.4)
+    best = ckpt_io.load(tmp_path / "run" / "best_actor.pt")
+    assert "critic" not in best and "optim" not in best and best["iteration"] == 3
+    assert all(torch.equal(v, actor_of(ckpt(3))[k]) for k, v in best["actor"].items())
+    # resumed from iteration 4: 5 ties the best (kept: 3), 6 beats it
+    run(5, resume=4)
+    assert json.loads((tmp_path / "run" / "best_actor.json").read_text())["iteration"] == 3
+    run(6, resume=5)
+    assert json.loads((tmp_path / "run" / "best_actor.json").read_text())["iteration"] == 6
+    # a best after the checkpoint a resume starts from is dropped, then redone identically
+    redone = actor_of(tmp_path / "run" / "best_actor.pt")
+    last = ckpt(6)
+    ckpt_io.digest_path(last).unlink(missing_ok=True)
+    last.unlink()
+    run(6, resume=5)
+    assert json.loads((tmp_path / "run" / "best_actor.json").read_text())["iteration"] == 6
+    assert all(torch.equal(v, redone[k]) for k, v in actor_of(tmp_path / "run" / "best_actor.pt").items())

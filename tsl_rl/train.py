@@ -7,7 +7,8 @@ returns a dict of evaluation metrics, plus optional "table/<name>" (list of row 
 "video/<name>" (uint8 frames (T, H, W, 3)) entries, which go to W&B only (not eval.csv). A run
 directory holds config.json, metrics.csv (every scalar of every iteration), eval.csv,
 checkpoints/ (atomic, every `checkpoint_every` iterations and at the end), videos/ and the offline
-W&B run. `resume=RUN_DIR` continues exactly: batches
+W&B run; with `rank_eval` (an order of evaluation rows, lowest best) also best_actor.pt, the actor
+of the best periodic evaluation so far (best_actor.json says which). `resume=RUN_DIR` continues exactly: batches
 depend only on weights and the per-iteration seed, and the torch RNG state is checkpointed.
 
 A run dir belongs to one run:
@@ -266,7 +267,8 @@ RESUME_FREE = ("iterations", "threads", "learner_threads", "collector_restarts",
                "log.checkpoint_every", "log.keep_checkpoints", "log.eval_every", "log.progress", "log.overwrite",
                "recipe.recipe.train", "recipe.recipe.resume", "recipe.recipe.eval_video", "recipe.recipe.eval_worlds",
                "recipe.eval_env")
-RUN_FILES = ("metrics.csv", "eval.csv", "config.json", "recipe.json", "config_history.jsonl")
+RUN_FILES = ("metrics.csv", "eval.csv", "config.json", "recipe.json", "config_history.jsonl", "best_actor.pt",
+             "best_actor.pt.sha256", "best_actor.json")
 
 
 class RunDirNotEmpty(FileExistsError):
@@ -331,7 +333,8 @@ def _clear_run(run_dir: Path) -> None:
         shutil.rmtree(run_dir / "tensorboard")
 
 
-def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None, recipe: dict | None = None) -> dict:
+def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None, recipe: dict | None = None,
+          rank_eval=None) -> dict:
     """Run PPO; returns the last iteration's metrics (plus the last evaluation).
 
     resume: None (a fresh run into cfg.log.run_dir), a RUN_DIR to continue, or "auto" (continue
@@ -376,7 +379,7 @@ def train(cfg: TrainConfig, env_fn, eval_fn=None, resume: str | None = None, rec
         run_id = (ck.get("run_id", "") if ck is not None else uuid.uuid4().hex[:8])
         sigterm = _SigtermFlag()
         try:
-            return _train(cfg, env_fn, eval_fn, ck, run_dir, run_id, recipe, changes, sigterm)
+            return _train(cfg, env_fn, eval_fn, ck, run_dir, run_id, recipe, changes, sigterm, rank_eval)
         finally:
             sigterm.restore()
 
@@ -395,7 +398,8 @@ def _record_start(run_dir: Path, cfg, recipe, ck, run_id: str, changes: dict) ->
         os.fsync(f.fileno())
 
 
-def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, recipe, changes, sigterm) -> dict:
+def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, recipe, changes, sigterm,
+           rank_eval=None) -> dict:
     torch.set_num_threads(cfg.threads)
     run_dir.mkdir(parents=True, exist_ok=True)
     _record_start(run_dir, cfg, recipe, ck, run_id, changes)
@@ -430,6 +434,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     tb = _tensorboard_logger(run_dir, run_id) if cfg.log.tensorboard else None
     keep = start if resume else None
     metrics_csv, eval_csv = _CSV(run_dir / "metrics.csv", keep), _CSV(run_dir / "eval.csv", keep)
+    best = _BestEval(run_dir, rank_eval, start if resume else 0) if rank_eval is not None else None
     if rng_state is not None:
         torch.set_rng_state(rng_state)
     bar = None
@@ -494,6 +499,8 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
             ev = {"iteration": it, "frames": frames, **eval_fn(actor)}
             rich = {k: ev.pop(k) for k in [k for k in ev if k.startswith(("table/", "video/"))]}
             eval_csv.write(ev)
+            if best is not None:
+                best.offer(ev, actor, cfg, m["wall_s"], run_id, recipe)
             m.update({f"eval/{k}": v for k, v in ev.items()})
             row.update({f"eval/{k}": v for k, v in ev.items()})
             if logger is not None:
@@ -600,6 +607,46 @@ class _SigtermFlag:
         if self.previous is not None:
             signal.signal(signal.SIGTERM, self.previous)
             self.previous = None
+
+
+class _BestEval:
+    """The actor of the best periodic evaluation so far, kept as <run_dir>/best_actor.pt (actor
+    only, as tsl_rl.checkpoint.save_actor_only writes; atomic) with best_actor.json (its iteration,
+    frames and evaluation row). `rank(row)` orders eval.csv rows, lowest best (the task-space
+    recipes: fewest falls, then the fall-penalized SWEEP RMSE). The best so far is read back from
+    eval.csv, so a resume (which drops the rows after its checkpoint) goes on with the same
+    choice; a kept file from an iteration after the resumed checkpoint is removed (the iteration
+    is redone). An evaluation equal to the best keeps the earlier one."""
+
+    def __init__(self, run_dir: Path, rank, start: int):
+        self.rank, self.path, self.meta = rank, run_dir / "best_actor.pt", run_dir / "best_actor.json"
+        self.score = None
+        if self.meta.exists() and json.loads(self.meta.read_text())["iteration"] > start:
+            for p in (self.path, ckpt_io.digest_path(self.path), self.meta):
+                p.unlink(missing_ok=True)
+        eval_path = run_dir / "eval.csv"
+        if start and eval_path.exists():
+            with eval_path.open() as f:
+                for row in csv.DictReader(f):
+                    if float(row["iteration"]) <= start:
+                        score = self.rank({k: float(v) for k, v in row.items() if _is_number(v)})
+                        self.score = score if self.score is None or score < self.score else self.score
+
+    def offer(self, ev: dict, actor, cfg, wall_s: float, run_id: str, recipe) -> None:
+        score = self.rank(ev)
+        if self.score is not None and not score < self.score:
+            return
+        self.score = score
+        ck = {"iteration": ev["iteration"], "frames": ev["frames"], "wall_s": wall_s, "actor": actor.state_dict(),
+              "config": config_to_dict(cfg), "run_id": run_id, "tsl_rl_version": tsl_rl.__version__,
+              "note": f"actor only (no critic / optimizer: not resumable); the best periodic evaluation of run "
+                      f"{run_id} up to iteration {ev['iteration']}"}
+        if recipe is not None:
+            ck["recipe"] = recipe
+        ckpt_io.save(self.path, ck)
+        row = {k: float(v) for k, v in ev.items() if isinstance(v, (int, float, np.floating, np.integer))}
+        atomic_write_text(self.meta, json.dumps({"iteration": int(ev["iteration"]), "frames": int(ev["frames"]),
+                                                 "eval": row}, indent=1) + "\n")
 
 
 def checkpoint_name(it: int, run_id: str) -> str:
