@@ -47,8 +47,7 @@ class WorldsEnv(WorldsCore, EnvBase):
         return self._output(reward=False)
 
     def _step(self, tensordict):
-        clipped, n_clipped = self._checked_action(tensordict)
-        self._step_core(clipped, n_clipped)
+        self._advance(*self._checked_action(tensordict))
         return self._output(reward=True)
 
     def _reset_mask(self, tensordict) -> np.ndarray:

@@ -4,7 +4,8 @@ Each env config (TaskSpaceConfig, DigitConfig, EndToEndConfig, DigitEndToEndConf
 parts as fields, with its own defaults, instead of repeating their fields:
 - `Commands`: the speed commands (range, resampling, ramps, a fixed profile);
 - `Episode`: HL steps per episode, LL ticks per HL step, the physics step, the fall limits;
-- `Terrain`: the slope range and the ground friction;
+- `Terrain`: the slope range, the fraction of flat episodes and the ground friction;
+- `Pushes`: random pushes during training (off by default);
 - `Reward`: the reward weights and the speed-reward width.
 Each part checks its own fields once, for every env.
 
@@ -98,6 +99,31 @@ class Terrain:
             raise ValueError(f"slope_flat_prob must be in [0, 1], got {self.slope_flat_prob}")
         if self.ground_friction < 0:
             raise ValueError(f"ground_friction must be >= 0 (0 keeps the model's), got {self.ground_friction}")
+
+
+@dataclass(frozen=True)
+class Pushes:
+    """Random pushes during training: at each HL step a world that no push is acting on starts one
+    with probability push_prob, a horizontal force (F_x uniform in push_force_range, F_y in
+    push_force_y_range) [N] on the base body (where the evaluation pushes, envs.world.set_push)
+    for a duration uniform in push_duration_s [s]. push_prob 0 (the default) is off and draws no
+    number, so a run without pushes keeps its random sequence."""
+
+    PART: ClassVar[bool] = True
+
+    push_prob: float = 0.0  # per HL step
+    push_force_range: tuple[float, float] = (0.0, 0.0)  # N, world x (along the walking direction)
+    push_force_y_range: tuple[float, float] = (0.0, 0.0)  # N, world y (lateral; planar robots ignore it)
+    push_duration_s: tuple[float, float] = (0.1, 1.0)  # s
+
+    def __post_init__(self):
+        if not 0.0 <= self.push_prob <= 1.0:
+            raise ValueError(f"push_prob must be in [0, 1], got {self.push_prob}")
+        _pair("push_force_range", self.push_force_range)
+        _pair("push_force_y_range", self.push_force_y_range)
+        _pair("push_duration_s", self.push_duration_s)
+        if not self.push_duration_s[0] > 0:
+            raise ValueError(f"push_duration_s must be (low, high) seconds with 0 < low, got {self.push_duration_s}")
 
 
 @dataclass(frozen=True)

@@ -105,8 +105,7 @@ class WorldsCore:
     def step_np(self, action):
         """One HL step from an (N, action dim) action; returns (observation, reward, terminated,
         truncated, info) as numpy arrays, the same values the TorchRL env puts in its TensorDict."""
-        clipped, n_clipped = self._clip_action(action)
-        self._step_core(clipped, n_clipped)
+        self._advance(*self._clip_action(action))
         terminated, truncated = self._done_arrays()
         return (self.obs.copy(), self.terms @ self.weights, terminated, truncated,
                 {k: v.copy() for k, v in self.info.items()})
@@ -123,6 +122,29 @@ class WorldsCore:
             raise ValueError(f"{type(self).__name__}: key {key!r} holds NaN or inf in worlds {bad}")
         clipped = np.clip(action, self.low, self.high)
         return clipped, np.sum(np.abs(clipped - action) > 1e-7, axis=-1)
+
+    def _advance(self, clipped, n_clipped) -> None:
+        """One HL step of every world from a clipped action (step_np and the TorchRL wrapper's
+        _step both run this): the step's training pushes, then the core's step."""
+        self._draw_pushes()
+        self._step_core(clipped, n_clipped)
+
+    # ------------------------------------------------------------------ training pushes
+    def _draw_pushes(self) -> None:
+        """Start the random training pushes of this HL step (cfg.pushes; nothing drawn when off):
+        each world that no push is acting on starts one with probability push_prob."""
+        p = self.cfg.pushes
+        if p.push_prob <= 0:
+            return
+        start = self._rng.random(self.cfg.num_worlds) < p.push_prob
+        for i in np.flatnonzero(start):
+            w = self.worlds[i]
+            if w.d.time < w.push_window[1]:  # a push still acting
+                continue
+            fx = self._rng.uniform(*p.push_force_range)
+            lo_y, hi_y = p.push_force_y_range
+            fy = self._rng.uniform(lo_y, hi_y) if hi_y > lo_y else lo_y
+            w.set_push(np.array([fx, fy, 0.0]), w.d.time, self._rng.uniform(*p.push_duration_s))
 
     # ------------------------------------------------------------------ speed commands
     def _sample_speed(self):

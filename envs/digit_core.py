@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.config import Commands, Episode, Reward, Terrain, replace_checked
+from envs.config import Commands, Episode, Pushes, Reward, Terrain, replace_checked
 from envs.core import TaskSpaceCoreBase, validate_common
 from envs.low_level import SPATIAL, low_level
 from envs.randomization import RandomizationConfig
@@ -66,6 +66,7 @@ class DigitConfig:
     commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
     speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
     terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # paper's training range
+    pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
     init_qvel_std: float = 0.02
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
     # envs/low_level.py: "compiled", the whole HL step (3D gait + TSID + ticks) in C++

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.config import Commands, Episode, Reward, Terrain, replace_checked
+from envs.config import Commands, Episode, Pushes, Reward, Terrain, replace_checked
 from envs.digit_core import DigitConfig, tilt_about, torso_rpy, validate_digit
 from envs.end_to_end_core import JointPDCore, make_position_servos, validate_joint_pd
 from envs.reference_gait import load_references
@@ -54,6 +54,7 @@ class DigitEndToEndConfig:
     commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
     speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
     terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # DigitEnv's training range
+    pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
     init: str = "reference"  # reference | stand
     init_qpos_std: float = 0.02  # rad per motor ("reference" init)
     init_qvel_std: float = 0.05  # rad/s per motor

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.config import Commands, Episode, Reward, Terrain, replace_checked
+from envs.config import Commands, Episode, Pushes, Reward, Terrain, replace_checked
 from envs.core import WorldsCore, validate_common
 from envs.reference_gait import load_references
 from envs.robots import get_robot, load_model
@@ -57,6 +57,7 @@ class EndToEndConfig:
     sigma_joint: float = 0.3  # rad
     commands: Commands = field(default_factory=Commands)  # v_x in [-1, 1] m/s
     terrain: Terrain = field(default_factory=Terrain)  # flat
+    pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
     init: str = "reference"  # reference | stand
     init_qpos_std: float = 0.02  # rad per joint ("reference" init)
     init_qvel_std: float = 0.05  # rad/s per joint

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from envs.config import Commands, Episode, Reward, Terrain, replace_checked
+from envs.config import Commands, Episode, Pushes, Reward, Terrain, replace_checked
 from envs.core import TaskSpaceCoreBase, validate_common
 from envs.low_level import PLANAR, low_level
 from envs.randomization import RandomizationConfig
@@ -48,6 +48,7 @@ class TaskSpaceConfig:
     reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.6, 0.0, 0.2, 0.2)))
     commands: Commands = field(default_factory=Commands)  # v_x in [-1, 1] m/s; profile ((t s, v m/s), ...)
     terrain: Terrain = field(default_factory=Terrain)  # flat
+    pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
     init_height_std: float = 0.01  # m
     init_pitch_std: float = 0.03  # rad
     init_spread_std: float = 0.01  # m

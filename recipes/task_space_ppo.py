@@ -40,6 +40,11 @@ class Config:
     # joint-PD baseline with the same PPO, collector and evaluation
     env: str = ""
     randomize: bool = False  # train under domain randomization (envs/randomization.py defaults); eval stays nominal
+    # random training pushes (envs.config.Pushes; the evaluation is never pushed): per-HL-step
+    # probability (0 = off), F_x range [N], duration range [s]
+    push_prob: float = 0.0
+    push_force_range: tuple[float, float] = (0.0, 0.0)
+    push_duration_s: tuple[float, float] = (0.1, 1.0)
     # Digit's compiled TSID QP solver ("eiquadprog" or "proxqp", TSIDConfig.compiled_qp); "" = the default
     compiled_qp: str = ""
     eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
@@ -159,6 +164,9 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         eval_kw.update(slope_range_deg=(cfg.eval_slope_deg, cfg.eval_slope_deg), slope_flat_prob=0.0)
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob)
+    if cfg.push_prob > 0:
+        train_kw.update(push_prob=cfg.push_prob, push_force_range=cfg.push_force_range,
+                        push_duration_s=cfg.push_duration_s)
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
                                   **eval_kw)()

@@ -340,3 +340,39 @@ def test_slope_flat_prob_puts_that_fraction_of_episodes_on_flat_ground(name):
     assert 8 <= flat.sum() <= 32 and np.all((half[~flat] >= 2.0) & (half[~flat] <= 10.0))
     with pytest.raises(ValueError, match=r"slope_flat_prob must be in \[0, 1\], got 1.5"):
         make_config(name, slope_flat_prob=1.5)
+
+
+@pytest.mark.parametrize("name", ALL_ENVS)
+def test_training_pushes_push_the_base_within_their_ranges(name):
+    """Pushes (push_prob > 0): each world that no push acts on starts one, a horizontal force in
+    push_force_range on the base body for a duration in push_duration_s, which moves the robot
+    against the same rollout unpushed; a push is never restarted while it acts; off (the default)
+    nothing is drawn. Bad values are errors that name them."""
+    def run(**kw):
+        env = make_env(name, num_worlds=2, slope_range_deg=(0.0, 0.0), **kw)
+        env.set_seed(5)
+        td = env.reset()
+        mid = (env.action_spec.space.low + env.action_spec.space.high) / 2
+        windows = []
+        for _ in range(4):
+            td["action"] = mid.expand(2, -1).clone()
+            td = env.step(td)["next"]
+            windows.append([w.push_window for w in env.worlds])
+        return env, td, windows
+
+    plain, td0, _ = run()
+    pushed, td1, windows = run(push_prob=1.0, push_force_range=(150.0, 200.0), push_duration_s=(0.2, 0.3))
+    for w in pushed.worlds:
+        assert 150.0 <= w.push_force[0] <= 200.0 and w.push_force[1] == w.push_force[2] == 0.0
+    first = windows[0]
+    for t0, t1 in first:  # started at the first HL step, lasting 0.2-0.3 s
+        assert abs(t0) < 1e-9
+        assert 0.2 <= t1 - t0 <= 0.3
+    assert windows[1] == first  # still acting after one HL step (30 ms): not restarted
+    assert all(w.push_window == (0.0, 0.0) for w in plain.worlds)
+    assert not torch.allclose(td0["info", "base_pos"], td1["info", "base_pos"]), "the push moved nothing"
+    for bad, match in ((dict(push_prob=1.5), r"push_prob must be in \[0, 1\], got 1.5"),
+                       (dict(push_duration_s=(0.0, 1.0)), "push_duration_s must be"),
+                       (dict(push_force_range=(50.0, -50.0)), "push_force_range must be")):
+        with pytest.raises(ValueError, match=match):
+            make_config(name, **bad)
