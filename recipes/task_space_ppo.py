@@ -96,6 +96,8 @@ PRESET_HELP = {
     "flat": "the recipe of the committed flat-ground runs (gamma 0.95, lr 5e-4, width 0.5, resample 0.02)",
     "slope": "'flat' on slopes drawn per episode from -20..20 deg (the paper's planar test range)",
     "slope_w1": "'slope' with the paper's speed-reward width, 1 m/s",
+    "slope_push": "'slope_w1' with random training pushes (F_x in -60..60 N for 0.1-1 s, 0.01 per HL step) "
+                  "and the periodic evaluation on flat ground",
     "smoke": "seconds, for tests",
 }
 
@@ -115,6 +117,11 @@ def presets(robot: str) -> dict:
         "flat": planar("flat"),
         "slope": planar("slope", **slope),
         "slope_w1": planar("slope_w1", speed_reward_scale=1.0, **slope),
+        # the committed slope runs' pushes survived 64-66 % (results/rabbit_slope): they never met one
+        # in training. The forces and durations stay inside the push grid's (-80..60 N, 0.15-3 s), so
+        # its strongest and longest pushes are still unseen
+        "slope_push": planar("slope_push", speed_reward_scale=1.0, push_prob=0.01, push_force_range=(-60.0, 60.0),
+                             push_duration_s=(0.1, 1.0), eval_slope_deg=0.0, **slope),
         "smoke": Config(train=TrainConfig(iterations=2, steps_per_iter=40, log=LogConfig(
             run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
             num_worlds=2),

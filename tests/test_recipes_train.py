@@ -393,3 +393,20 @@ def test_periodic_evaluation_ground_and_flat_training_fraction(tmp_path):
     assert paper2.train.iterations * paper2.train.steps_per_iter * 36 <= 10_000_000
     same = ("num_worlds", "eval_worlds", "slope_min_deg", "slope_max_deg", "speed_resample_prob", "speed_ramp_prob")
     assert all(getattr(paper2, k) == getattr(paper, k) for k in same) and paper2.train.ppo == paper.train.ppo
+
+
+def test_slope_push_preset_trains_with_pushes_and_evaluates_unpushed_on_flat_ground(tmp_path):
+    """'slope_push' is 'slope_w1' plus random training pushes and a flat periodic evaluation; the
+    pushes reach the training env only (recipe.json's train_env has them, eval_env has none)."""
+    push, w1 = task_space_ppo.presets("rabbit")["slope_push"], task_space_ppo.presets("rabbit")["slope_w1"]
+    assert (push.push_prob, push.push_force_range, push.push_duration_s, push.eval_slope_deg) == \
+        (0.01, (-60.0, 60.0), (0.1, 1.0), 0.0)
+    same = ("slope_min_deg", "slope_max_deg", "speed_reward_scale", "speed_resample_prob", "num_worlds")
+    assert all(getattr(push, k) == getattr(w1, k) for k in same) and push.train.ppo == w1.train.ppo
+    cfg = task_space_ppo.presets("rabbit")["smoke"]
+    train = dataclasses.replace(cfg.train, iterations=1, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path)))
+    cfg = dataclasses.replace(cfg, push_prob=0.05, push_force_range=(-30.0, 30.0), train=train)
+    task_space_ppo.main("rabbit", cfg)
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["train_env"]["push_prob"] == 0.05 and recipe["train_env"]["push_force_range"] == [-30.0, 30.0]
+    assert recipe["eval_env"]["push_prob"] == 0.0
