@@ -112,6 +112,11 @@ class Config:
     eval_worlds: int = 5
     e2e_setting: str = "default"  # a SETTINGS key
     runs_root: Path = Path("runs/sample_efficiency")
+    # plot / run mode: run dirs that stand for a method's seeds instead of runs_root's
+    # <robot>_<method>_s<seed> (each run's seed is its config.json's), e.g. the Digit HL preset's
+    # runs (runs/digit_paper2_s1 ...): the figure then reads the runs the HL issue trained
+    task_space_runs: tuple[Path, ...] = ()
+    end_to_end_runs: tuple[Path, ...] = ()
     out: Path = Path("results/fig_sample_efficiency")
     wandb: bool = True
 
@@ -130,6 +135,10 @@ class Config:
             raise ValueError("need at least one seed")
         if not set(self.methods) <= set(METHODS):
             raise ValueError(f"methods must be among {METHODS}, got {self.methods}")
+        for field_name in ("task_space_runs", "end_to_end_runs"):
+            for run in getattr(self, field_name):
+                if not (Path(run) / "eval.csv").is_file() or not (Path(run) / "config.json").is_file():
+                    raise ValueError(f"{field_name}: {run} is not a run dir (expected eval.csv and config.json in it)")
 
 
 def settings_for(robot: str) -> list[str]:
@@ -179,22 +188,36 @@ def collect_rows(cfg: Config) -> list[dict]:
     """One row per (method, seed, evaluation) from the run directories."""
     rows = []
     steps = make_config(cfg.robot).episode.episode_steps
-    for method in METHODS:
-        for seed in cfg.seeds:
-            run = cfg.runs_root / f"{cfg.robot}_{method}_s{seed}"
-            if not (run / "eval.csv").exists():
-                continue
-            wall = {int(m["iteration"]): m["wall_s"] for m in _read(run / "metrics.csv")}
-            worlds = _eval_worlds(run, cfg.eval_worlds)
-            for e in _read(run / "eval.csv"):
-                it = int(e["iteration"])
-                rows.append({"method": method, "seed": seed, "iteration": it, "samples": int(e["frames"]),
-                             "wall_s": round(wall.get(it, np.nan), 1),
-                             "normalized_return": e["return"] / steps, "falls": int(e["falls"]),
-                             "fall_rate": int(e["falls"]) / worlds,
-                             "speed_rmse_penalized": e.get("speed_rmse_penalized", np.nan),
-                             "speed_rmse_settled": e.get("speed_rmse_settled", np.nan)})
+    for method, seed, run in method_runs(cfg):
+        if not (run / "eval.csv").exists():
+            continue
+        wall = {int(m["iteration"]): m["wall_s"] for m in _read(run / "metrics.csv")}
+        worlds = _eval_worlds(run, cfg.eval_worlds)
+        for e in _read(run / "eval.csv"):
+            it = int(e["iteration"])
+            rows.append({"method": method, "seed": seed, "iteration": it, "samples": int(e["frames"]),
+                         "wall_s": round(wall.get(it, np.nan), 1),
+                         "normalized_return": e["return"] / steps, "falls": int(e["falls"]),
+                         "fall_rate": int(e["falls"]) / worlds,
+                         "speed_rmse_penalized": e.get("speed_rmse_penalized", np.nan),
+                         "speed_rmse_settled": e.get("speed_rmse_settled", np.nan)})
     return rows
+
+
+def method_runs(cfg: Config) -> list[tuple[str, int, Path]]:
+    """(method, seed, run dir) of every run the figure reads: a method's explicit run dirs
+    (task_space_runs / end_to_end_runs, seed from each config.json), else runs_root's
+    <robot>_<method>_s<seed> for cfg.seeds."""
+    import json  # noqa: PLC0415
+
+    out = []
+    for method in METHODS:
+        explicit = getattr(cfg, f"{method}_runs")
+        if explicit:
+            out += [(method, int(json.loads((Path(r) / "config.json").read_text())["seed"]), Path(r)) for r in explicit]
+        else:
+            out += [(method, seed, cfg.runs_root / f"{cfg.robot}_{method}_s{seed}") for seed in cfg.seeds]
+    return out
 
 
 def _eval_worlds(run: Path, default: int) -> int:
@@ -207,11 +230,35 @@ def _eval_worlds(run: Path, default: int) -> int:
     return default
 
 
+def _first_and_sustained(rs: list[dict], passes) -> tuple:
+    """Samples at the first evaluation of rs (sorted by samples) that passes, and at the one from
+    which every later evaluation passes ("" where there is none: the last one fails)."""
+    ok = [bool(passes(r)) for r in rs]
+    first = next((r["samples"] for r, o in zip(rs, ok, strict=True) if o), "")
+    k = len(ok)
+    while k > 0 and ok[k - 1]:
+        k -= 1
+    return first, (rs[k]["samples"] if k < len(rs) else "")
+
+
 def reach_table(rows: list[dict]) -> list[dict]:
-    """Samples at the first evaluation at or below each THRESHOLDS entry, per method and seed
-    ("" = not reached within the run)."""
-    out = []
+    """Per method and seed, the samples to reach each criterion: no fall; fall-penalized RMSE at or
+    below each THRESHOLDS entry; settled RMSE at or below each entry in an evaluation without a
+    fall. Each as the first passing evaluation (`<criterion>`) and as the evaluation after which
+    every later one passes (`<criterion>_sustained`); "" = not reached within the run. Then one
+    row per method with the mean over the seeds that reached it (seed "mean", with `<criterion>_n`
+    the number of seeds that did) and one row "ratio" = end_to_end mean / task_space mean, where
+    both reached it."""
+    crit = {"no_fall": lambda r: r["falls"] == 0}
+    for key, ths in THRESHOLDS.items():
+        for th in ths:
+            if key == "speed_rmse_settled":
+                crit[f"settled_{th}"] = lambda r, th=th: r["falls"] == 0 and r["speed_rmse_settled"] <= th
+            else:
+                crit[f"{key.removeprefix('speed_rmse_')}_{th}"] = lambda r, th=th, key=key: r[key] <= th
+    out, means = [], {}
     for method in METHODS:
+        per_seed = []
         for seed in sorted({r["seed"] for r in rows if r["method"] == method}):
             rs = sorted((r for r in rows if r["method"] == method and r["seed"] == seed), key=lambda r: r["samples"])
             no_fall = [r for r in rs if r["falls"] == 0]
@@ -219,13 +266,51 @@ def reach_table(rows: list[dict]) -> list[dict]:
                    "best_penalized": round(min(r["speed_rmse_penalized"] for r in rs), 4),
                    "best_settled_no_fall": round(min(r["speed_rmse_settled"] for r in no_fall), 4) if no_fall else "",
                    "samples_to_no_fall": no_fall[0]["samples"] if no_fall else ""}
-            for key, ths in THRESHOLDS.items():
-                pool = no_fall if key == "speed_rmse_settled" else rs
-                for th in ths:
-                    hit = [r["samples"] for r in pool if r[key] <= th]
-                    row[f"{key.removeprefix('speed_rmse_')}_{th}"] = hit[0] if hit else ""
-            out.append(row)
+            for name, passes in crit.items():
+                row[name], row[f"{name}_sustained"] = _first_and_sustained(rs, passes)
+            per_seed.append(row)
+        out += per_seed
+        if not per_seed:
+            continue
+        mean = {"method": method, "seed": "mean", "samples_run": int(np.mean([r["samples_run"] for r in per_seed]))}
+        for name in crit:
+            for col in (name, f"{name}_sustained"):
+                hit = [r[col] for r in per_seed if r[col] != ""]
+                mean[col] = int(np.mean(hit)) if hit else ""
+                mean[f"{col}_n"] = f"{len(hit)}/{len(per_seed)}"
+        means[method] = mean
+        out.append(mean)
+    if len(means) == 2:
+        ratio = {"method": "end_to_end / task_space", "seed": "ratio"}
+        for col in [c for c in means["task_space"] if c not in ("method", "seed") and not c.endswith("_n")]:
+            a, b = means["end_to_end"].get(col, ""), means["task_space"].get(col, "")
+            ratio[col] = round(a / b, 2) if a != "" and b not in ("", 0) else ""
+        out.append(ratio)
     return out
+
+
+def hl_budget(rows: list[dict], threshold: float = 0.2) -> dict:
+    """The HL budget of "Digit sample efficiency": the samples from which the task-space seeds'
+    mean settled SWEEP RMSE stays at or below `threshold` with no fall in any seed, over the
+    evaluations every seed has (aligned by iteration); else the samples of the last evaluation
+    all seeds have (reached False)."""
+    ts = [r for r in rows if r["method"] == "task_space"]
+    seeds = sorted({r["seed"] for r in ts})
+    if not seeds:
+        return {"seeds": 0, "reached": False, "samples": ""}
+    by_it = {}
+    for r in ts:
+        by_it.setdefault(r["iteration"], {})[r["seed"]] = r
+    common = [it for it in sorted(by_it) if len(by_it[it]) == len(seeds)]
+    if not common:
+        return {"seeds": len(seeds), "reached": False, "samples": ""}
+    evals = [{"samples": int(np.mean([r["samples"] for r in by_it[it].values()])),
+              "falls": sum(r["falls"] for r in by_it[it].values()),
+              "speed_rmse_settled": float(np.mean([r["speed_rmse_settled"] for r in by_it[it].values()]))}
+             for it in common]
+    _, sustained = _first_and_sustained(evals, lambda e: e["falls"] == 0 and e["speed_rmse_settled"] <= threshold)
+    return {"seeds": len(seeds), "threshold": threshold, "reached": sustained != "",
+            "samples": sustained if sustained != "" else evals[-1]["samples"]}
 
 
 # the panels: metrics common to both methods (each env's own reward is not: it is left out)
@@ -307,9 +392,8 @@ def main(cfg: Config) -> dict:
     if cfg.mode == "tune":
         return {"tuning": tune(cfg)}
     if cfg.mode == "run":
-        for seed in cfg.seeds:
-            for method in cfg.methods:
-                run = cfg.runs_root / f"{cfg.robot}_{method}_s{seed}"
+        for method, seed, run in method_runs(cfg):
+            if method in cfg.methods and not getattr(cfg, f"{method}_runs"):  # explicit run dirs are only read
                 train_one(cfg, method, seed, run, cfg.iterations, cfg.e2e_setting)
     rows = collect_rows(cfg)
     if not rows:
@@ -318,14 +402,17 @@ def main(cfg: Config) -> dict:
     write_table(stem.with_suffix(".csv"), rows)
     reach = reach_table(rows)
     write_table(Path(f"{stem}_reach.csv"), reach)
-    marks = {p.read_text().strip() for p in cfg.runs_root.glob(f"{cfg.robot}_end_to_end_s*/e2e_setting.txt")}
+    budget = hl_budget(rows)
+    write_table(Path(f"{stem}_hl_budget.csv"), [budget])
+    marks = {(run / "e2e_setting.txt").read_text().strip() for method, _, run in method_runs(cfg)
+             if method == "end_to_end" and (run / "e2e_setting.txt").is_file()}
     plot(cfg, rows, stem.with_suffix(".png"), ", ".join(sorted(marks)) or cfg.e2e_setting)
     print("\n".join(str(r) for r in reach))
     if cfg.wandb:
         log_figure_run(f"sample_efficiency_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, {},
                        {"sample_efficiency": stem.with_suffix(".png")},
                        {"runs": stem.with_suffix(".csv"), "reach": Path(f"{stem}_reach.csv")})
-    return {"rows": rows, "reach": reach}
+    return {"rows": rows, "reach": reach, "hl_budget": budget}
 
 
 if __name__ == "__main__":

@@ -155,12 +155,25 @@ def main(cfg: Config) -> str:
             body = ["| method | seed | samples run | first without a fall | best penalized RMSE [m/s] | "
                     "samples to penalized 0.4 / 0.35 / 0.3 | best settled RMSE, no fall | "
                     "samples to settled 0.3 / 0.2 / 0.15 |", "|---|---|---|---|---|---|---|---|"]
-            for row in reach:
+            summary = [row for row in reach if row["seed"] in ("mean", "ratio")]
+            for row in (row for row in reach if row["seed"] not in ("mean", "ratio")):
                 pen = " / ".join(row.get(f"penalized_{t}", "") or "-" for t in ("0.4", "0.35", "0.3"))
                 sett = " / ".join(row.get(f"settled_{t}", "") or "-" for t in ("0.3", "0.2", "0.15"))
                 body.append(f"| {row['method']} | {row['seed']} | {row['samples_run']} | "
                             f"{row['samples_to_no_fall'] or '-'} | {fnum(row['best_penalized'])} | {pen} | "
                             f"{row['best_settled_no_fall'] or '-'} | {sett} |")
+            if summary and "no_fall_sustained" in summary[0]:
+                body += ["", "Over the seeds (mean of the seeds that reached it, how many did; then end to end / "
+                         "task space), first passing evaluation and the one after which all pass:", "",
+                         "| method | | no fall | settled 0.3 | settled 0.2 | settled 0.15 |",
+                         "|---|---|---|---|---|---|"]
+                for row in summary:
+                    for kind, suffix in (("first", ""), ("sustained", "_sustained")):
+                        cells = []
+                        for c in ("no_fall", "settled_0.3", "settled_0.2", "settled_0.15"):
+                            v, n = row.get(c + suffix, ""), row.get(f"{c}{suffix}_n", "")
+                            cells.append((f"{v} ({n})" if n else f"{v}") if v != "" else (f"- ({n})" if n else "-"))
+                        body.append(f"| {row['method']} ({row['seed']}) | {kind} | " + " | ".join(cells) + " |")
             tuning = read(r / f"fig_sample_efficiency/tuning_{robot}.csv")
             if tuning:
                 body.append("")

@@ -134,7 +134,7 @@ def test_fig_sample_efficiency_smoke(tmp_path):
                      runs_root=tmp_path / "runs", out=tmp_path / "out", wandb=False)
     out = fig.main(cfg)
     assert {(r["method"], r["seed"]) for r in out["rows"]} == {(m, s) for m in fig.METHODS for s in (0, 1)}
-    assert all(r["samples"] in (40, 80) for r in out["rows"]) and len(out["reach"]) == 4
+    assert all(r["samples"] in (40, 80) for r in out["rows"]) and len(out["reach"]) == 4 + 2 + 1  # seeds, means, ratio
     assert (tmp_path / "out" / "sample_efficiency_rabbit.png").stat().st_size > 1000
     # a second run finds every run complete and trains nothing
     before = (tmp_path / "runs" / "rabbit_end_to_end_s1" / "metrics.csv").read_text()
@@ -410,3 +410,44 @@ def test_slope_push_preset_trains_with_pushes_and_evaluates_unpushed_on_flat_gro
     recipe = json.loads((tmp_path / "recipe.json").read_text())
     assert recipe["train_env"]["push_prob"] == 0.05 and recipe["train_env"]["push_force_range"] == [-30.0, 30.0]
     assert recipe["eval_env"]["push_prob"] == 0.0
+
+
+def test_sample_efficiency_reach_table_first_sustained_means_ratio_and_hl_budget(tmp_path):
+    """reach_table: per seed the first passing evaluation and the one after which all pass; per
+    method the mean over the seeds that reached it (and how many did); the end-to-end / task-space
+    ratio. hl_budget: where the task-space seeds' mean settled RMSE stays <= 0.2 with no fall.
+    Explicit run dirs (task_space_runs) stand for the method's seeds, read from config.json."""
+    import fig_sample_efficiency as fig  # noqa: PLC0415
+
+    def evals(method, seed, series):
+        return [{"method": method, "seed": seed, "iteration": 10 * (k + 1), "samples": 1000 * (k + 1),
+                 "falls": f, "speed_rmse_penalized": 0.5, "speed_rmse_settled": s} for k, (f, s) in enumerate(series)]
+
+    rows = (evals("task_space", 1, [(1, 0.4), (0, 0.25), (0, 0.15), (1, 0.3), (0, 0.18), (0, 0.12)])
+            + evals("task_space", 2, [(0, 0.3), (0, 0.19), (0, 0.19), (0, 0.22), (0, 0.19), (0, 0.19)])
+            + evals("end_to_end", 1, [(1, 0.5), (1, 0.5), (0, 0.35), (0, 0.28), (0, 0.25), (0, 0.21)]))
+    reach = {(r["method"], r["seed"]): r for r in fig.reach_table(rows)}
+    s1 = reach[("task_space", 1)]
+    assert (s1["no_fall"], s1["no_fall_sustained"]) == (2000, 5000)
+    assert (s1["settled_0.2"], s1["settled_0.2_sustained"]) == (3000, 5000)
+    s2 = reach[("task_space", 2)]
+    assert (s2["settled_0.2"], s2["settled_0.2_sustained"], s2["settled_0.15"]) == (2000, 5000, "")
+    mean = reach[("task_space", "mean")]
+    assert (mean["settled_0.2"], mean["settled_0.2_n"], mean["settled_0.15"], mean["settled_0.15_n"]) == \
+        (2500, "2/2", 3000, "1/2")
+    ratio = reach[("end_to_end / task_space", "ratio")]
+    assert ratio["no_fall"] == round(3000 / 1500, 2) and ratio["settled_0.2"] == ""  # end to end never reached it
+    budget = fig.hl_budget(rows)
+    # means over the two seeds: falls at 1000 and 4000; settled 0.22 / 0.17 / 0.26 / 0.185 / 0.155
+    assert budget == {"seeds": 2, "threshold": 0.2, "reached": True, "samples": 5000}
+    assert fig.hl_budget(rows, threshold=0.1) == {"seeds": 2, "threshold": 0.1, "reached": False, "samples": 6000}
+    # a run dir passed explicitly: its seed is its config.json's
+    run = tmp_path / "hl_run"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps({"seed": 7}))
+    (run / "eval.csv").write_text("iteration,frames,falls\n")
+    cfg = fig.Config(mode="plot", task_space_runs=(run,), seeds=(0,), runs_root=tmp_path / "runs")
+    e2e = tmp_path / "runs" / "rabbit_end_to_end_s0"
+    assert fig.method_runs(cfg) == [("task_space", 7, run), ("end_to_end", 0, e2e)]
+    with pytest.raises(ValueError, match="is not a run dir"):
+        fig.Config(end_to_end_runs=(tmp_path / "nothing",))

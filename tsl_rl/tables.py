@@ -45,9 +45,11 @@ def episode_table(logs: dict, dt: float, settle_steps: int, params: dict, checkp
 
 
 def write_table(path, rows: list[dict]) -> None:
-    """Rows of scalars -> CSV (atomic); the header is the first row's keys."""
+    """Rows of scalars -> CSV (atomic); the header is every row's keys in the order they first
+    appear (the first row's first), and a row without a key leaves its cell empty."""
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    fields = list(dict.fromkeys(k for r in rows for k in r))
+    w = csv.DictWriter(buf, fieldnames=fields, restval="", lineterminator="\n")
     w.writeheader()
     for r in rows:
         w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
