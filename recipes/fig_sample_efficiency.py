@@ -6,6 +6,8 @@ evaluation, several seeds each.
     python recipes/fig_sample_efficiency.py --mode run --robot rabbit --e2e-setting <best>
     python recipes/fig_sample_efficiency.py --mode plot --robot rabbit     # figure from the runs only
     python recipes/fig_sample_efficiency.py --mode run --robot digit --num-worlds 8   # Digit: TSID vs digit_e2e
+    python recipes/fig_sample_efficiency.py --mode plot --robot digit \
+        --task-space-runs runs/digit_paper2_s1 runs/digit_paper2_s2 ...   # the HL preset's own runs
 
 `tune` trains the end-to-end env once per SETTINGS entry for `tune_iterations` (seed 0) and ranks
 the settings by their last evaluation's fall-penalized speed RMSE (<out>/tuning_<robot>.csv).
@@ -14,7 +16,9 @@ run uses the PPO settings of the committed task-space runs (gamma 0.95, lr 5e-4,
 command resampling 0.02 per step); evaluation every `eval_every` iterations on the SWEEP speed
 profile (-1..1 m/s), 5 worlds seeded apart from training, deterministic policy. Outputs:
 <out>/sample_efficiency_<robot>.csv (one row per run x evaluation), ..._reach.csv (samples each
-run needed to reach each RMSE threshold) and ..._<robot>.png (metrics common to both methods:
+run needed to reach no fall and each RMSE threshold, first and sustained, the mean over seeds and
+the end-to-end / task-space ratio), ..._hl_budget.csv (where the task-space seeds' mean settled
+RMSE stays <= 0.2 m/s without a fall) and ..._<robot>.png (metrics common to both methods:
 fall-penalized RMSE, settled RMSE and fall rate on SWEEP, against samples and against wall time;
 mean and min-max over seeds; each env's own reward is not comparable and is not plotted), logged
 to W&B. Digit runs use
