@@ -40,11 +40,9 @@ class Config:
     # joint-PD baseline with the same PPO, collector and evaluation
     env: str = ""
     randomize: bool = False  # train under domain randomization (envs/randomization.py defaults); eval stays nominal
-    # random training pushes (envs.config.Pushes; the evaluation is never pushed): per-HL-step
-    # probability (0 = off), F_x range [N], duration range [s]
-    push_prob: float = 0.0
-    push_force_range: tuple[float, float] = (0.0, 0.0)
-    push_duration_s: tuple[float, float] = (0.1, 1.0)
+    push_prob: float = 0.0  # training pushes (envs.config.Pushes; never in the evaluation): per HL step, 0 = off
+    push_force_range: tuple[float, float] = (0.0, 0.0)  # N, F_x of the training pushes
+    push_duration_s: tuple[float, float] = (0.1, 1.0)  # s, duration of the training pushes
     # Digit's compiled TSID QP solver ("eiquadprog" or "proxqp", TSIDConfig.compiled_qp); "" = the default
     compiled_qp: str = ""
     eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
