@@ -32,7 +32,7 @@ import torch
 import torchrl
 
 from envs import make_env
-from tsl_rl.planners import alip3d_planner_for, alip_planner_for
+from tsl_rl.planners import alip_planner_for
 
 
 def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = False):
@@ -73,7 +73,7 @@ def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = 
                 return out
 
         env.controller = _Timed()
-    planner = alip3d_planner_for(env) if robot == "digit" else alip_planner_for(env)
+    planner = alip_planner_for(env)  # the planar or the 3D ALIP planner, from env.alip_parameters()
     t0 = time.perf_counter()
     with torch.no_grad():
         for _ in range(steps):
