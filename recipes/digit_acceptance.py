@@ -18,7 +18,10 @@ The folder holds what results/digit_ppo/acceptance.sh writes:
   pushed episodes survive (the 0 N column left out); after pushes of <= 0.5 s the windowed v_avg
   stays within 0.15 m/s of v_d from 3 s after the push ends (column v_err_recovered, over 2 s; a
   fall counts as not recovered; grids from before that column report it missing).
-A missing input is reported as such ("missing"), never as a pass. The tracking RMSEs are those
+A missing input is reported as such ("missing"), never as a pass. SWEEP's settled RMSE is
+"undefined": each SWEEP command lasts 1.5 s, the settle time, so no step is settled; its RMSE over
+every step stands beside it as "info" (not a criterion). A push survivor whose recovery window
+did not fit in its episode is unmeasured: a pass needs every one measured. The tracking RMSEs are those
 of the recipes: e_vx = v_avg - v_d with the env's base-position velocity window, without the
 first 1.5 s after each command change, up to each episode's fall.
 """
@@ -33,10 +36,11 @@ import numpy as np
 import tyro
 
 from envs import hl_period
-from envs.scenarios import STAIRS
+from envs.scenarios import STAIRS, SWEEP
 from tsl_rl.tables import write_table
 
 SETTLE_S = 1.5
+PROFILES = {"sweep": SWEEP, "stairs": STAIRS}  # (t s, v_x m/s) entries; the last lasts to the episode end (9 s)
 
 
 @dataclass
@@ -119,6 +123,16 @@ def profiles(folder: Path) -> list[dict]:
             continue
         out.append(criterion(f"{name.upper()}: falls", float(s["falls"]), 0.0, "<=", f"{len(s['fell_per_world'])} "
                                                                                     "worlds"))
+        longest = max(b[0] - a[0] for a, b in zip(PROFILES[name], PROFILES[name][1:], strict=False))
+        if longest <= SETTLE_S + 1e-9:  # SWEEP: every command lasts 1.5 s, so no step is settled
+            out.append({"criterion": f"{name.upper()}: settled RMSE, worst world", "measured": math.nan,
+                        "bound": 0.2, "result": "undefined", "margin": math.nan,
+                        "detail": f"each {name.upper()} command lasts at most {longest:g} s, the {SETTLE_S:g} s "
+                                  f"settle time: no step is settled"})
+            out.append(criterion(f"{name.upper()}: RMSE over every step, worst world (for reference; not a "
+                                 f"criterion)", float(s["speed_rmse_max"]), 0.2, "<="))
+            out[-1]["result"] = "info"
+            continue
         out.append(criterion(f"{name.upper()}: settled RMSE, worst world", float(s["speed_rmse_settled_max"]), 0.2,
                              "<="))
     csv_path = folder / "stairs" / "stairs.csv"
@@ -157,10 +171,21 @@ def push_grid(folder: Path) -> list[dict]:
     short = [r for r in pushed if _f(r["duration_s"]) <= 0.5]
     if not short or "v_err_recovered" not in short[0]:
         return out + [missing(name, "no v_err_recovered column (a push grid from before 2026-12-20)")]
-    # a fallen episode has not recovered: it counts as infinitely far from v_d
+    # a fallen episode has not recovered: it counts as infinitely far from v_d. A survivor without a
+    # value (its recovery window did not fit in the episode) is unmeasured: the worst measured one
+    # decides a fail; a pass needs every episode measured
     errs = [_f(r["v_err_recovered"]) if _f(r["survived"]) else math.inf for r in short]
-    worst = max(errs, key=lambda e: e if math.isfinite(e) else math.inf)
-    return out + [criterion(name, worst, 0.15, "<=", f"{len(short)} pushed episodes of <= 0.5 s")]
+    measured = [e for e in errs if not math.isnan(e)]
+    unmeasured = len(errs) - len(measured)
+    detail = f"{len(short)} pushed episodes of <= 0.5 s"
+    if unmeasured:
+        detail += f", {unmeasured} survivors unmeasured"
+    if not measured:
+        return out + [missing(name, detail)]
+    row = criterion(name, max(measured), 0.15, "<=", detail)
+    if unmeasured and row["result"] == "pass":
+        row["result"] = "missing"
+    return out + [row]
 
 
 def main(cfg: Config) -> list[dict]:

@@ -25,9 +25,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from envs import (
+from envs import (  # noqa: E402
     TrainingEnvFactory,
-    hl_period,  # noqa: E402
+    hl_period,
+    make_config,
 )
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.cells import run_cells  # noqa: E402
@@ -77,7 +78,10 @@ def push_cell(checkpoint: str, robot: str, forces: list[float], duration: float,
               recover_window_s: float = 2.0) -> dict:
     """One (duration, phase): a batched env whose worlds carry `forces` -> episode rows and the v_avg traces."""
     after = max(survive_s, recover_s + recover_window_s)
-    steps = int(np.ceil((warmup_s + 0.4 + duration + after) / hl_period(robot))) + 1
+    # the push waits after warmup_s for its gait phase: up to 0.91 s (2.3 steps) on Digit's grid of
+    # 2026-12-22, where a 0.4 s allowance cut 6 survivors' recovery windows short (nan); 3 steps now
+    wait = 3 * make_config(robot).gait.step_duration
+    steps = int(np.ceil((warmup_s + wait + duration + after) / hl_period(robot))) + 1
     pushes = {}
 
     def hook(env):

@@ -384,3 +384,32 @@ def test_evaluate_policy_takes_the_compiled_qp_solver(tmp_path, actor_checkpoint
     assert out["compiled_qp"] == "eiquadprog"
     with pytest.raises(ValueError, match="compiled_qp='eiquadprog' is a TSID setting; env 'rabbit'"):
         ev.main(ev.Config(checkpoint=RABBIT_CKPT, worlds=1, out=tmp_path, compiled_qp="eiquadprog"))
+
+
+def test_digit_acceptance_sweep_settled_rmse_is_undefined_and_unmeasured_recoveries_never_pass(tmp_path):
+    """Each SWEEP command lasts 1.5 s, the settle time, so no SWEEP step is settled: the criterion
+    reads 'undefined' (with the every-step RMSE beside it as 'info'), never a pass and never a
+    silent nan. A push survivor whose recovery window did not fit (nan) is unmeasured: with every
+    measured one inside the bound the result is 'missing'; a measured one outside makes it 'fail'."""
+    import json  # noqa: PLC0415
+
+    import digit_acceptance as acc  # noqa: PLC0415
+
+    (tmp_path / "sweep").mkdir()
+    (tmp_path / "sweep" / "sweep_summary.json").write_text(json.dumps(
+        {"settle_steps": 50, "falls": 0, "fell_per_world": [0, 0], "speed_rmse_settled_max": float("nan"),
+         "speed_rmse_max": 0.31}))
+    rows = {r["criterion"]: r for r in acc.profiles(tmp_path)}
+    assert rows["SWEEP: settled RMSE, worst world"]["result"] == "undefined"
+    info = [r for k, r in rows.items() if k.startswith("SWEEP: RMSE over every step")]
+    assert len(info) == 1 and info[0]["result"] == "info" and info[0]["measured"] == 0.31
+    assert rows["SWEEP: falls"]["result"] == "pass"
+    (tmp_path / "force_push").mkdir()
+    header = "robot,checkpoint,checkpoint_sha256,force_n,duration_s,phase,repeat,push_start_s,survived,t_fall_s," \
+             "v_err_recovered"
+    recovery = "push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"
+    for worst, verdict in ((0.1, "missing"), (0.3, "fail")):
+        lines = [header, f"digit,c,s,40,0.15,0,0,2.1,1,nan,{worst}", "digit,c,s,-40,0.15,0,0,2.9,1,nan,nan"]
+        (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(lines) + "\n")
+        row = {r["criterion"]: r for r in acc.push_grid(tmp_path)}[recovery]
+        assert row["result"] == verdict and row["measured"] == worst and "1 survivors unmeasured" in row["detail"]
