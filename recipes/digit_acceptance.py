@@ -174,7 +174,8 @@ def push_grid(folder: Path) -> list[dict]:
     # a fallen episode has not recovered: it counts as infinitely far from v_d. A survivor without a
     # value (its recovery window did not fit in the episode) is unmeasured: the worst measured one
     # decides a fail; a pass needs every episode measured
-    errs = [_f(r["v_err_recovered"]) if _f(r["survived"]) else math.inf for r in short]
+    errs = [math.inf if not _f(r["survived"]) or math.isfinite(_f(r["t_fall_s"])) else _f(r["v_err_recovered"])
+            for r in short]  # a fall after the survival window is not a recovery either
     measured = [e for e in errs if not math.isnan(e)]
     unmeasured = len(errs) - len(measured)
     detail = f"{len(short)} pushed episodes of <= 0.5 s"

@@ -390,7 +390,8 @@ def test_digit_acceptance_sweep_settled_rmse_is_undefined_and_unmeasured_recover
     """Each SWEEP command lasts 1.5 s, the settle time, so no SWEEP step is settled: the criterion
     reads 'undefined' (with the every-step RMSE beside it as 'info'), never a pass and never a
     silent nan. A push survivor whose recovery window did not fit (nan) is unmeasured: with every
-    measured one inside the bound the result is 'missing'; a measured one outside makes it 'fail'."""
+    measured one inside the bound the result is 'missing'; a measured one outside makes it 'fail';
+    one that fell after the survival window has not recovered (inf)."""
     import json  # noqa: PLC0415
 
     import digit_acceptance as acc  # noqa: PLC0415
@@ -413,3 +414,7 @@ def test_digit_acceptance_sweep_settled_rmse_is_undefined_and_unmeasured_recover
         (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(lines) + "\n")
         row = {r["criterion"]: r for r in acc.push_grid(tmp_path)}[recovery]
         assert row["result"] == verdict and row["measured"] == worst and "1 survivors unmeasured" in row["detail"]
+    lines[2] = "digit,c,s,-40,0.15,0,0,2.9,1,7.2,nan"  # survived the 3 s window, fell after it: not recovered
+    (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(lines) + "\n")
+    row = {r["criterion"]: r for r in acc.push_grid(tmp_path)}[recovery]
+    assert row["result"] == "fail" and row["measured"] == float("inf") and "unmeasured" not in row["detail"]
