@@ -459,6 +459,15 @@ def test_gradient_noise_estimates_recover_a_known_noise_scale():
     assert all(v != v for v in gradient_noise(grads[:1]).values())
 
 
+@pytest.mark.fault(
+    "best_actor_after_checkpoint",
+    fault="a run stopped between an evaluation that set a new best and that iteration's checkpoint",
+    behaviour=("`best_actor.pt` (the actor of the best periodic evaluation; written atomically with "
+               "`best_actor.json` naming its iteration) from an iteration after the checkpoint a resume starts "
+               "from is deleted, and the redone iteration writes it again, identical; the best so far is read back "
+               "from eval.csv, so a resume picks the same actor as an uninterrupted run"),
+    counter="-",
+)
 def test_the_best_periodic_evaluation_keeps_its_actor_across_resumes(tmp_path):
     """With rank_eval, <run_dir>/best_actor.pt is the actor of the best evaluation so far (fewest
     falls, then the lowest RMSE; a tie keeps the earlier), actor only, with best_actor.json naming
