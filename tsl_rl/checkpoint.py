@@ -110,6 +110,16 @@ def recipe_beside(path) -> Path | None:
     return None
 
 
+ACTOR_ONLY_KEYS = ("iteration", "frames", "wall_s", "actor", "config", "recipe", "run_id", "tsl_rl_version")
+
+
+def actor_only(ck: dict, note: str) -> dict:
+    """The evaluable part of training checkpoint dict `ck` (ACTOR_ONLY_KEYS it has: no critic,
+    optimizer or RNG, so not resumable) with `note` saying where it comes from."""
+    return {**{k: ck[k] for k in ACTOR_ONLY_KEYS if k in ck}, "note": f"actor only (no critic / optimizer: not "
+                                                                       f"resumable); {note}"}
+
+
 def save_actor_only(src, dst) -> str:
     """A small, evaluable copy of training checkpoint `src` at `dst`: iteration, frames, wall time,
     actor weights, config, recipe (robot, env and its overrides), run id and project version (no
@@ -129,10 +139,8 @@ def save_actor_only(src, dst) -> str:
     if "critic" not in ck and "note" in ck:
         raise CheckpointError(f"checkpoint {src} is already actor-only ({ck['note']})")
     full = hashlib.sha256(src.read_bytes()).hexdigest()
-    slim = {k: ck[k] for k in ("iteration", "frames", "wall_s", "actor", "config", "recipe", "run_id",
-                               "tsl_rl_version") if k in ck}
+    slim = actor_only(ck, f"full checkpoint sha256 {full}")
     slim.setdefault("recipe", json.loads(recipe.read_text()))  # self-describing without the sidecar too
-    slim["note"] = f"actor only (no critic / optimizer: not resumable); full checkpoint sha256 {full}"
     if recipe_beside(dst) is None:
         atomic_write_text(dst.with_suffix(".recipe.json"), recipe.read_text())
     return save(dst, slim)

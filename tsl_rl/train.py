@@ -624,13 +624,11 @@ class _BestEval:
         if self.meta.exists() and json.loads(self.meta.read_text())["iteration"] > start:
             for p in (self.path, ckpt_io.digest_path(self.path), self.meta):
                 p.unlink(missing_ok=True)
-        eval_path = run_dir / "eval.csv"
+        eval_path = run_dir / "eval.csv"  # already cut back to the resumed checkpoint (_CSV)
         if start and eval_path.exists():
             with eval_path.open() as f:
-                for row in csv.DictReader(f):
-                    if float(row["iteration"]) <= start:
-                        score = self.rank({k: float(v) for k, v in row.items() if _is_number(v)})
-                        self.score = score if self.score is None or score < self.score else self.score
+                self.score = min((self.rank({k: float(v) for k, v in row.items() if _is_number(v)})
+                                  for row in csv.DictReader(f)), default=None)
 
     def offer(self, ev: dict, actor, cfg, wall_s: float, run_id: str, recipe) -> None:
         score = self.rank(ev)
@@ -639,11 +637,9 @@ class _BestEval:
         self.score = score
         ck = {"iteration": ev["iteration"], "frames": ev["frames"], "wall_s": wall_s, "actor": actor.state_dict(),
               "config": config_to_dict(cfg), "run_id": run_id, "tsl_rl_version": tsl_rl.__version__,
-              "note": f"actor only (no critic / optimizer: not resumable); the best periodic evaluation of run "
-                      f"{run_id} up to iteration {ev['iteration']}"}
-        if recipe is not None:
-            ck["recipe"] = recipe
-        ckpt_io.save(self.path, ck)
+              **({"recipe": recipe} if recipe is not None else {})}
+        ckpt_io.save(self.path, ckpt_io.actor_only(
+            ck, f"the best periodic evaluation of run {run_id} up to iteration {ev['iteration']}"))
         row = {k: float(v) for k, v in ev.items() if isinstance(v, (int, float, np.floating, np.integer))}
         atomic_write_text(self.meta, json.dumps({"iteration": int(ev["iteration"]), "frames": int(ev["frames"]),
                                                  "eval": row}, indent=1) + "\n")
