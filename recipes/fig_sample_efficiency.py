@@ -268,8 +268,7 @@ def reach_table(rows: list[dict]) -> list[dict]:
             no_fall = [r for r in rs if r["falls"] == 0]
             row = {"method": method, "seed": seed, "samples_run": rs[-1]["samples"],
                    "best_penalized": round(min(r["speed_rmse_penalized"] for r in rs), 4),
-                   "best_settled_no_fall": round(min(r["speed_rmse_settled"] for r in no_fall), 4) if no_fall else "",
-                   "samples_to_no_fall": no_fall[0]["samples"] if no_fall else ""}
+                   "best_settled_no_fall": round(min(r["speed_rmse_settled"] for r in no_fall), 4) if no_fall else ""}
             for name, passes in crit.items():
                 row[name], row[f"{name}_sustained"] = _first_and_sustained(rs, passes)
             per_seed.append(row)

@@ -159,8 +159,9 @@ def main(cfg: Config) -> str:
             for row in (row for row in reach if row["seed"] not in ("mean", "ratio")):
                 pen = " / ".join(row.get(f"penalized_{t}", "") or "-" for t in ("0.4", "0.35", "0.3"))
                 sett = " / ".join(row.get(f"settled_{t}", "") or "-" for t in ("0.3", "0.2", "0.15"))
+                no_fall = row.get("no_fall", row.get("samples_to_no_fall", ""))  # the column's name before 2026-12-22
                 body.append(f"| {row['method']} | {row['seed']} | {row['samples_run']} | "
-                            f"{row['samples_to_no_fall'] or '-'} | {fnum(row['best_penalized'])} | {pen} | "
+                            f"{no_fall or '-'} | {fnum(row['best_penalized'])} | {pen} | "
                             f"{row['best_settled_no_fall'] or '-'} | {sett} |")
             if summary and "no_fall_sustained" in summary[0]:
                 body += ["", "Over the seeds (mean of the seeds that reached it, how many did; then end to end / "

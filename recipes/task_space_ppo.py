@@ -161,17 +161,15 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         raise ValueError(f"slope_min_deg {cfg.slope_min_deg} must be <= slope_max_deg {cfg.slope_max_deg}")
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
-              **({"slope_flat_prob": cfg.slope_flat_prob} if cfg.slope_flat_prob else {}), **(env_overrides or {})}
+              "slope_flat_prob": cfg.slope_flat_prob, **(env_overrides or {})}
     for key, value in envs.compiled_qp_overrides(name, cfg.compiled_qp).items():
         env_kw[key] = {**env_kw.get(key, {}), **value}
     eval_kw = dict(env_kw)
     if cfg.eval_slope_deg is not None:
         eval_kw.update(slope_range_deg=(cfg.eval_slope_deg, cfg.eval_slope_deg), slope_flat_prob=0.0)
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
-    train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob)
-    if cfg.push_prob > 0:
-        train_kw.update(push_prob=cfg.push_prob, push_force_range=cfg.push_force_range,
-                        push_duration_s=cfg.push_duration_s)
+    train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob,
+                    push_prob=cfg.push_prob, push_force_range=cfg.push_force_range, push_duration_s=cfg.push_duration_s)
     env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
                                   **eval_kw)()
