@@ -22,12 +22,12 @@ if ! ls "$run"/checkpoints/iter_*.pt > /dev/null 2>&1 && ls "$snap"/iter_*.pt > 
   echo "seeded $run from $ck"
 fi
 if [ -f "$run.log" ]; then n=1; while [ -f "$run.log.$n" ]; do n=$((n + 1)); done; mv "$run.log" "$run.log.$n"; fi
-# the compiled TSID's QP solver the run used: its recipe's, or ProxQP for a run that predates the
-# setting (tsid.compiled_qp, default eiquadprog since 2026-12-22), so that it resumes exactly; a
-# new run takes the default
+# the compiled TSID's QP solver the run used: its recipe's --compiled-qp as given ("" = the
+# default, passed as nothing), or ProxQP for a run that predates the setting (tsid.compiled_qp,
+# default eiquadprog since 2026-12-22), so that it resumes exactly; a new run takes the default
 qp=""
 if [ -f "$run/recipe.json" ]; then
-  qp=$(python -c "import json, sys; print(json.load(open(sys.argv[1]))['train_env']['tsid'].get('compiled_qp', 'proxqp'))" \
+  qp=$(python -c "import json, sys; print(json.load(open(sys.argv[1])).get('recipe', {}).get('compiled_qp', 'proxqp'))" \
     "$run/recipe.json")
 fi
 OMP_NUM_THREADS=1 nohup nice -n 10 python recipes/digit_ppo.py --preset "$preset" --train.seed "$seed" \
