@@ -26,9 +26,10 @@ import torch
 import torchrl
 from tensordict.nn import TensorDictSequential
 
-from envs import TrainingEnvFactory, make_env
+from envs import EnvFactory, make_env
 from tsl_rl.collect import CollectorConfig, make_collector
 from tsl_rl.policy import ActorCritic, PolicyConfig
+from tsl_rl.train import TrainingEnvFactory
 
 
 def env_alone(robot, worlds, steps, repeats):
@@ -50,7 +51,7 @@ def collector_rate(robot, worlds, steps, backend, workers, repeats, policy_kind=
     "critic" (RolloutPolicy with the critic), "trainer" (RolloutPolicy, actor only). keep, a dict,
     receives the last batch, its seed and the critic_pass time of the trainer's path."""
     pcfg = PolicyConfig()
-    factory = TrainingEnvFactory(robot, pcfg, num_worlds=worlds)
+    factory = TrainingEnvFactory(EnvFactory(robot, num_worlds=worlds), pcfg)
     probe = factory()
     ac = ActorCritic(pcfg, probe.observation_spec["observation"].shape[-1], probe.action_spec)
     n = workers if backend != "single" else 1

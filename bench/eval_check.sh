@@ -27,12 +27,14 @@ for rev in "$@"; do
   (cd "$wt" && python - "$root" "$out" $E2E <<'PY'
 import sys
 import numpy as np
-from envs import TrainingEnvFactory
+import envs
 from tsl_rl.experiment import run_policy
+# run_policy's env_factory: the base env's (envs.EnvFactory) from 2026-12-22, the training env's before
+factory = getattr(envs, "EnvFactory", None) or envs.TrainingEnvFactory
 root, out = sys.argv[1], sys.argv[2]
 for spec in sys.argv[3:]:
     ck, worlds = spec.rsplit(":", 1)
-    logs, _, _ = run_policy(f"{root}/results/{ck}", "", int(worlds), 900_001, env_factory=TrainingEnvFactory)
+    logs, _, _ = run_policy(f"{root}/results/{ck}", "", int(worlds), 900_001, env_factory=factory)
     np.savez(f"{out}/{ck[:-3].replace('/', '_')}.npz",
              **{k.replace("/", "_"): np.asarray(v) for k, v in logs.items() if isinstance(v, np.ndarray)})
 PY

@@ -176,15 +176,17 @@ def episode_steps_for(seconds: float, name: str, **overrides) -> int:
     return max(2, int(round(seconds / hl_period(name, **overrides))))
 
 
-class TrainingEnvFactory:
-    """Picklable factory of a training env (registered env + InitTracker + RewardSum + the
-    recurrent-state primers of `policy_cfg`), for collectors' worker processes and Ray actors."""
+class EnvFactory:
+    """Picklable factory of registered env `name` with overrides (validated now, not in a worker),
+    for collectors' worker processes and Ray actors. The learning code adds its transforms on top
+    (`tsl_rl.train.TrainingEnvFactory(EnvFactory(...), policy_cfg)`), so `envs` needs no trainer."""
 
-    def __init__(self, name: str, policy_cfg, **overrides):
-        make_config(name, **overrides)  # validate now, not in a worker
-        self.name, self.policy_cfg, self.overrides = name, policy_cfg, overrides
+    def __init__(self, name: str, **overrides):
+        make_config(name, **overrides)
+        self.name, self.overrides = name, overrides
 
     def __call__(self):
-        from tsl_rl.train import training_env  # noqa: PLC0415  (keeps `import envs` light)
+        return make_env(self.name, **self.overrides)
 
-        return training_env(make_env(self.name, **self.overrides), self.policy_cfg)
+    def __repr__(self):
+        return f"EnvFactory({self.name!r}, **{self.overrides!r})"

@@ -26,7 +26,7 @@ import numpy as np
 import tyro
 
 import envs
-from envs import TrainingEnvFactory, scenarios
+from envs import EnvFactory, scenarios
 from envs.randomization import RandomizationConfig
 from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
@@ -90,7 +90,7 @@ def main(cfg: Config) -> dict:
         recorder["rec"] = TrajectoryRecorder(base_env)
 
     steps = envs.episode_steps_for(PROFILES[cfg.profile], cfg.robot)
-    logs, base_env, ck = run_policy(cfg.checkpoint, cfg.robot, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory,
+    logs, base_env, ck = run_policy(cfg.checkpoint, cfg.robot, cfg.worlds, cfg.seed, env_factory=EnvFactory,
                                     speed_profile=getattr(scenarios, cfg.profile), episode_steps=steps,
                                     on_step=attach if cfg.dump else None, **over)
     term = logs["terminated"][..., 0]

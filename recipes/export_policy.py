@@ -16,12 +16,12 @@ import tyro
 from torchrl.envs import ExplorationType, set_exploration_type
 
 import tsl_rl
-from envs import TrainingEnvFactory
+from envs import EnvFactory
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.export import DeployedActor, export
 from tsl_rl.observation import ACTION_NAMES, OBS_NAMES
 from tsl_rl.policy import PolicyConfig
-from tsl_rl.train import load_actor
+from tsl_rl.train import TrainingEnvFactory, load_actor
 
 
 @dataclass
@@ -88,7 +88,7 @@ def main(cfg: Config) -> dict:
     ck = ckpt_io.load(cfg.checkpoint)
     robot = ckpt_io.resolve_env(cfg.checkpoint, cfg.robot, ck)
     pcfg = PolicyConfig(**ck["config"]["policy"])
-    env = TrainingEnvFactory(robot, pcfg, num_worlds=3, episode_steps=40)()
+    env = TrainingEnvFactory(EnvFactory(robot, num_worlds=3, episode_steps=40), pcfg)()
     actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     obs_dim = env.observation_spec["observation"].shape[-1]
     paths = export(actor, cfg.out / f"{robot}_{cfg.checkpoint.stem}", obs_dim, onnx=cfg.onnx,

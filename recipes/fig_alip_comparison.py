@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from envs import TrainingEnvFactory, episode_steps_for, make_env, robot_traits, scenarios  # noqa: E402
+from envs import EnvFactory, episode_steps_for, make_env, robot_traits, scenarios  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.metrics import speed_rmse, until_fall  # noqa: E402
@@ -86,7 +86,7 @@ def main(cfg: Config) -> dict:
     for robot, ckpt in zip(cfg.robots, cfg.checkpoints, strict=True):
         if cfg.seconds:
             over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
-        pol_logs, env, _ = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory, **over)
+        pol_logs, env, _ = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=EnvFactory, **over)
         alip_env = make_env(robot, num_worlds=cfg.worlds, **over)
         alip_logs = rollout(alip_env, alip_planner_for(alip_env), alip_env.cfg.episode.episode_steps, seed=cfg.seed,
                             stop_on_done=False)

@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
 from envs import (  # noqa: E402
-    TrainingEnvFactory,
+    EnvFactory,
     hl_period,
     make_config,
 )
@@ -88,7 +88,7 @@ def push_cell(checkpoint: str, robot: str, forces: list[float], duration: float,
         pushes["push"] = PushAtPhase(env, forces, duration, phase, warmup_s)
         return pushes["push"]
 
-    logs, env, _ = run_policy(Path(checkpoint), robot, len(forces), seed, env_factory=TrainingEnvFactory,
+    logs, env, _ = run_policy(Path(checkpoint), robot, len(forces), seed, env_factory=EnvFactory,
                               on_step=hook, speed_range=(speed, speed), speed_resample_prob=0.0,
                               episode_steps=steps)
     start = pushes["push"].start_s

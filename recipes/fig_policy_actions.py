@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
 from envs import (
-    TrainingEnvFactory,
+    EnvFactory,
     episode_steps_for,  # noqa: E402
 )
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
@@ -59,7 +59,7 @@ def main(cfg: Config) -> dict:
     scenarios[f"step {v0:+.1f} -> {v1:+.1f} at {t0} s"] = ((0.0, v0), (t0, v1))
     res, t = {}, None
     for name, profile in scenarios.items():
-        logs, env, ck = run_policy(cfg.checkpoint, cfg.robot, 1, cfg.seed, env_factory=TrainingEnvFactory,
+        logs, env, ck = run_policy(cfg.checkpoint, cfg.robot, 1, cfg.seed, env_factory=EnvFactory,
                                    speed_profile=profile, episode_steps=episode_steps_for(cfg.seconds, cfg.robot))
         fell = bool(logs["terminated"][..., 0].any())
         res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": logs["info/v_avg"][:, 0, 0],

@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
 from envs import (
-    TrainingEnvFactory,
+    EnvFactory,
     episode_steps_for,  # noqa: E402
 )
 from envs.scenarios import STAIRS, SWEEP  # noqa: E402
@@ -103,7 +103,7 @@ def main(cfg: Config) -> dict:
         steps = episode_steps_for(seconds, name)
         runs, falls = [], 0
         for ck in cks:
-            logs, env, _ = run_policy(ck, name, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory,
+            logs, env, _ = run_policy(ck, name, cfg.worlds, cfg.seed, env_factory=EnvFactory,
                                       speed_profile=profile, episode_steps=steps)
             runs.append((logs, env.dt_hl))
             falls += int(logs["terminated"][..., 0].any(0).sum())

@@ -31,7 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from envs import TrainingEnvFactory, compiled_qp_overrides, episode_steps_for, robot_traits  # noqa: E402
+from envs import EnvFactory, compiled_qp_overrides, episode_steps_for, robot_traits  # noqa: E402
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.cells import run_cells  # noqa: E402
 from tsl_rl.experiment import run_policy
@@ -78,7 +78,7 @@ def grid_cell(checkpoint: str, robot: str, episodes: int, seed: int, v: float, v
     """One cell: `episodes` worlds at constant command (v, vy) on slope alpha -> episode_table rows."""
     kw = {"speed_range_y": (vy, vy)} if robot_traits(robot).lateral else {}
     kw.update(compiled_qp_overrides(robot, compiled_qp))
-    logs, env, _ = run_policy(Path(checkpoint), robot, episodes, seed, env_factory=TrainingEnvFactory,
+    logs, env, _ = run_policy(Path(checkpoint), robot, episodes, seed, env_factory=EnvFactory,
                               speed_range=(v, v), speed_resample_prob=0.0, slope_range_deg=(alpha, alpha),
                               episode_steps=episode_steps_for(seconds, robot),
                               stop_when_all_fell=True, **kw)

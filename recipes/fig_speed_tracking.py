@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from envs import TrainingEnvFactory, episode_steps_for, make_config, scenarios  # noqa: E402
+from envs import EnvFactory, episode_steps_for, make_config, scenarios  # noqa: E402
 from tsl_rl.control.fl import FLConfig
 from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: E402
 from tsl_rl.experiment import run_policy
@@ -95,7 +95,7 @@ def evaluate(cfg: Config, profile_name: str):
                     over["idqp"] = FLAT_FOOT_IDQP
                 if cfg.seconds:
                     over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
-                logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=TrainingEnvFactory, **over)
+                logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=EnvFactory, **over)
                 term = logs["terminated"][..., 0]
                 rmse = speed_rmse(logs["observation"], term)
                 settled = speed_rmse(logs["observation"], term, cfg.settle_steps)

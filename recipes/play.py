@@ -22,11 +22,11 @@ import tyro
 from torchrl.envs import ExplorationType, set_exploration_type
 
 import envs
-from envs import TrainingEnvFactory, episode_steps_for
+from envs import EnvFactory, episode_steps_for
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.io import atomic_write
 from tsl_rl.policy import PolicyConfig
-from tsl_rl.train import load_actor
+from tsl_rl.train import TrainingEnvFactory, load_actor
 
 SPEED_STEP = 0.1  # m/s per key press
 
@@ -83,8 +83,9 @@ def load(cfg: Config):
         if not hasattr(envs.make_config(robot), "speed_range_y"):
             raise ValueError(f"speed_y is a lateral command of the 3D envs; {robot!r} is planar (got {cfg.speed_y})")
         lateral["speed_range_y"] = (cfg.speed_y, cfg.speed_y)
-    env = TrainingEnvFactory(robot, pcfg, num_worlds=1, speed_range=(cfg.speed, cfg.speed),
-                             speed_resample_prob=0.0, episode_steps=steps, **lateral)()
+    base = EnvFactory(robot, num_worlds=1, speed_range=(cfg.speed, cfg.speed), speed_resample_prob=0.0,
+                      episode_steps=steps, **lateral)
+    env = TrainingEnvFactory(base, pcfg)()
     actor, _ = load_actor(str(cfg.checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     return env, actor
 

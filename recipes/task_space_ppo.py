@@ -11,12 +11,12 @@ import numpy as np
 import tyro
 
 import envs
-from envs import TrainingEnvFactory
+from envs import EnvFactory
 from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from tsl_rl.evaluate import evaluate_policy
 from tsl_rl.ppo import PPOConfig
-from tsl_rl.train import LogConfig, TrainConfig, config_to_dict, train
+from tsl_rl.train import LogConfig, TrainConfig, TrainingEnvFactory, config_to_dict, train
 
 
 @dataclass
@@ -170,9 +170,9 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     train_kw = {"randomization": RandomizationConfig(enabled=True)} if cfg.randomize else {}
     train_kw.update(speed_resample_prob=cfg.speed_resample_prob, speed_ramp_prob=cfg.speed_ramp_prob,
                     push_prob=cfg.push_prob, push_force_range=cfg.push_force_range, push_duration_s=cfg.push_duration_s)
-    env_fn = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
-    eval_env = TrainingEnvFactory(name, cfg.train.policy, num_worlds=cfg.eval_worlds, speed_profile=SWEEP,
-                                  **eval_kw)()
+    env_fn = TrainingEnvFactory(EnvFactory(name, num_worlds=cfg.num_worlds, **env_kw, **train_kw), cfg.train.policy)
+    eval_env = TrainingEnvFactory(EnvFactory(name, num_worlds=cfg.eval_worlds, speed_profile=SWEEP, **eval_kw),
+                                  cfg.train.policy)()
     steps = eval_env.base_env.cfg.episode.episode_steps
     train_env_cfg = envs.make_config(name, num_worlds=cfg.num_worlds, **env_kw, **train_kw)
     # recipe.json (written by train once a resume's checkpoint is validated, and compared on resume)

@@ -110,9 +110,10 @@ def test_collector_workers_spread_over_two_nodes():
     from ray.cluster_utils import Cluster
     from tensordict.nn import TensorDictSequential
 
-    from envs import TrainingEnvFactory
+    from envs import EnvFactory
     from tsl_rl.collect import CollectorConfig, make_collector
     from tsl_rl.policy import ActorCritic, PolicyConfig
+    from tsl_rl.train import TrainingEnvFactory
 
     os.environ.update({k: RAY_ENV[k] for k in ("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "RAY_AUTH_MODE",
                                                "RAY_USAGE_STATS_ENABLED")})
@@ -122,7 +123,7 @@ def test_collector_workers_spread_over_two_nodes():
         here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         ray.init(address=cluster.address, runtime_env={"env_vars": {"PYTHONPATH": here}}, log_to_driver=False)
         pcfg = PolicyConfig(hidden=8, layers=1)
-        factory = TrainingEnvFactory("rabbit", pcfg, num_worlds=1)
+        factory = TrainingEnvFactory(EnvFactory("rabbit", num_worlds=1), pcfg)
         ac = ActorCritic(pcfg, 9, factory().action_spec)
         actor, critic = ac.actor, ac.critic
         col = make_collector(CollectorConfig(backend="ray", workers=2, ray_address=cluster.address,

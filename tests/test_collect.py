@@ -8,18 +8,18 @@ from tensordict.nn import TensorDictSequential
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.modules import set_recurrent_mode
 
-from envs import TrainingEnvFactory
+from envs import EnvFactory
 from tsl_rl.collect import CollectorConfig, make_collector
 from tsl_rl.policy import ActorCritic, PolicyConfig, RolloutPolicy
 from tsl_rl.ppo import PPO, PPOConfig
-from tsl_rl.train import LogConfig, TrainConfig, train
+from tsl_rl.train import LogConfig, TrainConfig, TrainingEnvFactory, train
 
 POLICY = PolicyConfig(hidden=16, layers=1)
 T = 12
 
 
 def _factory():
-    return TrainingEnvFactory("rabbit", POLICY, num_worlds=2)
+    return TrainingEnvFactory(EnvFactory("rabbit", num_worlds=2), POLICY)
 
 
 def _actor_critic():
@@ -110,7 +110,7 @@ def test_gae_never_reads_the_next_recurrent_states():
     from torchrl.collectors import Collector
 
     ac = _actor_critic()
-    factory = TrainingEnvFactory("rabbit", POLICY, num_worlds=3, episode_steps=20)
+    factory = TrainingEnvFactory(EnvFactory("rabbit", num_worlds=3, episode_steps=20), POLICY)
     col = Collector(factory, ac.collection_policy(collect_critic=True), frames_per_batch=3 * 70, total_frames=3 * 70)
     data = next(iter(col))
     col.shutdown()
@@ -132,7 +132,7 @@ def test_learner_critic_pass_is_what_a_collecting_critic_gives(layers):
     rows included."""
 
     pcfg = dataclasses.replace(POLICY, layers=layers)
-    factory = TrainingEnvFactory("rabbit", pcfg, num_worlds=3, episode_steps=20)
+    factory = TrainingEnvFactory(EnvFactory("rabbit", num_worlds=3, episode_steps=20), pcfg)
     ac = ActorCritic(pcfg, 9, factory().action_spec)
     for norm in ac.normalizers():
         norm.update(torch.randn(200, 9) * 2 + 0.5)
@@ -366,7 +366,7 @@ def test_sequence_is_the_step_over_segments():
     """ActorCritic.sequence (the loss's recurrent-mode forward) gives, over collected segments
     restarted from their stored states, the collection step's locs and log-probs and the critic
     pass's values; and the PPO loss on that batch sees a ratio of 1 at the collecting weights."""
-    factory = TrainingEnvFactory("rabbit", POLICY, num_worlds=3, episode_steps=20)
+    factory = TrainingEnvFactory(EnvFactory("rabbit", num_worlds=3, episode_steps=20), POLICY)
     ac = ActorCritic(POLICY, 9, factory().action_spec)
     for norm in ac.normalizers():
         norm.update(torch.randn(200, 9) * 2 + 0.5)

@@ -376,3 +376,23 @@ def test_training_pushes_push_the_base_within_their_ranges(name):
                        (dict(push_force_range=(50.0, -50.0)), "push_force_range must be")):
         with pytest.raises(ValueError, match=match):
             make_config(name, **bad)
+
+
+def test_env_factory_is_picklable_validates_early_and_needs_no_learning_code():
+    """envs.EnvFactory builds a registered env in a worker; a bad override fails where it is made,
+    and neither building the env nor the factory imports the trainer (DESIGN.md's directions: the
+    learning code wraps the env, tsl_rl.train.TrainingEnvFactory, not the other way round)."""
+    import pickle
+    import subprocess
+    import sys
+
+    from envs import EnvFactory
+
+    env = pickle.loads(pickle.dumps(EnvFactory("rabbit", num_worlds=2, episode_steps=5)))()
+    assert env.batch_size == torch.Size([2]) and env.cfg.episode.episode_steps == 5
+    with pytest.raises((ValueError, TypeError), match="no_such_key"):
+        EnvFactory("rabbit", no_such_key=1)
+    code = ("import sys; from envs import EnvFactory; EnvFactory('rabbit', num_worlds=1)().reset(); "
+            "bad = [m for m in ('tsl_rl.train', 'tsl_rl.ppo', 'tsl_rl.collect', 'tsl_rl.policy') if m in sys.modules]; "
+            "assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

@@ -76,7 +76,7 @@ def test_headline_tracking_holds_with_half_the_physics_step():
 
     import numpy as np  # noqa: PLC0415
 
-    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from envs import EnvFactory  # noqa: PLC0415
     from envs.scenarios import SWEEP  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
     from tsl_rl.metrics import speed_rmse  # noqa: PLC0415
@@ -86,7 +86,7 @@ def test_headline_tracking_holds_with_half_the_physics_step():
     ck = root / "results/rabbit_ppo/checkpoint_iter525.pt"
     out = {}
     for dt, ticks in ((0.001, 30), (0.0005, 60)):
-        logs, env, _ = run_policy(ck, "rabbit", 2, 900_001, env_factory=TrainingEnvFactory, speed_profile=SWEEP,
+        logs, env, _ = run_policy(ck, "rabbit", 2, 900_001, env_factory=EnvFactory, speed_profile=SWEEP,
                                   physics_dt=dt, ticks_per_step=ticks)
         assert abs(env.dt_hl - 0.03) < 1e-12
         term = logs["terminated"][..., 0]

@@ -77,17 +77,18 @@ def test_runtime_loop_without_torchrl_matches_native_rollout(tmp_path):
     import torch  # noqa: PLC0415
     from torchrl.envs import ExplorationType, set_exploration_type  # noqa: PLC0415
 
-    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from envs import EnvFactory  # noqa: PLC0415
     from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
     from tsl_rl.policy import PolicyConfig  # noqa: PLC0415
-    from tsl_rl.train import load_actor  # noqa: PLC0415
+    from tsl_rl.train import TrainingEnvFactory, load_actor  # noqa: PLC0415
 
     out = export_policy.main(export_policy.Config(checkpoint=CKPT, robot="rabbit", out=tmp_path, check_steps=2))
     onnx = out["paths"]["onnx"]
     cfg = run_exported.Config(onnx=onnx, robot="rabbit", worlds=2, steps=60, speed=0.5)
     loop = run_exported.run(cfg)
     pcfg = PolicyConfig(**ckpt_io.load(CKPT)["config"]["policy"])
-    env = TrainingEnvFactory("rabbit", pcfg, num_worlds=2, speed_range=(0.5, 0.5), speed_resample_prob=0.0)()
+    env = TrainingEnvFactory(EnvFactory("rabbit", num_worlds=2, speed_range=(0.5, 0.5), speed_resample_prob=0.0),
+                             pcfg)()
     actor, _ = load_actor(str(CKPT), 9, env.base_env.action_spec)
     env.set_seed(cfg.seed)
     td = env.reset()
@@ -121,10 +122,10 @@ def test_digit_runtime_loop_without_torchrl_matches_native_rollout(tmp_path):
     import torch  # noqa: PLC0415
     from torchrl.envs import ExplorationType, set_exploration_type  # noqa: PLC0415
 
-    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from envs import EnvFactory  # noqa: PLC0415
     from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
     from tsl_rl.policy import PolicyConfig  # noqa: PLC0415
-    from tsl_rl.train import load_actor  # noqa: PLC0415
+    from tsl_rl.train import TrainingEnvFactory, load_actor  # noqa: PLC0415
 
     cfg = digit_ppo.digit_preset("smoke")
     cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, log=dataclasses.replace(
@@ -136,8 +137,9 @@ def test_digit_runtime_loop_without_torchrl_matches_native_rollout(tmp_path):
                                    speed_y=0.1)
     loop = run_exported.run(loop_cfg)
     pcfg = PolicyConfig(**ckpt_io.load(ckpt)["config"]["policy"])
-    env = TrainingEnvFactory("digit", pcfg, num_worlds=1, speed_range=(0.4, 0.4), speed_range_y=(0.1, 0.1),
-                             speed_resample_prob=0.0, slope_range_deg=(0.0, 0.0))()
+    base = EnvFactory("digit", num_worlds=1, speed_range=(0.4, 0.4), speed_range_y=(0.1, 0.1), speed_resample_prob=0.0,
+                      slope_range_deg=(0.0, 0.0))
+    env = TrainingEnvFactory(base, pcfg)()
     actor, _ = load_actor(str(ckpt), 9, env.base_env.action_spec)
     env.set_seed(loop_cfg.seed)
     td = env.reset()

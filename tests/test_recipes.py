@@ -195,13 +195,13 @@ def test_make_results_doc_from_committed_csvs(tmp_path):
 def test_evaluation_uses_the_training_env_overrides(tmp_path, actor_checkpoint):
     """An end-to-end checkpoint is evaluated with the PD gains it was trained with (from its
     recipe), not the env defaults."""
-    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from envs import EnvFactory  # noqa: PLC0415
     from tsl_rl.experiment import run_policy, training_env_overrides  # noqa: PLC0415
 
     ck = actor_checkpoint("rabbit_e2e", kp=(200.0,) * 4, kd=(20.0,) * 4)
     over = training_env_overrides(ck)
     assert over["kp"] == (200.0,) * 4 and over["kd"] == (20.0,) * 4
-    logs, env, _ = run_policy(ck, "rabbit_e2e", 1, 900_001, env_factory=TrainingEnvFactory, episode_steps=3)
+    logs, env, _ = run_policy(ck, "rabbit_e2e", 1, 900_001, env_factory=EnvFactory, episode_steps=3)
     assert env.cfg.kp == (200.0,) * 4 and np.allclose(env.model.actuator_gainprm[:, 0], 200.0)
     assert training_env_overrides(tmp_path / "none.pt") == {}
 
@@ -215,7 +215,7 @@ def test_checkpoints_know_their_robot(actor_checkpoint):
     play recipe builds Digit's env and camera (before: AttributeError on env.task.torso_body)."""
     import play  # noqa: PLC0415
 
-    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from envs import EnvFactory  # noqa: PLC0415
     from tsl_rl.checkpoint import resolve_env, trained_env  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
 
@@ -224,7 +224,7 @@ def test_checkpoints_know_their_robot(actor_checkpoint):
     assert trained_env(RABBIT_CKPT) == "rabbit"  # from its run's recipe.json beside it
     assert trained_env(actor_checkpoint("digit_e2e")) == "digit_e2e"
     with pytest.raises(ValueError, match="trained on env 'digit', not 'rabbit'"):
-        run_policy(digit, "rabbit", 1, 900_001, env_factory=TrainingEnvFactory, episode_steps=2)
+        run_policy(digit, "rabbit", 1, 900_001, env_factory=EnvFactory, episode_steps=2)
     with pytest.raises(ValueError, match="trained on env 'digit'"):
         play.load(play.Config(checkpoint=digit, robot="rabbit", seconds=0.1))
     env, actor = play.load(play.Config(checkpoint=digit, seconds=0.1))

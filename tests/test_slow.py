@@ -27,7 +27,7 @@ def test_fl_trained_walker_policy_tracks_sweep_under_flat_foot_idqp():
     import numpy as np  # noqa: PLC0415
     from fig_speed_tracking import gains  # noqa: PLC0415
 
-    from envs import TrainingEnvFactory  # noqa: PLC0415
+    from envs import EnvFactory  # noqa: PLC0415
     from envs.scenarios import SWEEP  # noqa: PLC0415
     from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
@@ -37,7 +37,7 @@ def test_fl_trained_walker_policy_tracks_sweep_under_flat_foot_idqp():
     for g in ("high", "low"):
         rmse = {}
         for name, over in (("fl", dict(low_level="fast")), ("idqp", dict(low_level="idqp", idqp=FLAT_FOOT_IDQP))):
-            logs, _, _ = run_policy(ck, "walker2d", 5, 900_001, env_factory=TrainingEnvFactory, speed_profile=SWEEP,
+            logs, _, _ = run_policy(ck, "walker2d", 5, 900_001, env_factory=EnvFactory, speed_profile=SWEEP,
                                      fl=gains("walker2d", g), **over)
             term = logs["terminated"][..., 0]
             assert not term.any(), (g, name)

@@ -24,11 +24,11 @@ import sys
 sys.path.insert(0, {root!r})
 import ray
 import tsl_rl.train as train_mod
-from envs import TrainingEnvFactory
+from envs import EnvFactory
 from tsl_rl.collect import CollectorConfig
 from tsl_rl.policy import PolicyConfig
 from tsl_rl.ppo import PPOConfig
-from tsl_rl.train import LogConfig, TrainConfig, train
+from tsl_rl.train import LogConfig, TrainConfig, TrainingEnvFactory, train
 
 run_dir, kill = sys.argv[1], sys.argv[2] == "kill"
 policy = PolicyConfig(hidden=16, layers=1)
@@ -48,7 +48,7 @@ cfg = TrainConfig(seed=4, iterations={iterations}, steps_per_iter=8, learner_thr
                   policy=policy, ppo=PPOConfig(epochs=1, segment_length=8, minibatch_segments=4),
                   collector=CollectorConfig(backend="ray", workers=2, ray_cpus_per_worker=0.5, ray_memory_mb=512),
                   log=LogConfig(run_dir=run_dir, wandb=False, progress=False, checkpoint_every=1, eval_every=3))
-train(cfg, TrainingEnvFactory("digit", policy, num_worlds=1), eval_fn, resume="auto")
+train(cfg, TrainingEnvFactory(EnvFactory("digit", num_worlds=1), policy), eval_fn, resume="auto")
 """
 
 

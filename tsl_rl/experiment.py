@@ -2,7 +2,7 @@
 
 `run_policy` rolls a checkpoint's actor out, deterministically, on the env it was trained on (its
 recipe's env overrides, then the caller's). tsl_rl never imports envs (DESIGN.md), so the env comes
-from an injected factory, as in `tsl_rl.train.train`: recipes pass `envs.TrainingEnvFactory`.
+from an injected factory, as in `tsl_rl.train.train`: recipes pass `envs.EnvFactory`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.policy import PolicyConfig
 from tsl_rl.rollout import rollout
-from tsl_rl.train import load_actor
+from tsl_rl.train import TrainingEnvFactory, load_actor
 
 
 def training_env_overrides(checkpoint, ck: dict | None = None) -> dict:
@@ -26,8 +26,9 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, o
                stop_when_all_fell: bool = False, **env_overrides):
     """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall).
 
-    env_factory(robot, policy_cfg, num_worlds=..., **overrides) -> a callable that builds the
-    training env (`envs.TrainingEnvFactory`). robot "" is the env the checkpoint was trained on; a
+    env_factory(robot, num_worlds=..., **overrides) -> a callable that builds the base env
+    (`envs.EnvFactory`); the training transforms for the checkpoint's policy go on top
+    (tsl_rl.train.TrainingEnvFactory). robot "" is the env the checkpoint was trained on; a
     mismatch is an error (tsl_rl.checkpoint.resolve_env). The env gets the overrides the checkpoint
     was trained with (training_env_overrides), then env_overrides (speed_profile, low_level, fl
     gains, slope ...); on_step(env) -> callable, if given, builds rollout's on_step hook from the
@@ -38,7 +39,7 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, o
     robot = ckpt_io.resolve_env(checkpoint, robot, ck)
     pcfg = PolicyConfig(**ck["config"]["policy"])
     overrides = {**training_env_overrides(checkpoint, ck), **env_overrides}
-    env = env_factory(robot, pcfg, num_worlds=worlds, **overrides)()
+    env = TrainingEnvFactory(env_factory(robot, num_worlds=worlds, **overrides), pcfg)()
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         logs = rollout(env, actor, env.base_env.cfg.episode.episode_steps, seed=seed, stop_on_done=False,

@@ -147,6 +147,20 @@ def training_env(base_env, policy_cfg: PolicyConfig):
     return env
 
 
+class TrainingEnvFactory:
+    """Picklable factory of a training env: `env_factory()` (a picklable callable that builds the
+    base env, e.g. `envs.EnvFactory(name, **overrides)`) + training_env's transforms for
+    policy_cfg, for collectors' worker processes and Ray actors. `.base` is env_factory."""
+
+    def __init__(self, env_factory, policy_cfg: PolicyConfig):
+        if not callable(env_factory):
+            raise TypeError(f"env_factory must be a callable that builds the base env, got {env_factory!r}")
+        self.base, self.policy_cfg = env_factory, policy_cfg
+
+    def __call__(self):
+        return training_env(self.base(), self.policy_cfg)
+
+
 def _is_number(text: str) -> bool:
     try:
         float(text)

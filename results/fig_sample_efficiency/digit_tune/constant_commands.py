@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 import envs
-from envs import TrainingEnvFactory
+from envs import EnvFactory
 from tsl_rl.experiment import run_policy
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "recipes"))
@@ -46,7 +46,7 @@ if __name__ == "__main__":
         if ck.startswith("replay:"):
             logs = replay(ck.split(":", 1)[1], v)
         else:
-            logs = run_policy(ck, "", 5, 900_001, env_factory=TrainingEnvFactory, speed_profile=((0.0, v, 0.0),),
+            logs = run_policy(ck, "", 5, 900_001, env_factory=EnvFactory, speed_profile=((0.0, v, 0.0),),
                               episode_steps=300, slope_range_deg=(0.0, 0.0))[0]
         term = logs["terminated"][..., 0]
         fell = term.any(0)
