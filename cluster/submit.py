@@ -72,6 +72,24 @@ def _known() -> list[str]:
     return json.loads(JOBS_FILE.read_text()) if JOBS_FILE.exists() else []
 
 
+# what the Jobs API answers (HTTP 500) while no node's job agent has come up yet, e.g. just after
+# `ray start --head`: the job was not created, so the same submission id can be tried again
+AGENT_NOT_READY = "No available agent to submit job"
+
+
+def _submit(client, agent_wait_s: float = 120.0, poll_s: float = 2.0, **job) -> str:
+    """client.submit_job(**job), retried for up to agent_wait_s while the cluster has no job agent yet."""
+    t0 = time.time()
+    while True:
+        try:
+            return client.submit_job(**job)
+        except RuntimeError as err:
+            if AGENT_NOT_READY not in str(err) or time.time() - t0 > agent_wait_s:
+                raise
+            print(f"no job agent up yet; retrying {job.get('submission_id')} in {poll_s:.0f} s", flush=True)
+            time.sleep(poll_s)
+
+
 def sweep(address: str, recipe: str, presets: list[str], seeds: list[int], name: str, extra: list[str],
           pip: bool = False, num_cpus: float = 1.0, output_root: str = "runs") -> list[str]:
     """Submit one job per (preset, seed); returns the job ids (= unique submission ids)."""
@@ -83,9 +101,9 @@ def sweep(address: str, recipe: str, presets: list[str], seeds: list[int], name:
     for preset in presets:
         for seed in seeds:
             rn = run_name(name, preset, seed)
-            job_id = client.submit_job(entrypoint=entrypoint(recipe, preset, seed, name, extra, output_root),
-                                       submission_id=f"{rn}-{stamp}", runtime_env=runtime_env(name, rn, pip),
-                                       metadata={"run": rn, "group": name}, entrypoint_num_cpus=num_cpus)
+            job_id = _submit(client, entrypoint=entrypoint(recipe, preset, seed, name, extra, output_root),
+                             submission_id=f"{rn}-{stamp}", runtime_env=runtime_env(name, rn, pip),
+                             metadata={"run": rn, "group": name}, entrypoint_num_cpus=num_cpus)
             ids.append(job_id)
             print(f"submitted {job_id}")
     _remember(ids)

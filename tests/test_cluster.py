@@ -58,6 +58,31 @@ def test_sweep_through_ray_jobs(ray_head, tmp_path, capsys):
         assert (run / "metrics.csv").exists() and list((run / "checkpoints").glob("iter_*.pt"))
 
 
+def test_submit_waits_for_the_job_agent_and_raises_other_errors():
+    """Just after `ray start --head` the Jobs API answers 500 "No available agent" (seen in CI);
+    the submitter retries that with the same submission id, and raises any other error at once."""
+    class Client:
+        def __init__(self, errors):
+            self.errors, self.calls = list(errors), []
+
+        def submit_job(self, **job):
+            self.calls.append(job["submission_id"])
+            if self.errors:
+                raise self.errors.pop(0)
+            return job["submission_id"]
+
+    not_ready = RuntimeError("Request failed with status code 500: No available agent to submit job, please try "
+                             "again later..")
+    client = Client([not_ready, not_ready])
+    assert submit._submit(client, poll_s=0.0, submission_id="a-1", entrypoint="x") == "a-1"
+    assert client.calls == ["a-1"] * 3
+    with pytest.raises(RuntimeError, match="status code 400"):
+        submit._submit(Client([RuntimeError("Request failed with status code 400: bad")]), poll_s=0.0,
+                       submission_id="b", entrypoint="x")
+    with pytest.raises(RuntimeError, match="No available agent"):  # not forever
+        submit._submit(Client([not_ready] * 100), agent_wait_s=0.0, poll_s=0.0, submission_id="c", entrypoint="x")
+
+
 def test_entrypoint_matches_templates():
     """The templates run the main job (Digit) with the submitter's command, and that command parses
     into the Ray collector setup they intend."""
