@@ -9,8 +9,27 @@ from envs.robots import ROBOTS, load_model
 @pytest.mark.parametrize("name", list(ROBOTS))
 def test_model_mass_and_step(name):
     m, robot = load_model(name)
-    assert abs(m.body_subtreemass[m.body(robot.torso_body).id] - robot.total_mass) < 1e-3
+    tol = 0.01 if name == "digit" else 1e-3  # Digit: the DG1 masses' sum, rounded to 10 g (47.925 kg compiled)
+    assert abs(m.body_subtreemass[m.body(robot.torso_body).id] - robot.total_mass) < tol
     assert m.opt.timestep == 0.001 and m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+
+
+@pytest.mark.parametrize("name", list(ROBOTS))
+def test_every_robot_is_one_description_of_its_compiled_model(name):
+    """Planar or 3D, each registered robot's constants are a RobotDescription whose names exist in
+    the model load_model compiles, with its action bounds ordered."""
+    from envs.robots.spec import RobotDescription  # noqa: PLC0415
+
+    m, robot = load_model(name)
+    assert isinstance(robot, RobotDescription) and robot.name == name
+    for body in (robot.torso_body, *robot.foot_bodies):
+        m.body(body)  # KeyError if absent
+    for site in (robot.base_site, *robot.foot_sites):
+        m.site(site)
+    for geom in robot.foot_geoms:
+        m.geom(geom)
+    assert all(lo <= hi for lo, hi in zip(robot.action_low, robot.action_high, strict=True))  # planar: p_sw_y = 0
+    assert robot.step_duration > 0 and robot.min_base_height < robot.nominal_base_height
 
 
 def test_rabbit_variants_keep_inertia():

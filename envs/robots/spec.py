@@ -1,6 +1,32 @@
-"""Named constants of one robot (data only). Each robot folder instantiates one RobotConstants."""
+"""Named constants of one robot (data only). Each robot folder instantiates one: a planar robot a
+RobotConstants, Digit its DigitConstants; both are a RobotDescription."""
 
 from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+
+@runtime_checkable
+class RobotDescription(Protocol):
+    """What every registered robot's constants give (envs.robots.ROBOTS), planar or 3D: the names
+    the worlds, gaits and terminations read, in the units below. load_model(name, variant)
+    compiles it; tests/test_world.py checks each against its compiled model."""
+
+    name: str
+    model_file: str  # MJCF in envs/robots/<name>/ (or the builder's source)
+    total_mass: float  # kg
+    base_site: str  # site at the base: heights and swing positions are relative to it
+    torso_body: str  # body whose pitch is the torso-pitch output
+    foot_bodies: tuple[str, str]  # (left, right)
+    foot_sites: tuple[str, str]  # contact points (point feet) or sole centres
+    foot_geoms: tuple[str, str]  # geoms whose ground contact is a touchdown
+    nominal_base_height: float  # m
+    step_duration: float  # s, T
+    swing_clearance: float  # m at T/2
+    action_low: tuple[float, float, float, float]  # HL action bounds (p_sw_x, p_sw_y, pitch, dh)
+    action_high: tuple[float, float, float, float]
+    pitch_limit: float  # rad: |torso pitch| >= this terminates
+    min_base_height: float  # m: base height below this terminates
+    variants: dict  # geometry variant -> {geom name: radius m}; the first is the default
 
 
 @dataclass(frozen=True)

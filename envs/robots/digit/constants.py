@@ -15,7 +15,7 @@ The model built from these tables is the "reduced" model of robot_facts section 
 - the masses of dropped parts are kept as jointless bodies welded to their parents at qpos0.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 # ----------------------------------------------------------------------------------- bodies
 # name: (parent, pos m, euler deg (intrinsic x-y-z), mass kg, CoM m, fullinertia (Ixx Iyy Izz Ixy Ixz Iyz))
@@ -158,6 +158,7 @@ class DigitConstants:
     action_low: tuple[float, float, float, float] = (-0.6, -0.6, -0.2, -0.10)
     action_high: tuple[float, float, float, float] = (0.6, 0.05, 0.2, 0.05)
     min_step_width: float = 0.10  # m, swing landing at least this far beside the stance sole
+    variants: dict = field(default_factory=lambda: {"nominal": {}})  # one geometry: the committed MJCF
 
 
 ROBOT = DigitConstants()
