@@ -3,7 +3,7 @@
 constant commanded speeds and through one steep speed change (actions whose bounds are empty,
 like p_sw_y of the planar robots, are in the CSV but not plotted).
 
-    python recipes/fig_policy_actions.py --checkpoint results/rabbit_ppo/checkpoint.pt --robot rabbit
+    python recipes/fig_policy_actions.py --checkpoint results/rabbit_ppo/checkpoint_iter525.pt --robot rabbit
     python recipes/fig_policy_actions.py ... --seconds 1 --no-wandb          # smoke
 
 Deterministic policy, world 0 of `seed`. Writes <out>/policy_actions_<robot>.csv (time, then
