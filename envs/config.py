@@ -6,7 +6,9 @@ parts as fields, with its own defaults, instead of repeating their fields:
 - `Episode`: HL steps per episode, LL ticks per HL step, the physics step, the fall limits;
 - `Terrain`: the slope range, the fraction of flat episodes and the ground friction;
 - `Pushes`: random pushes during training (off by default);
-- `Reward`: the reward weights and the speed-reward width.
+- `Reward`: the reward weights and the speed-reward width;
+- `JointPD` (the end-to-end baselines only): PD gains, the action's range about the reference
+  gait, the joint reward's width, the initial state and the reference cycles.
 Each part checks its own fields once, for every env.
 
 A config is still addressed with flat keys (`make_config("rabbit", speed_range=(0, 1),
@@ -139,6 +141,44 @@ class Reward:
     def __post_init__(self):
         if not self.speed_reward_scale > 0:
             raise ValueError(f"speed_reward_scale must be > 0 m/s, got {self.speed_reward_scale}")
+
+
+INITS = ("reference", "stand")  # JointPD.init
+
+
+@dataclass(frozen=True)
+class JointPD:
+    """The end-to-end baselines' action (Siekmann et al. 2020 style): every motor a PD servo (kp,
+    kd per motor, actuator order; () = the robot's default gains) to a target the policy sets,
+    within action_half_range of the reference gait's mean angles, or about the reference at its
+    phase (action_residual); the joint-tracking reward's width sigma_joint; episodes start on the
+    reference ("reference", with init_qpos_std noise per joint) or standing ("stand"); the
+    reference is reference_file ("" = envs/robots/<robot>/reference_gait.csv), or one cycle per
+    commanded v_x in reference_speeds blended in the command (envs.reference_gait.ReferenceSet)."""
+
+    PART: ClassVar[bool] = True
+
+    kp: tuple[float, ...] = ()  # N m/rad
+    kd: tuple[float, ...] = ()  # N m s/rad
+    action_half_range: float = 1.0  # rad
+    action_residual: bool = False  # targets = reference(phase) + action
+    sigma_joint: float = 0.3  # rad
+    init: str = "reference"
+    init_qpos_std: float = 0.02  # rad per joint ("reference" init)
+    reference_file: str = ""
+    reference_speeds: tuple[float, ...] = ()  # m/s
+
+    def __post_init__(self):
+        if len(self.kp) != len(self.kd) or not all(k > 0 for k in self.kp) or not all(k >= 0 for k in self.kd):
+            raise ValueError(f"kp (> 0) and kd (>= 0) need one entry per motor, got kp={self.kp}, kd={self.kd}")
+        if self.init not in INITS:
+            raise ValueError(f"init must be one of {INITS}, got {self.init!r}")
+        if not self.action_half_range > 0:
+            raise ValueError(f"action_half_range must be > 0 rad, got {self.action_half_range}")
+        if not self.sigma_joint > 0:
+            raise ValueError(f"sigma_joint must be > 0 rad, got {self.sigma_joint}")
+        if self.init_qpos_std < 0:
+            raise ValueError(f"init_qpos_std must be >= 0 rad, got {self.init_qpos_std}")
 
 
 def _parts(cfg) -> dict[str, type]:

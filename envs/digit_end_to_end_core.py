@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.config import Commands, Episode, Pushes, Reward, Terrain, replace_checked
+from envs.config import Commands, Episode, JointPD, Pushes, Reward, Terrain, replace_checked
 from envs.digit_core import DigitConfig, tilt_about, torso_rpy, validate_digit
 from envs.end_to_end_core import JointPDCore, make_position_servos, validate_joint_pd
 from envs.reference_gait import load_references
@@ -38,30 +38,21 @@ class DigitEndToEndConfig:
     """Configuration of DigitEndToEndEnv (`DigitEndToEndConfig.for_robot("digit", **overrides)`)."""
 
     robot: str = "digit"
-    kp: tuple[float, ...] = ()  # N m/rad per motor in actuator order; () = default_gains
-    kd: tuple[float, ...] = ()
     # pitch_limit also applies to roll
     episode: Episode = field(default_factory=lambda: Episode(pitch_limit=C.ROBOT.pitch_limit,
                                                              min_base_height=C.ROBOT.min_base_height))
+    # PD gains (() = default_gains), action range, reference (envs/robots/digit/), initial state
+    joint_pd: JointPD = field(default_factory=JointPD)
     num_worlds: int = 8
-    action_half_range: float = 1.0  # rad about the reference's mean motor angles (or about the reference)
-    action_residual: bool = False
     # (r_orient, r_joint, r_vx, r_vy)
     reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.3 / 0.9, 0.2 / 0.9, 0.2 / 0.9, 0.2 / 0.9)))
     sigma_orient: float = 0.2  # rad
-    sigma_joint: float = 0.3  # rad
     # v_x range; speed_profile ((t s, v_x, v_y m/s), ...)
     commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
     speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
     terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # DigitEnv's training range
     pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
-    init: str = "reference"  # reference | stand
-    init_qpos_std: float = 0.02  # rad per motor ("reference" init)
     init_qvel_std: float = 0.05  # rad/s per motor
-    reference_file: str = ""  # "" = envs/robots/digit/reference_gait.csv
-    # commanded v_x [m/s] of per-speed reference cycles (envs/robots/digit/reference_gaits/), blended in
-    # the command (envs.reference_gait.ReferenceSet); () = the single reference_file
-    reference_speeds: tuple[float, ...] = ()
     extra: dict = field(default_factory=dict)
 
     @classmethod
@@ -71,9 +62,9 @@ class DigitEndToEndConfig:
         return replace_checked(cls(), **overrides)
 
     def __post_init__(self):
-        validate_joint_pd(self, REWARD_TERMS)  # kp = kd = () takes default_gains
-        if not (self.sigma_orient > 0 and self.sigma_joint > 0):
-            raise ValueError(f"sigma_orient and sigma_joint must be > 0, got {self.sigma_orient}, {self.sigma_joint}")
+        validate_joint_pd(self, REWARD_TERMS)
+        if not self.sigma_orient > 0:
+            raise ValueError(f"sigma_orient must be > 0 rad, got {self.sigma_orient}")
         validate_digit(self)
 
 
@@ -93,9 +84,9 @@ class DigitEndToEndCore(JointPDCore):
     def _prepare(self, cfg):
         """(model with PD servos, action bounds, v_avg window [s]) before the worlds exist."""
         model = load_digit()
-        self.reference = load_references("digit", cfg.reference_file, cfg.reference_speeds)
+        self.reference = load_references("digit", cfg.joint_pd.reference_file, cfg.joint_pd.reference_speeds)
         nu = model.nu
-        kp, kd = (cfg.kp, cfg.kd) if cfg.kp else default_gains(model)
+        kp, kd = (cfg.joint_pd.kp, cfg.joint_pd.kd) if cfg.joint_pd.kp else default_gains(model)
         if len(kp) != nu:
             raise ValueError(f"digit has {nu} motors; kp/kd have {len(kp)} entries")
         if self.reference.qpos.shape[1] != model.nq:
@@ -103,7 +94,7 @@ class DigitEndToEndCore(JointPDCore):
                              "regenerate it with `python recipes/make_reference_gait.py --robot digit`")
         low, high = self._pd_action_bounds(model, cfg)
         limit = model.actuator_ctrlrange[:, 1].copy()  # the motor torque limits of the TSID model
-        lo, hi = (self.q_low, self.q_high) if cfg.action_residual else (low, high)
+        lo, hi = (self.q_low, self.q_high) if cfg.joint_pd.action_residual else (low, high)
         self._limit = make_position_servos(model, kp, kd, limit, lo, hi)
         self.nj = nu
         # tarsus = -knee (the joint equality); restored after noise on the knee
@@ -125,7 +116,7 @@ class DigitEndToEndCore(JointPDCore):
         cfg, rng, w = self.cfg, self._rng, self.worlds[i]
         self._new_episode(i)
         w.set_push(np.zeros(3), 0.0, 0.0)
-        if cfg.init == "reference":
+        if cfg.joint_pd.init == "reference":
             w.set_slope(self.alpha[i])
             mujoco.mj_resetData(w.m, w.d)
             w.set_slope(self.alpha[i])
@@ -135,7 +126,7 @@ class DigitEndToEndCore(JointPDCore):
             d.qpos[:], d.qvel[:] = q, v
             d.qpos[0] = 0.0
             d.qpos[3:7] /= np.linalg.norm(d.qpos[3:7])
-            d.qpos[self.joint_qpos] += cfg.init_qpos_std * rng.standard_normal(self.nj)
+            d.qpos[self.joint_qpos] += cfg.joint_pd.init_qpos_std * rng.standard_normal(self.nj)
             for tarsus, knee in self._coupled:
                 d.qpos[tarsus] = -d.qpos[knee]
             mujoco.mj_kinematics(w.m, d)
@@ -195,7 +186,8 @@ class DigitEndToEndCore(JointPDCore):
         q_ref = self.reference.at(self.phase[idx], self.v_des[idx, 0])[0][:, self.joint_qpos]
         err = (v_avg - self.v_des[idx]) / cfg.reward.speed_reward_scale
         self.terms[idx, 0] = np.exp(-np.sum(rpy**2, axis=1) / cfg.sigma_orient**2)
-        self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
+        err2 = np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1)
+        self.terms[idx, 1] = np.exp(-err2 / cfg.joint_pd.sigma_joint**2)
         self.terms[idx, 2] = np.exp(-err[:, 0] ** 2)
         self.terms[idx, 3] = np.exp(-err[:, 1] ** 2)
         self._episode_info(idx, v_avg, base)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.config import Commands, Episode, Pushes, Reward, Terrain, replace_checked
+from envs.config import INITS, Commands, Episode, JointPD, Pushes, Reward, Terrain, replace_checked  # noqa: F401
 from envs.core import WorldsCore, validate_common
 from envs.reference_gait import load_references
 from envs.robots import get_robot, load_model
@@ -16,7 +16,6 @@ from envs.robots import get_robot, load_model
 REWARD_TERMS = ("r_orient", "r_joint", "r_vx")
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "phase": 1, "episode_step": 1, "step_count": 1,
              "saturated": 1, "clipped": 1, "non_foot_contact": 1, "sim_failure": 1}
-INITS = ("reference", "stand")
 # PD gains per motor (N m/rad, N m s/rad): Siekmann's Cassie hip/knee 100/10 for hips and knees
 # (RABBIT's 32 kg is Cassie's), his foot gain 50/5 for Walker2D's ankles
 DEFAULT_GAINS = {
@@ -26,14 +25,8 @@ DEFAULT_GAINS = {
 
 
 def validate_joint_pd(cfg, reward_terms) -> None:
-    """Checks every joint-PD env config shares (ValueError naming the field and value)."""
+    """Checks every joint-PD env config shares beyond its parts (ValueError naming the field and value)."""
     validate_common(cfg)
-    if len(cfg.kp) != len(cfg.kd) or not all(k > 0 for k in cfg.kp) or not all(k >= 0 for k in cfg.kd):
-        raise ValueError(f"kp (> 0) and kd (>= 0) need one entry per motor, got kp={cfg.kp}, kd={cfg.kd}")
-    if cfg.init not in INITS:
-        raise ValueError(f"init must be one of {INITS}, got {cfg.init!r}")
-    if not cfg.action_half_range > 0:
-        raise ValueError(f"action_half_range must be > 0 rad, got {cfg.action_half_range}")
     if len(cfg.reward.reward_weights) != len(reward_terms):
         raise ValueError(f"reward_weights needs {len(reward_terms)} entries {reward_terms}, got "
                          f"{cfg.reward.reward_weights}")
@@ -45,26 +38,17 @@ class EndToEndConfig:
 
     robot: str
     variant: str
-    kp: tuple[float, ...]  # N m/rad per motor (model actuator order)
-    kd: tuple[float, ...]  # N m s/rad per motor
     episode: Episode  # 300 policy steps of 30 ticks (33.3 Hz, 9 s); fall limits from the robot's constants
+    # PD gains (for_robot: DEFAULT_GAINS), action range, reference, initial state
+    joint_pd: JointPD = field(default_factory=JointPD)
     num_worlds: int = 16
-    action_half_range: float = 1.0  # rad about the reference's mean joint angles (or about the reference)
-    action_residual: bool = False  # targets = reference(phase) + action (Siekmann 2020: fixed offset)
     # (r_pitch, r_joint, r_vx); speed width sigma_v as TaskSpaceEnv's
     reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.3 / 0.7, 0.2 / 0.7, 0.2 / 0.7)))
     sigma_pitch: float = 0.2  # rad
-    sigma_joint: float = 0.3  # rad
     commands: Commands = field(default_factory=Commands)  # v_x in [-1, 1] m/s
     terrain: Terrain = field(default_factory=Terrain)  # flat
     pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
-    init: str = "reference"  # reference | stand
-    init_qpos_std: float = 0.02  # rad per joint ("reference" init)
     init_qvel_std: float = 0.05  # rad/s per joint
-    reference_file: str = ""  # "" = envs/robots/<robot>/reference_gait.csv
-    # commanded v_x [m/s] of per-speed reference cycles (envs/robots/<robot>/reference_gaits/), blended
-    # in the command (envs.reference_gait.ReferenceSet); () = the single reference_file
-    reference_speeds: tuple[float, ...] = ()
     extra: dict = field(default_factory=dict)  # reserved; must stay empty
 
     @classmethod
@@ -73,14 +57,14 @@ class EndToEndConfig:
         if robot not in DEFAULT_GAINS:
             raise ValueError(f"no end-to-end defaults for robot {robot!r}; expected one of {sorted(DEFAULT_GAINS)}")
         kp, kd = DEFAULT_GAINS[robot]
-        base = cls(robot=robot, variant=next(iter(r.variants)), kp=kp, kd=kd,
+        base = cls(robot=robot, variant=next(iter(r.variants)), joint_pd=JointPD(kp=kp, kd=kd),
                    episode=Episode(pitch_limit=r.pitch_limit, min_base_height=r.min_base_height))
         return replace_checked(base, **overrides)
 
     def __post_init__(self):
         validate_joint_pd(self, REWARD_TERMS)
-        if not (self.sigma_pitch > 0 and self.sigma_joint > 0):
-            raise ValueError(f"sigma_pitch and sigma_joint must be > 0, got {self.sigma_pitch}, {self.sigma_joint}")
+        if not self.sigma_pitch > 0:
+            raise ValueError(f"sigma_pitch must be > 0 rad, got {self.sigma_pitch}")
 
 
 def make_position_servos(m: mujoco.MjModel, kp, kd, limit, ctrl_low, ctrl_high) -> np.ndarray:
@@ -126,11 +110,11 @@ class JointPDCore(WorldsCore):
             j = model.actuator_trnid[a, 0]
             if model.jnt_limited[j]:
                 self.q_low[a], self.q_high[a] = model.jnt_range[j]
-        if cfg.action_residual:
-            return np.full(nu, -cfg.action_half_range), np.full(nu, cfg.action_half_range)
+        if cfg.joint_pd.action_residual:
+            return np.full(nu, -cfg.joint_pd.action_half_range), np.full(nu, cfg.joint_pd.action_half_range)
         offset = self.reference.qpos[:, self.joint_qpos].mean(axis=0)
-        return (np.maximum(offset - cfg.action_half_range, self.q_low),
-                np.minimum(offset + cfg.action_half_range, self.q_high))
+        return (np.maximum(offset - cfg.joint_pd.action_half_range, self.q_low),
+                np.minimum(offset + cfg.joint_pd.action_half_range, self.q_high))
 
     def _episode_info(self, idx, v_avg, base) -> None:
         """info/v_avg, v_des, base_pos, phase, episode_step of worlds idx."""
@@ -145,7 +129,7 @@ class JointPDCore(WorldsCore):
         v = self.v_des[:, 0]  # the command in force over this step picks the reference (ReferenceSet)
         next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration(v)) % 1.0
         target = action
-        if self.cfg.action_residual:
+        if self.cfg.joint_pd.action_residual:
             ref = self.reference.at(next_phase, v)[0][:, self.joint_qpos]
             target = np.clip(ref + action, self.q_low, self.q_high)
         for i in range(self.cfg.num_worlds):
@@ -173,10 +157,10 @@ class EndToEndCore(JointPDCore):
     def _prepare(self, cfg):
         """(model, observation size, action bounds, v_avg window [s]) before the worlds exist."""
         model, robot = load_model(cfg.robot, cfg.variant)
-        self.reference = load_references(cfg.robot, cfg.reference_file, cfg.reference_speeds)
+        self.reference = load_references(cfg.robot, cfg.joint_pd.reference_file, cfg.joint_pd.reference_speeds)
         nu = model.nu
-        if len(cfg.kp) != nu:
-            raise ValueError(f"{cfg.robot} has {nu} motors; kp/kd have {len(cfg.kp)} entries")
+        if len(cfg.joint_pd.kp) != nu:
+            raise ValueError(f"{cfg.robot} has {nu} motors; kp/kd have {len(cfg.joint_pd.kp)} entries")
         low, high = self._pd_action_bounds(model, cfg)
         self.nj = nu
         return model, 5 + 2 * nu + 3, low, high, robot.step_duration
@@ -188,8 +172,9 @@ class EndToEndCore(JointPDCore):
 
     def _make_servos(self):
         """Motors -> PD position servos at the physics rate, force clamped to the torque limit."""
-        lo, hi = (self.q_low, self.q_high) if self.cfg.action_residual else (self.low, self.high)
-        self._limit = make_position_servos(self.model, self.cfg.kp, self.cfg.kd, self.task.torque_limit, lo, hi)
+        lo, hi = (self.q_low, self.q_high) if self.cfg.joint_pd.action_residual else (self.low, self.high)
+        pd = self.cfg.joint_pd
+        self._limit = make_position_servos(self.model, pd.kp, pd.kd, self.task.torque_limit, lo, hi)
 
     # ------------------------------------------------------------------ reset
     def _reset_world(self, i):
@@ -200,12 +185,12 @@ class EndToEndCore(JointPDCore):
         d = w.d
         d.time = 0.0
         d.ctrl[:] = 0.0
-        if cfg.init == "reference":
+        if cfg.joint_pd.init == "reference":
             self.phase[i] = rng.uniform()
             q, v = self.reference.at(self.phase[i], self.v_des[i, 0])
             d.qpos[:], d.qvel[:] = q, v
             d.qpos[0] = 0.0
-            d.qpos[self.joint_qpos] += cfg.init_qpos_std * rng.standard_normal(self.nj)
+            d.qpos[self.joint_qpos] += cfg.joint_pd.init_qpos_std * rng.standard_normal(self.nj)
             mujoco.mj_kinematics(self.model, d)
             gap = min(w.contact_point(leg)[2] - w.ground_height(w.contact_point(leg)[0]) for leg in (0, 1))
             d.qpos[1] -= gap  # the lower foot on the ground (any slope)
@@ -264,7 +249,8 @@ class EndToEndCore(JointPDCore):
             np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx, :1]], axis=1)
         q_ref = self.reference.at(self.phase[idx], self.v_des[idx, 0])[0][:, self.joint_qpos]
         self.terms[idx, 0] = np.exp(-(pitch / cfg.sigma_pitch) ** 2)
-        self.terms[idx, 1] = np.exp(-np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1) / cfg.sigma_joint**2)
+        err2 = np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1)
+        self.terms[idx, 1] = np.exp(-err2 / cfg.joint_pd.sigma_joint**2)
         self.terms[idx, 2] = np.exp(-((v_avg[:, 0] - self.v_des[idx, 0]) / cfg.reward.speed_reward_scale) ** 2)
         self._episode_info(idx, v_avg, base)
         finite = np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1)

@@ -156,7 +156,8 @@ def _e2e_overrides(robot: str, setting: str) -> tuple[dict, float]:
     scale = env_kw.pop("kp_scale", 1.0)
     if scale != 1.0:
         base = make_config(f"{robot}_e2e")
-        kp, kd = (base.kp, base.kd) if base.kp else default_gains(load_digit())  # digit_e2e: () = default_gains
+        pd = base.joint_pd  # digit_e2e: kp = () is default_gains
+        kp, kd = (pd.kp, pd.kd) if pd.kp else default_gains(load_digit())
         env_kw.update(kp=tuple(scale * k for k in kp), kd=tuple(scale * k for k in kd))
     return env_kw, std
 

@@ -59,7 +59,7 @@ def test_pd_runs_at_the_physics_rate_with_torque_limit():
     target = env.action_spec.space.high[0].numpy().astype(float)  # far targets: some motors saturate
     q0, v0 = d.qpos[env.joint_qpos].copy(), d.qvel[env.joint_dof].copy()
     # the servo force of the first tick from the state before it
-    expect = np.clip(np.array(env.cfg.kp) * (target - q0) - np.array(env.cfg.kd) * v0,
+    expect = np.clip(np.array(env.cfg.joint_pd.kp) * (target - q0) - np.array(env.cfg.joint_pd.kd) * v0,
                      -np.array(env.task.torque_limit), np.array(env.task.torque_limit))
     d2 = mujoco.MjData(m)
     d2.qpos[:], d2.qvel[:], d2.ctrl[:] = d.qpos, d.qvel, target

@@ -202,7 +202,7 @@ def test_evaluation_uses_the_training_env_overrides(tmp_path, actor_checkpoint):
     over = training_env_overrides(ck)
     assert over["kp"] == (200.0,) * 4 and over["kd"] == (20.0,) * 4
     logs, env, _ = run_policy(ck, "rabbit_e2e", 1, 900_001, env_factory=EnvFactory, episode_steps=3)
-    assert env.cfg.kp == (200.0,) * 4 and np.allclose(env.model.actuator_gainprm[:, 0], 200.0)
+    assert env.cfg.joint_pd.kp == (200.0,) * 4 and np.allclose(env.model.actuator_gainprm[:, 0], 200.0)
     assert training_env_overrides(tmp_path / "none.pt") == {}
 
 
