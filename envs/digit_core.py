@@ -15,7 +15,7 @@ from envs.low_level import SPATIAL, low_level
 from envs.randomization import RandomizationConfig
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import XML_PATH, load_digit
-from envs.world3d import DigitWorld
+from envs.world3d import DigitWorld, torso_rpy
 from tsl_rl import alip
 from tsl_rl.control import fast_tsid
 from tsl_rl.control.pin_model import PinTwin
@@ -291,15 +291,6 @@ def _slope_rotation(alpha: float) -> np.ndarray:
     """Sole orientation flat on the ground tilted by alpha about +y (uphill toward +x)."""
     c, s = np.cos(alpha), np.sin(alpha)
     return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-
-
-def torso_rpy(quat) -> tuple[float, float, float]:
-    """Roll, pitch, yaw [rad] of a w x y z quaternion (R = Rz(yaw) Ry(pitch) Rx(roll))."""
-    w, x, y, z = quat
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return float(roll), float(pitch), float(yaw)
 
 
 def tilt_about(w: DigitWorld, alpha: float) -> None:

@@ -4,9 +4,11 @@
 the model and its MjData (`m`, `d`, `dt`), the robot's constants, its base body (`base_body`:
 the torso, where pushes act) and mass, the foot and floor geoms, the tilted ground (`set_slope`,
 `alpha`, `normal`, `ground_height`), pushes (`set_push`, applied tick by tick), `step(ctrl)` (one
-physics tick with actuator commands, then `on_step(d)` if set), `foot_in_contact(leg)`,
-`non_foot_contact()`, `base_pos()` and `com()`. The planar World adds the planar task model and
-its readout; DigitWorld adds the pinocchio twin, sole sites and foot forces.
+physics tick with actuator commands, then `on_step(d)` if set), `forward()`, and one readout:
+`foot_in_contact(leg)`, `foot_force(leg)`, `non_foot_contact()`, `contact_point(leg)`,
+`base_pos()`, `com()`, `torso_pitch()`, `point_velocity(point, body)` and
+`angular_momentum(point)`. The planar World adds the planar task model, its packed readout and
+the stand-pose IK; DigitWorld adds the pinocchio twin (`state()`) and the sole sites.
 
 Planar stepping
 keeps the invariant "mj_step1 has run for the current state": kinematics, M, bias
@@ -58,7 +60,7 @@ def task_model(model: mujoco.MjModel, robot: RobotConstants) -> PlanarTaskModel:
 
 class WorldBase:
     """What every world has (module docstring); subclasses call `_init_world` and define `step`,
-    `non_foot_contact`, `base_pos` and `com`."""
+    `non_foot_contact`, `contact_point`, `base_pos` and `torso_pitch`."""
 
     def _init_world(self, model: mujoco.MjModel, robot, base_body: int) -> None:
         self.m, self.robot = model, robot
@@ -98,6 +100,10 @@ class WorldBase:
         t0, t1 = self.push_window
         self.d.xfrc_applied[self.base_body, :3] = self.push_force if t0 <= self.d.time < t1 else 0.0
 
+    def forward(self) -> None:
+        """Recompute everything for the current qpos/qvel (mj_forward)."""
+        mujoco.mj_forward(self.m, self.d)
+
     # ------------------------------------------------------------------ contacts
     def foot_in_contact(self, leg: int) -> bool:
         """Does leg's foot geom touch the ground?"""
@@ -106,6 +112,54 @@ class WorldBase:
             return False
         geoms = self.d.contact.geom[:ncon]
         return bool(np.any(geoms == self.foot_geom[leg]))
+
+    def foot_force(self, leg: int) -> float:
+        """Normal force [N] of the floor on leg's foot (sum over its contacts)."""
+        total, f6 = 0.0, np.zeros(6)
+        for i in range(self.d.ncon):
+            c = self.d.contact[i]
+            if self.foot_geom[leg] in (c.geom1, c.geom2) and self.floor_geom in (c.geom1, c.geom2):
+                mujoco.mj_contactForce(self.m, self.d, i, f6)
+                total += f6[0]
+        return total
+
+    # ------------------------------------------------------------------ readout
+    def com(self) -> np.ndarray:
+        """Whole-robot CoM [m]."""
+        return self.d.subtree_com[self.root_body].copy()
+
+    def point_velocity(self, point, body: int) -> np.ndarray:
+        """World velocity [m/s] of a world point attached to body."""
+        jacp = np.zeros((3, self.m.nv))
+        mujoco.mj_jac(self.m, self.d, jacp, None, np.asarray(point, dtype=float), body)
+        return jacp @ self.d.qvel
+
+    def angular_momentum(self, point) -> np.ndarray:
+        """Whole-robot angular momentum about a world point [kg m^2/s] (3,), and about the CoM.
+
+        L_p = L_com + m (c - p) x v_c with MuJoCo's subtree quantities (mj_subtreeVel).
+        """
+        mujoco.mj_subtreeVel(self.m, self.d)
+        b = self.root_body
+        L_com = self.d.subtree_angmom[b].copy()
+        r = self.d.subtree_com[b] - np.asarray(point)
+        return L_com + self.mass * np.cross(r, self.d.subtree_linvel[b]), L_com
+
+    def angular_momentum_bodies(self, point) -> np.ndarray:
+        """Same as angular_momentum (first value), as an independent sum over bodies:
+        sum_i m_i (c_i - p) x v_i + R_i I_i R_i^T w_i (used to check the subtree readout)."""
+        m, d = self.m, self.d
+        total = np.zeros(3)
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        for i in range(1, m.nbody):
+            if m.body_rootid[i] != self.root_body:
+                continue
+            mujoco.mj_jacBodyCom(m, d, jacp, jacr, i)
+            v, w = jacp @ d.qvel, jacr @ d.qvel
+            R = d.ximat[i].reshape(3, 3)
+            inertia = R @ np.diag(m.body_inertia[i]) @ R.T
+            total += m.body_mass[i] * np.cross(d.xipos[i] - point, v) + inertia @ w
+        return total
 
 
 class World(WorldBase):
@@ -119,10 +173,6 @@ class World(WorldBase):
         self._pose_cache = {}  # slope -> nominal stand pose (IK warm start)
 
     # ------------------------------------------------------------------ stepping
-    def forward(self) -> None:
-        """Recompute everything for the current qpos/qvel (restores the step1 invariant)."""
-        mujoco.mj_forward(self.m, self.d)
-
     def step(self, ctrl) -> None:
         """One 1 ms tick with torques `ctrl` (nu,) [N m]."""
         d = self.d
@@ -153,30 +203,9 @@ class World(WorldBase):
         """Base (hip) site world position [m]."""
         return self.d.site_xpos[self.task.base_site].copy()
 
-    def point_velocity(self, point, body: int) -> np.ndarray:
-        """World velocity [m/s] of a world point attached to body."""
-        jacp = np.zeros((3, self.m.nv))
-        mujoco.mj_jac(self.m, self.d, jacp, None, np.asarray(point, dtype=float), body)
-        return jacp @ self.d.qvel
-
     def torso_pitch(self) -> float:
         """Torso pitch about +y [rad], positive leaning forward."""
         return body_pitch(self.d.xmat[self.task.torso_body])
-
-    def com(self) -> np.ndarray:
-        """Whole-robot CoM [m]."""
-        return self.d.subtree_com[self.root_body].copy()
-
-    def angular_momentum(self, point) -> np.ndarray:
-        """Whole-robot angular momentum about a world point [kg m^2/s] (3,), and about the CoM.
-
-        L_p = L_com + m (c - p) x v_c with MuJoCo's subtree quantities (mj_subtreeVel).
-        """
-        mujoco.mj_subtreeVel(self.m, self.d)
-        b = self.root_body
-        L_com = self.d.subtree_angmom[b].copy()
-        r = self.d.subtree_com[b] - np.asarray(point)
-        return L_com + self.mass * np.cross(r, self.d.subtree_linvel[b]), L_com
 
     READOUT = 15  # base (3), stance contact (3), L^y about it, L_com (3), CoM (3), pitch, finite
 
@@ -193,22 +222,6 @@ class World(WorldBase):
         out[10:13] = self.d.subtree_com[self.root_body]
         out[13] = self.torso_pitch()
         out[14] = float(np.all(np.isfinite(self.d.qpos)) and np.all(np.isfinite(self.d.qvel)))
-
-    def angular_momentum_bodies(self, point) -> np.ndarray:
-        """Same as angular_momentum (first value), as an independent sum over bodies:
-        sum_i m_i (c_i - p) x v_i + R_i I_i R_i^T w_i (used to check the subtree readout)."""
-        m, d = self.m, self.d
-        total = np.zeros(3)
-        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
-        for i in range(1, m.nbody):
-            if m.body_rootid[i] != self.root_body:
-                continue
-            mujoco.mj_jacBodyCom(m, d, jacp, jacr, i)
-            v, w = jacp @ d.qvel, jacr @ d.qvel
-            R = d.ximat[i].reshape(3, 3)
-            inertia = R @ np.diag(m.body_inertia[i]) @ R.T
-            total += m.body_mass[i] * np.cross(d.xipos[i] - point, v) + inertia @ w
-        return total
 
     # ------------------------------------------------------------------ poses
     def stand_pose(self, height: float, pitch: float, half_spread: float, x: float = 0.0, lift=(0.0, 0.0)):

@@ -32,6 +32,15 @@ def make_tsid(model: mujoco.MjModel, twin: PinTwin, cfg: TSIDConfig, posture_q: 
                        sole_half_size=(half[1], half[0]))
 
 
+def torso_rpy(quat) -> tuple[float, float, float]:
+    """Roll, pitch, yaw [rad] of a w x y z quaternion (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    w, x, y, z = quat
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return float(roll), float(pitch), float(yaw)
+
+
 class DigitWorld(WorldBase):
     """Digit on a slope in one MjData, with its pinocchio twin (the world API: envs.world)."""
 
@@ -55,32 +64,29 @@ class DigitWorld(WorldBase):
         return self.twin.state_from_mujoco(self.d.qpos, self.d.qvel)
 
     def base_pos(self) -> np.ndarray:
+        """Base (torso origin, the IMU) world position [m]."""
         return self.d.qpos[:3].copy()
 
-    def com(self) -> np.ndarray:
-        return self.d.subtree_com[self.base_body].copy()
-
     def sole_pos(self, side: int) -> np.ndarray:
+        """World position of foot `side`'s sole centre [m]."""
         return self.d.site_xpos[self.sole[side]].copy()
 
-    def foot_force(self, side: int) -> float:
-        """Normal force [N] of the floor on foot `side` (sum over its contacts)."""
-        total, f6 = 0.0, np.zeros(6)
-        for i in range(self.d.ncon):
-            c = self.d.contact[i]
-            if self.foot_geom[side] in (c.geom1, c.geom2) and self.floor_geom in (c.geom1, c.geom2):
-                mujoco.mj_contactForce(self.m, self.d, i, f6)
-                total += f6[0]
-        return total
+    def contact_point(self, leg: int) -> np.ndarray:
+        """World position of leg's contact point: its sole centre (a flat foot)."""
+        return self.sole_pos(leg)
 
-    def non_foot_contact(self) -> int:
-        """1 if a geom other than the feet touches the floor."""
+    def torso_pitch(self) -> float:
+        """Torso pitch [rad] (R = Rz(yaw) Ry(pitch) Rx(roll)), positive leaning forward."""
+        return torso_rpy(self.d.qpos[3:7])[1]
+
+    def non_foot_contact(self) -> bool:
+        """Does a geom other than the feet touch the floor?"""
         for i in range(self.d.ncon):
             c = self.d.contact[i]
             other = c.geom2 if c.geom1 == self.floor_geom else c.geom1 if c.geom2 == self.floor_geom else -1
             if other >= 0 and other not in self.foot_geom:
-                return 1
-        return 0
+                return True
+        return False
 
     def step(self, tau: np.ndarray) -> None:
         """One 1 kHz tick: torques, push, mj_step."""

@@ -39,6 +39,42 @@ def test_rabbit_variants_keep_inertia():
     assert mr.geom_size[mr.geom("foot_l").id][0] == 0.02
 
 
+WORLD_API = ("set_slope", "ground_height", "set_push", "step", "forward", "foot_in_contact", "foot_force",
+             "non_foot_contact", "contact_point", "base_pos", "com", "torso_pitch", "point_velocity",
+             "angular_momentum", "angular_momentum_bodies")
+
+
+@pytest.mark.parametrize("name", ["rabbit", "walker2d", "digit"])
+def test_one_world_api_planar_and_3d(name):
+    """The planar World and the 3D DigitWorld answer the same readout calls, with the same meaning:
+    after a reset the robot stands upright on its feet (loaded once stepped, nothing else touching), its base
+    above the CoM's ground point, the momentum about any point is the subtree sum's (an
+    independent per-body sum) for any velocity, and a point's velocity is the Jacobian's."""
+    env = make_env(name, num_worlds=1)
+    env.set_seed(0)
+    env.reset()
+    w = env.worlds[0]
+    for attr in WORLD_API:
+        assert callable(getattr(w, attr)), attr
+    w.forward()
+    assert abs(w.torso_pitch()) < 0.3 and not w.non_foot_contact()
+    for _ in range(5):  # 5 ms unactuated: the feet, placed at zero penetration, are loaded
+        w.step(np.zeros(w.m.nu))
+    assert w.foot_force(0) + w.foot_force(1) > 0.1 * w.mass * 9.81
+    stance = [leg for leg in (0, 1) if w.foot_in_contact(leg)]
+    assert stance and all(w.contact_point(leg)[2] < w.com()[2] - 0.3 for leg in stance)
+    assert w.base_pos()[2] > w.contact_point(stance[0])[2] + 0.3
+    w.d.qvel[:] = np.random.default_rng(1).normal(size=w.m.nv)
+    w.forward()
+    p = w.contact_point(stance[0])
+    L, L_com = w.angular_momentum(p)
+    assert np.allclose(L, w.angular_momentum_bodies(p), atol=1e-6)
+    assert np.allclose(L_com, w.angular_momentum_bodies(w.com()), atol=1e-6)
+    jacp = np.zeros((3, w.m.nv))
+    mujoco.mj_jac(w.m, w.d, jacp, None, w.com(), w.base_body)
+    assert np.allclose(w.point_velocity(w.com(), w.base_body), jacp @ w.d.qvel)
+
+
 @pytest.mark.parametrize("name", ["rabbit", "walker2d"])
 def test_angular_momentum_subtree_matches_body_sum(name):
     env = make_env(name, num_worlds=1, init_qvel_std=0.5)
