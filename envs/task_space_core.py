@@ -170,8 +170,7 @@ class TaskSpaceCore(TaskSpaceCoreBase):
         s.push_force[:] = w.push_force.tolist()
         s.push_t0, s.push_t1 = w.push_window
         out = self.fast.hl_step(w.d, s, action, self.cfg.episode.ticks_per_step, model=w.m)
-        self.info["saturated"][i] = out.saturated
-        self.info["non_foot_contact"][i] = out.non_foot
+        self._count_low_level(i, out.saturated, out.non_foot, 0)  # the C FL solves no QP: no fallback
         self.info["slip"][i] = s.slip_max
         self.info["L_touchdown"][i] = s.L_td
 
