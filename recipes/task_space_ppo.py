@@ -92,6 +92,8 @@ PRESET_HELP = {
     "default": "the library defaults (gamma 0.99, lr 3e-4, reward width 1.0), flat ground",
     "randomized": "'default' under domain randomization",
     "flat": "the recipe of the committed flat-ground runs (gamma 0.95, lr 5e-4, width 0.5, resample 0.02)",
+    "flat_anneal": "'flat' to iteration 885 with the lr falling linearly from 5e-4 after iteration 735 to 5e-5 "
+                   "(results/walker2d_ppo_anneal: Walker2D seed 2)",
     "slope": "'flat' on slopes drawn per episode from -20..20 deg (the paper's planar test range)",
     "slope_w1": "'slope' with the paper's speed-reward width, 1 m/s",
     "slope_push": "'slope_w1' with random training pushes (F_x in -60..60 N for 0.1-1 s, 0.01 per HL step) "
@@ -113,6 +115,9 @@ def presets(robot: str) -> dict:
         "randomized": Config(train=TrainConfig(iterations=1000, log=LogConfig(run_dir=f"runs/{robot}_ppo_dr")),
                              randomize=True),
         "flat": planar("flat"),
+        # 'flat' for 735 iterations (the lr is constant until lr_anneal_start), then the decay
+        "flat_anneal": dataclasses.replace(anneal := planar("flat_anneal", iterations=885), train=dataclasses.replace(
+            anneal.train, ppo=dataclasses.replace(PLANAR_PPO, lr_final=5e-5, lr_anneal_start=735))),
         "slope": planar("slope", **slope),
         "slope_w1": planar("slope_w1", speed_reward_scale=1.0, **slope),
         # the committed slope runs' pushes survived 64-66 % (results/rabbit_slope): they never met one

@@ -358,6 +358,28 @@ def test_flat_preset_is_the_recipe_of_the_committed_planar_run(robot):
     assert mine["train"]["ppo"]["lr_final"] == 0.0  # constant lr, as the committed runs
 
 
+def test_flat_anneal_preset_is_the_committed_walker2d_anneal_run():
+    """`walker2d_ppo.py flat_anneal --train.seed 2` has results/walker2d_ppo_anneal's TrainConfig
+    (the run continued `flat` seed 2 from iteration 735 with a decaying lr), and up to iteration
+    735 it is `flat`: the same config but the iteration count and the lr schedule, which starts
+    after 735."""
+    from tsl_rl.train import config_to_dict  # noqa: PLC0415
+
+    root = Path(__file__).resolve().parents[1] / "results" / "walker2d_ppo_anneal"
+    committed = json.loads((root / "config.json").read_text())
+    table = task_space_ppo.presets("walker2d")
+    cfg = table["flat_anneal"]
+    mine = config_to_dict(dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, seed=2)))["train"]
+    for key in ("seed", "iterations", "steps_per_iter", "threads", "learner_threads"):
+        assert mine[key] == committed[key], key
+    for part in ("ppo", "policy"):
+        assert {k: mine[part][k] for k in committed[part]} == committed[part], part
+    flat = config_to_dict(table["flat"])
+    anneal = config_to_dict(cfg)
+    assert {k: v for k, v in anneal.items() if k != "train"} == {k: v for k, v in flat.items() if k != "train"}
+    assert {**anneal["train"]["ppo"], "lr_final": 0.0, "lr_anneal_start": 0} == flat["train"]["ppo"]
+
+
 def test_gym_ppo_trains_a_gymnasium_mujoco_task_and_refuses_discrete_actions(tmp_path):
     """Hopper-v5 (float64 observations, the gymnasium[mujoco] extra) trains; CartPole's discrete
     actions are a clear error, not an AttributeError on CategoricalBox.low."""
