@@ -307,21 +307,21 @@ def test_digit_paper_preset_is_the_documented_recipe():
 
 
 def test_digit_acceptance_reads_the_evaluations(tmp_path):
-    """recipes/digit_acceptance.py judges each criterion from the evaluation outputs: on iteration
+    """recipes/acceptance.py (--robot digit) judges each criterion from the evaluation outputs: on iteration
     475's committed command grid and push grid it fails where the README says (falls at 1.5 m/s,
     80 % of pushes), a STAIRS trace within / beyond 0.15 m/s of its stairs passes / fails, and a
     missing evaluation is 'missing', never a pass."""
     import json  # noqa: PLC0415
     import shutil  # noqa: PLC0415
 
-    import digit_acceptance as acc  # noqa: PLC0415
+    import acceptance as acc  # noqa: PLC0415
 
     root = Path(__file__).resolve().parents[1]
     (tmp_path / "command_grid").mkdir()
     shutil.copy(root / "results/digit_ppo/command_grid_iter475/slope_grid_digit_cells.csv", tmp_path / "command_grid")
     (tmp_path / "force_push").mkdir()
     shutil.copy(root / "results/fig_force_push/force_push_digit.csv", tmp_path / "force_push")
-    rows = {r["criterion"]: r for r in acc.main(acc.Config(folder=tmp_path))}
+    rows = {r["criterion"]: r for r in acc.main(acc.Config(folders=(tmp_path,)))}
     assert rows["command grid: fall fraction, worst cell"]["result"] == "fail"  # 3 of 3 fell at (1.5, +0.5)
     push = rows["push grid: survived fraction (0 N left out)"]
     assert push["result"] == "fail" and abs(push["measured"] - 0.8) < 1e-9 and abs(push["margin"] + 0.15) < 1e-9
@@ -339,11 +339,11 @@ def test_digit_acceptance_reads_the_evaluations(tmp_path):
             lines[i][8] = "1"
             lines[i] = ",".join(lines[i])
         (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(lines) + "\n")
-        rows = {r["criterion"]: r for r in acc.main(acc.Config(folder=tmp_path))}
+        rows = {r["criterion"]: r for r in acc.main(acc.Config(folders=(tmp_path,)))}
         assert rows[recovery]["result"] == verdict and abs(rows[recovery]["measured"] - slow) < 1e-12
     lines[short[0]] = ",".join(lines[short[0]].split(",")[:8] + ["0", "3.1", "nan"])  # one short push fell
     (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(lines) + "\n")
-    rows = {r["criterion"]: r for r in acc.main(acc.Config(folder=tmp_path))}
+    rows = {r["criterion"]: r for r in acc.main(acc.Config(folders=(tmp_path,)))}
     assert rows[recovery]["result"] == "fail" and rows[recovery]["measured"] == float("inf")
     assert (tmp_path / "acceptance.csv").is_file()
 
@@ -356,10 +356,51 @@ def test_digit_acceptance_reads_the_evaluations(tmp_path):
         (tmp_path / "stairs" / "stairs.csv").write_text("\n".join(lines) + "\n")
         (tmp_path / "stairs" / "stairs_summary.json").write_text(json.dumps(
             {"settle_steps": 50, "falls": 0, "fell_per_world": [0, 0], "speed_rmse_settled_max": offset}))
-        rows = {r["criterion"]: r for r in acc.main(acc.Config(folder=tmp_path))}
+        rows = {r["criterion"]: r for r in acc.main(acc.Config(folders=(tmp_path,)))}
         stair = rows["STAIRS: |settled mean v_avg - command|, worst stair"]
         assert stair["result"] == verdict and abs(stair["measured"] - offset) < 1e-6
         assert rows["STAIRS: settled RMSE, worst world"]["result"] == rows["STAIRS: falls"]["result"] == "pass"
+
+
+def test_planar_acceptance_reads_the_committed_evaluations_and_averages_seeds(tmp_path):
+    """recipes/acceptance.py --robot rabbit judges the committed held-out evaluations of the
+    slope-trained Rabbit as its README does (14.8 % falls within +/-10 deg, 66 % of the pushes);
+    over two seeds' folders each criterion is the mean, with both seeds' values, and a seed
+    without an evaluation makes the mean 'missing'."""
+    import shutil  # noqa: PLC0415
+
+    import acceptance as acc  # noqa: PLC0415
+
+    src = Path(__file__).resolve().parents[1] / "results/rabbit_slope"
+    for run in ("s1", "w1_s1"):
+        for sub, name in (("slope_grid", "slope_grid_rabbit_cells.csv"), ("force_push", "force_push_rabbit.csv"),
+                          ("speed_tracking", "speed_tracking_rmse.csv")):
+            (tmp_path / run / sub).mkdir(parents=True, exist_ok=True)
+            shutil.copy(src / run / name, tmp_path / run / sub / name)
+    rows = {r["criterion"]: r for r in acc.main(acc.Config(folders=(tmp_path / "s1",), robot="rabbit"))}
+    near = rows["slope grid: fall fraction within +/-10 deg"]
+    assert near["result"] == "fail" and abs(near["measured"] - 0.148) < 1e-3
+    push = rows["push grid: survived fraction (0 N left out)"]
+    assert push["result"] == "fail" and abs(push["measured"] - 0.66) < 0.01
+    assert rows["slope grid: v_x RMSE within +/-10 deg (surviving episodes)"]["bound"] == 0.2
+    ratios = [r for k, r in rows.items() if "ID-QP / FL" in k]
+    assert len(ratios) == 4 and all(r["result"] in ("pass", "fail") for r in ratios)
+    both = acc.main(acc.Config(folders=(tmp_path / "s1", tmp_path / "w1_s1"), robot="rabbit",
+                               out=tmp_path / "mean.csv"))
+    each = [{r["criterion"]: r for r in acc.table(tmp_path / run, "rabbit")} for run in ("s1", "w1_s1")]
+    for r in both:
+        if r["result"] != "missing":
+            vals = [e[r["criterion"]]["measured"] for e in each]
+            assert abs(r["measured"] - np.mean(vals)) < 1e-12 and r["seed_min"] == min(vals) and r["seeds"] == 2
+    assert (tmp_path / "mean.csv").is_file() and (tmp_path / "s1" / "acceptance.csv").is_file()
+    (tmp_path / "w1_s1" / "force_push" / "force_push_rabbit.csv").unlink()
+    both = {r["criterion"]: r for r in acc.main(acc.Config(folders=(tmp_path / "s1", tmp_path / "w1_s1"),
+                                                           robot="rabbit", out=tmp_path / "mean.csv"))}
+    assert both["push grid"]["result"] == both["push grid: survived fraction (0 N left out)"]["result"] == "missing"
+    assert "w1_s1" in both["push grid: survived fraction (0 N left out)"]["detail"]
+    assert both["slope grid: fall fraction within +/-10 deg"]["result"] == "fail"  # the others still judged
+    with pytest.raises(ValueError, match="robot must be"):
+        acc.Config(folders=(tmp_path,), robot="hopper")
 
 
 def test_evaluate_policy_slope_is_explicit(tmp_path, actor_checkpoint):
@@ -394,7 +435,7 @@ def test_digit_acceptance_sweep_settled_rmse_is_undefined_and_unmeasured_recover
     one that fell after the survival window has not recovered (inf)."""
     import json  # noqa: PLC0415
 
-    import digit_acceptance as acc  # noqa: PLC0415
+    import acceptance as acc  # noqa: PLC0415
 
     (tmp_path / "sweep").mkdir()
     (tmp_path / "sweep" / "sweep_summary.json").write_text(json.dumps(

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Digit HL acceptance: every evaluation of one checkpoint on one held-out seed, the other Digit
-# figures (ALIP comparison, policy actions), then the table (recipes/digit_acceptance.py ->
+# figures (ALIP comparison, policy actions), then the table (recipes/acceptance.py ->
 # OUT/acceptance.csv). Run once per final checkpoint and seed:
 #   bash results/digit_ppo/acceptance.sh CHECKPOINT SEED OUT [WORKERS]
 # e.g. bash results/digit_ppo/acceptance.sh runs/digit_paper_s1/checkpoints/iter_000600_<id>.pt 424242 results/digit_ppo/paper_s1_seed424242 2
@@ -26,4 +26,4 @@ python recipes/fig_force_push.py --robot digit --checkpoint "$ck" --repeats 2 --
 # the other Digit figures from the same checkpoint: ALIP comparison (SWEEP) and policy actions
 python recipes/fig_alip_comparison.py --robots digit --checkpoints "$ck" --seed "$seed" --out "$out/alip_comparison" --no-wandb
 python recipes/fig_policy_actions.py --checkpoint "$ck" --seed "$seed" --out "$out/policy_actions" --no-wandb
-python recipes/digit_acceptance.py --folder "$out"
+python recipes/acceptance.py --robot digit --folders "$out"
