@@ -15,6 +15,7 @@ from envs import EnvFactory
 from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from tsl_rl.evaluate import evaluate_policy
+from tsl_rl.experiment import preset_argv
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, TrainingEnvFactory, config_to_dict, train
 
@@ -129,21 +130,6 @@ def presets(robot: str) -> dict:
             run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
             num_worlds=2),
     }
-
-
-def preset_argv(argv, names) -> list[str]:
-    """One preset convention for every training recipe: `--preset NAME` (or `--preset=NAME`) and
-    the positional `NAME` mean the same; returns argv with the preset first and positional (tyro's
-    subcommand form). An unknown name is an error naming the choices."""
-    argv = list(argv)
-    for i, a in enumerate(argv):
-        if a == "--preset" or a.startswith("--preset="):
-            name = a.split("=", 1)[1] if "=" in a else (argv[i + 1] if i + 1 < len(argv) else "")
-            del argv[i:i + (1 if "=" in a else 2)]
-            if name not in names:
-                raise SystemExit(f"unknown preset {name!r}; expected one of {sorted(names)}")
-            return [name, *argv]
-    return argv
 
 
 def preset_cli(robot: str, argv, description: str | None = None) -> Config:

@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-RECIPES = sorted(p for p in (ROOT / "recipes").glob("*.py") if "tyro.cli(" in p.read_text()
-                 or "preset_cli(" in p.read_text() and p.stem != "task_space_ppo")
+CLI_CALLS = ("tyro.cli", "preset_cli", "tyro.extras.overridable_config_cli")
+RECIPES = sorted(p for p in (ROOT / "recipes").glob("*.py") if p.stem != "task_space_ppo"
+                 and any(f"{c}(" in p.read_text() for c in CLI_CALLS))
 # repository-relative file names a docstring may cite: dir/.../name.ext
 DIRS = "bench|cluster|docs|envs|recipes|results|tests|tsl_rl"
 PATH_RE = re.compile(rf"(?<![\w./<-])((?:{DIRS})/[\w./-]*\w\.(?:py|md|json|csv|xml|yaml|sh))\b")
@@ -23,7 +24,7 @@ def test_recipe_docstring_is_its_help(recipe):
     doc = ast.get_docstring(tree)
     last = doc.rstrip().splitlines()[-1].strip() if doc else ""
     assert last.endswith((".", ")", ":")) or last.startswith("python "), f"{recipe.name}: docstring missing or cut off"
-    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and ast.unparse(n.func) in ("tyro.cli", "preset_cli")]
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and ast.unparse(n.func) in CLI_CALLS]
     assert calls, recipe.name
     for call in calls:
         desc = {k.arg: ast.unparse(k.value) for k in call.keywords}.get("description", "")

@@ -380,6 +380,18 @@ def test_flat_anneal_preset_is_the_committed_walker2d_anneal_run():
     assert {**anneal["train"]["ppo"], "lr_final": 0.0, "lr_anneal_start": 0} == flat["train"]["ppo"]
 
 
+def test_gym_ppo_presets_parse_like_the_other_recipes():
+    """gym_ppo.py takes --preset NAME or the positional NAME like every training recipe, the
+    default being `pendulum` (the recorded Pendulum budget); an unknown name is refused by name."""
+    assert gym_ppo.parse([]).env_id == "Pendulum-v1" and gym_ppo.parse([]).train.iterations == 150
+    for argv in (["--preset", "hopper", "--train.seed", "3"], ["hopper", "--train.seed", "3"]):
+        cfg = gym_ppo.parse(argv)
+        assert (cfg.env_id, cfg.train.iterations, cfg.train.seed) == ("Hopper-v5", 500, 3)
+    assert gym_ppo.parse(["--env-id", "InvertedPendulum-v5"]).env_id == "InvertedPendulum-v5"
+    with pytest.raises(SystemExit, match="unknown preset 'cartpole'"):
+        gym_ppo.parse(["--preset", "cartpole"])
+
+
 def test_gym_ppo_trains_a_gymnasium_mujoco_task_and_refuses_discrete_actions(tmp_path):
     """Hopper-v5 (float64 observations, the gymnasium[mujoco] extra) trains; CartPole's discrete
     actions are a clear error, not an AttributeError on CategoricalBox.low."""

@@ -46,3 +46,18 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, o
                        on_step=on_step(env.base_env) if on_step is not None else None,
                        stop_when_all_fell=stop_when_all_fell)
     return logs, env.base_env, ck
+
+
+def preset_argv(argv, names) -> list[str]:
+    """One preset convention for every training recipe: `--preset NAME` (or `--preset=NAME`) and
+    the positional `NAME` mean the same; returns argv with the preset first and positional (tyro's
+    subcommand form). An unknown name is an error naming the choices."""
+    argv = list(argv)
+    for i, a in enumerate(argv):
+        if a == "--preset" or a.startswith("--preset="):
+            name = a.split("=", 1)[1] if "=" in a else (argv[i + 1] if i + 1 < len(argv) else "")
+            del argv[i:i + (1 if "=" in a else 2)]
+            if name not in names:
+                raise SystemExit(f"unknown preset {name!r}; expected one of {sorted(names)}")
+            return [name, *argv]
+    return argv
