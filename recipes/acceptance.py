@@ -288,7 +288,7 @@ def over_seeds(tables: list[list[dict]], names: list[str]) -> list[dict]:
     out = []
     for name in order:
         rows = [t.get(name) or missing(name, "not in this seed's table") for t in by_seed]
-        first = next((r for r in rows if r["result"] != "missing"), rows[0])
+        first = rows[0]  # read only when no seed is missing
         vals = [float(r["measured"]) for r in rows]
         per_seed = "; ".join(f"{n}: {v:.4g}" for n, v in zip(names, vals, strict=True))
         if any(r["result"] == "missing" for r in rows):
