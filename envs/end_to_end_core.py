@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.config import INITS, Commands, Episode, JointPD, Pushes, Reward, Terrain, replace_checked  # noqa: F401
+from envs.config import Commands, Episode, JointPD, Pushes, Reward, Terrain, replace_checked
 from envs.core import WorldsCore, validate_common
 from envs.reference_gait import load_references
 from envs.robots import get_robot, load_model
