@@ -30,6 +30,7 @@ INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "p
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
              "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
 STANCE_NAMES = ("left", "right")
+FIRST_STANCES = ("left", "right", "random")  # DigitConfig.first_stance
 
 
 def validate_digit(cfg) -> None:
@@ -68,6 +69,11 @@ class DigitConfig:
     terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # paper's training range
     pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
     init_qvel_std: float = 0.02
+    # the stance leg every episode starts on: "left" (every run before 2026-12-23), "right", or
+    # "random" (each reset draws one). Its initial action (prev_action, and the gait's command
+    # until the first HL action) is the swing sole's position in the mirrored frame; "left" keeps
+    # the earlier one, with y sign-flipped and so clipped to the bound, so those runs resume exactly
+    first_stance: str = "left"
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
     # envs/low_level.py: "compiled", the whole HL step (3D gait + TSID + ticks) in C++
     # (tsl_rl/control/fast_tsid.py, pinocchio C++ + eiquadprog, or ProxQP: tsid.compiled_qp);
@@ -88,6 +94,8 @@ class DigitConfig:
         validate_digit(self)
         if self.min_step_width < 0:
             raise ValueError(f"min_step_width must be >= 0 m, got {self.min_step_width}")
+        if self.first_stance not in FIRST_STANCES:
+            raise ValueError(f"first_stance must be one of {FIRST_STANCES}, got {self.first_stance!r}")
         if low_level(self.low_level, SPATIAL).compiled and self.randomization.delay_ticks[1] >= fast_tsid.MAXDELAY:
             raise ValueError(f"the compiled Digit low level queues at most {fast_tsid.MAXDELAY - 1} ticks of "
                              f"actuation delay, got delay_ticks {self.randomization.delay_ticks}")
@@ -165,13 +173,18 @@ class DigitCore(TaskSpaceCoreBase):
         w.set_slope(self.alpha[i])
         w.set_push(np.zeros(3), 0.0, 0.0)
         om = alip.omega(self.alip_height)
-        w.d.qvel[1] = om * (self.stance_width / 2) * np.tanh(om * cfg.gait.step_duration / 2)
         w.d.qvel[6:] = cfg.init_qvel_std * rng.standard_normal(self.model.nv - 6)
+        stance = {"left": 0, "right": 1}.get(cfg.first_stance)
+        if stance is None:  # "random": drawn last, so the other draws keep their order
+            stance = int(rng.integers(2))
+        sign = 1.0 if stance == 0 else -1.0  # the CoM moves toward the stance sole as a step begins
+        w.d.qvel[1] = sign * om * (self.stance_width / 2) * np.tanh(om * cfg.gait.step_duration / 2)
         mujoco.mj_forward(w.m, w.d)
-        self.stance[i] = 0
-        p_rel, v_rel, z = self._swing_state(i, 1)
-        a0 = np.clip(np.array([p_rel[0], -p_rel[1], 0.0, 0.0]), self.low, self.high)
-        g.reset(0, p_rel, v_rel, z, 0.0, self._height(i), self.alpha[i], self._to_world(a0, 0))
+        self.stance[i] = stance
+        p_rel, v_rel, z = self._swing_state(i, 1 - stance)
+        a0 = np.array([p_rel[0], -p_rel[1] if cfg.first_stance == "left" else sign * p_rel[1], 0.0, 0.0])
+        a0 = np.clip(a0, self.low, self.high)
+        g.reset(stance, p_rel, v_rel, z, 0.0, self._height(i), self.alpha[i], self._to_world(a0, stance))
         self.prev_action[i] = a0
         self._observe(np.array([i]))
 

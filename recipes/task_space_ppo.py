@@ -46,6 +46,9 @@ class Config:
     push_duration_s: tuple[float, float] = (0.1, 1.0)  # s, duration of the training pushes
     # Digit's compiled TSID QP solver ("eiquadprog" or "proxqp", TSIDConfig.compiled_qp); "" = the default
     compiled_qp: str = ""
+    # Digit's first stance leg at every reset ("left", "right" or "random", DigitConfig.first_stance;
+    # training and evaluation); "" = the env's default (left)
+    first_stance: str = ""
     eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
 
 
@@ -153,6 +156,8 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
               "slope_flat_prob": cfg.slope_flat_prob, **(env_overrides or {})}
+    if cfg.first_stance:  # only Digit's config has the key: another env refuses it by name
+        env_kw["first_stance"] = cfg.first_stance
     for key, value in envs.compiled_qp_overrides(name, cfg.compiled_qp).items():
         env_kw[key] = {**env_kw.get(key, {}), **value}
     eval_kw = dict(env_kw)

@@ -267,3 +267,70 @@ def test_digit_walks_through_pushes():
         td = env.step(planner(td))["next"]
         assert not td["terminated"].any(), k
     assert abs(float(td["info", "v_avg"][0, 0]) - 0.5) < 0.15
+
+
+def test_first_stance_right_mirrors_the_left_start_and_random_draws_both():
+    """DigitConfig.first_stance: "right" starts on the right sole, the CoM moving toward it (v_y < 0)
+    and the initial action the left sole's position in the mirrored frame (y < 0, inside the
+    bounds); the ALIP planner walks 3 s from it. "random" draws both legs over resets, and the
+    default "left" keeps the earlier initial action (y sign-flipped, clipped to the bound)."""
+    from envs import make_env  # noqa: PLC0415
+    from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415
+
+    left = make_env("digit", num_worlds=1, speed_profile=((0.0, 0.5, 0.0),))
+    left.set_seed(0)
+    td = left.reset()
+    assert int(td["info", "stance"][0, 0]) == 0 and left.worlds[0].d.qvel[1] > 0
+    assert left.prev_action[0, 1] == pytest.approx(left.cfg.action_high[1])
+
+    env = make_env("digit", num_worlds=1, speed_profile=((0.0, 0.5, 0.0),), first_stance="right")
+    env.set_seed(0)
+    td = env.reset()
+    w = env.worlds[0]
+    assert int(td["info", "stance"][0, 0]) == 1 and w.d.qvel[1] < 0
+    swing_y = w.sole_pos(0)[1] - w.com()[1]  # the left sole swings, left of the CoM
+    assert swing_y > 0.05 and env.prev_action[0, 1] == pytest.approx(-swing_y, abs=1e-6)
+    planner = alip3d_planner_for(env)
+    stances = set()
+    for _ in range(100):
+        td = env.step(planner(td))["next"]
+        assert not td["terminated"].any()
+        stances.add(int(td["info", "stance"][0, 0]))
+    assert stances == {0, 1} and int(td["info", "step_count"][0, 0]) >= 6
+    assert abs(float(td["info", "v_avg"][0, 0]) - 0.5) < 0.15
+
+    rnd = make_env("digit", num_worlds=8, first_stance="random")
+    rnd.set_seed(0)
+    first = rnd.reset()["info", "stance"][:, 0].numpy()
+    assert set(first.tolist()) == {0, 1}
+    with pytest.raises(ValueError, match="first_stance must be one of"):
+        make_env("digit", num_worlds=1, first_stance="both")
+
+
+def test_the_uphill_limp_follows_the_first_stance_leg():
+    """On +10 deg the ALIP + TSID gait at 0.5 m/s is period-2 (results/digit_ppo/README.md): one
+    stance ends with the CoM behind the sole, the other well ahead. Which leg takes the short step
+    is set by the first stance, so the two starts give mirrored limps."""
+    from envs import make_env  # noqa: PLC0415
+    from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415
+
+    ends = {}
+    for first in ("left", "right"):
+        env = make_env("digit", num_worlds=1, speed_profile=((0.0, 0.5, 0.0),), slope_range_deg=(10.0, 10.0),
+                       first_stance=first)
+        planner = alip3d_planner_for(env)
+        env.set_seed(0)
+        td, prev, x = env.reset(), 0 if first == "left" else 1, {0: [], 1: []}
+        for t in range(200):
+            td = planner(td)
+            obs_x = float(td["observation"][0, 0])  # CoM x relative to the stance sole
+            td = env.step(td)["next"]
+            assert not td["terminated"].any()
+            if int(env.stance[0]) != prev:
+                if t > 100:
+                    x[prev].append(obs_x)
+                prev = int(env.stance[0])
+        ends[first] = (np.mean(x[0]), np.mean(x[1]))
+    (l_left, r_left), (l_right, r_right) = ends["left"], ends["right"]
+    assert l_left < 0.0 < 0.2 < r_left  # left-first: the left stance is the short one
+    assert r_right < 0.0 < 0.2 < l_right  # right-first: mirrored

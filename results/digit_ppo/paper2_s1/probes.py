@@ -22,8 +22,12 @@ schedules walk (0.5, 0) m/s for 3 s, then (0.5, v_y):
   (mirrored left-stance frame: p_sw_x, p_sw_y relative to the CoM [m], pitch, dh) and the
   observation then (x, y [m], L_x, L_y [kg m^2/s], e_vx, e_vy [m/s]). A symmetric gait repeats
   every step; a limp alternates.
+
+FIRST_STANCE=right (or random) in the environment starts every world on that leg instead of the
+left (DigitConfig.first_stance).
 """
 
+import os
 import sys
 
 import mujoco
@@ -37,7 +41,8 @@ from tsl_rl.planners import alip3d_planner_for
 def walk(worlds: int, slope: float, vy: float | None = None, **env_kw):
     """(env, planner, first tensordict): (0.5, 0) m/s, then (0.5, vy) from 3 s if vy is given."""
     profile = ((0.0, 0.5, 0.0),) if vy is None else ((0.0, 0.5, 0.0), (3.0, 0.5, vy))
-    env = make_env("digit", num_worlds=worlds, speed_profile=profile, slope_range_deg=(slope, slope), **env_kw)
+    env = make_env("digit", num_worlds=worlds, speed_profile=profile, slope_range_deg=(slope, slope),
+                   first_stance=os.environ.get("FIRST_STANCE", "left"), **env_kw)
     planner = alip3d_planner_for(env)
     env.set_seed(0)
     return env, planner, env.reset()
