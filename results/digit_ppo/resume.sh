@@ -13,14 +13,7 @@ seed=${1:-1}; run=${2:-runs/digit_${preset}_s$seed}; snap=${3:-results/digit_ppo
 if pgrep -f "digit_ppo.py --preset $preset --train.seed $seed " > /dev/null; then
   echo "a $preset run with seed $seed is already running"; exit 1
 fi
-if ! ls "$run"/checkpoints/iter_*.pt > /dev/null 2>&1 && ls "$snap"/iter_*.pt > /dev/null 2>&1; then
-  ck=$(ls "$snap"/iter_*.pt | sort | tail -n 1)
-  mkdir -p "$run/checkpoints"
-  for f in metrics.csv eval.csv config.json recipe.json config_history.jsonl; do cp "$snap/$f" "$run/"; done
-  for f in best_actor.pt best_actor.pt.sha256 best_actor.json; do if [ -f "$snap/$f" ]; then cp "$snap/$f" "$run/"; fi; done
-  cp "$ck" "$ck.sha256" "$run/checkpoints/"
-  echo "seeded $run from $ck"
-fi
+if ls "$snap"/iter_*.pt > /dev/null 2>&1; then bash results/restore_run.sh "$snap" "$run"; fi
 if [ -f "$run.log" ]; then n=1; while [ -f "$run.log.$n" ]; do n=$((n + 1)); done; mv "$run.log" "$run.log.$n"; fi
 # the compiled TSID's QP solver the run used: its recipe's --compiled-qp as given ("" = the
 # default, passed as nothing), or ProxQP for a run that predates the setting (tsid.compiled_qp,
