@@ -33,7 +33,7 @@ from tsl_rl.policy import PolicyConfig
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig
 
-PRESETS = ("default", "paper", "paper2", "paper3", "quick", "smoke")
+PRESETS = ("default", "paper", "paper2", "quick", "smoke")
 
 
 def digit_preset(name: str) -> Config:
@@ -42,8 +42,7 @@ def digit_preset(name: str) -> Config:
     per iteration = 10,800 samples, 6.48M in all; commands redrawn with probability 0.02 per HL
     step, half of them reached by 0.5-2 s ramps; slopes 0-10 deg, the paper's reward width 1 m/s,
     2 x 256 LSTMs, gamma 0.95), 'paper2' ('paper' with a quarter of the episodes on flat
-    ground, the periodic evaluation on flat ground, reward width 0.5 m/s, 900 iterations), 'paper3'
-    ('paper2' with each episode's first stance leg drawn at random instead of always the left), 'quick'
+    ground, the periodic evaluation on flat ground, reward width 0.5 m/s, 900 iterations), 'quick'
     (a few minutes: 2 iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke'
     (tests)."""
     if name not in PRESETS:
@@ -81,17 +80,6 @@ def digit_preset(name: str) -> Config:
             paper, train=dataclasses.replace(paper.train, iterations=900,
                                              log=dataclasses.replace(paper.train.log, run_dir="runs/digit_paper2")),
             slope_flat_prob=0.25, eval_slope_deg=0.0, speed_reward_scale=0.5)
-    if name == "paper3":
-        # 'paper2' with what its seed 1 and the ALIP + TSID probes showed (results/digit_ppo/README.md,
-        # the limp): uphill from ~8 deg the gait is period-2, a short and a long step, and which leg
-        # takes the long one is set by the first stance. Every 'paper2' episode began on the left,
-        # so a lateral command uphill was always easy one way (v_y < 0) and hard the other; a random
-        # first leg trains both branches, as the evaluation grids test them.
-        paper2 = digit_preset("paper2")
-        return dataclasses.replace(
-            paper2, train=dataclasses.replace(paper2.train,
-                                              log=dataclasses.replace(paper2.train.log, run_dir="runs/digit_paper3")),
-            first_stance="random")
     if name == "quick":
         return Config(train=TrainConfig(iterations=2, steps_per_iter=30, policy=policy,
                                         log=LogConfig(run_dir="runs/digit_quick", eval_every=2)),

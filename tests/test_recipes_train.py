@@ -56,14 +56,10 @@ def test_digit_ppo_smoke_and_cli(tmp_path):
     assert recipe["env"] == "digit" and recipe["train_env"]["tsid"]["compiled_qp"] == "eiquadprog"  # the default
 
 
-def test_paper3_preset_draws_the_first_stance_for_training_and_evaluation(tmp_path):
-    """'paper3' is 'paper2' with a random first stance leg; Config.first_stance reaches both the
-    training and the evaluation env (recipe.json), and an env without the setting refuses it by name."""
-    paper3, paper2 = digit_ppo.parse(["--preset", "paper3"]), digit_ppo.parse(["--preset", "paper2"])
-    assert paper3.first_stance == "random" and paper2.first_stance == ""
-    assert dataclasses.replace(paper3, first_stance="", train=dataclasses.replace(
-        paper3.train, log=paper2.train.log)) == paper2
-    assert paper3.train.log.run_dir == "runs/digit_paper3"
+def test_first_stance_reaches_training_and_evaluation(tmp_path):
+    """Config.first_stance reaches both the training and the evaluation env (recipe.json); the
+    presets keep the env's default (left), and an env without the setting refuses it by name."""
+    assert all(digit_ppo.parse(["--preset", p]).first_stance == "" for p in digit_ppo.PRESETS)
     cfg = dataclasses.replace(_digit_cfg(tmp_path, 1), first_stance="random")
     task_space_ppo.main("digit", cfg)
     recipe = json.loads((tmp_path / "recipe.json").read_text())

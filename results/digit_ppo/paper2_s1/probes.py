@@ -22,6 +22,8 @@ schedules walk (0.5, 0) m/s for 3 s, then (0.5, v_y):
   (mirrored left-stance frame: p_sw_x, p_sw_y relative to the CoM [m], pitch, dh) and the
   observation then (x, y [m], L_x, L_y [kg m^2/s], e_vx, e_vy [m/s]). A symmetric gait repeats
   every step; a limp alternates.
+- policy_steps <slope> [v_y]: the same read-out for a trained actor (POLICY=<checkpoint>, default
+  this folder's best_actor.pt), 4 worlds at (0.5, v_y) for 9 s.
 
 FIRST_STANCE=right (or random) in the environment starts every world on that leg instead of the
 left (DigitConfig.first_stance).
@@ -151,7 +153,34 @@ def steps(slope: float) -> None:
     print("\n".join(rows[-8:]))
 
 
-PROBES = {"asymmetry": asymmetry, "saturation": saturation, "slip": slip, "friction": friction, "steps": steps}
+def policy_steps(slope: float, vy: float = 0.0) -> None:
+    """A trained actor (POLICY in the environment, default this folder's best_actor.pt) at (0.5, v_y)
+    for 9 s, 4 worlds, seed 0: per world, the mean CoM x relative to the stance sole in the last HL
+    step of each left and right stance over the last 5 s (a limp: one negative, one large), and
+    whether it fell."""
+    from envs import EnvFactory  # noqa: PLC0415
+    from tsl_rl.experiment import run_policy  # noqa: PLC0415
+
+    ck = os.environ.get("POLICY", os.path.join(os.path.dirname(os.path.abspath(__file__)), "best_actor.pt"))
+    logs, env, _ = run_policy(ck, "digit", 4, 0, env_factory=EnvFactory, speed_profile=((0.0, 0.5, vy),),
+                              slope_range_deg=(slope, slope), first_stance=os.environ.get("FIRST_STANCE", "left"))
+    st, x, fell = logs["info/stance"][..., 0], logs["observation"][..., 0], logs["terminated"].reshape(
+        len(logs["terminated"]), 4, -1).any((0, 2))
+    # the observation before each stance change (the last HL step of a stance), from 4 s on
+    rows = []
+    for w in range(4):
+        ends = {0: [], 1: []}
+        for t in range(int(4.0 / env.dt_hl), len(st) - 1):
+            if st[t + 1, w] != st[t, w]:
+                ends[int(st[t, w])].append(float(x[t, w]))
+        rows.append(f"world {w}: fell {bool(fell[w])}, end-of-stance CoM x rel. sole L {np.mean(ends[0]):+.3f} "
+                    f"R {np.mean(ends[1]):+.3f} m ({len(ends[0])} / {len(ends[1])} steps)")
+    print(f"{ck} at (0.5, {vy:+.1f}) m/s on {slope:+.0f} deg:")
+    print("\n".join(rows))
+
+
+PROBES = {"asymmetry": asymmetry, "saturation": saturation, "slip": slip, "friction": friction, "steps": steps,
+          "policy_steps": policy_steps}
 
 if __name__ == "__main__":
     if len(sys.argv) < 2 or sys.argv[1] not in PROBES:
