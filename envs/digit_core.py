@@ -74,6 +74,10 @@ class DigitConfig:
     # until the first HL action) is the swing sole's position in the mirrored frame; "left" keeps
     # the earlier one, with y sign-flipped and so clipped to the bound, so those runs resume exactly
     first_stance: str = "left"
+    # on a slope, start with the torso upright and the feet turned flat on the ground
+    # (stand_upright_on_slope); False tilts the whole standing robot with the ground (tilt_about),
+    # so it starts leaning H sin(alpha) downhill: every run before 2026-12-23
+    upright_start: bool = False
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)  # off: nominal dynamics
     # envs/low_level.py: "compiled", the whole HL step (3D gait + TSID + ticks) in C++
     # (tsl_rl/control/fast_tsid.py, pinocchio C++ + eiquadprog, or ProxQP: tsid.compiled_qp);
@@ -168,7 +172,9 @@ class DigitCore(TaskSpaceCoreBase):
             st.delay, st.q_len, st.q_head = int(dr["delay"]), 0, 0
         w.set_slope(0.0)
         w.stand()
-        if self.alpha[i] != 0.0:  # rotate the standing robot with the ground about the sole midpoint
+        if self.alpha[i] != 0.0 and cfg.upright_start:  # torso upright, feet turned flat on the ground
+            stand_upright_on_slope(w, self.alpha[i])
+        elif self.alpha[i] != 0.0:  # rotate the standing robot with the ground about the sole midpoint
             tilt_about(w, self.alpha[i])
         w.set_slope(self.alpha[i])
         w.set_push(np.zeros(3), 0.0, 0.0)
@@ -304,6 +310,40 @@ def _slope_rotation(alpha: float) -> np.ndarray:
     """Sole orientation flat on the ground tilted by alpha about +y (uphill toward +x)."""
     c, s = np.cos(alpha), np.sin(alpha)
     return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def stand_upright_on_slope(w: DigitWorld, alpha: float) -> None:
+    """The standing robot (DigitWorld.stand) on the ground tilted by alpha [rad] with its torso and
+    legs as on flat ground: each foot turned about its toe-pitch joint by the tilt, so that its sole
+    keeps its flat-ground orientation relative to the ground, then the robot lowered or raised until
+    the soles' centres touch the ground (z = tan(alpha) x). The CoM then sits above the soles as on
+    flat ground, where tilt_about's pose puts it about H sin(alpha) downhill of them."""
+    m, d = w.m, w.d
+
+    def sole_pitch(side):  # rotation of the sole's normal about +y, toward +x positive
+        R = d.site_xmat[w.sole[side]].reshape(3, 3)
+        return float(np.arctan2(R[0, 2], R[2, 2]))
+
+    mujoco.mj_kinematics(m, d)
+    for side, name in enumerate(("toe_pitch_l", "toe_pitch_r")):
+        adr = m.jnt_qposadr[m.joint(name).id]
+        target = sole_pitch(side) - alpha  # the ground's normal leans back by alpha, uphill toward +x
+        q0, f0 = d.qpos[adr], sole_pitch(side) - target
+        d.qpos[adr] = q0 + 1e-3
+        mujoco.mj_kinematics(m, d)
+        slope = (sole_pitch(side) - target - f0) / 1e-3  # d(sole pitch)/d(joint): +-1 (the side's axis sign)
+        q = q0
+        for _ in range(3):  # Newton on the one joint; the map is a rotation about a fixed axis
+            d.qpos[adr] = q
+            mujoco.mj_kinematics(m, d)
+            q -= (sole_pitch(side) - target) / slope
+        d.qpos[adr] = q
+        mujoco.mj_kinematics(m, d)
+        if abs(sole_pitch(side) - target) > 1e-6:
+            raise RuntimeError(f"{name}: could not turn the foot flat on a {np.degrees(alpha):.1f} deg slope")
+    gap = [d.site_xpos[s][2] - np.tan(alpha) * d.site_xpos[s][0] for s in w.sole]
+    d.qpos[2] -= min(gap)
+    mujoco.mj_forward(m, d)
 
 
 def tilt_about(w: DigitWorld, alpha: float) -> None:

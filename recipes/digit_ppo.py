@@ -33,7 +33,7 @@ from tsl_rl.policy import PolicyConfig
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig
 
-PRESETS = ("default", "paper", "paper2", "quick", "smoke")
+PRESETS = ("default", "paper", "paper2", "paper3", "quick", "smoke")
 
 
 def digit_preset(name: str) -> Config:
@@ -42,7 +42,9 @@ def digit_preset(name: str) -> Config:
     per iteration = 10,800 samples, 6.48M in all; commands redrawn with probability 0.02 per HL
     step, half of them reached by 0.5-2 s ramps; slopes 0-10 deg, the paper's reward width 1 m/s,
     2 x 256 LSTMs, gamma 0.95), 'paper2' ('paper' with a quarter of the episodes on flat
-    ground, the periodic evaluation on flat ground, reward width 0.5 m/s, 900 iterations), 'quick'
+    ground, the periodic evaluation on flat ground, reward width 0.5 m/s, 900 iterations), 'paper3'
+    ('paper2' with its slope episodes starting upright, the feet turned flat on the ground, instead
+    of tilted with the ground), 'quick'
     (a few minutes: 2 iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke'
     (tests)."""
     if name not in PRESETS:
@@ -80,6 +82,18 @@ def digit_preset(name: str) -> Config:
             paper, train=dataclasses.replace(paper.train, iterations=900,
                                              log=dataclasses.replace(paper.train.log, run_dir="runs/digit_paper2")),
             slope_flat_prob=0.25, eval_slope_deg=0.0, speed_reward_scale=0.5)
+    if name == "paper3":
+        # 'paper2' with what its seed 1 showed from rest on slopes (results/digit_ppo/README.md, the
+        # start on a slope): every reset tilted the whole standing robot with the ground, so on
+        # +10 deg it began 0.2 m (H sin(alpha)) behind its soles, already falling backward, and the
+        # policy's first steps were a recovery. Started upright instead (DigitConfig.upright_start),
+        # the iteration-460 actor of paper2 no longer falls at (0.5, +0.5) m/s on +10 deg (0 of 4
+        # worlds against 3 of 4). Training and evaluation both start upright.
+        paper2 = digit_preset("paper2")
+        return dataclasses.replace(
+            paper2, train=dataclasses.replace(paper2.train,
+                                              log=dataclasses.replace(paper2.train.log, run_dir="runs/digit_paper3")),
+            upright_start=True)
     if name == "quick":
         return Config(train=TrainConfig(iterations=2, steps_per_iter=30, policy=policy,
                                         log=LogConfig(run_dir="runs/digit_quick", eval_every=2)),

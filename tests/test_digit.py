@@ -334,3 +334,39 @@ def test_the_uphill_limp_follows_the_first_stance_leg():
     (l_left, r_left), (l_right, r_right) = ends["left"], ends["right"]
     assert l_left < 0.0 < 0.2 < r_left  # left-first: the left stance is the short one
     assert r_right < 0.0 < 0.2 < l_right  # right-first: mirrored
+
+
+@pytest.mark.parametrize("slope_deg", [10.0, -10.0])
+def test_upright_start_stands_on_the_slope_as_on_flat_ground(slope_deg):
+    """DigitConfig.upright_start: on a slope the reset pose keeps the torso upright and turns the feet
+    flat on the ground, so the CoM sits over the soles as on flat ground (tilt_about's pose, the
+    default, leans it H sin(alpha) downhill: 0.2 m behind the soles at +10 deg). The ALIP planner
+    walks 3 s at 0.5 m/s from it."""
+    from envs import make_env  # noqa: PLC0415
+    from envs.world3d import torso_rpy  # noqa: PLC0415
+    from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415
+
+    def reset(slope, upright):
+        env = make_env("digit", num_worlds=1, speed_profile=((0.0, 0.5, 0.0),), slope_range_deg=(slope, slope),
+                       upright_start=upright)
+        env.set_seed(0)
+        return env, env.reset()
+
+    flat_x = float(reset(0.0, True)[1]["observation"][0, 0])
+    tilted_x = float(reset(slope_deg, False)[1]["observation"][0, 0])
+    env, td = reset(slope_deg, True)
+    w, a = env.worlds[0], np.radians(slope_deg)
+    assert float(td["observation"][0, 0]) == pytest.approx(flat_x, abs=0.02)  # CoM x relative to the stance sole
+    assert abs(tilted_x - flat_x) > 0.1
+    assert abs(torso_rpy(w.d.qpos[3:7])[1]) < 0.02
+    for side in (0, 1):  # each sole touches the ground and lies flat on it as on flat ground
+        p = w.sole_pos(side)
+        assert p[2] == pytest.approx(np.tan(a) * p[0], abs=1e-6)
+        n = w.d.site_xmat[w.sole[side]].reshape(3, 3)[:, 2]
+        flat_tilt = 0.025  # rad: the nominal pose's sole pitch on flat ground
+        assert np.arctan2(n[0], n[2]) == pytest.approx(flat_tilt - a, abs=0.01)
+    planner = alip3d_planner_for(env)
+    for _ in range(100):
+        td = env.step(planner(td))["next"]
+        assert not td["terminated"].any()
+    assert int(td["info", "step_count"][0, 0]) >= 6

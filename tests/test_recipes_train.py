@@ -56,17 +56,29 @@ def test_digit_ppo_smoke_and_cli(tmp_path):
     assert recipe["env"] == "digit" and recipe["train_env"]["tsid"]["compiled_qp"] == "eiquadprog"  # the default
 
 
-def test_first_stance_reaches_training_and_evaluation(tmp_path):
-    """Config.first_stance reaches both the training and the evaluation env (recipe.json); the
-    presets keep the env's default (left), and an env without the setting refuses it by name."""
+def test_start_settings_reach_training_and_evaluation_and_paper3_starts_upright(tmp_path):
+    """Config.first_stance and Config.upright_start reach both the training and the evaluation env
+    (recipe.json); an env without them refuses them by name. 'paper3' is 'paper2' with upright
+    starts on slopes, nothing else."""
+    paper3, paper2 = digit_ppo.parse(["--preset", "paper3"]), digit_ppo.parse(["--preset", "paper2"])
+    assert paper3.upright_start and not paper2.upright_start and paper3.train.log.run_dir == "runs/digit_paper3"
+    assert dataclasses.replace(paper3, upright_start=False, train=dataclasses.replace(
+        paper3.train, log=paper2.train.log)) == paper2
     assert all(digit_ppo.parse(["--preset", p]).first_stance == "" for p in digit_ppo.PRESETS)
-    cfg = dataclasses.replace(_digit_cfg(tmp_path, 1), first_stance="random")
+    cfg = dataclasses.replace(_digit_cfg(tmp_path, 1), first_stance="random", upright_start=True)
     task_space_ppo.main("digit", cfg)
     recipe = json.loads((tmp_path / "recipe.json").read_text())
-    assert recipe["train_env"]["first_stance"] == recipe["eval_env"]["first_stance"] == "random"
-    rabbit = dataclasses.replace(task_space_ppo.presets("rabbit")["smoke"], first_stance="random")
-    with pytest.raises(ValueError, match="first_stance"):
-        task_space_ppo.main("rabbit", rabbit)
+    for env in ("train_env", "eval_env"):
+        assert recipe[env]["first_stance"] == "random" and recipe[env]["upright_start"] is True
+    # evaluations of the checkpoint (run_policy, the figures, the acceptance) start the same way
+    from tsl_rl.experiment import training_env_overrides  # noqa: PLC0415
+
+    ck = next((tmp_path / "checkpoints").glob("iter_*.pt"))
+    assert training_env_overrides(ck) == {"first_stance": "random", "upright_start": True}
+    for key, value in (("first_stance", "random"), ("upright_start", True)):
+        rabbit = dataclasses.replace(task_space_ppo.presets("rabbit")["smoke"], **{key: value})
+        with pytest.raises(ValueError, match=key):
+            task_space_ppo.main("rabbit", rabbit)
 
 
 def test_digit_ppo_takes_the_compiled_qp_solver(tmp_path):
