@@ -255,8 +255,12 @@ class DigitCore(TaskSpaceCoreBase):
         w, g = self.worlds[i], self.gaits[i]
         pc = w.sole_pos(g.stance)
         pitch, h, (pos, vel, acc) = g.advance(w.dt, w.com()[0])
-        targets = TSIDTargets(torso_rpy=np.array([0.0, pitch[0], 0.0]), base_height=pc[2] + h[0],
-                              base_height_rate=h[1], swing_pos=pos, swing_vel=vel, swing_acc=acc,
+        base_height, base_rate = pc[2] + h[0], h[1]
+        if self.cfg.gait.height_follows_slope:  # above the ground under the base (GaitConfig)
+            base_height += g.tan_alpha * (w.d.qpos[0] - pc[0])
+            base_rate += g.tan_alpha * w.d.qvel[0]
+        targets = TSIDTargets(torso_rpy=np.array([0.0, pitch[0], 0.0]), base_height=base_height,
+                              base_height_rate=base_rate, swing_pos=pos, swing_vel=vel, swing_acc=acc,
                               swing_rot=self._slope_rot[i], swing_xy_from_com=True)
         return self.controller(*w.state(), STANCE_NAMES[g.stance], targets)
 

@@ -76,6 +76,9 @@ class TaskSpaceConfig:
         validate_common(self)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
+        if self.gait.height_follows_slope:
+            raise ValueError("gait.height_follows_slope=True is implemented for the 3D gait (Digit) only; "
+                             "the planar gait holds the base height above the stance contact")
         compiled = low_level(self.low_level, PLANAR).compiled  # raises for an unknown name
         if self.randomization.enabled and self.randomization.delay_ticks[1] > 0 and compiled:
             raise ValueError("randomization.delay_ticks > 0 needs a Python low level ('reference' or 'idqp'): "

@@ -44,7 +44,8 @@ def digit_preset(name: str) -> Config:
     2 x 256 LSTMs, gamma 0.95), 'paper2' ('paper' with a quarter of the episodes on flat
     ground, the periodic evaluation on flat ground, reward width 0.5 m/s, 900 iterations), 'paper3'
     ('paper2' with its slope episodes starting upright, the feet turned flat on the ground, instead
-    of tilted with the ground), 'quick'
+    of tilted with the ground, and the base height held above the ground under the base instead of
+    above the stance contact), 'quick'
     (a few minutes: 2 iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke'
     (tests)."""
     if name not in PRESETS:
@@ -89,11 +90,15 @@ def digit_preset(name: str) -> Config:
         # policy's first steps were a recovery. Started upright instead (DigitConfig.upright_start),
         # the iteration-460 actor of paper2 no longer falls at (0.5, +0.5) m/s on +10 deg (0 of 4
         # worlds against 3 of 4). Training and evaluation both start upright.
+        # And the base height follows the slope (GaitConfig.height_follows_slope): held above the
+        # stance contact, each touchdown on a slope carries the angular momentum over wrongly and
+        # steps the height reference, so the ALIP planner with TSID fell at 1 m/s on +10 deg (4 of 4)
+        # and on -10 deg; with it, none of 4 fall on either.
         paper2 = digit_preset("paper2")
         return dataclasses.replace(
             paper2, train=dataclasses.replace(paper2.train,
                                               log=dataclasses.replace(paper2.train.log, run_dir="runs/digit_paper3")),
-            upright_start=True)
+            upright_start=True, height_follows_slope=True)
     if name == "quick":
         return Config(train=TrainConfig(iterations=2, steps_per_iter=30, policy=policy,
                                         log=LogConfig(run_dir="runs/digit_quick", eval_every=2)),

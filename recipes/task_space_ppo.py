@@ -52,6 +52,9 @@ class Config:
     # Digit on a slope: start with the torso upright and the feet flat on the ground
     # (DigitConfig.upright_start; training and evaluation); False = the env's default
     upright_start: bool = False
+    # Digit on a slope: the base height reference above the ground under the base, not above the
+    # stance contact (GaitConfig.height_follows_slope; training and evaluation); False = the env's default
+    height_follows_slope: bool = False
     eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
 
 
@@ -156,13 +159,17 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         raise ValueError(f"env {name!r} is not a {robot} env; expected {robot!r} or {robot + '_e2e'!r}")
     if cfg.slope_min_deg > cfg.slope_max_deg:
         raise ValueError(f"slope_min_deg {cfg.slope_min_deg} must be <= slope_max_deg {cfg.slope_max_deg}")
-    # how episodes start is part of the env the policy learns, so it joins env_overrides: recipe.json
-    # keeps it, and every evaluation of the checkpoint starts the same way (training_env_overrides).
-    # Only Digit's config has these keys: another env refuses them by name
+    # how episodes start and the slope's height reference are part of the env the policy learns, so
+    # they join env_overrides: recipe.json keeps them, and every evaluation of the checkpoint runs
+    # the same way (training_env_overrides). Only Digit's config has these keys: another env
+    # refuses them by name
     starts = {"first_stance": cfg.first_stance} if cfg.first_stance else {}
     if cfg.upright_start:
         starts["upright_start"] = True
-    env_overrides = {**starts, **(env_overrides or {})}
+    env_overrides = dict(env_overrides or {})
+    if cfg.height_follows_slope:
+        env_overrides["gait"] = {"height_follows_slope": True, **env_overrides.get("gait", {})}
+    env_overrides = {**starts, **env_overrides}
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
               "slope_flat_prob": cfg.slope_flat_prob, **env_overrides}

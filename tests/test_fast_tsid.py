@@ -175,3 +175,39 @@ def test_compiled_actuation_delay_matches_python():
     assert np.abs(base["python"] - base["compiled"]).max() < 1e-4
     with pytest.raises(ValueError, match="delay"):
         make_env("digit", num_worlds=1, randomization=RandomizationConfig(enabled=True, delay_ticks=(0, 40)))
+
+
+def test_height_follows_slope_in_cpp_as_in_python_and_walks_downhill():
+    """GaitConfig.height_follows_slope: the base height reference above the ground under the base.
+    The compiled HL step follows the Python loop with it on -10 deg; with it the ALIP planner
+    walks 1 m/s down -10 deg for 7.5 s (held above the stance contact, every touchdown adds angular
+    momentum and the run-away falls after 6.7 s), and the flag changes nothing on flat ground."""
+    gait = {"height_follows_slope": True}
+    base = {}
+    for ll in ("python", "compiled"):
+        env = _env(ll, vx=1.0, slope=-10.0, gait=gait, upright_start=True)
+        planner, td = alip3d_planner_for(env), env.reset()
+        for _ in range(40):
+            td = env.step(planner(td))["next"]
+        base[ll] = td["info", "base_pos"][0].numpy()
+    assert np.abs(base["python"] - base["compiled"]).max() < 1e-4
+    for follows in (True, False):
+        env = _env("compiled", vx=1.0, slope=-10.0, upright_start=True, gait={"height_follows_slope": follows})
+        planner, td = alip3d_planner_for(env), env.reset()
+        fell = False
+        for _ in range(250):
+            td = env.step(planner(td))["next"]
+            fell |= bool(td["terminated"].any())
+            if fell:
+                break
+        assert fell != follows
+        if follows:
+            assert float(env.info["v_avg"][0, 0]) == pytest.approx(1.0, abs=0.1)
+    flat = []
+    for follows in (True, False):
+        env = _env("compiled", gait={"height_follows_slope": follows})
+        planner, td = alip3d_planner_for(env), env.reset()
+        for _ in range(20):
+            td = env.step(planner(td))["next"]
+        flat.append(td["info", "base_pos"][0].numpy())
+    assert np.array_equal(flat[0], flat[1])

@@ -59,23 +59,27 @@ def test_digit_ppo_smoke_and_cli(tmp_path):
 def test_start_settings_reach_training_and_evaluation_and_paper3_starts_upright(tmp_path):
     """Config.first_stance and Config.upright_start reach both the training and the evaluation env
     (recipe.json); an env without them refuses them by name. 'paper3' is 'paper2' with upright
-    starts on slopes, nothing else."""
+    starts on slopes and the base height following the slope, nothing else."""
     paper3, paper2 = digit_ppo.parse(["--preset", "paper3"]), digit_ppo.parse(["--preset", "paper2"])
     assert paper3.upright_start and not paper2.upright_start and paper3.train.log.run_dir == "runs/digit_paper3"
-    assert dataclasses.replace(paper3, upright_start=False, train=dataclasses.replace(
+    assert paper3.height_follows_slope and not paper2.height_follows_slope
+    assert dataclasses.replace(paper3, upright_start=False, height_follows_slope=False, train=dataclasses.replace(
         paper3.train, log=paper2.train.log)) == paper2
     assert all(digit_ppo.parse(["--preset", p]).first_stance == "" for p in digit_ppo.PRESETS)
-    cfg = dataclasses.replace(_digit_cfg(tmp_path, 1), first_stance="random", upright_start=True)
+    cfg = dataclasses.replace(_digit_cfg(tmp_path, 1), first_stance="random", upright_start=True,
+                              height_follows_slope=True)
     task_space_ppo.main("digit", cfg)
     recipe = json.loads((tmp_path / "recipe.json").read_text())
     for env in ("train_env", "eval_env"):
         assert recipe[env]["first_stance"] == "random" and recipe[env]["upright_start"] is True
+        assert recipe[env]["gait"]["height_follows_slope"] is True
     # evaluations of the checkpoint (run_policy, the figures, the acceptance) start the same way
     from tsl_rl.experiment import training_env_overrides  # noqa: PLC0415
 
     ck = next((tmp_path / "checkpoints").glob("iter_*.pt"))
-    assert training_env_overrides(ck) == {"first_stance": "random", "upright_start": True}
-    for key, value in (("first_stance", "random"), ("upright_start", True)):
+    assert training_env_overrides(ck) == {"first_stance": "random", "upright_start": True,
+                                          "gait": {"height_follows_slope": True}}
+    for key, value in (("first_stance", "random"), ("upright_start", True), ("height_follows_slope", True)):
         rabbit = dataclasses.replace(task_space_ppo.presets("rabbit")["smoke"], **{key: value})
         with pytest.raises(ValueError, match=key):
             task_space_ppo.main("rabbit", rabbit)

@@ -43,6 +43,13 @@ class GaitConfig:
     late_descent_speed: float = 0.25  # m/s, swing z descent after phase 1
     filter_omega: float = 30.0  # rad/s, reference filter bandwidth (~33 ms time constant)
     foot_pitch_outputs: bool = False  # flat feet: track swing and stance foot pitch
+    # on a slope (tan alpha), the base height reference is H_nom + dh above the ground under the
+    # base, z_contact + tan(alpha) (x_base - x_contact), instead of above the stance contact: the
+    # CoM moves parallel to the ground, so the angular momentum about the contact carries over a
+    # touchdown as on flat ground (the contacts differ along the slope, parallel to the velocity).
+    # Held above the contact, each downhill touchdown adds m dz v_x and starts the base dz too
+    # high. The 3D gait only (envs/digit_core.py and the compiled HL step); equal on flat ground
+    height_follows_slope: bool = False
 
     def __post_init__(self):
         for name in ("step_duration", "nominal_height", "filter_omega"):

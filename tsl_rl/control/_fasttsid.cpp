@@ -101,7 +101,7 @@ typedef struct {
 // Gait parameters of the 3D HL step (mirror: FtGaitParams; tsl_rl.gait.GaitConfig + world ids)
 typedef struct {
   double T, clearance, H_nom, z_off, td_min, freeze, v_late, w_filt, dt;
-  int torso_body, sole_site[2], foot_geom[2], floor_geom, nu, pad;
+  int torso_body, sole_site[2], foot_geom[2], floor_geom, nu, height_follows_slope;
 } FtGaitParams;
 
 // Gait state of one world (mirror: FtGait; tsl_rl.gait3d.Gait3D) + push and actuation delay
@@ -824,6 +824,10 @@ int ft_hl_step(void* h, int world, const mjModel* m, mjData* d, const FtGaitPara
     tg.torso_rpy[1] = pitch[0];
     tg.base_height = pc[2] + hgt[0];
     tg.base_height_rate = hgt[1];
+    if (P->height_follows_slope) {  // above the ground under the base (GaitConfig.height_follows_slope)
+      tg.base_height += g->tan_alpha * (d->qpos[0] - pc[0]);
+      tg.base_height_rate += g->tan_alpha * d->qvel[0];
+    }
     state_from_mujoco(m, d, q, v);
     ft_solve(h, world, q, v, g->stance, &tg, tau, &res);
     out->saturated += res.saturated;

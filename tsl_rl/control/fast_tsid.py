@@ -65,7 +65,7 @@ class FtGaitParams(ctypes.Structure):
     _fields_ = [(n, _D) for n in ("T", "clearance", "H_nom", "z_off", "td_min", "freeze", "v_late", "w_filt",
                                   "dt")] + [
         ("torso_body", _I), ("sole_site", _I * 2), ("foot_geom", _I * 2), ("floor_geom", _I), ("nu", _I),
-        ("pad", _I)]
+        ("height_follows_slope", _I)]
 
 
 class FtGait(ctypes.Structure):
@@ -298,6 +298,7 @@ class FastTSID:
         P.z_off, P.td_min, P.freeze = gait.landing_offset, gait.touchdown_min_phase, gait.freeze_phase
         P.v_late, P.w_filt, P.dt = gait.late_descent_speed, gait.filter_omega, float(model.opt.timestep)
         P.torso_body, P.floor_geom, P.nu = torso, floor_geom, model.nu
+        P.height_follows_slope = int(gait.height_follows_slope)
         P.sole_site[:], P.foot_geom[:] = list(soles), list(foot_geoms)
         return P
 

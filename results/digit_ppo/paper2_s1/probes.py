@@ -25,8 +25,13 @@ schedules walk (0.5, 0) m/s for 3 s, then (0.5, v_y):
 - policy_steps <slope> [v_y]: the same read-out for a trained actor (POLICY=<checkpoint>, default
   this folder's best_actor.pt), 4 worlds at (0.5, v_y) for 9 s.
 
-FIRST_STANCE=right (or random) in the environment starts every world on that leg instead of the
-left (DigitConfig.first_stance).
+- policy_falls <slope>: a trained actor (POLICY as above), 4 worlds for 9 s at each of the commands
+  (0.5, +0.5), (0.5, -0.5), (0.5, 0), (1, 0), (-0.5, 0), (0, 0) m/s: how many worlds fall, and when.
+
+In the environment: FIRST_STANCE=right (or random) starts every world on that leg instead of the
+left (DigitConfig.first_stance); UPRIGHT_START=1 starts upright on the slope
+(DigitConfig.upright_start); HEIGHT_FOLLOWS_SLOPE=1 holds the base height above the ground under
+the base (GaitConfig.height_follows_slope). The defaults are the env's.
 """
 
 import os
@@ -40,11 +45,21 @@ from envs.trajectory import TrajectoryRecorder
 from tsl_rl.planners import alip3d_planner_for
 
 
+def start_kw() -> dict:
+    """The env settings the environment variables ask for (the module docstring)."""
+    kw = {"first_stance": os.environ.get("FIRST_STANCE", "left")}
+    if os.environ.get("UPRIGHT_START", "0") == "1":
+        kw["upright_start"] = True
+    if os.environ.get("HEIGHT_FOLLOWS_SLOPE", "0") == "1":
+        kw["gait"] = {"height_follows_slope": True}
+    return kw
+
+
 def walk(worlds: int, slope: float, vy: float | None = None, **env_kw):
     """(env, planner, first tensordict): (0.5, 0) m/s, then (0.5, vy) from 3 s if vy is given."""
     profile = ((0.0, 0.5, 0.0),) if vy is None else ((0.0, 0.5, 0.0), (3.0, 0.5, vy))
     env = make_env("digit", num_worlds=worlds, speed_profile=profile, slope_range_deg=(slope, slope),
-                   first_stance=os.environ.get("FIRST_STANCE", "left"), **env_kw)
+                   **start_kw(), **env_kw)
     planner = alip3d_planner_for(env)
     env.set_seed(0)
     return env, planner, env.reset()
@@ -163,7 +178,7 @@ def policy_steps(slope: float, vy: float = 0.0) -> None:
 
     ck = os.environ.get("POLICY", os.path.join(os.path.dirname(os.path.abspath(__file__)), "best_actor.pt"))
     logs, env, _ = run_policy(ck, "digit", 4, 0, env_factory=EnvFactory, speed_profile=((0.0, 0.5, vy),),
-                              slope_range_deg=(slope, slope), first_stance=os.environ.get("FIRST_STANCE", "left"))
+                              slope_range_deg=(slope, slope), **start_kw())
     st, x, fell = logs["info/stance"][..., 0], logs["observation"][..., 0], logs["terminated"].reshape(
         len(logs["terminated"]), 4, -1).any((0, 2))
     # the observation before each stance change (the last HL step of a stance), from 4 s on
@@ -179,8 +194,22 @@ def policy_steps(slope: float, vy: float = 0.0) -> None:
     print("\n".join(rows))
 
 
+def policy_falls(slope: float) -> None:
+    from envs import EnvFactory  # noqa: PLC0415
+    from tsl_rl.experiment import run_policy  # noqa: PLC0415
+
+    ck = os.environ.get("POLICY", os.path.join(os.path.dirname(os.path.abspath(__file__)), "best_actor.pt"))
+    print(f"{ck} on {slope:+.0f} deg, {start_kw()}:")
+    for vx, vy in ((0.5, 0.5), (0.5, -0.5), (0.5, 0.0), (1.0, 0.0), (-0.5, 0.0), (0.0, 0.0)):
+        logs, env, _ = run_policy(ck, "digit", 4, 0, env_factory=EnvFactory, speed_profile=((0.0, vx, vy),),
+                                  slope_range_deg=(slope, slope), **start_kw())
+        term = logs["terminated"].reshape(len(logs["terminated"]), 4, -1).any(2)
+        when = [f"{(np.argmax(term[:, w]) + 1) * env.dt_hl:.1f}" for w in range(4) if term[:, w].any()]
+        print(f"  ({vx:+.1f}, {vy:+.1f}) m/s: {len(when)} of 4 fall (at {', '.join(when) or '-'} s)")
+
+
 PROBES = {"asymmetry": asymmetry, "saturation": saturation, "slip": slip, "friction": friction, "steps": steps,
-          "policy_steps": policy_steps}
+          "policy_steps": policy_steps, "policy_falls": policy_falls}
 
 if __name__ == "__main__":
     if len(sys.argv) < 2 or sys.argv[1] not in PROBES:
