@@ -25,6 +25,8 @@ schedules walk (0.5, 0) m/s for 3 s, then (0.5, v_y):
 - policy_steps <slope> [v_y]: the same read-out for a trained actor (POLICY=<checkpoint>, default
   this folder's best_actor.pt), 4 worlds at (0.5, v_y) for 9 s.
 
+- alip_falls <v_x> <v_y> <slope>: 4 worlds of the ALIP planner with the Python TSID for 9 s at
+  (v_x, v_y): when each falls, and the walked v_x over the last 4.5 s of those that do not.
 - policy_falls <slope>: a trained actor (POLICY as above), 4 worlds for 9 s at each of the commands
   (0.5, +0.5), (0.5, -0.5), (0.5, 0), (1, 0), (-0.5, 0), (0, 0) m/s: how many worlds fall, and when.
 
@@ -194,6 +196,25 @@ def policy_steps(slope: float, vy: float = 0.0) -> None:
     print("\n".join(rows))
 
 
+def alip_falls(vx: float, vy: float, slope: float) -> None:
+    env = make_env("digit", num_worlds=4, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope, slope),
+                   low_level="python", **start_kw())
+    planner = alip3d_planner_for(env)
+    env.set_seed(0)
+    td, fell, vs = env.reset(), np.full(4, -1.0), []
+    for t in range(300):
+        td = env.step(planner(td))["next"]
+        term = td["terminated"].numpy().reshape(-1)
+        fell[(fell < 0) & term] = (t + 1) * env.dt_hl
+        if t >= 150:
+            vs.append(env.info["v_avg"][:, 0].copy())
+        if (fell >= 0).all():
+            break
+    walked = np.mean(vs, 0)[fell < 0] if vs else []
+    print(f"({vx:+.1f}, {vy:+.1f}) m/s on {slope:+.0f} deg, {start_kw()}: {int((fell >= 0).sum())} of 4 fall "
+          f"(at {np.round(fell[fell >= 0], 2)} s); walked v_x {np.round(walked, 2)} m/s")
+
+
 def policy_falls(slope: float) -> None:
     from envs import EnvFactory  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
@@ -209,7 +230,8 @@ def policy_falls(slope: float) -> None:
 
 
 PROBES = {"asymmetry": asymmetry, "saturation": saturation, "slip": slip, "friction": friction, "steps": steps,
-          "policy_steps": policy_steps, "policy_falls": policy_falls}
+          "policy_steps": policy_steps, "policy_falls": policy_falls,
+          "alip_falls": alip_falls}
 
 if __name__ == "__main__":
     if len(sys.argv) < 2 or sys.argv[1] not in PROBES:
