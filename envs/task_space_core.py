@@ -76,9 +76,6 @@ class TaskSpaceConfig:
         validate_common(self)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
-        if self.gait.height_follows_slope:
-            raise ValueError("gait.height_follows_slope=True is implemented for the 3D gait (Digit) only; "
-                             "the planar gait holds the base height above the stance contact")
         compiled = low_level(self.low_level, PLANAR).compiled  # raises for an unknown name
         if self.randomization.enabled and self.randomization.delay_ticks[1] > 0 and compiled:
             raise ValueError("randomization.delay_ticks > 0 needs a Python low level ('reference' or 'idqp'): "
@@ -188,6 +185,10 @@ class TaskSpaceCore(TaskSpaceCoreBase):
     def _tick_control(self, i):
         w, g = self.worlds[i], self.gaits[i]
         y, yd, ydd = g.advance(w.dt)
+        if self.cfg.gait.height_follows_slope:  # base height above the ground under the base (GaitConfig)
+            pb, pc = w.base_pos(), w.contact_point(g.stance)
+            y[1] += g.tan_alpha * (pb[0] - pc[0])
+            yd[1] += g.tan_alpha * w.point_velocity(pb, w.task.torso_body)[0]
         return self.controller(w.d, g.stance, w.normal, y, yd, ydd)
 
     def _gait_status(self, i):

@@ -52,8 +52,8 @@ class Config:
     # Digit on a slope: start with the torso upright and the feet flat on the ground
     # (DigitConfig.upright_start; training and evaluation); False = the env's default
     upright_start: bool = False
-    # Digit on a slope: the base height reference above the ground under the base, not above the
-    # stance contact (GaitConfig.height_follows_slope; training and evaluation); False = the env's default
+    # on a slope: the base height reference above the ground under the base, not above the stance
+    # contact (GaitConfig.height_follows_slope; training and evaluation); False = the env's default
     height_follows_slope: bool = False
     eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
 
@@ -108,6 +108,8 @@ PRESET_HELP = {
     "slope_w1": "'slope' with the paper's speed-reward width, 1 m/s",
     "slope_push": "'slope_w1' with random training pushes (F_x in -60..60 N for 0.1-1 s, 0.01 per HL step) "
                   "and the periodic evaluation on flat ground",
+    "robust": "'slope_push' with the base height held above the ground under the base, not above the stance "
+              "contact (GaitConfig.height_follows_slope)",
     "smoke": "seconds, for tests",
 }
 
@@ -135,6 +137,12 @@ def presets(robot: str) -> dict:
         # its strongest and longest pushes are still unseen
         "slope_push": planar("slope_push", speed_reward_scale=1.0, push_prob=0.01, push_force_range=(-60.0, 60.0),
                              push_duration_s=(0.1, 1.0), eval_slope_deg=0.0, **slope),
+        # held above the stance contact, every touchdown on a slope steps the height reference and
+        # carries the angular momentum over wrongly: the ALIP planner on Rabbit fell in 16 of 16
+        # worlds at -10 deg and 8 of 16 at +10 deg (v_x -1..1 m/s), with the height following the
+        # slope 5 and 0 (results/rabbit_slope/README.md)
+        "robust": planar("robust", speed_reward_scale=1.0, push_prob=0.01, push_force_range=(-60.0, 60.0),
+                         push_duration_s=(0.1, 1.0), eval_slope_deg=0.0, height_follows_slope=True, **slope),
         "smoke": Config(train=TrainConfig(iterations=2, steps_per_iter=40, log=LogConfig(
             run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
             num_worlds=2),
@@ -161,7 +169,7 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         raise ValueError(f"slope_min_deg {cfg.slope_min_deg} must be <= slope_max_deg {cfg.slope_max_deg}")
     # how episodes start and the slope's height reference are part of the env the policy learns, so
     # they join env_overrides: recipe.json keeps them, and every evaluation of the checkpoint runs
-    # the same way (training_env_overrides). Only Digit's config has these keys: another env
+    # the same way (training_env_overrides). Only Digit's config has the start keys: another env
     # refuses them by name
     starts = {"first_stance": cfg.first_stance} if cfg.first_stance else {}
     if cfg.upright_start:

@@ -43,3 +43,23 @@ def test_same_rollout(robot):
     for key in ("observation", "action", "info/base_pos", "info/step_count", "info/L_touchdown", "info/slip"):
         assert np.allclose(ref[key], fast[key], atol=1e-5), (key, np.abs(ref[key] - fast[key]).max())
     assert ref["info/step_count"][-1].min() >= 3  # several touchdowns were compared
+
+
+@pytest.mark.parametrize("robot", ["rabbit", "walker2d"])
+def test_height_follows_slope_in_c_as_in_python_and_walks_down_and_up(robot):
+    """GaitConfig.height_follows_slope on the planar robots: the C HL step follows the Python loop
+    on a -10 deg slope, and with it the ALIP planner walks Rabbit at 0.5 m/s down -10 deg and
+    backward (downhill) on +10 deg, where the base held above the stance contact falls."""
+    def run(low_level, slope, speed, follows, steps=60):
+        torch.manual_seed(0)
+        env = make_env(robot, num_worlds=2, low_level=low_level, speed_range=(speed, speed), speed_resample_prob=0.0,
+                       slope_range_deg=(slope, slope), gait={"height_follows_slope": follows})
+        return rollout(env, alip_planner_for(env), steps, seed=3)
+
+    ref, fast = run("reference", -10.0, 0.5, True), run("fast", -10.0, 0.5, True)
+    for key in ("observation", "action", "info/base_pos", "info/step_count"):
+        assert np.allclose(ref[key], fast[key], atol=1e-5), (key, np.abs(ref[key] - fast[key]).max())
+    if robot == "rabbit":
+        for slope, speed in ((-10.0, 0.5), (10.0, -0.5)):
+            fell = {f: bool(run("fast", slope, speed, f, steps=200)["terminated"].any()) for f in (True, False)}
+            assert fell == {True: False, False: True}, (slope, speed, fell)

@@ -79,7 +79,7 @@ def test_start_settings_reach_training_and_evaluation_and_paper3_starts_upright(
     ck = next((tmp_path / "checkpoints").glob("iter_*.pt"))
     assert training_env_overrides(ck) == {"first_stance": "random", "upright_start": True,
                                           "gait": {"height_follows_slope": True}}
-    for key, value in (("first_stance", "random"), ("upright_start", True), ("height_follows_slope", True)):
+    for key, value in (("first_stance", "random"), ("upright_start", True)):
         rabbit = dataclasses.replace(task_space_ppo.presets("rabbit")["smoke"], **{key: value})
         with pytest.raises(ValueError, match=key):
             task_space_ppo.main("rabbit", rabbit)
@@ -473,6 +473,27 @@ def test_slope_push_preset_trains_with_pushes_and_evaluates_unpushed_on_flat_gro
     recipe = json.loads((tmp_path / "recipe.json").read_text())
     assert recipe["train_env"]["push_prob"] == 0.05 and recipe["train_env"]["push_force_range"] == [-30.0, 30.0]
     assert recipe["eval_env"]["push_prob"] == 0.0
+
+
+def test_robust_preset_is_slope_push_with_the_height_following_the_slope(tmp_path):
+    """'robust' is 'slope_push' with GaitConfig.height_follows_slope, which reaches the training
+    and the evaluation env (recipe.json) and so every evaluation of the checkpoint."""
+    from tsl_rl.experiment import training_env_overrides  # noqa: PLC0415
+
+    for robot in ("rabbit", "walker2d"):
+        table = task_space_ppo.presets(robot)
+        robust, push = table["robust"], table["slope_push"]
+        assert robust.height_follows_slope and not push.height_follows_slope
+        assert dataclasses.replace(robust, height_follows_slope=False, train=dataclasses.replace(
+            robust.train, log=push.train.log)) == push
+    cfg = task_space_ppo.presets("rabbit")["smoke"]
+    train = dataclasses.replace(cfg.train, iterations=1, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path)))
+    task_space_ppo.main("rabbit", dataclasses.replace(cfg, height_follows_slope=True, train=train))
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    for env in ("train_env", "eval_env"):
+        assert recipe[env]["gait"]["height_follows_slope"] is True
+    ck = next((tmp_path / "checkpoints").glob("iter_*.pt"))
+    assert training_env_overrides(ck) == {"gait": {"height_follows_slope": True}}
 
 
 def test_sample_efficiency_reach_table_first_sustained_means_ratio_and_hl_budget(tmp_path):

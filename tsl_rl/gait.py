@@ -48,7 +48,9 @@ class GaitConfig:
     # CoM moves parallel to the ground, so the angular momentum about the contact carries over a
     # touchdown as on flat ground (the contacts differ along the slope, parallel to the velocity).
     # Held above the contact, each downhill touchdown adds m dz v_x and starts the base dz too
-    # high. The 3D gait only (envs/digit_core.py and the compiled HL step); equal on flat ground
+    # high. The planar gait's swing-z target (p_x tan(alpha) below the base's H_nom + dh) assumes
+    # it. Applied per tick by the cores (envs/task_space_core.py, envs/digit_core.py) and the C / C++
+    # HL steps; equal on flat ground
     height_follows_slope: bool = False
 
     def __post_init__(self):

@@ -22,7 +22,7 @@
 typedef struct {
   int base_site, torso_body, root_body;
   int foot_body[2], foot_site[2], foot_geom[2], floor_geom;
-  int flat_feet, n_out, nu;
+  int flat_feet, n_out, nu, height_follows_slope;  // the last: GaitConfig.height_follows_slope
   int act_dof[TSL_MAXU];
   double foot_radius[2];
   double torque_limit[TSL_MAXU];
@@ -309,6 +309,14 @@ int tsl_hl_step(const mjModel* m, mjData* d, const TslParams* P, TslGait* g, con
       }
     }
     gait_advance(g, P, y, yd, ydd);
+    if (P->height_follows_slope) {  // base height above the ground under the base (GaitConfig)
+      const mjtNum* pb = d->site_xpos + 3 * P->base_site;
+      double pc[3], vb[3];
+      contact_point(d, P, g, g->stance, pc);
+      point_vel(m, d, pb, P->torso_body, vb);
+      y[1] += g->tan_alpha * (pb[0] - pc[0]);
+      yd[1] += g->tan_alpha * vb[0];
+    }
     out->saturated += tsl_fl_torque(m, d, P, g, y, yd, ydd, u, raw);
     for (int a = 0; a < P->nu; a++) d->ctrl[a] = u[a];
     int pushing = (g->push_t0 <= d->time && d->time < g->push_t1);

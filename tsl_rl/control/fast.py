@@ -28,7 +28,7 @@ class TslParams(ctypes.Structure):
 
     _fields_ = [("base_site", _I), ("torso_body", _I), ("root_body", _I),
                 ("foot_body", _I * 2), ("foot_site", _I * 2), ("foot_geom", _I * 2), ("floor_geom", _I),
-                ("flat_feet", _I), ("n_out", _I), ("nu", _I), ("act_dof", _I * MAXU),
+                ("flat_feet", _I), ("n_out", _I), ("nu", _I), ("height_follows_slope", _I), ("act_dof", _I * MAXU),
                 ("foot_radius", _D * 2), ("torque_limit", _D * MAXU), ("kp", _D * MAXY), ("kd", _D * MAXY),
                 ("T", _D), ("clearance", _D), ("H_nom", _D), ("z_off", _D), ("td_min", _D), ("freeze", _D),
                 ("v_late", _D), ("w_filt", _D), ("dt", _D), ("mass", _D)]
@@ -110,6 +110,7 @@ class FastLowLevel:
         p.foot_body[:], p.foot_site[:], p.foot_geom[:] = task.foot_body, task.foot_site, foot_geoms
         p.floor_geom = floor_geom
         p.flat_feet, p.n_out, p.nu = int(task.flat_feet), task.n_outputs, model.nu
+        p.height_follows_slope = int(gait.height_follows_slope)
         if model.nu > MAXU or task.n_outputs > MAXY:
             raise ValueError(f"fast low level supports <= {MAXU} actuators and {MAXY} outputs")
         for i, (dof, lim) in enumerate(zip(task.act_dof, task.torque_limit, strict=True)):
