@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
 from envs import EnvFactory, episode_steps_for, make_env, robot_traits, scenarios  # noqa: E402
-from tsl_rl.experiment import run_policy
+from tsl_rl.experiment import run_policy, training_env_overrides
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.metrics import speed_rmse, until_fall  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
@@ -87,7 +87,9 @@ def main(cfg: Config) -> dict:
         if cfg.seconds:
             over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
         pol_logs, env, _ = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=EnvFactory, **over)
-        alip_env = make_env(robot, num_worlds=cfg.worlds, **over)
+        # the baseline walks on the policy's gait (its height reference on slopes, GaitConfig)
+        gait = {k: v for k, v in training_env_overrides(ckpt).items() if k == "gait"}
+        alip_env = make_env(robot, num_worlds=cfg.worlds, **gait, **over)
         alip_logs = rollout(alip_env, alip_planner_for(alip_env), alip_env.cfg.episode.episode_steps, seed=cfg.seed,
                             stop_on_done=False)
         t = np.arange(1, len(pol_logs["done"]) + 1) * env.dt_hl
