@@ -4,6 +4,10 @@ GaitConfig.height_follows_slope): per slope and command v_x, how many of 4 world
 low level) fall within 9 s, and the mean walked v_x over the last 4.5 s of those that do not.
 
     OMP_NUM_THREADS=1 python results/rabbit_slope/alip_slope_falls.py {rabbit,walker2d} {contact,follow}
+
+`... {contact,follow} trace <v_x> <slope>`: one world (the Python reference FL) step by step until
+it falls: time, stance leg, phase, torso pitch [rad], swing-foot scuffs so far and the ticks of
+the HL step at a torque limit.
 """
 
 import sys
@@ -40,7 +44,26 @@ def main(robot: str, mode: str) -> None:
         print(f"| {robot} {mode} | {slope:+d} | " + " | ".join(row) + " |", flush=True)
 
 
+def trace(robot: str, mode: str, vx: float, slope: float) -> None:
+    env = make_env(robot, num_worlds=1, low_level="reference", speed_range=(vx, vx), speed_resample_prob=0.0,
+                   slope_range_deg=(slope, slope), gait={"height_follows_slope": mode == "follow"})
+    planner, w, g = alip_planner_for(env), env.worlds[0], None
+    env.set_seed(0)
+    td = env.reset()
+    for _ in range(300):
+        td = env.step(planner(td))["next"]
+        g = env.gaits[0]
+        print(f"t {w.d.time:4.2f} s  stance {g.stance}  phase {g.phase:.2f}  pitch {w.torso_pitch():+.3f}  "
+              f"scuffs {g.n_scuffs}  saturated ticks {int(np.asarray(env.info['saturated'])[0, 0])}")
+        if bool(td["terminated"].any()):
+            print("fell")
+            break
+
+
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        raise SystemExit("usage: alip_slope_falls.py {rabbit,walker2d} {contact,follow}")
-    main(sys.argv[1], sys.argv[2])
+    if len(sys.argv) == 6 and sys.argv[3] == "trace":
+        trace(sys.argv[1], sys.argv[2], float(sys.argv[4]), float(sys.argv[5]))
+    elif len(sys.argv) == 3:
+        main(sys.argv[1], sys.argv[2])
+    else:
+        raise SystemExit("usage: alip_slope_falls.py {rabbit,walker2d} {contact,follow} [trace <v_x> <slope>]")
