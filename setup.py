@@ -85,4 +85,11 @@ def _fasttsid() -> Extension:
     )
 
 
-setup(ext_modules=[_fastll(), _fasttsid()])
+# TSL_RL_EXTENSIONS=_fastll builds only the named extensions (comma-separated; default both), e.g.
+# bench/worktrees.sh building an older commit's _fastll.c with `python <this file> build_ext --inplace`
+BUILDERS = {"_fastll": _fastll, "_fasttsid": _fasttsid}
+_names = [n for n in os.environ.get("TSL_RL_EXTENSIONS", ",".join(BUILDERS)).split(",") if n]
+_unknown = sorted(set(_names) - set(BUILDERS))
+if _unknown:
+    raise ValueError(f"TSL_RL_EXTENSIONS: unknown extensions {_unknown}; expected names from {sorted(BUILDERS)}")
+setup(ext_modules=[BUILDERS[n]() for n in _names])
