@@ -10,7 +10,8 @@
 # git worktree with PYTHONPATH pinned to it: with the editable install (pip install -e .) a
 # worktree's recipes otherwise import this checkout's tsl_rl and envs. The compiled extensions are
 # copied from this checkout, except that a commit whose _fastll.c differs gets its own build
-# (bench/worktrees.sh); a differing _fasttsid.cpp is reported, and runs this checkout's build. Rabbit: about a minute per commit on one core; Digit's paper preset: about 3 minutes.
+# (bench/worktrees.sh); a differing _fasttsid.cpp is reported, and runs this checkout's build.
+# Rabbit: about a minute per commit on one core; Digit's paper preset: about 3 minutes.
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
 source bench/worktrees.sh  # $work, add_worktree

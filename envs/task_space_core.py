@@ -185,7 +185,7 @@ class TaskSpaceCore(TaskSpaceCoreBase):
     def _tick_control(self, i):
         w, g = self.worlds[i], self.gaits[i]
         y, yd, ydd = g.advance(w.dt)
-        if self.cfg.gait.height_follows_slope:  # base height above the ground under the base (GaitConfig)
+        if self.cfg.gait.height_follows_slope and g.tan_alpha != 0.0:  # above the ground under the base (GaitConfig)
             pb, pc = w.base_pos(), w.contact_point(g.stance)
             y[1] += g.tan_alpha * (pb[0] - pc[0])
             yd[1] += g.tan_alpha * w.point_velocity(pb, w.task.torso_body)[0]

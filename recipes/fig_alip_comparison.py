@@ -86,10 +86,10 @@ def main(cfg: Config) -> dict:
     for robot, ckpt in zip(cfg.robots, cfg.checkpoints, strict=True):
         if cfg.seconds:
             over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
-        pol_logs, env, _ = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=EnvFactory, **over)
+        pol_logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=EnvFactory, **over)
         # the baseline walks on the policy's gait (its height reference on slopes, GaitConfig)
-        gait = {k: v for k, v in training_env_overrides(ckpt).items() if k == "gait"}
-        alip_env = make_env(robot, num_worlds=cfg.worlds, **gait, **over)
+        gait = training_env_overrides(ckpt, ck).get("gait")
+        alip_env = make_env(robot, num_worlds=cfg.worlds, **({"gait": gait} if gait else {}), **over)
         alip_logs = rollout(alip_env, alip_planner_for(alip_env), alip_env.cfg.episode.episode_steps, seed=cfg.seed,
                             stop_on_done=False)
         t = np.arange(1, len(pol_logs["done"]) + 1) * env.dt_hl

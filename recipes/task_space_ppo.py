@@ -171,13 +171,10 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     # they join env_overrides: recipe.json keeps them, and every evaluation of the checkpoint runs
     # the same way (training_env_overrides). Only Digit's config has the start keys: another env
     # refuses them by name
-    starts = {"first_stance": cfg.first_stance} if cfg.first_stance else {}
-    if cfg.upright_start:
-        starts["upright_start"] = True
-    env_overrides = dict(env_overrides or {})
+    starts = {k: v for k, v in (("first_stance", cfg.first_stance), ("upright_start", cfg.upright_start)) if v}
+    env_overrides = {**starts, **(env_overrides or {})}
     if cfg.height_follows_slope:
         env_overrides["gait"] = {"height_follows_slope": True, **env_overrides.get("gait", {})}
-    env_overrides = {**starts, **env_overrides}
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
               "slope_flat_prob": cfg.slope_flat_prob, **env_overrides}

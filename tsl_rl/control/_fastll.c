@@ -309,7 +309,7 @@ int tsl_hl_step(const mjModel* m, mjData* d, const TslParams* P, TslGait* g, con
       }
     }
     gait_advance(g, P, y, yd, ydd);
-    if (P->height_follows_slope) {  // base height above the ground under the base (GaitConfig)
+    if (P->height_follows_slope && g->tan_alpha != 0.0) {  // above the ground under the base (GaitConfig)
       const mjtNum* pb = d->site_xpos + 3 * P->base_site;
       double pc[3], vb[3];
       contact_point(d, P, g, g->stance, pc);

@@ -57,6 +57,11 @@ def start_kw() -> dict:
     return kw
 
 
+def policy_path() -> str:
+    """The trained actor the policy probes read: POLICY, default this folder's best_actor.pt."""
+    return os.environ.get("POLICY", os.path.join(os.path.dirname(os.path.abspath(__file__)), "best_actor.pt"))
+
+
 def walk(worlds: int, slope: float, vy: float | None = None, **env_kw):
     """(env, planner, first tensordict): (0.5, 0) m/s, then (0.5, vy) from 3 s if vy is given."""
     profile = ((0.0, 0.5, 0.0),) if vy is None else ((0.0, 0.5, 0.0), (3.0, 0.5, vy))
@@ -178,7 +183,7 @@ def policy_steps(slope: float, vy: float = 0.0) -> None:
     from envs import EnvFactory  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
 
-    ck = os.environ.get("POLICY", os.path.join(os.path.dirname(os.path.abspath(__file__)), "best_actor.pt"))
+    ck = policy_path()
     logs, env, _ = run_policy(ck, "digit", 4, 0, env_factory=EnvFactory, speed_profile=((0.0, 0.5, vy),),
                               slope_range_deg=(slope, slope), **start_kw())
     st, x, fell = logs["info/stance"][..., 0], logs["observation"][..., 0], logs["terminated"].reshape(
@@ -219,7 +224,7 @@ def policy_falls(slope: float) -> None:
     from envs import EnvFactory  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
 
-    ck = os.environ.get("POLICY", os.path.join(os.path.dirname(os.path.abspath(__file__)), "best_actor.pt"))
+    ck = policy_path()
     print(f"{ck} on {slope:+.0f} deg, {start_kw()}:")
     for vx, vy in ((0.5, 0.5), (0.5, -0.5), (0.5, 0.0), (1.0, 0.0), (-0.5, 0.0), (0.0, 0.0)):
         logs, env, _ = run_policy(ck, "digit", 4, 0, env_factory=EnvFactory, speed_profile=((0.0, vx, vy),),
