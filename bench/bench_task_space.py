@@ -17,10 +17,14 @@ it), with no controller, gait, planner or TorchRL. The fast (C) low level runs t
 (tests/test_fast_ll.py: same rollout to 1e-5). ratio = env HL steps/s / replay HL steps/s
 (goal >= 0.7 for the fast path). The ID-QP low level (Python gait + piqp) records and replays its
 own torques. "non-physics us/tick" = (env time - replay time) / LL ticks: gait, controller,
-planner and TorchRL per 1 ms tick. Appends rows to bench/results_task_space.md.
+planner and TorchRL per 1 ms tick; "controller alone us/tick" times every per-tick (Python)
+controller call (planar rows from 2026-12-24 on) and the compiled TSID's solves inside C++. ROWS
+lists each core's rows (one table for the planar and the 3D robots, chosen by the robot's
+registered traits). Appends rows to bench/results_task_space.md.
 """
 
 import argparse
+import math
 import platform
 import subprocess
 import time
@@ -31,20 +35,33 @@ import numpy as np
 import torch
 import torchrl
 
-from envs import make_env
+from envs import make_env, robot_traits
+from envs.low_level import PLANAR, SPATIAL, low_level
 from tsl_rl.planners import alip_planner_for
 
+# bench rows per core (envs.low_level's dims): row name -> env overrides. The first row is the
+# reference: a per-tick Python low level whose torques are recorded and replayed (physics alone);
+# a row of the same formulation (LowLevelSpec.controller) runs the same episode and is compared
+# with that replay; another formulation (ID-QP) records and replays its own torques
+ROWS = {
+    PLANAR: {"reference": {"low_level": "reference"}, "fast": {"low_level": "fast"}, "idqp": {"low_level": "idqp"}},
+    SPATIAL: {"tsid": {"low_level": "python"},
+              "tsid_compiled": {"low_level": "compiled", "tsid": {"compiled_qp": "proxqp"}},
+              "tsid_compiled_eiquadprog": {"low_level": "compiled", "tsid": {"compiled_qp": "eiquadprog"}}},
+}
+# --low-levels names of the planar rows that also select the 3D rows (the compiled TSIDs ride on "fast")
+SPATIAL_SELECT = {"tsid_compiled": ("tsid_compiled", "fast"), "tsid_compiled_eiquadprog": ("tsid_compiled_eiquadprog",
+                                                                                          "fast")}
 
-def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = False):
-    if robot == "digit":
-        compiled = low_level.startswith("tsid_compiled")
-        qp = "eiquadprog" if low_level == "tsid_compiled_eiquadprog" else "proxqp"
-        env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_range_y=(0.0, 0.0),
-                       speed_resample_prob=0.0, slope_range_deg=(0.0, 0.0),
-                       low_level="compiled" if compiled else "python", tsid={"compiled_qp": qp})
-    else:
-        env = make_env(robot, num_worlds=worlds, speed_range=(0.5, 0.5), speed_resample_prob=0.0,
-                       low_level=low_level)
+
+def dims_of(robot: str) -> int:
+    return SPATIAL if robot_traits(robot).lateral else PLANAR
+
+
+def run_env(robot: str, worlds: int, steps: int, row: str, record: bool = False):
+    overrides = ROWS[dims_of(robot)][row]
+    env = make_env(robot, num_worlds=worlds, speed_profile=((0.0, 0.5),), slope_range_deg=(0.0, 0.0), **overrides)
+    spec = low_level(overrides["low_level"])
     env.set_seed(0)
     td = env.reset()
     init = [(w.d.qpos.copy(), w.d.qvel.copy(), w.d.mocap_quat.copy()) for w in env.worlds]
@@ -59,7 +76,7 @@ def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = 
 
             w.step = rec
     env.controller_time = 0.0
-    if low_level == "tsid":  # time the Python TSID calls alone
+    if not spec.compiled:  # time the per-tick controller calls alone
         ctl = env.controller
 
         class _Timed:
@@ -79,8 +96,8 @@ def run_env(robot: str, worlds: int, steps: int, low_level: str, record: bool = 
         for _ in range(steps):
             td = env.step(planner(td))["next"]
     elapsed = time.perf_counter() - t0
-    if low_level.startswith("tsid_compiled"):
-        env.controller_time = env.controller.solve_seconds
+    # a compiled loop's own solve timer where it keeps one (the compiled TSID), else unmeasured
+    env.controller_time = getattr(env.controller, "solve_seconds", math.nan) if spec.compiled else env.controller_time
     return env, init, ctrls, elapsed
 
 
@@ -101,43 +118,30 @@ def replay(m, init, ctrls) -> tuple[float, list]:
 
 
 def bench(robot: str, worlds: int, steps: int, low_levels) -> list[dict]:
-    """Rows per low level; "fast" is compared with the replay of the reference FL torques."""
-    if robot == "digit":
-        env, init, ctrls, t_env = run_env(robot, worlds, steps, "tsid", record=True)
-        t_ph, datas = replay(env.model, init, ctrls)
-        runs = {"tsid": (env, t_env)}
-        for name in ("tsid_compiled", "tsid_compiled_eiquadprog"):
-            if name in low_levels or "fast" in low_levels:
-                e, _, _, t_e = run_env(robot, worlds, steps, name)
-                runs[name] = (e, t_e)
-        ticks = worlds * steps * env.cfg.episode.ticks_per_step
-        rows = []
-        for name, (e, t_e) in runs.items():
-            drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(datas, e.worlds, strict=True))
-            rows.append({"robot": robot, "low_level": name, "worlds": worlds, "env_hl_per_s": worlds * steps / t_e,
-                         "physics_hl_per_s": worlds * steps / t_ph, "ratio": t_ph / t_e, "replay_drift_m": drift,
-                         "ll_us_per_tick": 1e6 * (t_e - t_ph) / ticks,
-                         "controller_us_per_tick": 1e6 * e.controller_time / ticks})
-        return rows
-    env, init, ctrls, t_ref = run_env(robot, worlds, steps, "reference", record=True)
-    t_phys, datas = replay(env.model, init, ctrls)
-    runs = {"reference": (t_ref, env, t_phys, datas)}
-    if "fast" in low_levels:
-        fast_env, _, _, t_fast = run_env(robot, worlds, steps, "fast")
-        runs["fast"] = (t_fast, fast_env, t_phys, datas)
-    if "idqp" in low_levels:  # its own trajectory (ID-QP torques differ from FL's by solver tolerance)
-        qp_env, qp_init, qp_ctrls, t_qp = run_env(robot, worlds, steps, "idqp", record=True)
-        t_qp_phys, qp_datas = replay(qp_env.model, qp_init, qp_ctrls)
-        runs["idqp"] = (t_qp, qp_env, t_qp_phys, qp_datas)
-    n = worlds * steps
-    ticks = n * env.cfg.episode.ticks_per_step
+    """Rows of the robot's core (ROWS) selected by `low_levels` (the reference row always runs)."""
+    rows_of = ROWS[dims_of(robot)]
+    ref, *others = rows_of
+    names = [ref] + [r for r in others if any(s in low_levels for s in SPATIAL_SELECT.get(r, (r,)))]
+    ref_spec = low_level(rows_of[ref]["low_level"])
+    runs = {}
+    for name in names:
+        spec = low_level(rows_of[name]["low_level"])
+        own = name == ref or spec.controller != ref_spec.controller  # records and replays its own torques
+        env, init, ctrls, t_env = run_env(robot, worlds, steps, name, record=own)
+        if own:
+            t_ph, datas = replay(env.model, init, ctrls)
+        else:
+            t_ph, datas = runs[ref][2], runs[ref][3]
+        runs[name] = (env, t_env, t_ph, datas)
     rows = []
-    for name in low_levels:
-        t_env, e, t_ph, ds = runs[name]
+    for name, (e, t_env, t_ph, ds) in runs.items():
+        n = worlds * steps
+        ticks = n * e.cfg.episode.ticks_per_step
         drift = max(np.abs(d.qpos - w.d.qpos).max() for d, w in zip(ds, e.worlds, strict=True))
         rows.append({"robot": robot, "low_level": name, "worlds": worlds, "env_hl_per_s": n / t_env,
                      "physics_hl_per_s": n / t_ph, "ratio": t_ph / t_env, "replay_drift_m": drift,
-                     "ll_us_per_tick": 1e6 * (t_env - t_ph) / ticks})
+                     "ll_us_per_tick": 1e6 * (t_env - t_ph) / ticks,
+                     "controller_us_per_tick": 1e6 * e.controller_time / ticks})
     return rows
 
 

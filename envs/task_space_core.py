@@ -191,6 +191,12 @@ class TaskSpaceCore(TaskSpaceCoreBase):
             yd[1] += g.tan_alpha * w.point_velocity(pb, w.task.torso_body)[0]
         return self.controller(w.d, g.stance, w.normal, y, yd, ydd)
 
+    @property
+    def stance(self) -> np.ndarray:
+        """Each world's stance leg now (0 left, 1 right) on either low-level path, as DigitCore's
+        `stance` array (read by per-tick recorders such as recipes/make_reference_gait.py)."""
+        return np.array([self._gait_status(i)[0] for i in range(self.cfg.num_worlds)], dtype=int)
+
     def _gait_status(self, i):
         """(stance leg, phase, touchdowns) of world i on either low-level path."""
         if self.fast is not None:

@@ -44,6 +44,7 @@ Rabbit and Walker2D (`--robot rabbit|walker2d`), what results/planar_acceptance.
 """
 
 import csv
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -60,7 +61,7 @@ SETTLE_S = 1.5
 PROFILES = {"sweep": SWEEP, "stairs": STAIRS}  # (t s, v_x m/s) entries; the last lasts to the episode end (9 s)
 
 
-PLANAR = ("rabbit", "walker2d")
+PLANAR = ("rabbit", "walker2d")  # the robots whose acceptance is the planar table (planar_table)
 
 
 @dataclass
@@ -68,14 +69,14 @@ class Config:
     """Acceptance tables from evaluation outputs."""
 
     folders: tuple[Path, ...]  # one per training seed: what the robot's acceptance script wrote
-    robot: str = "digit"  # "digit", or a planar robot (PLANAR)
+    robot: str = "digit"  # a robot of TABLES: "digit", or a planar robot (PLANAR)
     # the table over the folders' seeds (default: <folder>/acceptance.csv for one folder,
     # acceptance_mean.csv beside the first folder for several); each folder also gets its own
     out: Path | None = None
 
     def __post_init__(self):
-        if self.robot not in ("digit", *PLANAR):
-            raise ValueError(f"robot must be 'digit' or one of {PLANAR}, got {self.robot!r}")
+        if self.robot not in TABLES:
+            raise ValueError(f"robot must be one of {sorted(TABLES)} (its acceptance table), got {self.robot!r}")
         if not self.folders:
             raise ValueError("give at least one folder (--folders OUT [OUT ...])")
         if absent := [str(f) for f in self.folders if not Path(f).is_dir()]:
@@ -191,14 +192,16 @@ def slope_grid(folder: Path) -> list[dict]:
                       + ("" if math.isfinite(rm) else " (every episode fell)"))]
 
 
-def push_grid(folder: Path, robot: str = "digit") -> list[dict]:
+def push_grid(folder: Path, robot: str = "digit", recovery: bool = True) -> list[dict]:
+    """Survival of the pushed episodes; with `recovery` (Digit's criterion), also the windowed
+    speed's return to v_d after the short pushes."""
     path = folder / "force_push" / f"force_push_{robot}.csv"
     if not path.is_file():
         return [missing("push grid", f"{path} not found")]
     pushed = [r for r in _rows(path) if _f(r["force_n"]) != 0.0]
     ok = float(np.mean([_f(r["survived"]) for r in pushed]))
     out = [criterion("push grid: survived fraction (0 N left out)", ok, 0.95, ">=", f"{len(pushed)} pushed episodes")]
-    if robot != "digit":  # the recovery criterion is Digit's
+    if not recovery:
         return out
     name = "push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"
     short = [r for r in pushed if _f(r["duration_s"]) <= 0.5]
@@ -271,11 +274,25 @@ def speed_tracking(folder: Path) -> list[dict]:
     return out
 
 
+def digit_table(folder: Path) -> list[dict]:
+    """Digit's criteria (the module docstring's): command grid, SWEEP / STAIRS, slope grid, pushes."""
+    return command_grid(folder) + profiles(folder) + slope_grid(folder) + push_grid(folder, "digit")
+
+
+def planar_table(folder: Path, robot: str) -> list[dict]:
+    """A planar robot's criteria: slope grid to +/-20 deg, pushes (survival only), FL vs ID-QP."""
+    return planar_slope_grid(folder, robot) + push_grid(folder, robot, recovery=False) + speed_tracking(folder)
+
+
+# robot -> its acceptance table (folder -> rows); a planar robot takes planar_table
+TABLES = {"digit": digit_table, **{r: functools.partial(planar_table, robot=r) for r in PLANAR}}
+
+
 def table(folder: Path, robot: str) -> list[dict]:
     """The acceptance rows of one folder (one checkpoint on one held-out seed)."""
-    if robot == "digit":
-        return command_grid(folder) + profiles(folder) + slope_grid(folder) + push_grid(folder)
-    return planar_slope_grid(folder, robot) + push_grid(folder, robot) + speed_tracking(folder)
+    if robot not in TABLES:
+        raise ValueError(f"robot must be one of {sorted(TABLES)} (its acceptance table), got {robot!r}")
+    return TABLES[robot](folder)
 
 
 def over_seeds(tables: list[list[dict]], names: list[str]) -> list[dict]:

@@ -25,9 +25,8 @@ import tyro
 
 from envs import ROBOT_TRAITS, make_env
 from envs.reference_gait import reference_path, write_reference
-from tsl_rl.control.tsid import TSIDConfig
 from tsl_rl.io import atomic_write_text
-from tsl_rl.planners import alip3d_planner_for, alip_planner_for
+from tsl_rl.planners import alip_planner_for
 
 SPEEDS = {r: t.reference_gait_speed for r, t in ROBOT_TRAITS.items()}  # m/s
 
@@ -46,36 +45,17 @@ class Config:
     out: Path | None = None  # default: envs/robots/<robot>/reference_gait.csv
 
 
-DIGIT_REFERENCE_TSID = TSIDConfig(w_com_xy=0.0, w_reg=1e-7, w_reg_wrench=1e-7)
-
-
 def record(robot: str, speed: float, seconds: float, samples: int) -> str:
     """CSV text of the reference (see envs/reference_gait.py)."""
-    if robot not in SPEEDS:
-        raise ValueError(f"unknown robot {robot!r} for a reference gait; expected one of {sorted(SPEEDS)}")
+    if robot not in ROBOT_TRAITS:  # a registered robot's traits (a robot registered at run time included)
+        raise ValueError(f"unknown robot {robot!r} for a reference gait; expected one of {sorted(ROBOT_TRAITS)}")
     if not samples >= 10:
         raise ValueError(f"samples must be >= 10, got {samples}")
-    if robot == "digit":
-        # the committed reference was recorded with the Python TSID before its regularisation
-        # was raised (w_reg 1e-7 -> 1e-4, w_reg_wrench 1e-7 -> 1e-5, d09e670): kept as recorded,
-        # so the end-to-end env's reward and its trained policies stay as they were
-        env = make_env("digit", num_worlds=1, speed_profile=((0.0, speed, 0.0),), slope_range_deg=(0.0, 0.0),
-                       init_qvel_std=0.0, low_level="python", tsid=DIGIT_REFERENCE_TSID)
-        planner = alip3d_planner_for(env)
-
-        def stance():
-            return int(env.stance[0])
-    else:
-        env = make_env(robot, num_worlds=1, low_level="reference", speed_range=(speed, speed),
-                       speed_resample_prob=0.0, init_height_std=0.0, init_pitch_std=0.0, init_spread_std=0.0,
-                       init_qvel_std=0.0)
-        planner = alip_planner_for(env)
-        m = env.model
-        if m.nq != m.njnt or m.nv != m.njnt:
-            raise ValueError(f"{robot}: planar reference gaits are for models of hinge/slide joints only")
-
-        def stance():
-            return env.gaits[0].stance
+    # flat ground, a constant command, no initial joint velocities, plus the robot's own recording
+    # settings (envs.RobotTraits.reference_recording: its per-tick low level, no start noise)
+    env = make_env(robot, num_worlds=1, speed_profile=((0.0, speed),), slope_range_deg=(0.0, 0.0),
+                   init_qvel_std=0.0, **ROBOT_TRAITS[robot].reference_recording)
+    planner = alip_planner_for(env)  # planar or 3D, from the env's alip_parameters()
     env.set_seed(0)
     td = env.reset()
     world = env.worlds[0]
@@ -85,7 +65,7 @@ def record(robot: str, speed: float, seconds: float, samples: int) -> str:
         ts.append(d.time)
         qs.append(d.qpos.copy())
         vs.append(d.qvel.copy())
-        st.append(stance())
+        st.append(int(env.stance[0]))
 
     world.on_step = tick
     for _ in range(int(round(seconds / env.dt_hl))):
@@ -107,7 +87,7 @@ def record(robot: str, speed: float, seconds: float, samples: int) -> str:
     qpos[:, 0] -= x0
     measured = float((q[b, 0] - x0) / duration)
     qpos_names, qvel_names = _coordinate_names(env.model)
-    if robot == "digit":
+    if env.model.jnt_type[0] == int(mujoco.mjtJoint.mjJNT_FREE):  # a floating base (3D): y, quaternion
         qpos[:, 1] -= qpos[:, 1].mean()
         qpos[:, 3:7] /= np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
     return write_reference(robot, speed, measured, duration, qpos, qvel, qpos_names, qvel_names)
@@ -135,7 +115,8 @@ def main(cfg: Config) -> Path:
     if cfg.speeds:
         jobs = [(v, reference_path(cfg.robot, v)) for v in cfg.speeds]
     else:
-        jobs = [(cfg.speed or SPEEDS.get(cfg.robot, 0.0), cfg.out or reference_path(cfg.robot))]
+        default = ROBOT_TRAITS[cfg.robot].reference_gait_speed if cfg.robot in ROBOT_TRAITS else 0.0
+        jobs = [(cfg.speed or default, cfg.out or reference_path(cfg.robot))]
     for speed, out in jobs:
         text = record(cfg.robot, speed, cfg.seconds, cfg.samples)
         out.parent.mkdir(parents=True, exist_ok=True)

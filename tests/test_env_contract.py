@@ -243,6 +243,42 @@ def test_a_new_planar_robot_is_its_constants_model_and_one_registration(toy_walk
         envs.register_task_space_env("toy2", "nobody", envs.robot_traits("toy"))
 
 
+def test_the_reference_gait_recorder_takes_a_new_planar_robot_as_it_is(toy_walker, tmp_path):
+    """recipes/make_reference_gait.py reads the robot's registered traits (its recording settings,
+    its planner from the env), so the toy walker registered at run time records a walking cycle:
+    two steps, left touchdown to left touchdown, at about the command; the planar core's `stance`
+    (what the recorder reads per tick) is the same on the compiled and the Python FL."""
+    import sys  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from envs.reference_gait import load_reference  # noqa: PLC0415
+    from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
+    import make_reference_gait  # noqa: PLC0415
+
+    text = make_reference_gait.record(toy_walker, 0.5, 4.0, 50)
+    (tmp_path / "toy_reference.csv").write_text(text)
+    ref = load_reference(toy_walker, tmp_path / "toy_reference.csv")
+    assert ref.qpos.shape[0] == 50
+    assert 2 * 0.8 * 0.35 <= ref.cycle_duration <= 2 * 1.05 * 0.35, ref.cycle_duration  # two touchdown-ended steps
+    assert abs(ref.speed - 0.5) < 0.1, ref.speed
+    stances = []
+    for ll in ("fast", "reference"):
+        env = make_env(toy_walker, num_worlds=2, speed_range=(0.5, 0.5), speed_resample_prob=0.0, low_level=ll)
+        planner = alip_planner_for(env)
+        env.set_seed(0)
+        td = env.reset()
+        seen = []
+        for _ in range(40):
+            td = env.step(planner(td))["next"]
+            seen.append(env.stance.copy())
+        stances.append(np.array(seen))
+    assert stances[0].dtype.kind == "i" and stances[0].shape == (40, 2)
+    assert set(np.unique(stances[0])) == {0, 1}  # both legs stand
+    np.testing.assert_array_equal(stances[0], stances[1])
+
+
 def test_a_planar_low_level_is_one_registration():
     """envs.register_low_level adds a tick controller by name: the Python per-tick loop calls it
     30 times per HL step (here a wrapper around the FL that counts its calls, so the walk is the
