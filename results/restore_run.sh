@@ -1,15 +1,20 @@
 #!/usr/bin/env bash
 # Seed a run dir from a committed snapshot (snapshot_run.sh's inverse) when it holds no checkpoint;
 # the run's own recipe command with --resume auto then continues it exactly from the snapshot's
-# checkpoint. A run dir that has checkpoints is left as it is.
+# checkpoint (under snapshots/, the SNAPSHOT path's twin there, or in SNAPSHOT itself for a
+# snapshot written before 2026-12-24). A run dir that has checkpoints is left as it is.
 #   bash results/restore_run.sh SNAPSHOT RUN_DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
 if [ $# -ne 2 ]; then echo "usage: bash results/restore_run.sh SNAPSHOT RUN_DIR (got $# arguments)" >&2; exit 2; fi
 snap=$1; run=$2
 if ls "$run"/checkpoints/iter_*.pt > /dev/null 2>&1; then echo "$run already holds checkpoints: left as it is"; exit 0; fi
-if ! ls "$snap"/iter_*.pt > /dev/null 2>&1; then echo "$snap holds no iter_*.pt checkpoint to restore" >&2; exit 2; fi
-ck=$(ls "$snap"/iter_*.pt | sort | tail -n 1)
+ckdir=snapshots/${snap#results/}
+if ! ls "$ckdir"/iter_*.pt > /dev/null 2>&1; then ckdir=$snap; fi
+if ! ls "$ckdir"/iter_*.pt > /dev/null 2>&1; then
+  echo "neither snapshots/${snap#results/} nor $snap holds an iter_*.pt checkpoint to restore" >&2; exit 2
+fi
+ck=$(ls "$ckdir"/iter_*.pt | sort | tail -n 1)
 mkdir -p "$run/checkpoints"
 for f in metrics.csv eval.csv config.json recipe.json config_history.jsonl best_actor.pt best_actor.pt.sha256 best_actor.json; do
   if [ -f "$snap/$f" ]; then cp "$snap/$f" "$run/"; fi

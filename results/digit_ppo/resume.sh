@@ -13,7 +13,9 @@ seed=${1:-1}; run=${2:-runs/digit_${preset}_s$seed}; snap=${3:-results/digit_ppo
 if pgrep -f "digit_ppo.py --preset $preset --train.seed $seed " > /dev/null; then
   echo "a $preset run with seed $seed is already running"; exit 1
 fi
-if ls "$snap"/iter_*.pt > /dev/null 2>&1; then bash results/restore_run.sh "$snap" "$run"; fi
+if compgen -G "$snap/iter_*.pt" > /dev/null || compgen -G "snapshots/${snap#results/}/iter_*.pt" > /dev/null; then
+  bash results/restore_run.sh "$snap" "$run"
+fi
 if [ -f "$run.log" ]; then n=1; while [ -f "$run.log.$n" ]; do n=$((n + 1)); done; mv "$run.log" "$run.log.$n"; fi
 # the compiled TSID's QP solver the run used: its recipe's --compiled-qp as given ("" = the
 # default, passed as nothing), or ProxQP for a run that predates the setting (tsid.compiled_qp,

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Snapshot of a running Digit paper-preset run into the repository (results/snapshot_run.sh):
-# metrics, evaluations, config history, curves, the best periodic evaluation's actor (3.2 MB) and
-# the newest full checkpoint (19 MB, resumable elsewhere with resume.sh; FULL=0 leaves it out):
+# metrics, evaluations, config history, curves, the best periodic evaluation's actor (3.2 MB), and
+# the newest full checkpoint (19 MB) to snapshots/digit_ppo/<PRESET>_s1 (resumable elsewhere with
+# resume.sh; FULL=0 leaves it out):
 # [PRESET=paper3] [FULL=0] bash results/digit_ppo/snapshot.sh [RUN_DIR] [DEST]
 # (defaults PRESET=paper, runs/digit_<PRESET>_s1 -> results/digit_ppo/<PRESET>_s1).
 set -euo pipefail
