@@ -248,14 +248,10 @@ def test_the_reference_gait_recorder_takes_a_new_planar_robot_as_it_is(toy_walke
     its planner from the env), so the toy walker registered at run time records a walking cycle:
     two steps, left touchdown to left touchdown, at about the command; the planar core's `stance`
     (what the recorder reads per tick) is the same on the compiled and the Python FL."""
-    import sys  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
+    import make_reference_gait  # noqa: PLC0415  (pytest's pythonpath holds recipes/)
 
     from envs.reference_gait import load_reference  # noqa: PLC0415
     from tsl_rl.planners import alip_planner_for  # noqa: PLC0415
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-    import make_reference_gait  # noqa: PLC0415
 
     text = make_reference_gait.record(toy_walker, 0.5, 4.0, 50)
     (tmp_path / "toy_reference.csv").write_text(text)
