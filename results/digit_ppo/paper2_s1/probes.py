@@ -27,6 +27,12 @@ schedules walk (0.5, 0) m/s for 3 s, then (0.5, v_y):
 
 - alip_falls <v_x> <v_y> <slope>: 4 worlds of the ALIP planner with the Python TSID for 9 s at
   (v_x, v_y): when each falls, and the walked v_x over the last 4.5 s of those that do not.
+- alip_grid: the ALIP planner with the compiled TSID, 4 worlds for 9 s in each of 14 cells
+  (v_x, v_y, slope): the three downhill cells that fall, the downhill, uphill and flat cells that
+  do not, and fast walking on flat ground (GRID); the falls per cell and the walked (v_x, v_y) of
+  the survivors over the last 4.5 s. TSID='{"kp_swing": 1600, "kd_swing": 80}' and
+  GAIT='{"late_descent_speed": 0.5}' (JSON in the environment) override the TSID and gait
+  settings, so one grid compares a low-level variant against the defaults.
 - policy_falls <slope>: a trained actor (POLICY as above), 4 worlds for 9 s at each of the commands
   (0.5, +0.5), (0.5, -0.5), (0.5, 0), (1, 0), (-0.5, 0), (0, 0) m/s: how many worlds fall, and when.
 
@@ -36,6 +42,7 @@ left (DigitConfig.first_stance); UPRIGHT_START=1 starts upright on the slope
 the base (GaitConfig.height_follows_slope). The defaults are the env's.
 """
 
+import json
 import os
 import sys
 
@@ -220,6 +227,39 @@ def alip_falls(vx: float, vy: float, slope: float) -> None:
           f"(at {np.round(fell[fell >= 0], 2)} s); walked v_x {np.round(walked, 2)} m/s")
 
 
+GRID = ((0.5, 0.5, -10), (0.5, -0.5, -10), (-0.5, 0, -10), (1, 0, -10), (0, 0, -10), (0.5, 0, -10),
+        (1, 0, 10), (0.5, 0.5, 10), (-0.5, 0, 10), (1, 0, 0), (0.5, 0.5, 0), (-1, 0, 0), (1.5, 0, 0),
+        (0.5, -0.5, -5))  # (v_x m/s, v_y m/s, slope deg)
+
+
+def alip_grid() -> None:
+    tsid, gait = json.loads(os.environ.get("TSID", "{}")), json.loads(os.environ.get("GAIT", "{}"))
+    kw = start_kw()
+    gait = {**kw.pop("gait", {}), **gait}
+    total, cells = 0, []
+    for vx, vy, slope in GRID:
+        env = make_env("digit", num_worlds=4, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope, slope),
+                       low_level="compiled", tsid=tsid, gait=gait, **kw)
+        planner = alip3d_planner_for(env)
+        env.set_seed(0)
+        td, fell, vs = env.reset(), np.full(4, -1.0), []
+        for t in range(300):
+            td = env.step(planner(td))["next"]
+            fell[(fell < 0) & td["terminated"].numpy().reshape(-1)] = (t + 1) * env.dt_hl
+            if t >= 150:
+                vs.append(env.info["v_avg"][:, :2].copy())
+            if (fell >= 0).all():
+                break
+        n = int((fell >= 0).sum())
+        total += n
+        cell = f"({vx:+.1f}, {vy:+.1f}, {slope:+d} deg): {n}"
+        if vs and (fell < 0).any():
+            walked = np.mean(vs, 0)[fell < 0].mean(0)
+            cell += f" v ({walked[0]:+.2f}, {walked[1]:+.2f})"
+        cells.append(cell)
+    print(f"TSID {tsid}, gait {gait}, {kw}: {total} of {4 * len(GRID)} worlds fall\n  " + "\n  ".join(cells))
+
+
 def policy_falls(slope: float) -> None:
     from envs import EnvFactory  # noqa: PLC0415
     from tsl_rl.experiment import run_policy  # noqa: PLC0415
@@ -236,7 +276,7 @@ def policy_falls(slope: float) -> None:
 
 PROBES = {"asymmetry": asymmetry, "saturation": saturation, "slip": slip, "friction": friction, "steps": steps,
           "policy_steps": policy_steps, "policy_falls": policy_falls,
-          "alip_falls": alip_falls}
+          "alip_falls": alip_falls, "alip_grid": alip_grid}
 
 if __name__ == "__main__":
     if len(sys.argv) < 2 or sys.argv[1] not in PROBES:
