@@ -18,7 +18,7 @@ it), with no controller, gait, planner or TorchRL. The fast (C) low level runs t
 (goal >= 0.7 for the fast path). The ID-QP low level (Python gait + piqp) records and replays its
 own torques. "non-physics us/tick" = (env time - replay time) / LL ticks: gait, controller,
 planner and TorchRL per 1 ms tick; "controller alone us/tick" times every per-tick (Python)
-controller call (planar rows from 2026-12-23 on) and the compiled TSID's solves inside C++. ROWS
+controller call (planar rows from d947e47 on) and the compiled TSID's solves inside C++. ROWS
 lists each core's rows (one table for the planar and the 3D robots, chosen by the robot's
 registered traits). Appends rows to bench/results_task_space.md.
 """

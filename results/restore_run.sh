@@ -2,7 +2,7 @@
 # Seed a run dir from a committed snapshot (snapshot_run.sh's inverse) when it holds no checkpoint;
 # the run's own recipe command with --resume auto then continues it exactly from the snapshot's
 # checkpoint (under snapshots/, the SNAPSHOT path's twin there, or in SNAPSHOT itself for a
-# snapshot written before 2026-12-23). A run dir that has checkpoints is left as it is.
+# snapshot written before 34275ad). A run dir that has checkpoints is left as it is.
 #   bash results/restore_run.sh SNAPSHOT RUN_DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
