@@ -18,7 +18,9 @@ it), with no controller, gait, planner or TorchRL. The fast (C) low level runs t
 (goal >= 0.7 for the fast path). The ID-QP low level (Python gait + piqp) records and replays its
 own torques. "non-physics us/tick" = (env time - replay time) / LL ticks: gait, controller,
 planner and TorchRL per 1 ms tick; "controller alone us/tick" times every per-tick (Python)
-controller call (planar rows from d947e47 on) and the compiled TSID's solves inside C++. ROWS
+controller call (planar rows from d947e47 on: their env HL steps/s then include the timer's two
+perf_counter calls per tick) and the compiled TSID's solves inside C++. The reference row of a
+robot's core is always run and reported. ROWS
 lists each core's rows (one table for the planar and the 3D robots, chosen by the robot's
 registered traits). Appends rows to bench/results_task_space.md.
 """
@@ -150,7 +152,8 @@ def main():
     p.add_argument("--robots", nargs="+", default=["rabbit", "walker2d"])
     p.add_argument("--worlds", type=int, default=16)
     p.add_argument("--steps", type=int, default=150)
-    p.add_argument("--low-levels", nargs="+", default=["reference", "fast", "idqp"])
+    p.add_argument("--low-levels", nargs="+", default=["reference", "fast", "idqp"],
+                   choices=sorted({*ROWS[PLANAR], *ROWS[SPATIAL]}))
     a = p.parse_args()
     torch.set_num_threads(1)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()

@@ -5,6 +5,7 @@ REGISTRY maps an env name to ("module:EnvClass", default config factory); `make_
 on first use), so a deployment loop can use the numpy cores (envs/task_space_core.py).
 """
 
+import copy
 import importlib
 from dataclasses import dataclass, field
 
@@ -48,6 +49,11 @@ ENV_ROBOT = {"rabbit": "rabbit", "rabbit_real": "rabbit", "walker2d": "walker2d"
              "walker2d_e2e": "walker2d", "digit": "digit", "digit_e2e": "digit"}
 
 
+# a planar robot's reference recording (RobotTraits.reference_recording): the Python FL, and a
+# start without the stand pose's height, pitch and spread noise
+PLANAR_RECORDING = {"low_level": "reference", "init_height_std": 0.0, "init_pitch_std": 0.0, "init_spread_std": 0.0}
+
+
 @dataclass(frozen=True)
 class RobotTraits:
     """What the recipes need to know about a robot, so that they read it here instead of
@@ -60,24 +66,24 @@ class RobotTraits:
     reference_gait_speed: float  # m/s, the end-to-end baseline's recorded reference gait
     physics_dt: float = 0.0  # s, the compiled model's timestep (0: read from the model when needed)
     # env overrides under which recipes/make_reference_gait.py records the reference (besides the
-    # command, flat ground and no initial joint-velocity noise): a per-tick low level, and no
-    # initial-state noise of the robot's own
-    reference_recording: dict = field(default_factory=lambda: {"low_level": "reference"})
+    # command, flat ground and no initial joint-velocity noise): a per-tick (not compiled) low
+    # level, and no initial-state noise of the robot's own (default: PLANAR_RECORDING's; the
+    # recorder reads a deep copy)
+    reference_recording: dict = field(default_factory=lambda: copy.deepcopy(PLANAR_RECORDING))
 
 
-_PLANAR_RECORDING = {"low_level": "reference", "init_height_std": 0.0, "init_pitch_std": 0.0, "init_spread_std": 0.0}
 ROBOT_TRAITS = {
     "rabbit": RobotTraits(lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0),
-                          reference_gait_speed=0.8, physics_dt=0.001, reference_recording=_PLANAR_RECORDING),
+                          reference_gait_speed=0.8, physics_dt=0.001, reference_recording=dict(PLANAR_RECORDING)),
     "walker2d": RobotTraits(lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0),
-                            reference_gait_speed=0.5, physics_dt=0.001, reference_recording=_PLANAR_RECORDING),
+                            reference_gait_speed=0.5, physics_dt=0.001, reference_recording=dict(PLANAR_RECORDING)),
     # Digit's committed references were recorded with the Python TSID before its regularisation
     # was raised (w_reg 1e-7 -> 1e-4, w_reg_wrench 1e-7 -> 1e-5, d09e670): kept as recorded, so
     # the end-to-end env's reward and its trained policies stay as they were
     "digit": RobotTraits(lateral=True, hidden=256, low_level="TSID", train_slopes_deg=(0.0, 10.0),
                          reference_gait_speed=0.8, physics_dt=0.001,
-                         reference_recording={"low_level": "python", "tsid": {"w_com_xy": 0.0, "w_reg": 1e-7,
-                                                                             "w_reg_wrench": 1e-7}}),
+                         reference_recording={"low_level": "python",
+                                              "tsid": {"w_com_xy": 0.0, "w_reg": 1e-7, "w_reg_wrench": 1e-7}}),
 }
 
 

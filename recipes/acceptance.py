@@ -53,7 +53,7 @@ from pathlib import Path
 import numpy as np
 import tyro
 
-from envs import hl_period
+from envs import ROBOT_TRAITS, hl_period, robot_traits
 from envs.scenarios import STAIRS, SWEEP
 from tsl_rl.tables import write_table
 
@@ -75,8 +75,7 @@ class Config:
     out: Path | None = None
 
     def __post_init__(self):
-        if self.robot not in TABLES:
-            raise ValueError(f"robot must be one of {sorted(TABLES)} (its acceptance table), got {self.robot!r}")
+        table_for(self.robot)  # raises for a robot without an acceptance table
         if not self.folders:
             raise ValueError("give at least one folder (--folders OUT [OUT ...])")
         if absent := [str(f) for f in self.folders if not Path(f).is_dir()]:
@@ -192,9 +191,12 @@ def slope_grid(folder: Path) -> list[dict]:
                       + ("" if math.isfinite(rm) else " (every episode fell)"))]
 
 
-def push_grid(folder: Path, robot: str = "digit", recovery: bool = True) -> list[dict]:
-    """Survival of the pushed episodes; with `recovery` (Digit's criterion), also the windowed
-    speed's return to v_d after the short pushes."""
+def push_grid(folder: Path, robot: str = "digit", recovery: bool | None = None) -> list[dict]:
+    """Survival of the pushed episodes; with `recovery` (Digit's criterion; default: for a robot
+    with lateral commands, i.e. a 3D one), also the windowed speed's return to v_d after the short
+    pushes."""
+    if recovery is None:
+        recovery = robot_traits(robot).lateral
     path = folder / "force_push" / f"force_push_{robot}.csv"
     if not path.is_file():
         return [missing("push grid", f"{path} not found")]
@@ -284,15 +286,25 @@ def planar_table(folder: Path, robot: str) -> list[dict]:
     return planar_slope_grid(folder, robot) + push_grid(folder, robot, recovery=False) + speed_tracking(folder)
 
 
-# robot -> its acceptance table (folder -> rows); a planar robot takes planar_table
+# robot -> its acceptance table (folder -> rows); another registered planar robot (one registered
+# at run time) takes planar_table too (table_for)
 TABLES = {"digit": digit_table, **{r: functools.partial(planar_table, robot=r) for r in PLANAR}}
+
+
+def table_for(robot: str):
+    """The acceptance table (folder -> rows) of `robot`: TABLES' entry, else planar_table for a
+    registered planar robot; ValueError otherwise."""
+    if robot in TABLES:
+        return TABLES[robot]
+    if robot in ROBOT_TRAITS and not ROBOT_TRAITS[robot].lateral:
+        return functools.partial(planar_table, robot=robot)
+    raise ValueError(f"robot must be one of {sorted(TABLES)} or another registered planar robot (its acceptance "
+                     f"table), got {robot!r}")
 
 
 def table(folder: Path, robot: str) -> list[dict]:
     """The acceptance rows of one folder (one checkpoint on one held-out seed)."""
-    if robot not in TABLES:
-        raise ValueError(f"robot must be one of {sorted(TABLES)} (its acceptance table), got {robot!r}")
-    return TABLES[robot](folder)
+    return table_for(robot)(folder)
 
 
 def over_seeds(tables: list[list[dict]], names: list[str]) -> list[dict]:

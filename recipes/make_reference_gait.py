@@ -16,6 +16,7 @@ resampling). The run is deterministic: rerunning it rewrites the same bytes
 (tests/test_end_to_end.py checks this).
 """
 
+import copy
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,19 +25,18 @@ import numpy as np
 import tyro
 
 from envs import ROBOT_TRAITS, make_env
+from envs.low_level import low_level, per_tick_low_level
 from envs.reference_gait import reference_path, write_reference
 from tsl_rl.io import atomic_write_text
 from tsl_rl.planners import alip_planner_for
-
-SPEEDS = {r: t.reference_gait_speed for r, t in ROBOT_TRAITS.items()}  # m/s
 
 
 @dataclass
 class Config:
     """Reference gait recording."""
 
-    robot: str = "rabbit"  # rabbit | walker2d | digit
-    speed: float = 0.0  # m/s; 0 takes the robot's default (SPEEDS)
+    robot: str = "rabbit"  # a registered robot: rabbit | walker2d | digit
+    speed: float = 0.0  # m/s; 0 takes the robot's default (RobotTraits.reference_gait_speed)
     # m/s: record one cycle per commanded speed (0 included) to envs/robots/<robot>/reference_gaits/
     # (the end-to-end configs' reference_speeds) instead of the single reference; --out is then ignored
     speeds: tuple[float, ...] = ()
@@ -51,10 +51,15 @@ def record(robot: str, speed: float, seconds: float, samples: int) -> str:
         raise ValueError(f"unknown robot {robot!r} for a reference gait; expected one of {sorted(ROBOT_TRAITS)}")
     if not samples >= 10:
         raise ValueError(f"samples must be >= 10, got {samples}")
+    settings = copy.deepcopy(ROBOT_TRAITS[robot].reference_recording)
+    if "low_level" in settings and low_level(settings["low_level"]).compiled:  # its ticks never reach on_step
+        raise ValueError(f"{robot}: reference_recording's low_level {settings['low_level']!r} is a compiled loop "
+                         f"with no per-tick hook; expected a per-tick one such as "
+                         f"{per_tick_low_level(settings['low_level'])!r}")
     # flat ground, a constant command, no initial joint velocities, plus the robot's own recording
     # settings (envs.RobotTraits.reference_recording: its per-tick low level, no start noise)
     env = make_env(robot, num_worlds=1, speed_profile=((0.0, speed),), slope_range_deg=(0.0, 0.0),
-                   init_qvel_std=0.0, **ROBOT_TRAITS[robot].reference_recording)
+                   init_qvel_std=0.0, **settings)
     planner = alip_planner_for(env)  # planar or 3D, from the env's alip_parameters()
     env.set_seed(0)
     td = env.reset()

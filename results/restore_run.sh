@@ -9,10 +9,11 @@ cd "$(dirname "$0")/.."  # the repository root
 if [ $# -ne 2 ]; then echo "usage: bash results/restore_run.sh SNAPSHOT RUN_DIR (got $# arguments)" >&2; exit 2; fi
 snap=$1; run=$2
 if ls "$run"/checkpoints/iter_*.pt > /dev/null 2>&1; then echo "$run already holds checkpoints: left as it is"; exit 0; fi
-ckdir=snapshots/${snap#results/}
-if ! ls "$ckdir"/iter_*.pt > /dev/null 2>&1; then ckdir=$snap; fi
+source results/snapshot_paths.sh
+ckdir=$(checkpoint_dir_of "$snap")
+if ! ls "$ckdir"/iter_*.pt > /dev/null 2>&1; then ckdir=$snap; fi  # a snapshot from before 34275ad
 if ! ls "$ckdir"/iter_*.pt > /dev/null 2>&1; then
-  echo "neither snapshots/${snap#results/} nor $snap holds an iter_*.pt checkpoint to restore" >&2; exit 2
+  echo "neither $(checkpoint_dir_of "$snap") nor $snap holds an iter_*.pt checkpoint to restore" >&2; exit 2
 fi
 ck=$(ls "$ckdir"/iter_*.pt | sort | tail -n 1)
 mkdir -p "$run/checkpoints"

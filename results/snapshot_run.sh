@@ -14,8 +14,8 @@ if [ $# -ne 2 ]; then echo "usage: [FULL=0] bash results/snapshot_run.sh RUN_DIR
 run=$1; dest=$2
 if ! ls "$run"/checkpoints/iter_*.pt > /dev/null 2>&1; then echo "$run holds no checkpoints/iter_*.pt" >&2; exit 2; fi
 ck=$(ls "$run"/checkpoints/iter_*.pt | sort | tail -n 1)
-ckdir=snapshots/${dest#results/}  # results/a/b -> snapshots/a/b (a DEST outside results/ keeps its own)
-if [ "$ckdir" = "snapshots/$dest" ]; then ckdir=$dest; fi
+source results/snapshot_paths.sh
+ckdir=$(checkpoint_dir_of "$dest")  # results/a/b -> snapshots/a/b (a DEST outside results/ keeps its own)
 mkdir -p "$dest"
 if [ "${FULL:-1}" = 1 ]; then
   mkdir -p "$ckdir"

@@ -15,7 +15,9 @@ def assert_regenerates(robot: str, tmp_path, atol: float, atol_qvel: float | Non
     import make_reference_gait  # noqa: PLC0415
 
     cfg = make_reference_gait.Config(robot=robot)
-    v = make_reference_gait.SPEEDS[robot] if speed is None else speed
+    from envs import ROBOT_TRAITS  # noqa: PLC0415
+
+    v = ROBOT_TRAITS[robot].reference_gait_speed if speed is None else speed
     paths = []
     for name in ("a.csv", "b.csv"):
         text = make_reference_gait.record(robot, v, cfg.seconds, cfg.samples)

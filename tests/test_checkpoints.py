@@ -229,7 +229,8 @@ def test_snapshot_puts_the_resume_checkpoint_under_snapshots_and_restore_finds_i
     import shutil  # noqa: PLC0415
 
     repo = tmp_path / "repo"  # the scripts cd to their repository root: a copy of the layout
-    for rel in ("results/snapshot_run.sh", "results/restore_run.sh", "recipes/plot_training.py"):
+    for rel in ("results/snapshot_run.sh", "results/restore_run.sh", "results/snapshot_paths.sh",
+                "recipes/plot_training.py"):
         (repo / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / rel, repo / rel)
     run = repo / "runs" / "r1"
@@ -246,9 +247,9 @@ def test_snapshot_puts_the_resume_checkpoint_under_snapshots_and_restore_finds_i
     assert not list((repo / "results/x/r1").glob("iter_*"))
     assert {"metrics.csv", "config.json", "curves.png"} <= {p.name for p in (repo / "results/x/r1").iterdir()}
     ckpt_io.save(run / "checkpoints" / "iter_000006_ab.pt", {"iteration": 6})
-    assert sh("results/snapshot_run.sh", "runs/r1", "results/x/r1").returncode == 0
+    assert sh("results/snapshot_run.sh", "runs/r1", "./results/x/r1/").returncode == 0  # the same folder, spelt so
     assert sorted(p.name for p in (repo / "snapshots/x/r1").iterdir())[0] == "iter_000006_ab.pt"  # replaced
-    out = sh("results/restore_run.sh", "results/x/r1", "runs/r2")
+    out = sh("results/restore_run.sh", str(repo / "results/x/r1"), "runs/r2")  # an absolute path too
     assert out.returncode == 0, out.stderr
     assert ckpt_io.load(repo / "runs/r2/checkpoints/iter_000006_ab.pt")["iteration"] == 6
     assert (repo / "runs/r2/metrics.csv").read_bytes() == (run / "metrics.csv").read_bytes()

@@ -273,6 +273,21 @@ def test_the_reference_gait_recorder_takes_a_new_planar_robot_as_it_is(toy_walke
     assert stances[0].dtype.kind == "i" and stances[0].shape == (40, 2)
     assert set(np.unique(stances[0])) == {0, 1}  # both legs stand
     np.testing.assert_array_equal(stances[0], stances[1])
+    import dataclasses  # noqa: PLC0415
+
+    import envs  # noqa: PLC0415
+
+    traits = envs.ROBOT_TRAITS[toy_walker]
+    assert traits.reference_recording == dict(envs.PLANAR_RECORDING)  # the default: a noiseless start
+    envs.ROBOT_TRAITS[toy_walker] = dataclasses.replace(traits, reference_recording={"low_level": "fast"})
+    try:  # a compiled loop never calls the per-tick recorder: refused by name
+        with pytest.raises(ValueError, match="'fast' is a compiled loop with no per-tick hook"):
+            make_reference_gait.record(toy_walker, 0.5, 1.0, 50)
+    finally:
+        envs.ROBOT_TRAITS[toy_walker] = traits
+    import acceptance  # noqa: PLC0415
+
+    assert acceptance.table_for(toy_walker).func is acceptance.planar_table  # a planar robot's acceptance
 
 
 def test_a_planar_low_level_is_one_registration():

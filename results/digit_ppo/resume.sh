@@ -13,7 +13,8 @@ seed=${1:-1}; run=${2:-runs/digit_${preset}_s$seed}; snap=${3:-results/digit_ppo
 if pgrep -f "digit_ppo.py --preset $preset --train.seed $seed " > /dev/null; then
   echo "a $preset run with seed $seed is already running"; exit 1
 fi
-if compgen -G "$snap/iter_*.pt" > /dev/null || compgen -G "snapshots/${snap#results/}/iter_*.pt" > /dev/null; then
+source results/snapshot_paths.sh
+if compgen -G "$snap/iter_*.pt" > /dev/null || compgen -G "$(checkpoint_dir_of "$snap")/iter_*.pt" > /dev/null; then
   bash results/restore_run.sh "$snap" "$run"
 fi
 if [ -f "$run.log" ]; then n=1; while [ -f "$run.log.$n" ]; do n=$((n + 1)); done; mv "$run.log" "$run.log.$n"; fi
