@@ -2,8 +2,8 @@
 criterion with its measured value, its bound, pass / fail and the margin; over several folders
 (one per training seed), each criterion's mean over the seeds with the per-seed values.
 
-    bash results/digit_ppo/acceptance.sh <checkpoint> <seed> <out>            # Digit's evaluations
-    bash results/planar_acceptance.sh <robot> <checkpoint> <seed> <out>       # Rabbit's, Walker2D's
+    bash scripts/digit_ppo/acceptance.sh <checkpoint> <seed> <out>            # Digit's evaluations
+    bash scripts/planar_acceptance.sh <robot> <checkpoint> <seed> <out>       # Rabbit's, Walker2D's
     python recipes/acceptance.py --robot digit --folders <out>                # this: <out>/acceptance.csv
     python recipes/acceptance.py --robot rabbit --folders <s1> <s2> <s3> --out <mean.csv>
 
@@ -12,7 +12,7 @@ when any seed's value is. The tracking RMSEs are those of the recipes: e_vx = v_
 the env's base-position velocity window, without the settle time after each command change, up to
 each episode's fall.
 
-Digit (`--robot digit`), what results/digit_ppo/acceptance.sh writes:
+Digit (`--robot digit`), what scripts/digit_ppo/acceptance.sh writes:
 - `command_grid/slope_grid_digit_cells.csv`: v_x in {-1, -0.5, 0, 0.5, 1, 1.5} x v_y in
   {-0.5, 0, 0.5} m/s, 9 s, flat. Criteria: no fall, and settled v_x and v_y RMSE <= 0.15 m/s in
   every cell.
@@ -31,7 +31,7 @@ Digit (`--robot digit`), what results/digit_ppo/acceptance.sh writes:
   survivor whose recovery window did not fit in its episode is unmeasured: a pass needs every one
   measured.
 
-Rabbit and Walker2D (`--robot rabbit|walker2d`), what results/planar_acceptance.sh writes:
+Rabbit and Walker2D (`--robot rabbit|walker2d`), what scripts/planar_acceptance.sh writes:
 - `slope_grid/slope_grid_<robot>_cells.csv`: 9 v_x in [-1, 1] x 9 slopes in -20..20 deg x 3
   episodes. Criteria: no fall within +/-10 deg; <= 10 % of the episodes fall at +/-15..20 deg;
   v_x RMSE <= 0.2 m/s within +/-10 deg (over the surviving episodes of those cells, pooled: the

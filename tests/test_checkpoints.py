@@ -223,13 +223,13 @@ def test_atomic_writes_get_the_ordinary_file_mode(tmp_path):
 
 
 def test_snapshot_puts_the_resume_checkpoint_under_snapshots_and_restore_finds_it(tmp_path):
-    """results/snapshot_run.sh writes a run's small files to results/<x> and its newest full
-    checkpoint to snapshots/<x> (replacing the older one); restore_run.sh seeds a run dir from
+    """scripts/snapshot_run.sh writes a run's small files to results/<x> and its newest full
+    checkpoint to snapshots/<x> (replacing the older one); scripts/restore_run.sh seeds a run dir from
     both, finds a checkpoint of an older snapshot in results/<x> itself, and names what is missing."""
     import shutil  # noqa: PLC0415
 
     repo = tmp_path / "repo"  # the scripts cd to their repository root: a copy of the layout
-    for rel in ("results/snapshot_run.sh", "results/restore_run.sh", "results/snapshot_paths.sh",
+    for rel in ("scripts/snapshot_run.sh", "scripts/restore_run.sh", "scripts/snapshot_paths.sh",
                 "recipes/plot_training.py"):
         (repo / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / rel, repo / rel)
@@ -240,22 +240,22 @@ def test_snapshot_puts_the_resume_checkpoint_under_snapshots_and_restore_finds_i
     for it in (4, 5):
         ckpt_io.save(run / "checkpoints" / f"iter_{it:06d}_ab.pt", {"iteration": it})
     sh = lambda *a: subprocess.run(["bash", *a], cwd=repo, capture_output=True, text=True)  # noqa: E731
-    out = sh("results/snapshot_run.sh", "runs/r1", "results/x/r1")
+    out = sh("scripts/snapshot_run.sh", "runs/r1", "results/x/r1")
     assert out.returncode == 0, out.stderr
     assert sorted(p.name for p in (repo / "snapshots/x/r1").iterdir()) == ["iter_000005_ab.pt",
                                                                            "iter_000005_ab.pt.sha256"]
     assert not list((repo / "results/x/r1").glob("iter_*"))
     assert {"metrics.csv", "config.json", "curves.png"} <= {p.name for p in (repo / "results/x/r1").iterdir()}
     ckpt_io.save(run / "checkpoints" / "iter_000006_ab.pt", {"iteration": 6})
-    assert sh("results/snapshot_run.sh", "runs/r1", "./results/x/r1/").returncode == 0  # the same folder, spelt so
+    assert sh("scripts/snapshot_run.sh", "runs/r1", "./results/x/r1/").returncode == 0  # the same folder, spelt so
     assert sorted(p.name for p in (repo / "snapshots/x/r1").iterdir())[0] == "iter_000006_ab.pt"  # replaced
-    out = sh("results/restore_run.sh", str(repo / "results/x/r1"), "runs/r2")  # an absolute path too
+    out = sh("scripts/restore_run.sh", str(repo / "results/x/r1"), "runs/r2")  # an absolute path too
     assert out.returncode == 0, out.stderr
     assert ckpt_io.load(repo / "runs/r2/checkpoints/iter_000006_ab.pt")["iteration"] == 6
     assert (repo / "runs/r2/metrics.csv").read_bytes() == (run / "metrics.csv").read_bytes()
     shutil.move(repo / "snapshots/x/r1/iter_000006_ab.pt", repo / "results/x/r1")  # an older snapshot's layout
     shutil.move(repo / "snapshots/x/r1/iter_000006_ab.pt.sha256", repo / "results/x/r1")
-    assert sh("results/restore_run.sh", "results/x/r1", "runs/r3").returncode == 0
+    assert sh("scripts/restore_run.sh", "results/x/r1", "runs/r3").returncode == 0
     assert (repo / "runs/r3/checkpoints/iter_000006_ab.pt").is_file()
-    out = sh("results/restore_run.sh", "results/none", "runs/r4")
+    out = sh("scripts/restore_run.sh", "results/none", "runs/r4")
     assert out.returncode == 2 and "snapshots/none" in out.stderr and "results/none" in out.stderr

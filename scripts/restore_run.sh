@@ -3,13 +3,13 @@
 # the run's own recipe command with --resume auto then continues it exactly from the snapshot's
 # checkpoint (under snapshots/, the SNAPSHOT path's twin there, or in SNAPSHOT itself for a
 # snapshot written before 34275ad). A run dir that has checkpoints is left as it is.
-#   bash results/restore_run.sh SNAPSHOT RUN_DIR
+#   bash scripts/restore_run.sh SNAPSHOT RUN_DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
-if [ $# -ne 2 ]; then echo "usage: bash results/restore_run.sh SNAPSHOT RUN_DIR (got $# arguments)" >&2; exit 2; fi
+if [ $# -ne 2 ]; then echo "usage: bash scripts/restore_run.sh SNAPSHOT RUN_DIR (got $# arguments)" >&2; exit 2; fi
 snap=$1; run=$2
 if ls "$run"/checkpoints/iter_*.pt > /dev/null 2>&1; then echo "$run already holds checkpoints: left as it is"; exit 0; fi
-source results/snapshot_paths.sh
+source scripts/snapshot_paths.sh
 ckdir=$(checkpoint_dir_of "$snap")
 if ! ls "$ckdir"/iter_*.pt > /dev/null 2>&1; then ckdir=$snap; fi  # a snapshot from before 34275ad
 if ! ls "$ckdir"/iter_*.pt > /dev/null 2>&1; then

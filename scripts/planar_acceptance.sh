@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Planar HL acceptance (Rabbit, Walker2D): the held-out evaluations of one checkpoint on one seed,
 # then the table (recipes/acceptance.py -> OUT/acceptance.csv). Run once per final checkpoint:
-#   bash results/planar_acceptance.sh ROBOT CHECKPOINT SEED OUT [WORKERS]
-# e.g. bash results/planar_acceptance.sh rabbit runs/rabbit_slope_push_s1/checkpoints/iter_000550_<id>.pt 424242 results/rabbit_slope/push_s1_seed424242 2
+#   bash scripts/planar_acceptance.sh ROBOT CHECKPOINT SEED OUT [WORKERS]
+# e.g. bash scripts/planar_acceptance.sh rabbit runs/rabbit_slope_push_s1/checkpoints/iter_000550_<id>.pt 424242 results/rabbit_slope/push_s1_seed424242 2
 # The table over the training seeds: python recipes/acceptance.py --robot ROBOT --folders OUT1 OUT2 OUT3 --out MEAN.csv
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root

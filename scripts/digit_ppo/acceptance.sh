@@ -2,8 +2,8 @@
 # Digit HL acceptance: every evaluation of one checkpoint on one held-out seed, the other Digit
 # figures (ALIP comparison, policy actions), then the table (recipes/acceptance.py ->
 # OUT/acceptance.csv). Run once per final checkpoint and seed:
-#   bash results/digit_ppo/acceptance.sh CHECKPOINT SEED OUT [WORKERS]
-# e.g. bash results/digit_ppo/acceptance.sh runs/digit_paper_s1/checkpoints/iter_000600_<id>.pt 424242 results/digit_ppo/paper_s1_seed424242 2
+#   bash scripts/digit_ppo/acceptance.sh CHECKPOINT SEED OUT [WORKERS]
+# e.g. bash scripts/digit_ppo/acceptance.sh runs/digit_paper_s1/checkpoints/iter_000600_<id>.pt 424242 results/digit_ppo/paper_s1_seed424242 2
 set -euo pipefail
 cd "$(dirname "$0")/../.."  # the repository root
 ck=$1; seed=$2; out=$3; workers=${4:-1}

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Continue a Digit paper-preset run from its committed snapshot (snapshot.sh's inverse), in the
-# background: [PRESET=paper2] bash results/digit_ppo/resume.sh [SEED] [RUN_DIR] [SNAPSHOT]
+# background: [PRESET=paper2] bash scripts/digit_ppo/resume.sh [SEED] [RUN_DIR] [SNAPSHOT]
 # (defaults PRESET=paper, seed 1, runs/digit_<PRESET>_s<SEED>, results/digit_ppo/<PRESET>_s<SEED>).
 # A run dir that already has checkpoints is resumed as it is (its newest checkpoint); an absent
 # one is seeded from the snapshot first. It also starts seed SEED's run from scratch when neither
@@ -13,9 +13,9 @@ seed=${1:-1}; run=${2:-runs/digit_${preset}_s$seed}; snap=${3:-results/digit_ppo
 if pgrep -f "digit_ppo.py --preset $preset --train.seed $seed " > /dev/null; then
   echo "a $preset run with seed $seed is already running"; exit 1
 fi
-source results/snapshot_paths.sh
+source scripts/snapshot_paths.sh
 if compgen -G "$snap/iter_*.pt" > /dev/null || compgen -G "$(checkpoint_dir_of "$snap")/iter_*.pt" > /dev/null; then
-  bash results/restore_run.sh "$snap" "$run"
+  bash scripts/restore_run.sh "$snap" "$run"
 fi
 if [ -f "$run.log" ]; then n=1; while [ -f "$run.log.$n" ]; do n=$((n + 1)); done; mv "$run.log" "$run.log.$n"; fi
 # the compiled TSID's QP solver the run used: its recipe's --compiled-qp as given ("" = the

@@ -6,15 +6,15 @@
 # the run's recipe with --resume auto; FULL=0 leaves it out) goes to the same path under
 # snapshots/ instead (results/<x> -> snapshots/<x>), which holds the resume state of unfinished
 # runs only. The older snapshot's checkpoint is replaced.
-#   [FULL=0] bash results/snapshot_run.sh RUN_DIR DEST
+#   [FULL=0] bash scripts/snapshot_run.sh RUN_DIR DEST
 # Metrics rows after the checkpoint are kept; a resume from it drops and redoes them exactly.
 set -euo pipefail
 cd "$(dirname "$0")/.."  # the repository root
-if [ $# -ne 2 ]; then echo "usage: [FULL=0] bash results/snapshot_run.sh RUN_DIR DEST (got $# arguments)" >&2; exit 2; fi
+if [ $# -ne 2 ]; then echo "usage: [FULL=0] bash scripts/snapshot_run.sh RUN_DIR DEST (got $# arguments)" >&2; exit 2; fi
 run=$1; dest=$2
 if ! ls "$run"/checkpoints/iter_*.pt > /dev/null 2>&1; then echo "$run holds no checkpoints/iter_*.pt" >&2; exit 2; fi
 ck=$(ls "$run"/checkpoints/iter_*.pt | sort | tail -n 1)
-source results/snapshot_paths.sh
+source scripts/snapshot_paths.sh
 ckdir=$(checkpoint_dir_of "$dest")  # results/a/b -> snapshots/a/b (a DEST outside results/ keeps its own)
 mkdir -p "$dest"
 if [ "${FULL:-1}" = 1 ]; then

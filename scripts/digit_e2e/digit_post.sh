@@ -20,10 +20,10 @@ for name in ("config.json", "recipe.json"):
     shutil.copy(f"{src}/{name}", f"{dst}/{name}")
 PY
 python recipes/plot_training.py --run-dir runs/digit_e2e_csv/digit_e2e --out results/digit_e2e
-# the run's launch script is committed as results/digit_e2e/digit_e2e_train.sh
+# the run's launch script is committed as scripts/digit_e2e/digit_e2e_train.sh
 python -m tsl_rl.checkpoint "runs/digit_e2e/checkpoints/iter_$(printf %06d "$LAST").pt" --out "results/digit_e2e/actor_iter$LAST.pt"
 sha256sum runs/digit_e2e/checkpoints/iter_$(printf %06d $LAST).pt
 python recipes/fig_rl_comparison.py --robot digit --hl-checkpoints results/digit_ppo/actor_iter495.pt \
   --e2e-checkpoints results/digit_e2e/actor_iter$LAST.pt
-bash results/fig_sample_efficiency/digit_plot.sh
+bash scripts/fig_sample_efficiency/digit_plot.sh
 python recipes/make_results_doc.py
