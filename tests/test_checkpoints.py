@@ -235,7 +235,7 @@ def test_snapshot_puts_the_resume_checkpoint_under_snapshots_and_restore_finds_i
         shutil.copy(ROOT / rel, repo / rel)
     run = repo / "runs" / "r1"
     (run / "checkpoints").mkdir(parents=True)
-    shutil.copy(ROOT / "results/rabbit_slope/robust_s1/metrics.csv", run / "metrics.csv")
+    shutil.copy(ROOT / "tests/fixtures/run_rabbit_slope_s1/metrics.csv", run / "metrics.csv")
     (run / "config.json").write_text("{}")
     for it in (4, 5):
         ckpt_io.save(run / "checkpoints" / f"iter_{it:06d}_ab.pt", {"iteration": it})

@@ -281,7 +281,7 @@ def test_play_renders_every_trained_env(env, tmp_path, actor_checkpoint):
 def test_plot_training_writes_the_png_it_is_given(tmp_path):
     import plot_training  # noqa: PLC0415
 
-    run = ROOT / "results/rabbit_slope/s1"
+    run = ROOT / "tests/fixtures/run_rabbit_slope_s1"
     assert plot_training.main(plot_training.Config(run_dir=run, out=tmp_path / "x.png")) == tmp_path / "x.png"
     assert (tmp_path / "x.png").is_file() and (tmp_path / "metrics.csv").is_file()
     assert plot_training.main(plot_training.Config(run_dir=run, out=tmp_path / "d")) == tmp_path / "d" / "curves.png"
@@ -318,9 +318,9 @@ def test_digit_acceptance_reads_the_evaluations(tmp_path):
 
     root = Path(__file__).resolve().parents[1]
     (tmp_path / "command_grid").mkdir()
-    shutil.copy(root / "results/digit_ppo/command_grid_iter475/slope_grid_digit_cells.csv", tmp_path / "command_grid")
+    shutil.copy(root / "tests/fixtures/digit_iter475/slope_grid_digit_cells.csv", tmp_path / "command_grid")
     (tmp_path / "force_push").mkdir()
-    shutil.copy(root / "results/fig_force_push/force_push_digit.csv", tmp_path / "force_push")
+    shutil.copy(root / "tests/fixtures/digit_iter475/force_push_digit.csv", tmp_path / "force_push")
     rows = {r["criterion"]: r for r in acc.main(acc.Config(folders=(tmp_path,)))}
     assert rows["command grid: fall fraction, worst cell"]["result"] == "fail"  # 3 of 3 fell at (1.5, +0.5)
     push = rows["push grid: survived fraction (0 N left out)"]
@@ -371,12 +371,12 @@ def test_planar_acceptance_reads_the_committed_evaluations_and_averages_seeds(tm
 
     import acceptance as acc  # noqa: PLC0415
 
-    src = Path(__file__).resolve().parents[1] / "results/rabbit_slope"
+    src = Path(__file__).resolve().parents[1] / "tests/fixtures"
     for run in ("s1", "w1_s1"):
         for sub, name in (("slope_grid", "slope_grid_rabbit_cells.csv"), ("force_push", "force_push_rabbit.csv"),
                           ("speed_tracking", "speed_tracking_rmse.csv")):
             (tmp_path / run / sub).mkdir(parents=True, exist_ok=True)
-            shutil.copy(src / run / name, tmp_path / run / sub / name)
+            shutil.copy(src / f"rabbit_slope_{run}" / name, tmp_path / run / sub / name)
     rows = {r["criterion"]: r for r in acc.main(acc.Config(folders=(tmp_path / "s1",), robot="rabbit"))}
     near = rows["slope grid: fall fraction within +/-10 deg"]
     assert near["result"] == "fail" and abs(near["measured"] - 0.148) < 1e-3
