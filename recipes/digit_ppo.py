@@ -77,7 +77,7 @@ def digit_preset(name: str) -> Config:
         # the periodic SWEEP evaluation on flat ground (the acceptance's SWEEP), and the speed-reward
         # width of every committed planar run that tracked, 0.5 m/s (the paper's 1 m/s made the
         # slope-trained Rabbit 4x slower to follow a command: results/rabbit_slope). 900 iterations
-        # = 9.72M samples, under the 10M cap.
+        # = 9.72M samples, under the 10M-sample cap per seed of the acceptance criteria (results/digit_ppo/README.md).
         paper = digit_preset("paper")
         return dataclasses.replace(
             paper, train=dataclasses.replace(paper.train, iterations=900,

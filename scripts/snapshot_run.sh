@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Snapshot of a training run into the repository, so that it outlives the machine (a new session
-# may start on a fresh checkout without runs/): metrics, evaluations, config and its history,
+# Snapshot of a training run into the repository, so that it outlives the machine (its
+# successor may start from a fresh checkout without runs/): metrics, evaluations, config and its history,
 # curves and the best periodic evaluation's actor when the run keeps one go to DEST (under
 # results/); the newest full checkpoint (Adam state included: resumable with restore_run.sh, then
 # the run's recipe with --resume auto; FULL=0 leaves it out) goes to the same path under

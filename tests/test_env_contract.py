@@ -427,7 +427,7 @@ def test_training_pushes_push_the_base_within_their_ranges(name):
 
 def test_env_factory_is_picklable_validates_early_and_needs_no_learning_code():
     """envs.EnvFactory builds a registered env in a worker; a bad override fails where it is made,
-    and neither building the env nor the factory imports the trainer (DESIGN.md's directions: the
+    and neither building the env nor the factory imports the trainer (README.md's Layout directions: the
     learning code wraps the env, tsl_rl.train.TrainingEnvFactory, not the other way round)."""
     import pickle
     import subprocess

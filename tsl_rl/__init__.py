@@ -1,4 +1,4 @@
-"""tsl-rl: TorchRL experiments for hierarchical bipedal locomotion (see README.md, DESIGN.md)."""
+"""tsl-rl: TorchRL experiments for hierarchical bipedal locomotion (README.md; its Layout gives the imports)."""
 
 from importlib.metadata import PackageNotFoundError, version
 

@@ -1,7 +1,7 @@
 """What the recipes share, as library code instead of script imports.
 
 `run_policy` rolls a checkpoint's actor out, deterministically, on the env it was trained on (its
-recipe's env overrides, then the caller's). tsl_rl never imports envs (DESIGN.md), so the env comes
+recipe's env overrides, then the caller's). tsl_rl never imports envs (README.md, Layout), so the env comes
 from an injected factory, as in `tsl_rl.train.train`: recipes pass `envs.EnvFactory`.
 """
 

@@ -79,7 +79,7 @@ class PPO:
         self.loss = ClipPPOLoss(actor, critic, clip_epsilon=cfg.clip_epsilon, entropy_coeff=cfg.entropy_coeff,
                                 critic_coeff=cfg.critic_coeff, loss_critic_type="l2",
                                 normalize_advantage=cfg.normalize_advantage)
-        # shifted=True: V(next)[t] == V[t+1] with a recurrent critic (torchrl_api.md section 3)
+        # shifted=True: V(next)[t] == V[t+1] with a recurrent critic (docs/sources/torchrl_gae_recurrent.md)
         self.gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, shifted=True,
                        shifted_budget=shifted_budget)
         # batches collected without the critic (ac.collection_policy(collect_critic=False)):
