@@ -4,8 +4,8 @@ fall, and the touchdowns. `replay:SETTING` instead of a checkpoint runs the zero
 residual tuning setting (recipes/fig_sample_efficiency.py SETTINGS): the reference gait replayed
 on that setting's servos.
 
-    python results/fig_sample_efficiency/digit_tune/constant_commands.py CHECKPOINT [V ...]   (default 0.5 0.8 1.0)
-    python results/fig_sample_efficiency/digit_tune/constant_commands.py replay:residual_kp_x4_std_0.02_flat_fwd
+    python scripts/fig_sample_efficiency/digit_tune/constant_commands.py CHECKPOINT [V ...]   (default 0.5 0.8 1.0)
+    python scripts/fig_sample_efficiency/digit_tune/constant_commands.py replay:residual_kp_x4_std_0.02_flat_fwd
 """
 
 import sys

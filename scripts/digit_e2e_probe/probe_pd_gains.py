@@ -2,7 +2,7 @@
 stays up under scaled PD gains (kp x sp, kd x sd of envs.digit_end_to_end.default_gains).
 8 worlds, seed 123, v_d 0.8 m/s (the reference's speed), flat, 300 HL steps.
 
-    python results/digit_e2e_probe/probe_pd_gains.py     (~1 min; output: probe_pd_gains.txt)
+    python scripts/digit_e2e_probe/probe_pd_gains.py     (~1 min; output: probe_pd_gains.txt)
 """
 import numpy as np
 import torch

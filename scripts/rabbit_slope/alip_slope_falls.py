@@ -3,7 +3,7 @@
 GaitConfig.height_follows_slope): per slope and command v_x, how many of 4 worlds (seed 0, the C
 low level) fall within 9 s, and the mean walked v_x over the last 4.5 s of those that do not.
 
-    OMP_NUM_THREADS=1 python results/rabbit_slope/alip_slope_falls.py {rabbit,walker2d} {contact,follow}
+    OMP_NUM_THREADS=1 python scripts/rabbit_slope/alip_slope_falls.py {rabbit,walker2d} {contact,follow}
 
 `... {contact,follow} trace <v_x> <slope>`: one world (the Python reference FL) step by step until
 it falls: time, stance leg, phase, torso pitch [rad], swing-foot scuffs so far and the ticks of

@@ -1,6 +1,6 @@
 """digit_e2e diagnosis: what the env's reward and dynamics give fixed, non-learned policies.
 
-    python results/digit_e2e_probe/probe_fixed_policies.py      (from the repository root, ~1 min)
+    python scripts/digit_e2e_probe/probe_fixed_policies.py      (from the repository root, ~1 min)
 
 (a) the reference gait's PD targets replayed from the reference state (action_residual, zero
     offset): can the PD servos follow the reference at all?

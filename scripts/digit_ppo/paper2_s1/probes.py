@@ -2,11 +2,11 @@
 lateral-asymmetry and limp notes). Each runs worlds from seed 0 at v_x = 0.5 m/s; "switch"
 schedules walk (0.5, 0) m/s for 3 s, then (0.5, v_y):
 
-    OMP_NUM_THREADS=1 python results/digit_ppo/paper2_s1/probes.py asymmetry <v_y> <slope>
-    OMP_NUM_THREADS=1 python results/digit_ppo/paper2_s1/probes.py saturation <v_y> <slope>
-    OMP_NUM_THREADS=1 python results/digit_ppo/paper2_s1/probes.py slip <v_y> <slope>
-    OMP_NUM_THREADS=1 python results/digit_ppo/paper2_s1/probes.py friction <slope>
-    OMP_NUM_THREADS=1 python results/digit_ppo/paper2_s1/probes.py steps <slope>
+    OMP_NUM_THREADS=1 python scripts/digit_ppo/paper2_s1/probes.py asymmetry <v_y> <slope>
+    OMP_NUM_THREADS=1 python scripts/digit_ppo/paper2_s1/probes.py saturation <v_y> <slope>
+    OMP_NUM_THREADS=1 python scripts/digit_ppo/paper2_s1/probes.py slip <v_y> <slope>
+    OMP_NUM_THREADS=1 python scripts/digit_ppo/paper2_s1/probes.py friction <slope>
+    OMP_NUM_THREADS=1 python scripts/digit_ppo/paper2_s1/probes.py steps <slope>
 
 - asymmetry: 4 worlds, compiled TSID, switch schedule; how many fall, and each world's mean walked
   v_y over the last 4.5 s (a fallen world's value is meaningless).
@@ -23,7 +23,7 @@ schedules walk (0.5, 0) m/s for 3 s, then (0.5, v_y):
   observation then (x, y [m], L_x, L_y [kg m^2/s], e_vx, e_vy [m/s]). A symmetric gait repeats
   every step; a limp alternates.
 - policy_steps <slope> [v_y]: the same read-out for a trained actor (POLICY=<checkpoint>, default
-  this folder's best_actor.pt), 4 worlds at (0.5, v_y) for 9 s.
+  results/digit_ppo/paper2_s1/best_actor.pt), 4 worlds at (0.5, v_y) for 9 s.
 
 - alip_falls <v_x> <v_y> <slope>: 4 worlds of the ALIP planner with the Python TSID for 9 s at
   (v_x, v_y): when each falls, and the walked v_x over the last 4.5 s of those that do not.
@@ -65,8 +65,9 @@ def start_kw() -> dict:
 
 
 def policy_path() -> str:
-    """The trained actor the policy probes read: POLICY, default this folder's best_actor.pt."""
-    return os.environ.get("POLICY", os.path.join(os.path.dirname(os.path.abspath(__file__)), "best_actor.pt"))
+    """The trained actor the policy probes read: POLICY, default results/digit_ppo/paper2_s1/best_actor.pt."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+    return os.environ.get("POLICY", os.path.join(root, "results", "digit_ppo", "paper2_s1", "best_actor.pt"))
 
 
 def walk(worlds: int, slope: float, vy: float | None = None, **env_kw):
@@ -183,7 +184,7 @@ def steps(slope: float) -> None:
 
 
 def policy_steps(slope: float, vy: float = 0.0) -> None:
-    """A trained actor (POLICY in the environment, default this folder's best_actor.pt) at (0.5, v_y)
+    """A trained actor (POLICY in the environment, default results/digit_ppo/paper2_s1/best_actor.pt) at (0.5, v_y)
     for 9 s, 4 worlds, seed 0: per world, the mean CoM x relative to the stance sole in the last HL
     step of each left and right stance over the last 5 s (a limp: one negative, one large), and
     whether it fell."""
