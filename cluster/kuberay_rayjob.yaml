@@ -9,7 +9,7 @@ metadata:
 spec:
   # the main job, Digit's HL policy: 4 worker pods x 16 cores = 64 collector workers
   entrypoint: >-
-    python recipes/digit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/digit-default-s0 --train.log.no-progress --resume auto
+    python recipes/digit_ppo.py --preset default --train.seed 0 --train.log.run-dir /shared/runs/digit-default-s0 --train.log.no-progress --resume auto
     --collector ray --ray-address auto --workers 64
   shutdownAfterJobFinishes: true
   # a failed or preempted job is retried up to 3 times (KubeRay >= 1.2); with --resume auto each

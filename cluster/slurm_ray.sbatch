@@ -33,7 +33,7 @@ export RAY_ADDRESS="$head_ip:$port"
 mkdir -p /shared/runs
 # the main job, Digit's HL policy (recipes/digit_ppo.py); the learner stays on the head, one
 # collector worker per worker-node core (each a batched env of the preset's worlds)
-python recipes/digit_ppo.py default --train.seed 0 --train.log.run-dir /shared/runs/digit-default-s0 --train.log.no-progress --resume auto \
+python recipes/digit_ppo.py --preset default --train.seed 0 --train.log.run-dir /shared/runs/digit-default-s0 --train.log.no-progress --resume auto \
   --collector ray --ray-address "$RAY_ADDRESS" --workers $(( SLURM_CPUS_PER_TASK * (${#nodes[@]} - 1) )) &
 trainer=$!
 trap 'kill -TERM "$trainer" 2>/dev/null' TERM

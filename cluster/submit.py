@@ -40,7 +40,7 @@ def entrypoint(recipe: str, preset: str, seed: int, name: str, extra: list[str] 
     `--resume auto`: a re-submitted (or requeued, preempted) job continues its run from the last
     checkpoint instead of starting a second run in the same dir (which train() refuses)."""
     rn = run_name(name, preset, seed)
-    args = ["python", recipe, preset, "--train.seed", str(seed),
+    args = ["python", recipe, "--preset", preset, "--train.seed", str(seed),
             "--train.log.run-dir", f"{output_root}/{rn}", "--train.log.no-progress", "--resume", "auto", *extra]
     return " ".join(shlex.quote(a) for a in args)
 

@@ -1,6 +1,6 @@
 """Train the Walker2D HL policy from scratch (same recipe as rabbit_ppo.py, other robot).
 
-    python recipes/walker2d_ppo.py default --train.log.run-dir runs/walker2d_ppo
+    python recipes/walker2d_ppo.py --preset default --train.log.run-dir runs/walker2d_ppo
 """
 
 import sys

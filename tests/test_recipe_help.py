@@ -44,4 +44,4 @@ def test_help_prints_usage_lines():
     out = _help("recipes/fig_slope_grid.py")
     assert "python recipes/fig_slope_grid.py --robot digit" in out and "--replot" in out
     out = _help("recipes/rabbit_ppo.py")  # tyro subcommands: the docstring and each preset's line
-    assert "python recipes/rabbit_ppo.py default --resume" in out and "paper's speed-reward width" in out
+    assert "python recipes/rabbit_ppo.py --preset default --resume" in out and "paper's speed-reward width" in out

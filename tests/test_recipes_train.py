@@ -39,7 +39,7 @@ def test_digit_ppo_smoke_and_cli(tmp_path):
     assert (ray.train.collector.backend, ray.train.collector.ray_address, ray.train.collector.workers) == \
         ("ray", "10.0.0.1:6379", 32) and ray.train.ppo.lr == 1e-4
     assert digit_ppo.parse(["--preset", "quick", "--resume", "runs/x"]).resume == "runs/x"
-    # the positional preset of cluster.submit's job command
+    # the --preset of cluster.submit's job command
     from cluster.submit import entrypoint  # noqa: PLC0415
 
     cmd = entrypoint("recipes/digit_ppo.py", "smoke", 3, "digit", ["--collector", "ray", "--workers", "8"])
