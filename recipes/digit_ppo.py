@@ -28,6 +28,7 @@ import sys
 import tyro
 from task_space_ppo import Config, main
 
+from envs import robot_traits
 from tsl_rl.collect import CollectorConfig
 from tsl_rl.policy import PolicyConfig
 from tsl_rl.ppo import PPOConfig
@@ -50,7 +51,7 @@ def digit_preset(name: str) -> Config:
     (tests)."""
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; expected one of {PRESETS}")
-    policy = PolicyConfig(hidden=256)
+    policy = PolicyConfig(hidden=robot_traits("digit").hidden)  # the paper's 2 x 256 LSTMs (RobotTraits)
     cores = os.cpu_count() or 1
     if name == "default":
         return Config(train=TrainConfig(iterations=1000, steps_per_iter=150, policy=policy,
