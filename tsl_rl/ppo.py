@@ -175,7 +175,10 @@ def gradient_noise(grads: list[tuple[torch.Tensor, int]]) -> dict:
         tr(S)  ~ (mean|g_i|^2 - |g_big|^2) / (1 / B_small - 1 / B_big)
     Logged as grad_sq_est and grad_trace_cov_est; the noise scale B_simple = tr(S) / |G|^2 (in
     samples) is the batch size beyond which more samples per step stop helping. Each iteration's
-    estimates are noisy: average both over iterations before dividing. Nan with fewer than 2
+    estimates are noisy: average both over iterations before dividing. The g_i come after the
+    optimizer steps of the minibatches before them, not at one set of weights, which biases |G|^2
+    low (Digit's paper3 run: below zero on average); scripts/digit_ppo/gradient_noise.py measures
+    at fixed weights. Nan with fewer than 2
     equal minibatches. Reads the gradients only (no effect on the update)."""
     sizes = {b for _, b in grads}
     if len(grads) < 2 or len(sizes) != 1:
