@@ -169,7 +169,7 @@ class PPO:
 def gradient_noise(grads: list[tuple[torch.Tensor, int]]) -> dict:
     """The actor's gradient noise (McCandlish et al. 2018, "An Empirical Model of Large-Batch
     Training", appendix A) from the first epoch's minibatch gradients g_i of B_small samples each,
-    taken at the same weights up to that epoch's steps, and their mean, the gradient of the whole
+    each taken after the previous minibatches' steps, and their mean, the gradient of the whole
     batch of B_big = n B_small samples:
         |G|^2  ~ (B_big |g_big|^2 - B_small mean|g_i|^2) / (B_big - B_small)
         tr(S)  ~ (mean|g_i|^2 - |g_big|^2) / (1 / B_small - 1 / B_big)
