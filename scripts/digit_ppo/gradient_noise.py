@@ -37,7 +37,7 @@ from envs import EnvFactory
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, make_collector, seed_collector
 from tsl_rl.policy import ActorCritic, PolicyConfig
-from tsl_rl.ppo import PPO, PPOConfig
+from tsl_rl.ppo import PPO, PPOConfig, gradient_noise
 from tsl_rl.train import TrainingEnvFactory
 
 
@@ -113,12 +113,9 @@ def main(path: str, seed: int = 12345, perms: int = 4, batches: int = 0) -> None
         gs, ts = [], []
         for _ in range(perms):
             grads = actor_gradients(ppo, segs, torch.randperm(n), b)
-            k = len(grads)
-            b_small, b_big = b * L, k * b * L
-            g = torch.stack(grads)
-            small_sq, big_sq = float((g * g).sum(-1).mean()), float(g.mean(0).pow(2).sum())
-            gs.append((b_big * big_sq - b_small * small_sq) / (b_big - b_small))
-            ts.append((small_sq - big_sq) / (1.0 / b_small - 1.0 / b_big))
+            est = gradient_noise([(g, b * L) for g in grads])  # the trainer's estimator, at fixed weights
+            gs.append(est["grad_sq_est"])
+            ts.append(est["grad_trace_cov_est"])
         g2, tr = float(np.mean(gs)), float(np.mean(ts))
         pooled_g += gs
         pooled_t += ts
