@@ -209,23 +209,27 @@ def policy_steps(slope: float, vy: float = 0.0) -> None:
     print("\n".join(rows))
 
 
-def alip_falls(vx: float, vy: float, slope: float) -> None:
-    env = make_env("digit", num_worlds=4, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope, slope),
-                   low_level="python", **start_kw())
+def alip_walk(vx: float, vy: float, slope: float, **env_kw):
+    """4 worlds of the ALIP planner for 9 s at (v_x, v_y) on `slope`: when each fell (-1: not) and
+    the walked (v_x, v_y) of each world over the last 4.5 s (nan when it fell before)."""
+    env = make_env("digit", num_worlds=4, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope, slope), **env_kw)
     planner = alip3d_planner_for(env)
     env.set_seed(0)
     td, fell, vs = env.reset(), np.full(4, -1.0), []
     for t in range(300):
         td = env.step(planner(td))["next"]
-        term = td["terminated"].numpy().reshape(-1)
-        fell[(fell < 0) & term] = (t + 1) * env.dt_hl
+        fell[(fell < 0) & td["terminated"].numpy().reshape(-1)] = (t + 1) * env.dt_hl
         if t >= 150:
-            vs.append(env.info["v_avg"][:, 0].copy())
+            vs.append(env.info["v_avg"][:, :2].copy())
         if (fell >= 0).all():
             break
-    walked = np.mean(vs, 0)[fell < 0] if vs else []
+    return fell, np.mean(vs, 0) if vs else np.full((4, 2), np.nan)
+
+
+def alip_falls(vx: float, vy: float, slope: float) -> None:
+    fell, walked = alip_walk(vx, vy, slope, low_level="python", **start_kw())
     print(f"({vx:+.1f}, {vy:+.1f}) m/s on {slope:+.0f} deg, {start_kw()}: {int((fell >= 0).sum())} of 4 fall "
-          f"(at {np.round(fell[fell >= 0], 2)} s); walked v_x {np.round(walked, 2)} m/s")
+          f"(at {np.round(fell[fell >= 0], 2)} s); walked v_x {np.round(walked[fell < 0, 0], 2)} m/s")
 
 
 GRID = ((0.5, 0.5, -10), (0.5, -0.5, -10), (-0.5, 0, -10), (1, 0, -10), (0, 0, -10), (0.5, 0, -10),
@@ -239,24 +243,13 @@ def alip_grid() -> None:
     gait = {**kw.pop("gait", {}), **gait}
     total, cells = 0, []
     for vx, vy, slope in GRID:
-        env = make_env("digit", num_worlds=4, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope, slope),
-                       low_level="compiled", tsid=tsid, gait=gait, **kw)
-        planner = alip3d_planner_for(env)
-        env.set_seed(0)
-        td, fell, vs = env.reset(), np.full(4, -1.0), []
-        for t in range(300):
-            td = env.step(planner(td))["next"]
-            fell[(fell < 0) & td["terminated"].numpy().reshape(-1)] = (t + 1) * env.dt_hl
-            if t >= 150:
-                vs.append(env.info["v_avg"][:, :2].copy())
-            if (fell >= 0).all():
-                break
+        fell, walked = alip_walk(vx, vy, slope, low_level="compiled", tsid=tsid, gait=gait, **kw)
         n = int((fell >= 0).sum())
         total += n
         cell = f"({vx:+.1f}, {vy:+.1f}, {slope:+d} deg): {n}"
-        if vs and (fell < 0).any():
-            walked = np.mean(vs, 0)[fell < 0].mean(0)
-            cell += f" v ({walked[0]:+.2f}, {walked[1]:+.2f})"
+        if (fell < 0).any():
+            w = walked[fell < 0].mean(0)
+            cell += f" v ({w[0]:+.2f}, {w[1]:+.2f})"
         cells.append(cell)
     print(f"TSID {tsid}, gait {gait}, {kw}: {total} of {4 * len(GRID)} worlds fall\n  " + "\n  ".join(cells))
 
