@@ -85,9 +85,9 @@ def run_env(robot: str, worlds: int, steps: int, row: str, record: bool = False)
             def __getattr__(self, name):
                 return getattr(ctl, name)
 
-            def __call__(self, *args):
+            def control(self, *args):  # the low-level interface (tsl_rl/control/interface.py)
                 t = time.perf_counter()
-                out = ctl(*args)
+                out = ctl.control(*args)
                 env.controller_time += time.perf_counter() - t
                 return out
 

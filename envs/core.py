@@ -9,6 +9,7 @@ import numpy as np
 from envs.randomization import Randomizer
 from envs.robots import get_robot, load_model
 from envs.world import World, task_model
+from tsl_rl.control.interface import check_low_level
 from tsl_rl.observation import alip_observation, average_velocity
 
 SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
@@ -50,6 +51,8 @@ class WorldsCore:
         self.cfg = cfg
         n = cfg.num_worlds
         self.model, self.robot, self.task, self.worlds = self._build_worlds(cfg, model)
+        for k, w in enumerate(self.worlds):
+            w.index = k
         if cfg.terrain.ground_friction > 0:
             w0 = self.worlds[0]
             self.model.geom_friction[[w0.floor_geom, *w0.foot_geom], 0] = cfg.terrain.ground_friction
@@ -265,13 +268,25 @@ class TaskSpaceCoreBase(WorldsCore):
     - `_begin_hl_step(i, action)` -> the action its tick loop runs (command the gait);
     - `_compiled_step(i)` -> True where a compiled loop runs the whole HL step, then
       `_hl_step_compiled(i, action)`;
-    - `_check_touchdown(i)` and `_tick_control(i)` -> (torques, saturated entries) for one tick;
+    - `_check_touchdown(i)` and `_tick_references(i)` -> the tick's task-space references for the
+      gait's stance leg (tsl_rl/control/interface.py: PlanarReferences or TSIDTargets);
     - `_observe(idx)`, ending in `_observe_task_space(...)`.
 
-    `self.controller` is the per-tick low level: `__call__(...) -> (torques, saturated)` and a
-    `last_fallback` flag (tsl_rl/control/fl.py, idqp.py, tsid.py, fast_tsid.py)."""
+    `self.controller` is the per-tick low level, one interface for every robot and formulation
+    (tsl_rl/control/interface.py): `control(world, stance, references) -> (torques, saturated)`,
+    `last_fallback` and `reset(world)`, which every world's reset calls."""
 
     REWARD_TERMS = ("r_vx", "r_vy", "r_Lcom", "r_a")
+
+    @property
+    def controller(self):
+        """The per-tick low level (tsl_rl/control/interface.py); a wrapper set here (a recorder, a
+        timer) must define `control` itself, else TypeError."""
+        return self._controller
+
+    @controller.setter
+    def controller(self, controller) -> None:
+        self._controller = check_low_level(controller, self.cfg.low_level)
 
     def _init_randomization(self, obs_dim: int) -> None:
         """Randomizer (every world then simulates its own model copy, envs/randomization.py) and the
@@ -297,6 +312,12 @@ class TaskSpaceCoreBase(WorldsCore):
         return dr
 
     # ------------------------------------------------------------------ step
+    def _reset_worlds(self, idx) -> None:
+        for i in idx:  # solver state must not carry over resets (exact resume)
+            self.controller.reset(int(i))
+        for i in idx:
+            self._reset_world(i)
+
     def _step_core(self, clipped, n_clipped):
         for i in range(self.cfg.num_worlds):
             self._run_checked(i, self._hl_step, clipped[i])
@@ -319,11 +340,12 @@ class TaskSpaceCoreBase(WorldsCore):
 
     def _tick_loop(self, i):
         """The HL step's ticks in Python (the compiled loops run the same sequence)."""
-        w, ctrl = self.worlds[i], self.controller
+        w, ctrl, g = self.worlds[i], self.controller, self.gaits[i]
         saturated = non_foot = fallback = 0
         for _ in range(self.cfg.episode.ticks_per_step):
             self._check_touchdown(i)
-            u, sat = self._tick_control(i)
+            refs = self._tick_references(i)
+            u, sat = ctrl.control(w, g.stance, refs)
             saturated += sat
             fallback += ctrl.last_fallback
             w.step(self._delayed(i, u))

@@ -18,6 +18,7 @@ from envs.robots.digit_model import XML_PATH, load_digit
 from envs.world3d import DigitWorld, torso_rpy
 from tsl_rl import alip
 from tsl_rl.control import fast_tsid
+from tsl_rl.control.interface import STANCE_NAMES  # noqa: F401  (re-exported)
 from tsl_rl.control.pin_model import PinTwin
 from tsl_rl.control.tsid import TSIDConfig, TSIDTargets
 from tsl_rl.gait import GaitConfig
@@ -29,7 +30,6 @@ INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "p
              "episode_step": 1, "stance": 1, "saturated": 1, "clipped": 1, "crossing_guard": 1, "non_foot_contact": 1,
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
              "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
-STANCE_NAMES = ("left", "right")
 FIRST_STANCES = ("left", "right", "random")  # DigitConfig.first_stance
 
 
@@ -154,15 +154,6 @@ class DigitCore(TaskSpaceCoreBase):
                 "step_duration": cfg.gait.step_duration, "step_width": self.stance_width,
                 "action_low": cfg.action_low, "action_high": cfg.action_high, "hl_period": self.dt_hl}
 
-    def _reset_worlds(self, idx):
-        for i in idx:  # solver state must not carry over resets (exact resume)
-            if self._ft_gait is not None:
-                self.controller.reset(int(i))
-        if self._ft_gait is None:  # the Python TSID's solvers are shared by the worlds
-            self.controller.reset()
-        for i in idx:
-            self._reset_world(i)
-
     def _reset_world(self, i):
         cfg, rng, w, g = self.cfg, self._rng, self.worlds[i], self.gaits[i]
         self._new_episode(i)
@@ -251,7 +242,7 @@ class DigitCore(TaskSpaceCoreBase):
         if g.phase >= self.cfg.gait.touchdown_min_phase and self.worlds[i].foot_force(g.swing) > 0.0:
             self._touchdown(i)
 
-    def _tick_control(self, i):
+    def _tick_references(self, i) -> TSIDTargets:
         w, g = self.worlds[i], self.gaits[i]
         pc = w.sole_pos(g.stance)
         pitch, h, (pos, vel, acc) = g.advance(w.dt, w.com()[0])
@@ -259,10 +250,9 @@ class DigitCore(TaskSpaceCoreBase):
         if self.cfg.gait.height_follows_slope:  # above the ground under the base (GaitConfig)
             base_height += g.tan_alpha * (w.d.qpos[0] - pc[0])
             base_rate += g.tan_alpha * w.d.qvel[0]
-        targets = TSIDTargets(torso_rpy=np.array([0.0, pitch[0], 0.0]), base_height=base_height,
-                              base_height_rate=base_rate, swing_pos=pos, swing_vel=vel, swing_acc=acc,
-                              swing_rot=self._slope_rot[i], swing_xy_from_com=True)
-        return self.controller(*w.state(), STANCE_NAMES[g.stance], targets)
+        return TSIDTargets(torso_rpy=np.array([0.0, pitch[0], 0.0]), base_height=base_height,
+                           base_height_rate=base_rate, swing_pos=pos, swing_vel=vel, swing_acc=acc,
+                           swing_rot=self._slope_rot[i], swing_xy_from_com=True)
 
     def _hl_step_compiled(self, i, action):
         """The tick loop in C++ (the same sequence as _tick_loop, tsl_rl/control/_fasttsid.cpp)."""

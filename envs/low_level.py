@@ -1,14 +1,15 @@
 """Every task-space low level by name: what it solves, how it runs, which robots take it.
 
 A low level maps the robot's state and one 1 kHz tick's task-space references to motor torques
-plus counters. Its per-tick interface (what `TaskSpaceCoreBase._tick_loop`, envs/core.py, calls):
+plus counters, through one per-tick interface for every robot and formulation
+(tsl_rl/control/interface.py; `TaskSpaceCoreBase._tick_loop`, envs/core.py, calls it):
 
-    controller(<state>, <references>) -> (torques (nu,) N m, entries saturated this tick)
-    controller.last_fallback -> bool   the tick used the documented fallback (counted in
-                                       info/ll_fallback)
+    controller.control(world, stance, references) -> (torques (nu,) N m, entries saturated)
+    controller.last_fallback -> bool   the tick used the documented fallback (info/ll_fallback)
+    controller.reset(world)            called at every reset of world index `world`
 
-    planar robots: controller(d, stance, normal, y_d, yd_d, ydd_d)  (tsl_rl/control/fl.py)
-    Digit:         controller(q, v, stance name, TSIDTargets)       (tsl_rl/control/tsid.py)
+The references are the formulation's: planar `PlanarReferences` (FL, ID-QP), 3D `TSIDTargets`
+(TSID). The world gives the state (its MjData, ground normal, pinocchio state, index).
 
 A compiled low level also runs a whole HL step (gait + controller + physics for all ticks) in one
 call: the planar C FL (tsl_rl/control/fast.py) and the C++ TSID (tsl_rl/control/fast_tsid.py).
@@ -102,8 +103,9 @@ def per_tick_low_level(name: str) -> str:
 def register_low_level(name: str, factory: Callable, controller: str = "custom", dims: int = PLANAR,
                        replace: bool = False) -> None:
     """Add a Python per-tick low level: a config with `low_level=name` then runs factory(core) in
-    the Python tick loop (the interface in this module's docstring). A built-in one cannot be
-    replaced; a registration lives in this process."""
+    the Python tick loop. factory(core) returns a tsl_rl.control.interface.LowLevel (the interface
+    in this module's docstring; anything else is a TypeError when the env is built). A built-in one
+    cannot be replaced; a registration lives in this process."""
     if dims not in (PLANAR, SPATIAL):
         raise ValueError(f"dims must be {PLANAR} (planar robots) or {SPATIAL} (Digit), got {dims!r}")
     if name in BUILT_IN or (name in LOW_LEVELS and not replace):

@@ -18,6 +18,7 @@ from envs.world import World
 from tsl_rl.control.fast import FastLowLevel
 from tsl_rl.control.fl import FLConfig
 from tsl_rl.control.idqp import IDQPConfig
+from tsl_rl.control.interface import PlanarReferences
 from tsl_rl.gait import Gait, GaitConfig
 from tsl_rl.observation import OBS_DIM
 
@@ -182,14 +183,14 @@ class TaskSpaceCore(TaskSpaceCoreBase):
             else:
                 g.n_scuffs += 1
 
-    def _tick_control(self, i):
+    def _tick_references(self, i) -> PlanarReferences:
         w, g = self.worlds[i], self.gaits[i]
         y, yd, ydd = g.advance(w.dt)
         if self.cfg.gait.height_follows_slope and g.tan_alpha != 0.0:  # above the ground under the base (GaitConfig)
             pb, pc = w.base_pos(), w.contact_point(g.stance)
             y[1] += g.tan_alpha * (pb[0] - pc[0])
             yd[1] += g.tan_alpha * w.point_velocity(pb, w.task.torso_body)[0]
-        return self.controller(w.d, g.stance, w.normal, y, yd, ydd)
+        return PlanarReferences(y, yd, ydd)
 
     @property
     def stance(self) -> np.ndarray:

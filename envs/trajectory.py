@@ -49,7 +49,6 @@ class TrajectoryRecorder:
         self.env = env
         self.rows: dict[str, list] = {k: [] for k in ("world", "hl_step", "t", "stance", "qpos", "qvel", "tau",
                                                        "y_ref", "y", "contact", "fallback")}
-        self._world = 0
         self.digit = hasattr(env, "twin")
         if self.digit:
             self.outputs = DIGIT_OUTPUTS
@@ -58,13 +57,6 @@ class TrajectoryRecorder:
                 raise ValueError("the fast (C) low level has no per-tick hook: build the env with "
                                  "low_level='reference' (same rollout) or 'idqp' to record trajectories")
             self.outputs = PLANAR_OUTPUTS + (FLAT_FOOT_OUTPUTS if env.task.flat_feet else ())
-        tick_loop = env._tick_loop  # the Python per-tick loop (envs/core.py's TaskSpaceCoreBase)
-
-        def loop(i, _orig=tick_loop):
-            self._world = i
-            return _orig(i)
-
-        env._tick_loop = loop
         # wrapped, the Digit controller is no longer the bare compiled one: its HL steps take the
         # Python tick loop (DigitCore._compiled_step)
         self._ctl = env.controller
@@ -73,32 +65,28 @@ class TrajectoryRecorder:
     def __getattr__(self, name):  # the env reads counters (last_fallback ...) through the wrapper
         return getattr(self._ctl, name)
 
-    def __call__(self, *args):
-        i = self._world
-        w = self.env.worlds[i]
-        d = w.d
-        out = self._ctl(*args)
+    def control(self, world, stance: int, refs):
+        """The low-level interface (tsl_rl/control/interface.py): the wrapped controller's tick,
+        recorded."""
+        d = world.d
+        out = self._ctl.control(world, stance, refs)
         r = self.rows
-        r["world"].append(i)
-        r["hl_step"].append(int(self.env.episode_step[i]))
+        r["world"].append(world.index)
+        r["hl_step"].append(int(self.env.episode_step[world.index]))
         r["t"].append(float(d.time))
         r["qpos"].append(d.qpos.copy())
         r["qvel"].append(d.qvel.copy())
         r["tau"].append(np.array(out[0], float))
         r["fallback"].append(float(self._ctl.last_fallback))
         if self.digit:
-            q, v, stance_name, targets = args
-            stance = 0 if stance_name in ("left", "double") else 1
-            r["y_ref"].append(np.concatenate([targets.torso_rpy, [targets.base_height],
-                                              targets.swing_pos if targets.swing_pos is not None
-                                              else np.full(3, np.nan)]))
-            r["y"].append(self._digit_actual(w, stance))
-            r["contact"].append([float(w.foot_force(0) > 0), float(w.foot_force(1) > 0)])
+            r["y_ref"].append(np.concatenate([refs.torso_rpy, [refs.base_height],
+                                              refs.swing_pos if refs.swing_pos is not None else np.full(3, np.nan)]))
+            r["y"].append(self._digit_actual(world, stance))
+            r["contact"].append([float(world.foot_force(0) > 0), float(world.foot_force(1) > 0)])
         else:
-            d_, stance, normal, y_d = args[:4]
-            r["y_ref"].append(np.array(y_d, float))
-            r["y"].append(np.array(self._ctl.outputs.measure(d, stance, normal)[0], float))
-            r["contact"].append([float(w.foot_in_contact(0)), float(w.foot_in_contact(1))])
+            r["y_ref"].append(np.array(refs.y, float))
+            r["y"].append(np.array(self._ctl.outputs.measure(d, stance, world.normal)[0], float))
+            r["contact"].append([float(world.foot_in_contact(0)), float(world.foot_in_contact(1))])
         r["stance"].append(stance)
         return out
 

@@ -74,6 +74,7 @@ class WorldBase:
         self.push_force = np.zeros(3)
         self.push_window = (0.0, 0.0)  # [start, end) in s of world time
         self.on_step = None  # optional callable(MjData) after every tick of step() (recorders)
+        self.index = 0  # this world's index among its core's worlds (per-world low-level state)
         self.set_slope(0.0)
 
     # ------------------------------------------------------------------ ground and pushes

@@ -334,6 +334,43 @@ def test_a_planar_low_level_is_one_registration():
     assert envs.per_tick_low_level("fast") == "reference" and envs.per_tick_low_level("compiled") == "compiled"
 
 
+def test_a_low_level_answers_one_interface_and_a_forwarding_wrapper_is_refused():
+    """Every built-in low level answers tsl_rl.control.interface's control(world, stance,
+    references): the planar FL through it gives its __call__'s torques. A wrapper that only
+    forwards attributes (so that `control` would reach the wrapped controller and bypass it) is
+    refused when set on a core, and so is a factory's non-controller, each naming the low level."""
+    import pytest  # noqa: PLC0415
+
+    import envs  # noqa: PLC0415
+    from envs import low_level as ll  # noqa: PLC0415
+    from tsl_rl.control.interface import PlanarReferences  # noqa: PLC0415
+
+    env = envs.make_env("rabbit", num_worlds=1, low_level="reference")
+    env.set_seed(0)
+    env.reset()
+    w, g = env.worlds[0], env.gaits[0]
+    y, yd, ydd = (np.array(a, float) for a in g.advance(0.0))
+    u_call, _ = env.controller(w.d, g.stance, w.normal, y, yd, ydd)
+    u_iface, _ = env.controller.control(w, g.stance, PlanarReferences(y, yd, ydd))
+    assert np.array_equal(u_call, u_iface)
+
+    class Forwarding:
+        def __init__(self, ctl):
+            self.ctl = ctl
+
+        def __getattr__(self, name):
+            return getattr(self.ctl, name)
+
+    with pytest.raises(TypeError, match="'reference'.*control"):
+        env.controller = Forwarding(env.controller)
+    envs.register_low_level("not_a_controller", lambda c: (lambda *a: (np.zeros(4), 0)))
+    try:
+        with pytest.raises(TypeError, match="'not_a_controller'"):
+            envs.make_env("rabbit", num_worlds=1, low_level="not_a_controller")
+    finally:
+        ll.unregister_low_level("not_a_controller")
+
+
 def test_a_digit_low_level_is_one_registration():
     """The same for Digit: a registered 3D tick controller (a call-counting Python TSID) runs in
     DigitCore's Python tick loop, and walks exactly as the Python TSID does."""
@@ -346,9 +383,9 @@ def test_a_digit_low_level_is_one_registration():
         tsid = ll.LOW_LEVELS["python"].build(core)
 
         class Counting:
-            def __call__(self, *args):
+            def control(self, *args):
                 calls.append(1)
-                return tsid(*args)
+                return tsid.control(*args)
 
             def __getattr__(self, name):  # last_fallback, reset ...
                 return getattr(tsid, name)

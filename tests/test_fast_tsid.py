@@ -211,3 +211,26 @@ def test_height_follows_slope_in_cpp_as_in_python_and_walks_downhill():
             td = env.step(planner(td))["next"]
         flat.append(td["info", "base_pos"][0].numpy())
     assert np.array_equal(flat[0], flat[1])
+
+
+@pytest.mark.parametrize("qp", QP_SOLVERS)
+def test_compiled_per_tick_path_keeps_each_worlds_solvers(qp):
+    """With a per-tick hook (recorders), the compiled TSID runs in the Python tick loop through
+    the low-level interface (tsl_rl/control/interface.py), which passes each world's index (its
+    solvers): two worlds walking different commands step as they do in the C++ HL step."""
+    base = {}
+    for per_tick in (False, True):
+        env = make_env("digit", num_worlds=2, speed_range=(-0.3, 0.8), speed_resample_prob=0.0,
+                       slope_range_deg=(0.0, 0.0), tsid={"compiled_qp": qp})
+        env.set_seed(2)
+        if per_tick:
+            for w in env.worlds:
+                w.on_step = lambda d: None
+        planner, td = alip3d_planner_for(env), env.reset()
+        for _ in range(40):
+            assert env._compiled_step(0) is not per_tick
+            td = env.step(planner(td))["next"]
+        assert not td["terminated"].any()
+        base[per_tick] = td["info", "base_pos"].numpy()
+    assert abs(base[False][0, 0] - base[False][1, 0]) > 0.05  # the worlds walk apart
+    assert np.abs(base[False] - base[True]).max() < 1e-4

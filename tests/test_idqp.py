@@ -21,9 +21,9 @@ class Recorder:
     def __getattr__(self, k):
         return getattr(self.ctrl, k)
 
-    def __call__(self, d, stance, normal, *refs):
-        u, sat = self.ctrl(d, stance, normal, *refs)
-        n = np.array([normal[0], normal[2]])
+    def control(self, world, stance, refs):  # the low-level interface (tsl_rl/control/interface.py)
+        u, sat = self.ctrl.control(world, stance, refs)
+        n = np.array([world.normal[0], world.normal[2]])
         lam = self.ctrl.last_lambda[:2]  # force (x, z); flat feet append the moment
         self.ratio.append(abs(np.array([n[1], -n[0]]) @ lam) / max(n @ lam, 1e-9))
         self.raw.append(np.abs(self.ctrl.last_raw).max())

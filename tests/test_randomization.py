@@ -54,13 +54,16 @@ def test_delay_needs_a_python_low_level_and_delays_torques():
     commanded = []
     ctl = env.controller
 
-    def record(*a):
-        out = ctl(*a)
-        commanded.append(out[0].copy())
-        return out
+    class Record:
+        def __getattr__(self, name):  # last_fallback, reset
+            return getattr(ctl, name)
 
-    env.controller = record
-    env.controller.last_fallback = False
+        def control(self, *a):
+            out = ctl.control(*a)
+            commanded.append(out[0].copy())
+            return out
+
+    env.controller = Record()
     td = env.reset()
     env.step(alip_planner_for(env)(td))
     assert np.all(applied[0] == 0) and np.allclose(applied[3], commanded[0])

@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin  # noqa: F401  (loads libpinocchio_default, linked by soname)
 
 from tsl_rl.control.fast import extension_path
+from tsl_rl.control.interface import STANCE_NAMES, SpatialLowLevel
 from tsl_rl.control.tsid import COMPILED_QP_SOLVERS, STANCE_MODES, TaskSpaceID, TSIDTargets
 from tsl_rl.gait import GaitConfig
 from tsl_rl.gait3d import Gait3D
@@ -149,8 +150,9 @@ def _placement(M: "pin.SE3") -> np.ndarray:
     return np.concatenate([np.asarray(M.rotation, float).ravel(), np.asarray(M.translation, float)])
 
 
-class FastTSID:
-    """Compiled twin of a configured `TaskSpaceID` (see the module docstring)."""
+class FastTSID(SpatialLowLevel):
+    """Compiled twin of a configured `TaskSpaceID` (see the module docstring; the low-level
+    interface: tsl_rl/control/interface.py)."""
 
     def __init__(self, reference: TaskSpaceID, worlds: int = 1):
         self.lib = library()
@@ -257,6 +259,10 @@ class FastTSID:
         q, v = np.ascontiguousarray(q, float), np.ascontiguousarray(v, float)
         self.lib.ft_terms(self._h, _ptr(q), _ptr(v), _ptr(M), _ptr(h))
         return M, h
+
+    def control(self, world, stance: int, references: TSIDTargets):
+        """The interface's tick on `world`'s state, with that world's solvers (world.index)."""
+        return self(*world.state(), STANCE_NAMES[stance], references, world=world.index)
 
     def __call__(self, q, v, stance: str, targets: TSIDTargets, world: int = 0):
         """Torques (nu,) for pinocchio state (q, v), as TaskSpaceID.__call__; `world` picks the

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from tsl_rl.control.interface import PlanarLowLevel
 from tsl_rl.control.outputs import PlanarOutputs, PlanarTaskModel
 
 
@@ -40,8 +41,9 @@ class FLConfig:
             raise ValueError(f"FLConfig gains must be >= 0, got kp={self.kp} kd={self.kd}")
 
 
-class FeedbackLinearization:
-    """Reference (pure Python/numpy) FL controller for one planar robot model."""
+class FeedbackLinearization(PlanarLowLevel):
+    """Reference (pure Python/numpy) FL controller for one planar robot model (the low-level
+    interface: tsl_rl/control/interface.py)."""
 
     def __init__(self, model: mujoco.MjModel, task: PlanarTaskModel, cfg: FLConfig):
         if len(cfg.kp) != task.n_outputs:

@@ -42,6 +42,7 @@ import mujoco
 import numpy as np
 import piqp
 
+from tsl_rl.control.interface import PlanarLowLevel
 from tsl_rl.control.outputs import PlanarOutputs, PlanarTaskModel
 
 
@@ -102,8 +103,9 @@ def foot_half_length(model: mujoco.MjModel, foot_geom) -> float:
     return min(sizes)
 
 
-class InverseDynamicsQP:
-    """ID-QP controller for one planar robot model; call like FeedbackLinearization. Flat feet
+class InverseDynamicsQP(PlanarLowLevel):
+    """ID-QP controller for one planar robot model; call like FeedbackLinearization (the low-level
+    interface: tsl_rl/control/interface.py). Flat feet
     need `sole_half_length` [m] > 0 (see foot_half_length)."""
 
     def __init__(self, model: mujoco.MjModel, task: PlanarTaskModel, kp, kd, cfg: IDQPConfig, mu: float,

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 import piqp
 
+from tsl_rl.control.interface import SpatialLowLevel
 from tsl_rl.control.pin_model import PinTwin
 
 STANCE_MODES = ("left", "right", "double")
@@ -122,8 +123,8 @@ def rpy_matrix(rpy) -> np.ndarray:
     return pin.rpy.rpyToMatrix(float(rpy[0]), float(rpy[1]), float(rpy[2]))
 
 
-class TaskSpaceID:
-    """TSID for the robot of `twin`.
+class TaskSpaceID(SpatialLowLevel):
+    """TSID for the robot of `twin` (the low-level interface: tsl_rl/control/interface.py).
 
     actuated_joints: joint names in actuator (ctrl) order; torque_limit: (nu,) N m; posture: (nq,)
     pinocchio configuration whose joint angles are the posture reference; toe_pairs: (pitch, roll)
@@ -186,10 +187,11 @@ class TaskSpaceID:
         self._modes = {}
         self._lower = np.tril_indices(self.nv, -1)
 
-    def reset(self) -> None:
+    def reset(self, world: int | None = None) -> None:
         """Forget the solvers (piqp's `update` keeps state from earlier solves, which changes
         later solutions at the tolerance level): envs call this on reset, so a run resumed from
-        a checkpoint steps exactly as the uninterrupted one."""
+        a checkpoint steps exactly as the uninterrupted one. The worlds share the solvers, so a
+        reset of any world (`world`) forgets them all."""
         self.solvers = {}
 
     # ------------------------------------------------------------------ kinematics
