@@ -7,6 +7,7 @@ on first use), so a deployment loop can use the numpy cores (envs/task_space_cor
 
 import copy
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from envs.low_level import LOW_LEVELS, low_levels, per_tick_low_level, register_low_level  # noqa: F401
@@ -29,24 +30,6 @@ def _digit_e2e_config(**kw):
     from envs.digit_end_to_end_core import DigitEndToEndConfig  # noqa: PLC0415  (imports pinocchio)
 
     return DigitEndToEndConfig.for_robot("digit", **kw)
-
-
-REGISTRY = {
-    "rabbit": ("envs.task_space:TaskSpaceEnv", lambda **kw: TaskSpaceConfig.for_robot("rabbit", **kw)),
-    "rabbit_real": ("envs.task_space:TaskSpaceEnv",
-                    lambda **kw: TaskSpaceConfig.for_robot("rabbit", variant="real", **kw)),
-    "walker2d": ("envs.task_space:TaskSpaceEnv", lambda **kw: TaskSpaceConfig.for_robot("walker2d", **kw)),
-    # the end-to-end joint-PD baseline (Siekmann et al. 2020 style)
-    "rabbit_e2e": ("envs.end_to_end:EndToEndEnv", lambda **kw: _e2e_config("rabbit", **kw)),
-    "walker2d_e2e": ("envs.end_to_end:EndToEndEnv", lambda **kw: _e2e_config("walker2d", **kw)),
-    # the 3D robot: TSID low level, mirrored lateral quantities (envs/digit_env.py)
-    "digit": ("envs.digit_env:DigitEnv", _digit_config),
-    "digit_e2e": ("envs.digit_end_to_end:DigitEndToEndEnv", _digit_e2e_config),
-}
-ALL_ENVS = tuple(REGISTRY)
-# the robot of each registered env (its geometry variant and the end-to-end baseline included)
-ENV_ROBOT = {"rabbit": "rabbit", "rabbit_real": "rabbit", "walker2d": "walker2d", "rabbit_e2e": "rabbit",
-             "walker2d_e2e": "walker2d", "digit": "digit", "digit_e2e": "digit"}
 
 
 # a planar robot's reference recording (RobotTraits.reference_recording): the Python FL, and a
@@ -72,41 +55,74 @@ class RobotTraits:
     reference_recording: dict = field(default_factory=lambda: copy.deepcopy(PLANAR_RECORDING))
 
 
-ROBOT_TRAITS = {
-    "rabbit": RobotTraits(lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0),
-                          reference_gait_speed=0.8, physics_dt=0.001, reference_recording=dict(PLANAR_RECORDING)),
-    "walker2d": RobotTraits(lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0),
-                            reference_gait_speed=0.5, physics_dt=0.001, reference_recording=dict(PLANAR_RECORDING)),
-    # Digit's committed references were recorded with the Python TSID before its regularisation
-    # was raised (w_reg 1e-7 -> 1e-4, w_reg_wrench 1e-7 -> 1e-5, d09e670): kept as recorded, so
-    # the end-to-end env's reward and its trained policies stay as they were
-    "digit": RobotTraits(lateral=True, hidden=256, low_level="TSID", train_slopes_deg=(0.0, 10.0),
-                         reference_gait_speed=0.8, physics_dt=0.001,
-                         reference_recording={"low_level": "python",
-                                              "tsid": {"w_com_xy": 0.0, "w_reg": 1e-7, "w_reg_wrench": 1e-7}}),
-}
+# env name -> ("module:EnvClass", default config factory); the env's robot; each robot's traits.
+# Filled by register_env (the built-in envs below, one call each)
+REGISTRY: dict[str, tuple[str, Callable]] = {}
+ENV_ROBOT: dict[str, str] = {}
+ROBOT_TRAITS: dict[str, RobotTraits] = {}
 
 
-def register_task_space_env(name: str, robot: str, traits: RobotTraits, max_slope_deg: float | None = None,
-                            replace: bool = False, **defaults) -> None:
-    """Register the planar task-space env `name` of robot `robot` (registered first with
-    envs.robots.register_robot) with the robot's traits, its measured slope limit (else
-    envs.core.DEFAULT_MAX_SLOPE_DEG) and config defaults (e.g. variant="real"). What adding a
-    planar robot takes: its constants and model, then this call (tests/test_env_contract.py builds
-    a toy kneed walker that way)."""
-    from envs.core import MAX_SLOPE_DEG  # noqa: PLC0415
+def register_env(name: str, robot: str, env_class: str, make_config: Callable, traits: RobotTraits | None = None,
+                 replace: bool = False) -> None:
+    """Register env `name` of robot `robot` (registered first with envs.robots.register_robot):
+    its EnvBase class ("module:Class") and default config factory (**overrides -> config). The
+    first env of a robot gives the robot's traits. A name already taken is refused unless
+    replace. A registration lives in this process (worker processes see the built-in ones)."""
     from envs.robots import ROBOTS  # noqa: PLC0415
 
     if robot not in ROBOTS:
         raise ValueError(f"robot {robot!r} is not registered (envs.robots.register_robot); known: {sorted(ROBOTS)}")
     if name in REGISTRY and not replace:
         raise ValueError(f"env {name!r} is already registered; pass replace=True to redefine it")
-    REGISTRY[name] = ("envs.task_space:TaskSpaceEnv",
-                      lambda **kw: TaskSpaceConfig.for_robot(robot, **{**defaults, **kw}))
+    if traits is None and robot not in ROBOT_TRAITS:
+        raise ValueError(f"env {name!r} is robot {robot!r}'s first: pass its RobotTraits")
+    REGISTRY[name] = (env_class, make_config)
     ENV_ROBOT[name] = robot
-    ROBOT_TRAITS[robot] = traits
-    if max_slope_deg is not None:
-        MAX_SLOPE_DEG[robot] = float(max_slope_deg)
+    if traits is not None:
+        ROBOT_TRAITS[robot] = traits
+
+
+def register_task_space_env(name: str, robot: str, traits: RobotTraits | None = None, replace: bool = False,
+                            **defaults) -> None:
+    """Register the planar task-space env `name` of robot `robot` (TaskSpaceEnv) with config
+    defaults (e.g. variant="real"). What adding a planar robot takes: its folder (constants, with
+    the measured slope limit, and model; envs/robots/__init__.py registers it) and this call
+    (tests/test_env_contract.py builds a toy kneed walker that way)."""
+    register_env(name, robot, "envs.task_space:TaskSpaceEnv",
+                 lambda **kw: TaskSpaceConfig.for_robot(robot, **{**defaults, **kw}), traits, replace)
+
+
+def register_end_to_end_env(name: str, robot: str, replace: bool = False, **defaults) -> None:
+    """Register the planar end-to-end joint-PD baseline `name` of robot `robot` (EndToEndEnv,
+    Siekmann et al. 2020 style), whose constants give its PD gains (joint_pd_gains)."""
+    from envs.robots import get_robot  # noqa: PLC0415
+
+    if not getattr(get_robot(robot), "joint_pd_gains", ()):
+        raise ValueError(f"robot {robot!r} has no joint_pd_gains in its constants: the end-to-end env needs them")
+    register_env(name, robot, "envs.end_to_end:EndToEndEnv", lambda **kw: _e2e_config(robot, **{**defaults, **kw}),
+                 None, replace)
+
+
+# the built-in envs, in this order
+register_task_space_env("rabbit", "rabbit", RobotTraits(
+    lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0), reference_gait_speed=0.8,
+    physics_dt=0.001, reference_recording=dict(PLANAR_RECORDING)))
+register_task_space_env("rabbit_real", "rabbit", variant="real")  # the thick-link geometry
+register_task_space_env("walker2d", "walker2d", RobotTraits(
+    lateral=False, hidden=128, low_level="FL", train_slopes_deg=(0.0, 0.0), reference_gait_speed=0.5,
+    physics_dt=0.001, reference_recording=dict(PLANAR_RECORDING)))
+register_end_to_end_env("rabbit_e2e", "rabbit")
+register_end_to_end_env("walker2d_e2e", "walker2d")
+# the 3D robot: TSID low level, mirrored lateral quantities (envs/digit_env.py). Digit's committed
+# references were recorded with the Python TSID before its regularisation was raised (w_reg 1e-7
+# -> 1e-4, w_reg_wrench 1e-7 -> 1e-5, d09e670): kept as recorded, so the end-to-end env's reward
+# and its trained policies stay as they were
+register_env("digit", "digit", "envs.digit_env:DigitEnv", _digit_config, RobotTraits(
+    lateral=True, hidden=256, low_level="TSID", train_slopes_deg=(0.0, 10.0), reference_gait_speed=0.8,
+    physics_dt=0.001, reference_recording={"low_level": "python",
+                                           "tsid": {"w_com_xy": 0.0, "w_reg": 1e-7, "w_reg_wrench": 1e-7}}))
+register_env("digit_e2e", "digit", "envs.digit_end_to_end:DigitEndToEndEnv", _digit_e2e_config)
+ALL_ENVS = tuple(REGISTRY)
 
 
 def robot_of(name: str) -> str:

@@ -16,12 +16,11 @@ SIM_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, w)) for w in (
     "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL"))
 
 
-# |slope| [deg] each robot's envs are accepted on: measured 2026-12-18 (reset, then 3 HL steps of
-# the mid-range action without a simulator failure, both signs, 5 deg grid): rabbit 60 (real
-# geometry 55), walker2d 30 (its stand pose stops converging at ~34), digit 55, every joint-PD
-# env 85; less a 5 deg margin. The paper tests to 20 deg (planar) and 10 deg (Digit).
-MAX_SLOPE_DEG = {"rabbit": 50.0, "walker2d": 25.0, "digit": 50.0}
-DEFAULT_MAX_SLOPE_DEG = 45.0  # a robot without a measurement
+def max_slope_deg(robot: str) -> float:
+    """|slope| [deg] the envs of registered robot `robot` are accepted on: its constants'
+    max_slope_deg, measured per robot (envs/robots/<robot>/constants.py; the joint-PD envs, which
+    reset and step to 85 deg, take their robot's)."""
+    return float(get_robot(robot).max_slope_deg)
 
 
 def validate_common(cfg) -> None:
@@ -30,10 +29,10 @@ def validate_common(cfg) -> None:
     if cfg.num_worlds < 1:
         raise ValueError(f"num_worlds must be >= 1, got {cfg.num_worlds}")
     slopes = cfg.terrain.slope_range_deg
-    limit = MAX_SLOPE_DEG.get(getattr(cfg, "robot", ""), DEFAULT_MAX_SLOPE_DEG)
+    limit = max_slope_deg(cfg.robot)
     if max(abs(float(x)) for x in slopes) > limit:
         raise ValueError(f"slope_range_deg {tuple(slopes)} is outside [-{limit:g}, {limit:g}] deg, the "
-                         f"slopes robot {getattr(cfg, 'robot', '?')!r} resets and steps on (MAX_SLOPE_DEG)")
+                         f"slopes robot {cfg.robot!r} resets and steps on (its constants' max_slope_deg)")
     if cfg.extra:
         raise ValueError(f"unknown {type(cfg).__name__} extra keys {sorted(cfg.extra)}")
 

@@ -44,7 +44,6 @@ pose (clock phase 0).
 from envs.base import WorldsEnv
 from envs.config import INITS  # noqa: F401  (re-exported: the env's public names)
 from envs.end_to_end_core import (  # noqa: F401  (re-exported: the env's public names)
-    DEFAULT_GAINS,
     INFO_KEYS,
     REWARD_TERMS,
     EndToEndConfig,

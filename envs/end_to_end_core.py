@@ -16,12 +16,13 @@ from envs.robots import get_robot, load_model
 REWARD_TERMS = ("r_orient", "r_joint", "r_vx")
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "phase": 1, "episode_step": 1, "step_count": 1,
              "saturated": 1, "clipped": 1, "non_foot_contact": 1, "sim_failure": 1}
-# PD gains per motor (N m/rad, N m s/rad): Siekmann's Cassie hip/knee 100/10 for hips and knees
-# (RABBIT's 32 kg is Cassie's), his foot gain 50/5 for Walker2D's ankles
-DEFAULT_GAINS = {
-    "rabbit": ((100.0, 100.0, 100.0, 100.0), (10.0, 10.0, 10.0, 10.0)),
-    "walker2d": ((100.0, 100.0, 50.0, 100.0, 100.0, 50.0), (10.0, 10.0, 5.0, 10.0, 10.0, 5.0)),
-}
+
+
+def default_gain_robots() -> list[str]:
+    """The registered robots whose constants give the end-to-end baseline's PD gains."""
+    from envs.robots import ROBOTS  # noqa: PLC0415
+
+    return sorted(n for n, r in ROBOTS.items() if getattr(r, "joint_pd_gains", ()))
 
 
 def validate_joint_pd(cfg, reward_terms) -> None:
@@ -39,7 +40,7 @@ class EndToEndConfig:
     robot: str
     variant: str
     episode: Episode  # 300 policy steps of 30 ticks (33.3 Hz, 9 s); fall limits from the robot's constants
-    # PD gains (for_robot: DEFAULT_GAINS), action range, reference, initial state
+    # PD gains (for_robot: the robot's constants' joint_pd_gains), action range, reference, initial state
     joint_pd: JointPD = field(default_factory=JointPD)
     num_worlds: int = 16
     # (r_pitch, r_joint, r_vx); speed width sigma_v as TaskSpaceEnv's
@@ -54,9 +55,10 @@ class EndToEndConfig:
     @classmethod
     def for_robot(cls, robot: str, **overrides) -> "EndToEndConfig":
         r = get_robot(robot)
-        if robot not in DEFAULT_GAINS:
-            raise ValueError(f"no end-to-end defaults for robot {robot!r}; expected one of {sorted(DEFAULT_GAINS)}")
-        kp, kd = DEFAULT_GAINS[robot]
+        if not getattr(r, "joint_pd_gains", ()):
+            raise ValueError(f"robot {robot!r} has no end-to-end PD gains (its constants' joint_pd_gains); expected "
+                             f"one of {default_gain_robots()}")
+        kp, kd = r.joint_pd_gains
         base = cls(robot=robot, variant=next(iter(r.variants)), joint_pd=JointPD(kp=kp, kd=kd),
                    episode=Episode(pitch_limit=r.pitch_limit, min_base_height=r.min_base_height))
         return replace_checked(base, **overrides)

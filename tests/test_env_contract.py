@@ -193,7 +193,7 @@ def toy_walker(tmp_path):
     feet), added the way a new robot is: its MJCF, its RobotConstants, register_robot (the generic
     MJCF builder) and register_task_space_env. Unregistered afterwards."""
     import envs  # noqa: PLC0415
-    from envs import core, robots  # noqa: PLC0415
+    from envs import robots  # noqa: PLC0415
     from envs.robots.spec import RobotConstants  # noqa: PLC0415
 
     (tmp_path / "toy.xml").write_text(TOY_XML)
@@ -205,13 +205,12 @@ def toy_walker(tmp_path):
         action_low=(-0.4, 0.0, -0.3, -0.08), action_high=(0.4, 0.0, 0.3, 0.04),
         fl_kp=(400.0, 400.0, 900.0, 900.0), fl_kd=(40.0, 40.0, 60.0, 60.0), pitch_limit=1.0, min_base_height=0.42,
         variants={"ideal": {}}, ik_seed={"hip_l": -0.3, "knee_l": 0.6, "hip_r": -0.3, "knee_r": 0.6},
-        shank_length=0.35)
+        shank_length=0.35, max_slope_deg=20.0)
     robots.register_robot(robot)
     envs.register_task_space_env("toy", "toy", envs.RobotTraits(lateral=False, hidden=128, low_level="FL",
-                                                                train_slopes_deg=(0.0, 0.0), reference_gait_speed=0.5),
-                                 max_slope_deg=20.0)
+                                                                train_slopes_deg=(0.0, 0.0), reference_gait_speed=0.5))
     yield "toy"
-    for table in (envs.REGISTRY, envs.ENV_ROBOT, envs.ROBOT_TRAITS, robots.ROBOTS, robots.BUILDERS, core.MAX_SLOPE_DEG):
+    for table in (envs.REGISTRY, envs.ENV_ROBOT, envs.ROBOT_TRAITS, robots.ROBOTS, robots.BUILDERS):
         table.pop("toy", None)
 
 

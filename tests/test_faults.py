@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from envs import ALL_ENVS, make_config, make_env
-from envs.core import MAX_SLOPE_DEG
+from envs.core import max_slope_deg
 from tsl_rl.control.idqp import IDQPConfig
 from tsl_rl.planners import alip_planner_for
 
@@ -72,11 +72,11 @@ def test_controller_failure_is_counted_per_episode():
 
 def _fuzz(name: str, worlds: int, steps: int, low_level: str, seed: int, inject_prob: float = 0.005) -> dict:
     """The combined stress: random actions with entries at +-1e9, NaN / inf actions, commands up to
-    +-50 m/s, slopes up to the robot's validated limit (envs.core.MAX_SLOPE_DEG), pushes up to
+    +-50 m/s, slopes up to the robot's validated limit (envs.core.max_slope_deg), pushes up to
     10 kN, injected divergences."""
     cfg0 = make_config(name)
     ll = {"low_level": low_level} if hasattr(cfg0, "low_level") else {}  # joint-PD envs: none
-    limit = MAX_SLOPE_DEG[cfg0.robot]
+    limit = max_slope_deg(cfg0.robot)
     lateral = {"speed_range_y": (-50.0, 50.0)} if hasattr(cfg0, "speed_range_y") else {}
     env = make_env(name, num_worlds=worlds, speed_range=(-50.0, 50.0), speed_resample_prob=0.2,
                    slope_range_deg=(-limit, limit), episode_steps=120, **lateral, **ll)
@@ -207,8 +207,8 @@ def test_bad_env_config_rejected(overrides, match):
     fault=("slopes beyond what a robot's envs reset on (e.g. 1000 deg; walker2d from ~34 deg, Digit from "
            "~55 deg)"),
     behaviour=("`ValueError` naming the range and the robot's limit at config time (rabbit 50, walker2d 25, "
-               "digit 50 deg: the measured reset limits, envs/core.py `MAX_SLOPE_DEG`, less 5 deg); before: a "
-               "reset failure that did not name the slope, or zero observations"),
+               "digit 50 deg: the measured reset limits, each robot's constants' `max_slope_deg`, less 5 deg); "
+               "before: a reset failure that did not name the slope, or zero observations"),
 )
 def test_slopes_beyond_what_reset_handles_are_named(name, slope):
     with pytest.raises(ValueError, match=r"slope_range_deg .* is outside \[-\d+, \d+\] deg"):

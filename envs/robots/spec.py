@@ -27,6 +27,7 @@ class RobotDescription(Protocol):
     pitch_limit: float  # rad: |torso pitch| >= this terminates
     min_base_height: float  # m: base height below this terminates
     variants: dict  # geometry variant -> {geom name: radius m}; the first is the default
+    max_slope_deg: float  # |slope| its envs accept: where it resets and steps (envs.core.validate_common)
 
 
 @dataclass(frozen=True)
@@ -58,3 +59,9 @@ class RobotConstants:
     shank_length: float = 0.0  # m, knee to point-foot contact (point feet only)
     # joint angles [rad] seeding the stand-pose IK on the knees-forward (human-like) branch
     ik_seed: dict = field(default_factory=dict)
+    # deg, |slope| its envs accept (envs.core.validate_common): measure it as the built-in robots'
+    # (envs/robots/rabbit/constants.py); the default is unmeasured
+    max_slope_deg: float = 45.0
+    # ((kp per motor N m/rad), (kd per motor N m s/rad)) of the end-to-end joint-PD baseline
+    # (envs.register_end_to_end_env); () = the robot has none
+    joint_pd_gains: tuple = ()

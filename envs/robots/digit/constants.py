@@ -159,6 +159,10 @@ class DigitConstants:
     action_high: tuple[float, float, float, float] = (0.6, 0.05, 0.2, 0.05)
     min_step_width: float = 0.10  # m, swing landing at least this far beside the stance sole
     variants: dict = field(default_factory=lambda: {"nominal": {}})  # one geometry: the committed MJCF
+    # |slope| [deg] its envs accept: measured 2026-12-18 (reset, then 3 HL steps of the mid-range
+    # action without a simulator failure, both signs, 5 deg grid): 55; less a 5 deg margin. The
+    # paper tests to 10 deg
+    max_slope_deg: float = 50.0
 
 
 ROBOT = DigitConstants()

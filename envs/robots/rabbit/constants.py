@@ -44,4 +44,11 @@ ROBOT = RobotConstants(
     # +y hinges: hip < 0 swings the thigh forward, knee > 0 is flexion
     ik_seed={"hip_l": -0.3, "knee_l": 0.6, "hip_r": -0.3, "knee_r": 0.6},
     shank_length=0.40,  # m, knee to contact point (foot spheres are moved to keep it)
+    # |slope| [deg] its envs accept: measured 2026-12-18 (reset, then 3 HL steps of the mid-range
+    # action without a simulator failure, both signs, 5 deg grid): 60 deg (the real geometry 55);
+    # less a 5 deg margin. The paper tests to 20 deg
+    max_slope_deg=50.0,
+    # end-to-end baseline PD gains per motor (hip, knee, hip, knee): Siekmann's Cassie hip/knee
+    # 100 / 10 (RABBIT's 32 kg is Cassie's)
+    joint_pd_gains=((100.0, 100.0, 100.0, 100.0), (10.0, 10.0, 10.0, 10.0)),
 )

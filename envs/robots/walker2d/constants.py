@@ -1,5 +1,5 @@
 """Walker2D constants. Body layout, masses and frictions are gymnasium 1.4's walker2d_v5.xml
-(loaded from the installed gymnasium and modified with mujoco.MjSpec in envs/robots/__init__.py):
+(loaded from the installed gymnasium and modified with mujoco.MjSpec in envs/robots/walker2d/model.py):
 
 - timestep 2 ms RK4 -> 1 ms implicitfast (1 kHz torque control, step1/step2 split);
 - motors gear 100 with ctrl in [-1, 1] -> gear 1 with ctrl in N m (+/-100 N m, the same limit);
@@ -48,4 +48,11 @@ ROBOT = RobotConstants(
     ik_seed={"thigh_joint": 0.3, "leg_joint": -0.6, "foot_joint": 0.3,
              "thigh_left_joint": 0.3, "leg_left_joint": -0.6, "foot_left_joint": 0.3},
     shank_length=0.0,
+    # |slope| [deg] its envs accept: measured 2026-12-18 (reset, then 3 HL steps of the mid-range
+    # action without a simulator failure, both signs, 5 deg grid): 30 deg (its stand pose stops
+    # converging at ~34); less a 5 deg margin. The paper tests to 20 deg
+    max_slope_deg=25.0,
+    # end-to-end baseline PD gains per motor (thigh, leg, foot; right then left): Siekmann's Cassie
+    # hip/knee 100 / 10, his foot gain 50 / 5 for the ankles
+    joint_pd_gains=((100.0, 100.0, 50.0, 100.0, 100.0, 50.0), (10.0, 10.0, 5.0, 10.0, 10.0, 5.0)),
 )
