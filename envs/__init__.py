@@ -63,7 +63,7 @@ ROBOT_TRAITS: dict[str, RobotTraits] = {}
 
 
 def register_env(name: str, robot: str, env_class: str, make_config: Callable, traits: RobotTraits | None = None,
-                 replace: bool = False) -> None:
+                 *, replace: bool = False) -> None:
     """Register env `name` of robot `robot` (registered first with envs.robots.register_robot):
     its EnvBase class ("module:Class") and default config factory (**overrides -> config). The
     first env of a robot gives the robot's traits. A name already taken is refused unless
@@ -72,6 +72,13 @@ def register_env(name: str, robot: str, env_class: str, make_config: Callable, t
 
     if robot not in ROBOTS:
         raise ValueError(f"robot {robot!r} is not registered (envs.robots.register_robot); known: {sorted(ROBOTS)}")
+    module, _, cls = env_class.partition(":")
+    if not module or not cls:
+        raise ValueError(f"env_class must be 'module:Class' (e.g. 'envs.task_space:TaskSpaceEnv'), got {env_class!r}")
+    if not callable(make_config):
+        raise ValueError(f"make_config must be a callable (**overrides -> config), got {make_config!r}")
+    if traits is not None and not isinstance(traits, RobotTraits):
+        raise ValueError(f"traits must be an envs.RobotTraits, got {type(traits).__name__}")
     if name in REGISTRY and not replace:
         raise ValueError(f"env {name!r} is already registered; pass replace=True to redefine it")
     if traits is None and robot not in ROBOT_TRAITS:
@@ -82,25 +89,46 @@ def register_env(name: str, robot: str, env_class: str, make_config: Callable, t
         ROBOT_TRAITS[robot] = traits
 
 
-def register_task_space_env(name: str, robot: str, traits: RobotTraits | None = None, replace: bool = False,
+def _config_factory(name: str, build: Callable, defaults: dict) -> Callable:
+    """The config factory of env `name`: build(**defaults, **overrides), checked now (a bad
+    default is an error at registration) and refusing an override of a fixed default (e.g.
+    rabbit_real's variant) by name."""
+    if "max_slope_deg" in defaults:
+        raise ValueError(f"env {name!r}: max_slope_deg is the robot's constant (RobotConstants.max_slope_deg), "
+                         f"not an env default")
+    if defaults:
+        build(**defaults)  # raises naming an unknown key or a bad value
+
+    def make(**kw):
+        fixed = sorted(set(kw) & set(defaults))
+        if fixed:
+            raise ValueError(f"env {name!r} fixes {fixed} ({ {k: defaults[k] for k in fixed} }); register another "
+                             f"env to change them")
+        return build(**defaults, **kw)
+
+    return make
+
+
+def register_task_space_env(name: str, robot: str, traits: RobotTraits | None = None, *, replace: bool = False,
                             **defaults) -> None:
-    """Register the planar task-space env `name` of robot `robot` (TaskSpaceEnv) with config
+    """Register the planar task-space env `name` of robot `robot` (TaskSpaceEnv) with fixed config
     defaults (e.g. variant="real"). What adding a planar robot takes: its folder (constants, with
     the measured slope limit, and model; envs/robots/__init__.py registers it) and this call
     (tests/test_env_contract.py builds a toy kneed walker that way)."""
     register_env(name, robot, "envs.task_space:TaskSpaceEnv",
-                 lambda **kw: TaskSpaceConfig.for_robot(robot, **{**defaults, **kw}), traits, replace)
+                 _config_factory(name, lambda **kw: TaskSpaceConfig.for_robot(robot, **kw), defaults), traits,
+                 replace=replace)
 
 
-def register_end_to_end_env(name: str, robot: str, replace: bool = False, **defaults) -> None:
+def register_end_to_end_env(name: str, robot: str, *, replace: bool = False, **defaults) -> None:
     """Register the planar end-to-end joint-PD baseline `name` of robot `robot` (EndToEndEnv,
     Siekmann et al. 2020 style), whose constants give its PD gains (joint_pd_gains)."""
     from envs.robots import get_robot  # noqa: PLC0415
 
     if not getattr(get_robot(robot), "joint_pd_gains", ()):
         raise ValueError(f"robot {robot!r} has no joint_pd_gains in its constants: the end-to-end env needs them")
-    register_env(name, robot, "envs.end_to_end:EndToEndEnv", lambda **kw: _e2e_config(robot, **{**defaults, **kw}),
-                 None, replace)
+    register_env(name, robot, "envs.end_to_end:EndToEndEnv",
+                 _config_factory(name, lambda **kw: _e2e_config(robot, **kw), defaults), replace=replace)
 
 
 # the built-in envs, in this order

@@ -43,7 +43,8 @@ DIGIT_OUTPUTS = ("torso_roll", "torso_pitch", "torso_yaw", "base_height", "swing
 
 
 class TrajectoryRecorder:
-    """Records every LL tick of `env` from now on (wraps its per-world HL step and controller)."""
+    """Records every LL tick of `env` from now on: it wraps the env's low level (its `control`,
+    tsl_rl/control/interface.py), which names the world (world.index) of each tick."""
 
     def __init__(self, env):
         self.env = env

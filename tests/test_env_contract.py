@@ -242,6 +242,34 @@ def test_a_new_planar_robot_is_its_constants_model_and_one_registration(toy_walk
         envs.register_task_space_env("toy2", "nobody", envs.robot_traits("toy"))
 
 
+def test_a_registration_checks_its_inputs_by_name():
+    """Registering an env checks what it is given now, not at the first make_env: a bad default
+    (an unknown key, the robot's max_slope_deg), a class path without ':'; an env's fixed default
+    (rabbit_real's variant) cannot be overridden; a robot's constants need a slope limit in
+    (0, 90) deg and PD gains of matching lengths."""
+    import dataclasses  # noqa: PLC0415
+
+    import envs  # noqa: PLC0415
+    from envs import robots  # noqa: PLC0415
+
+    with pytest.raises(ValueError, match="unknown TaskSpaceConfig keys"):
+        envs.register_task_space_env("bad", "rabbit", bogus=1)
+    with pytest.raises(ValueError, match="max_slope_deg is the robot's constant"):
+        envs.register_task_space_env("bad", "rabbit", max_slope_deg=20.0)
+    with pytest.raises(ValueError, match="module:Class"):
+        envs.register_env("bad", "rabbit", "TaskSpaceEnv", lambda **kw: None)
+    with pytest.raises(TypeError):  # replace is keyword-only: a positional 4th argument is refused
+        envs.register_task_space_env("bad", "rabbit", None, 20.0)
+    assert "bad" not in envs.REGISTRY
+    with pytest.raises(ValueError, match="fixes \\['variant'\\]"):
+        envs.make_config("rabbit_real", variant="ideal")
+    rabbit = robots.get_robot("rabbit")
+    for field, value in (("max_slope_deg", 0.0), ("max_slope_deg", 120.0), ("joint_pd_gains", ((1.0, 2.0), (1.0,)))):
+        with pytest.raises(ValueError, match=field):
+            robots.register_robot(dataclasses.replace(rabbit, name="bad", **{field: value}))
+    assert "bad" not in robots.ROBOTS
+
+
 def test_the_reference_gait_recorder_takes_a_new_planar_robot_as_it_is(toy_walker, tmp_path):
     """recipes/make_reference_gait.py reads the robot's registered traits (its recording settings,
     its planner from the env), so the toy walker registered at run time records a walking cycle:

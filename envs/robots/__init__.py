@@ -61,6 +61,14 @@ def register_robot(robot: RobotDescription, build_spec: Callable[[RobotDescripti
         raise ValueError(f"robot {robot.name!r} is already registered; pass replace=True to redefine it")
     if not robot.variants:
         raise ValueError(f"robot {robot.name!r} needs at least one geometry variant (e.g. variants={{'ideal': {{}}}})")
+    slope = getattr(robot, "max_slope_deg", None)
+    if not isinstance(slope, (int, float)) or not 0 < slope < 90:
+        raise ValueError(f"robot {robot.name!r}: max_slope_deg must be a number in (0, 90) deg (the slopes its envs "
+                         f"accept), got {slope!r}")
+    gains = getattr(robot, "joint_pd_gains", ())
+    if gains and (len(gains) != 2 or len(gains[0]) != len(gains[1]) or min(min(gains[0]), min(gains[1])) < 0):
+        raise ValueError(f"robot {robot.name!r}: joint_pd_gains must be ((kp per motor), (kd per motor)) of equal "
+                         f"length, >= 0; got {gains!r}")
     ROBOTS[robot.name] = robot
     BUILDERS[robot.name] = build_spec
 

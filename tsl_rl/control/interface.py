@@ -64,9 +64,11 @@ def check_low_level(controller, name: str):
     defines `control` (not found through an instance's __getattr__ forwarding, which would bypass
     a wrapper) and it has `last_fallback` and `reset`. A registered factory must return one
     (envs.register_low_level); the cores check every controller set on them."""
-    if (not callable(getattr(type(controller), "control", None)) or not hasattr(controller, "last_fallback")
-            or not callable(getattr(controller, "reset", None))):
-        raise TypeError(f"low level {name!r}: a {type(controller).__name__} is no low level: expected a class "
-                        f"defining control(world, stance, references), reset(world) and a last_fallback flag "
+    missing = [m for m, ok in (("control (defined by its class)", callable(getattr(type(controller), "control", None))),
+                               ("reset", callable(getattr(controller, "reset", None))),
+                               ("last_fallback", hasattr(controller, "last_fallback"))) if not ok]
+    if missing:
+        raise TypeError(f"low level {name!r}: a {type(controller).__name__} lacks {', '.join(missing)}; expected "
+                        f"control(world, stance, references), reset(world) and a last_fallback flag "
                         f"(tsl_rl.control.interface.LowLevel)")
     return controller
