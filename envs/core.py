@@ -23,9 +23,13 @@ def max_slope_deg(robot: str) -> float:
     return float(get_robot(robot).max_slope_deg)
 
 
-def validate_common(cfg) -> None:
+def validate_common(cfg, reward_terms: tuple[str, ...] = ()) -> None:
     """Checks of the fields every world env config has beyond its parts (each part of
-    envs/config.py checks its own fields); ValueError names the field and value."""
+    envs/config.py checks its own fields), and one reward weight per term of `reward_terms` (the
+    env's REWARD_TERMS); ValueError names the field and value."""
+    if reward_terms and len(cfg.reward.reward_weights) != len(reward_terms):
+        raise ValueError(f"reward_weights needs {len(reward_terms)} entries {reward_terms}, got "
+                         f"{tuple(cfg.reward.reward_weights)}")
     if cfg.num_worlds < 1:
         raise ValueError(f"num_worlds must be >= 1, got {cfg.num_worlds}")
     slopes = cfg.terrain.slope_range_deg

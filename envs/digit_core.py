@@ -92,7 +92,7 @@ class DigitConfig:
         return replace_checked(cls(), **overrides)
 
     def __post_init__(self):
-        validate_common(self)
+        validate_common(self, TaskSpaceCoreBase.REWARD_TERMS)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
         validate_digit(self)

@@ -27,10 +27,7 @@ def default_gain_robots() -> list[str]:
 
 def validate_joint_pd(cfg, reward_terms) -> None:
     """Checks every joint-PD env config shares beyond its parts (ValueError naming the field and value)."""
-    validate_common(cfg)
-    if len(cfg.reward.reward_weights) != len(reward_terms):
-        raise ValueError(f"reward_weights needs {len(reward_terms)} entries {reward_terms}, got "
-                         f"{cfg.reward.reward_weights}")
+    validate_common(cfg, reward_terms)
 
 
 @dataclass(frozen=True)

@@ -74,7 +74,7 @@ class TaskSpaceConfig:
         return replace_checked(base, **overrides)
 
     def __post_init__(self):
-        validate_common(self)
+        validate_common(self, TaskSpaceCoreBase.REWARD_TERMS)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
         compiled = low_level(self.low_level, PLANAR).compiled  # raises for an unknown name

@@ -33,6 +33,9 @@ class Config:
     # deg, the ground of the periodic SWEEP evaluation; None = the training slopes (one drawn per world)
     eval_slope_deg: float | None = None
     speed_reward_scale: float = 1.0  # m/s, width of the speed reward exp(-(e / scale)^2) (paper: 1)
+    # weights of the reward terms (r_vx, r_vy, r_Lcom, r_a), training and evaluation; () = the env's,
+    # the paper's (planar 0.6 / 0 / 0.2 / 0.2, Digit 0.3 / 0.3 / 0.2 / 0.2)
+    reward_weights: tuple[float, ...] = ()
     speed_resample_prob: float = 0.01  # training: per-HL-step probability of a new speed command
     speed_ramp_prob: float = 0.0  # training: fraction of the new commands reached by a 0.5-2 s linear ramp
     eval_seed: int = 900_001  # env seed of the eval worlds; training uses seed * 100003 + iteration
@@ -177,7 +180,8 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         env_overrides["gait"] = {"height_follows_slope": True, **env_overrides.get("gait", {})}
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
-              "slope_flat_prob": cfg.slope_flat_prob, **env_overrides}
+              "slope_flat_prob": cfg.slope_flat_prob,
+              **({"reward_weights": tuple(cfg.reward_weights)} if cfg.reward_weights else {}), **env_overrides}
     for key, value in envs.compiled_qp_overrides(name, cfg.compiled_qp).items():
         env_kw[key] = {**env_kw.get(key, {}), **value}
     eval_kw = dict(env_kw)

@@ -22,6 +22,21 @@ def test_task_space_ppo_smoke(robot, tmp_path):
     assert len(list((tmp_path / "checkpoints").glob("iter_*.pt"))) == 1
 
 
+def test_reward_weights_reach_training_and_evaluation(tmp_path):
+    """Config.reward_weights sets the reward terms' weights of the training and the evaluation env
+    (recipe.json); left empty, the env's own (the paper's) stay, so no earlier run's config changes;
+    a wrong length is refused naming the field."""
+    cfg = task_space_ppo.presets("rabbit")["smoke"]
+    assert cfg.reward_weights == ()
+    cfg = dataclasses.replace(cfg, reward_weights=(0.6, 0.0, 0.0, 0.4), train=dataclasses.replace(
+        cfg.train, iterations=1, log=dataclasses.replace(cfg.train.log, run_dir=str(tmp_path))))
+    task_space_ppo.main("rabbit", cfg)
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["train_env"]["reward_weights"] == recipe["eval_env"]["reward_weights"] == [0.6, 0.0, 0.0, 0.4]
+    with pytest.raises(ValueError, match="reward_weights"):
+        task_space_ppo.main("rabbit", dataclasses.replace(cfg, reward_weights=(1.0, 0.0)))
+
+
 def _digit_cfg(tmp_path, iterations, **log):
     cfg = digit_ppo.digit_preset("smoke")
     return dataclasses.replace(cfg, train=dataclasses.replace(
