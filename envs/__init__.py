@@ -68,10 +68,7 @@ def register_env(name: str, robot: str, env_class: str, make_config: Callable, t
     its EnvBase class ("module:Class") and default config factory (**overrides -> config). The
     first env of a robot gives the robot's traits. A name already taken is refused unless
     replace. A registration lives in this process (worker processes see the built-in ones)."""
-    from envs.robots import ROBOTS  # noqa: PLC0415
-
-    if robot not in ROBOTS:
-        raise ValueError(f"robot {robot!r} is not registered (envs.robots.register_robot); known: {sorted(ROBOTS)}")
+    _check_robot(robot)
     module, _, cls = env_class.partition(":")
     if not module or not cls:
         raise ValueError(f"env_class must be 'module:Class' (e.g. 'envs.task_space:TaskSpaceEnv'), got {env_class!r}")
@@ -89,15 +86,22 @@ def register_env(name: str, robot: str, env_class: str, make_config: Callable, t
         ROBOT_TRAITS[robot] = traits
 
 
-def _config_factory(name: str, build: Callable, defaults: dict) -> Callable:
-    """The config factory of env `name`: build(**defaults, **overrides), checked now (a bad
-    default is an error at registration) and refusing an override of a fixed default (e.g.
-    rabbit_real's variant) by name."""
+def _check_robot(robot: str) -> None:
+    from envs.robots import ROBOTS  # noqa: PLC0415
+
+    if robot not in ROBOTS:
+        raise ValueError(f"robot {robot!r} is not registered (envs.robots.register_robot); known: {sorted(ROBOTS)}")
+
+
+def _config_factory(name: str, robot: str, build: Callable, defaults: dict) -> Callable:
+    """The config factory of env `name` of robot `robot`: build(**defaults, **overrides), checked
+    now (a bad default is an error at registration) and refusing an override of a fixed default
+    (e.g. rabbit_real's variant) by name."""
+    _check_robot(robot)
     if "max_slope_deg" in defaults:
         raise ValueError(f"env {name!r}: max_slope_deg is the robot's constant (RobotConstants.max_slope_deg), "
                          f"not an env default")
-    if defaults:
-        build(**defaults)  # raises naming an unknown key or a bad value
+    build(**defaults)  # raises naming an unknown key, a bad value or a robot the env cannot take
 
     def make(**kw):
         fixed = sorted(set(kw) & set(defaults))
@@ -116,19 +120,16 @@ def register_task_space_env(name: str, robot: str, traits: RobotTraits | None = 
     the measured slope limit, and model; envs/robots/__init__.py registers it) and this call
     (tests/test_env_contract.py builds a toy kneed walker that way)."""
     register_env(name, robot, "envs.task_space:TaskSpaceEnv",
-                 _config_factory(name, lambda **kw: TaskSpaceConfig.for_robot(robot, **kw), defaults), traits,
+                 _config_factory(name, robot, lambda **kw: TaskSpaceConfig.for_robot(robot, **kw), defaults), traits,
                  replace=replace)
 
 
 def register_end_to_end_env(name: str, robot: str, *, replace: bool = False, **defaults) -> None:
     """Register the planar end-to-end joint-PD baseline `name` of robot `robot` (EndToEndEnv,
-    Siekmann et al. 2020 style), whose constants give its PD gains (joint_pd_gains)."""
-    from envs.robots import get_robot  # noqa: PLC0415
-
-    if not getattr(get_robot(robot), "joint_pd_gains", ()):
-        raise ValueError(f"robot {robot!r} has no joint_pd_gains in its constants: the end-to-end env needs them")
+    Siekmann et al. 2020 style), whose constants give its PD gains (joint_pd_gains; a robot without
+    them is refused by EndToEndConfig.for_robot)."""
     register_env(name, robot, "envs.end_to_end:EndToEndEnv",
-                 _config_factory(name, lambda **kw: _e2e_config(robot, **kw), defaults), replace=replace)
+                 _config_factory(name, robot, lambda **kw: _e2e_config(robot, **kw), defaults), replace=replace)
 
 
 # the built-in envs, in this order

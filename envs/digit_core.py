@@ -18,7 +18,6 @@ from envs.robots.digit_model import XML_PATH, load_digit
 from envs.world3d import DigitWorld, torso_rpy
 from tsl_rl import alip
 from tsl_rl.control import fast_tsid
-from tsl_rl.control.interface import STANCE_NAMES  # noqa: F401  (re-exported)
 from tsl_rl.control.pin_model import PinTwin
 from tsl_rl.control.tsid import TSIDConfig, TSIDTargets
 from tsl_rl.gait import GaitConfig

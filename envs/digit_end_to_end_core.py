@@ -9,8 +9,9 @@ import mujoco
 import numpy as np
 
 from envs.config import Commands, Episode, JointPD, Pushes, Reward, Terrain, replace_checked
+from envs.core import validate_common
 from envs.digit_core import DigitConfig, tilt_about, torso_rpy, validate_digit
-from envs.end_to_end_core import JointPDCore, make_position_servos, validate_joint_pd
+from envs.end_to_end_core import JointPDCore, make_position_servos
 from envs.reference_gait import load_references
 from envs.robots.digit import constants as C
 from envs.robots.digit_model import SIDES, load_digit
@@ -62,7 +63,7 @@ class DigitEndToEndConfig:
         return replace_checked(cls(), **overrides)
 
     def __post_init__(self):
-        validate_joint_pd(self, REWARD_TERMS)
+        validate_common(self, REWARD_TERMS)
         if not self.sigma_orient > 0:
             raise ValueError(f"sigma_orient must be > 0 rad, got {self.sigma_orient}")
         validate_digit(self)

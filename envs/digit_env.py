@@ -55,12 +55,12 @@ from envs.base import WorldsEnv
 from envs.digit_core import (  # noqa: F401  (re-exported: the env's public names)
     INFO_KEYS,
     REWARD_TERMS,
-    STANCE_NAMES,
     DigitConfig,
     DigitCore,
     tilt_about,
     torso_rpy,
 )
+from tsl_rl.control.interface import STANCE_NAMES  # noqa: F401  (re-exported: the env's public names)
 from tsl_rl.observation import OBS_DIM
 
 

@@ -50,7 +50,6 @@ from envs.end_to_end_core import (  # noqa: F401  (re-exported: the env's public
     EndToEndCore,
     JointPDCore,
     make_position_servos,
-    validate_joint_pd,
 )
 
 

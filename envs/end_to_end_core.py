@@ -25,11 +25,6 @@ def default_gain_robots() -> list[str]:
     return sorted(n for n, r in ROBOTS.items() if getattr(r, "joint_pd_gains", ()))
 
 
-def validate_joint_pd(cfg, reward_terms) -> None:
-    """Checks every joint-PD env config shares beyond its parts (ValueError naming the field and value)."""
-    validate_common(cfg, reward_terms)
-
-
 @dataclass(frozen=True)
 class EndToEndConfig:
     """Configuration of EndToEndEnv; build with `EndToEndConfig.for_robot(name, **overrides)`."""
@@ -61,7 +56,7 @@ class EndToEndConfig:
         return replace_checked(base, **overrides)
 
     def __post_init__(self):
-        validate_joint_pd(self, REWARD_TERMS)
+        validate_common(self, REWARD_TERMS)
         if not self.sigma_pitch > 0:
             raise ValueError(f"sigma_pitch must be > 0 rad, got {self.sigma_pitch}")
 

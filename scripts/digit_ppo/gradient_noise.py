@@ -133,13 +133,14 @@ def main(path: str, seed: int = 12345, perms: int = 4, batches: int = 0) -> None
     for k in range(1, batches):
         gk.append(actor_gradients(ppo, collect(seed + k), torch.arange(n), n)[0])
     g = torch.stack(gk)
-    mean = g.mean(0)
-    var = float(((g - mean) ** 2).sum(-1).sum() / (batches - 1))  # tr of one batch gradient's covariance
-    def g2_of(x):
-        m = x.mean(0)
-        return float(m.pow(2).sum()) - float(((x - m) ** 2).sum(-1).sum() / (len(x) - 1)) / len(x)
 
-    g2 = g2_of(g)
+    def noise(x):  # tr of one batch gradient's covariance, from the batches' spread
+        return float(((x - x.mean(0)) ** 2).sum(-1).sum() / (len(x) - 1))
+
+    def g2_of(x):
+        return float(x.mean(0).pow(2).sum()) - noise(x) / len(x)
+
+    var, g2 = noise(g), g2_of(g)
     # jackknife standard error of |G|^2 over the batches (needs 3 or more)
     jk = [g2_of(torch.cat([g[:i], g[i + 1:]])) for i in range(batches)] if batches >= 3 else [g2]
     se = float(np.sqrt((batches - 1) / batches * np.sum((np.array(jk) - np.mean(jk)) ** 2)))

@@ -30,8 +30,7 @@ from tsl_rl.rollout import rollout
 
 def _report(name: str, v_avg: np.ndarray, v_des: np.ndarray, term: np.ndarray) -> None:
     """v_avg, v_des, term: (T, N) arrays; steps after a world's first fall are left out."""
-    alive = ~np.maximum.accumulate(term, axis=0)
-    alive[1:] &= alive[:-1]  # the falling step itself counts, later ones do not
+    alive = ~np.maximum.accumulate(term, axis=0)  # before the fall: the falling step and later ones are out
     err = np.abs(v_avg - v_des)
     windows = [f"{err[a:a + 100][alive[a:a + 100]].mean():.3f}" if alive[a:a + 100].any() else "-"
                for a in range(0, len(err), 100)]

@@ -30,10 +30,10 @@ import numpy as np
 import pinocchio as pin
 import piqp
 
-from tsl_rl.control.interface import SpatialLowLevel
+from tsl_rl.control.interface import STANCE_NAMES, SpatialLowLevel
 from tsl_rl.control.pin_model import PinTwin
 
-STANCE_MODES = ("left", "right", "double")
+STANCE_MODES = (*STANCE_NAMES, "double")  # the interface's stance legs, then double support
 
 
 COMPILED_QP_SOLVERS = {"proxqp": 0, "eiquadprog": 1}  # TSIDConfig.compiled_qp -> _fasttsid's solver id
