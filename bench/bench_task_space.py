@@ -2,7 +2,7 @@
 
     python bench/bench_task_space.py [--robots rabbit walker2d digit] [--worlds 16] [--steps 150]
 
-Digit (envs/digit_env.py, 3D ALIP planner at 0.5 m/s) has three low levels: "tsid" (Python gait,
+Digit (envs/spatial_env.py, 3D ALIP planner at 0.5 m/s) has three low levels: "tsid" (Python gait,
 pinocchio + piqp TSID, the reference), "tsid_compiled" (the HL step's ticks in C++: pinocchio
 C++ + ProxQP, tsl_rl/control/fast_tsid.py) and "tsid_compiled_eiquadprog" (the same with
 eiquadprog's active-set QP solver, TSIDConfig.compiled_qp). The reference records its torques for

@@ -5,7 +5,7 @@ the first second of SWEEP when told +0.5 m/s.
 
 This probe builds a balanced stand (hip pitch, knee and toe pitch of both legs offset by a small
 Gauss-Newton solve so that the CoM is over the soles' midpoint, the soles stay flat and the base
-stays at the same height above them; tarsus = -knee kept), patches DigitWorld.stand in this
+stays at the same height above them; tarsus = -knee kept), patches SpatialWorld.stand in this
 process only (nothing of it is library code), and runs the 3D ALIP planner on SWEEP (5 worlds,
 flat, periodic-evaluation seed 900001) under both stands.
 
@@ -20,7 +20,7 @@ import numpy as np
 
 import envs
 from envs import world3d
-from envs.robots.digit_model import SIDES, nominal_qpos
+from envs.robots.digit.model import SIDES, nominal_qpos
 from envs.scenarios import SWEEP
 from tsl_rl.metrics import speed_response
 from tsl_rl.planners import alip_planner_for
@@ -66,7 +66,7 @@ def balanced_qpos(m) -> tuple[np.ndarray, np.ndarray, float]:
 
 
 def run(label: str, patched: bool):
-    orig = world3d.DigitWorld.stand
+    orig = world3d.SpatialWorld.stand
     if patched:
         def stand(self):
             mujoco.mj_resetData(self.m, self.d)
@@ -75,7 +75,7 @@ def run(label: str, patched: bool):
             mujoco.mj_kinematics(self.m, self.d)
             self.d.qpos[2] -= min(self.d.site_xpos[s][2] for s in self.sole)
             mujoco.mj_forward(self.m, self.d)
-        world3d.DigitWorld.stand = stand
+        world3d.SpatialWorld.stand = stand
     try:
         env = envs.make_env("digit", num_worlds=5, speed_profile=SWEEP, slope_range_deg=(0.0, 0.0),
                             episode_steps=300)
@@ -86,7 +86,7 @@ def run(label: str, patched: bool):
         print(f"{label}: CoM - sole midpoint at reset {w.com()[0] - mid[0]:+.3f} m (x)")
         logs = rollout(env, alip_planner_for(env), 300, seed=900_001, stop_on_done=False)
     finally:
-        world3d.DigitWorld.stand = orig
+        world3d.SpatialWorld.stand = orig
     term = logs["terminated"][..., 0]
     alive = (np.cumsum(term, 0) - term) == 0
     v = np.where(alive, logs["info/v_avg"][..., 0], np.nan)

@@ -20,10 +20,10 @@ def _e2e_config(robot, **kw):
     return EndToEndConfig.for_robot(robot, **kw)
 
 
-def _digit_config(**kw):
-    from envs.digit_core import DigitConfig  # noqa: PLC0415  (imports pinocchio)
+def _spatial_config(robot, **kw):
+    from envs.spatial_core import SpatialConfig  # noqa: PLC0415  (imports pinocchio)
 
-    return DigitConfig.for_robot("digit", **kw)
+    return SpatialConfig.for_robot(robot, **kw)
 
 
 def _digit_e2e_config(**kw):
@@ -93,15 +93,16 @@ def _check_robot(robot: str) -> None:
         raise ValueError(f"robot {robot!r} is not registered (envs.robots.register_robot); known: {sorted(ROBOTS)}")
 
 
-def _config_factory(name: str, robot: str, build: Callable, defaults: dict) -> Callable:
+def _config_factory(name: str, robot: str, build: Callable, defaults: dict, check: bool = True) -> Callable:
     """The config factory of env `name` of robot `robot`: build(**defaults, **overrides), checked
-    now (a bad default is an error at registration) and refusing an override of a fixed default
-    (e.g. rabbit_real's variant) by name."""
+    now unless not `check` (a bad default is an error at registration) and refusing an override of
+    a fixed default (e.g. rabbit_real's variant) by name."""
     _check_robot(robot)
     if "max_slope_deg" in defaults:
         raise ValueError(f"env {name!r}: max_slope_deg is the robot's constant (RobotConstants.max_slope_deg), "
                          f"not an env default")
-    build(**defaults)  # raises naming an unknown key, a bad value or a robot the env cannot take
+    if check:
+        build(**defaults)  # raises naming an unknown key, a bad value or a robot the env cannot take
 
     def make(**kw):
         fixed = sorted(set(kw) & set(defaults))
@@ -124,6 +125,21 @@ def register_task_space_env(name: str, robot: str, traits: RobotTraits | None = 
                  replace=replace)
 
 
+def register_spatial_env(name: str, robot: str, traits: RobotTraits | None = None, *, replace: bool = False,
+                         **defaults) -> None:
+    """Register the 3D task-space env `name` of 3D robot `robot` (SpatialEnv, TSID low level) with
+    fixed config defaults. What adding a 3D robot takes: its folder (SpatialConstants, MJCF and
+    SpatialParts; envs.robots.register_robot(..., spatial=...)) and this call (tests/test_spatial_robot.py
+    builds a toy 3D biped that way)."""
+    from envs.robots import spatial_parts  # noqa: PLC0415
+
+    spatial_parts(robot)  # raises for a planar or unknown robot
+    # defaults are checked now; without any, the config is built at first use (the 3D config
+    # imports pinocchio, which `import envs` does not)
+    make = _config_factory(name, robot, lambda **kw: _spatial_config(robot, **kw), defaults, check=bool(defaults))
+    register_env(name, robot, "envs.spatial_env:SpatialEnv", make, traits, replace=replace)
+
+
 def register_end_to_end_env(name: str, robot: str, *, replace: bool = False, **defaults) -> None:
     """Register the planar end-to-end joint-PD baseline `name` of robot `robot` (EndToEndEnv,
     Siekmann et al. 2020 style), whose constants give its PD gains (joint_pd_gains; a robot without
@@ -142,11 +158,11 @@ register_task_space_env("walker2d", "walker2d", RobotTraits(
     physics_dt=0.001, reference_recording=dict(PLANAR_RECORDING)))
 register_end_to_end_env("rabbit_e2e", "rabbit")
 register_end_to_end_env("walker2d_e2e", "walker2d")
-# the 3D robot: TSID low level, mirrored lateral quantities (envs/digit_env.py). Digit's committed
+# the 3D robot: TSID low level, mirrored lateral quantities (envs/spatial_env.py). Digit's committed
 # references were recorded with the Python TSID before its regularisation was raised (w_reg 1e-7
 # -> 1e-4, w_reg_wrench 1e-7 -> 1e-5, d09e670): kept as recorded, so the end-to-end env's reward
 # and its trained policies stay as they were
-register_env("digit", "digit", "envs.digit_env:DigitEnv", _digit_config, RobotTraits(
+register_spatial_env("digit", "digit", RobotTraits(
     lateral=True, hidden=256, low_level="TSID", train_slopes_deg=(0.0, 10.0), reference_gait_speed=0.8,
     physics_dt=0.001, reference_recording={"low_level": "python",
                                            "tsid": {"w_com_xy": 0.0, "w_reg": 1e-7, "w_reg_wrench": 1e-7}}))
@@ -193,7 +209,7 @@ def make_env(name: str, device: str = "cpu", **overrides):
 # the numpy core under each env class (no torch, no TorchRL): what the Gymnasium adapter and
 # deployment loops drive
 CORES = {"envs.task_space:TaskSpaceEnv": "envs.task_space_core:TaskSpaceCore",
-         "envs.digit_env:DigitEnv": "envs.digit_core:DigitCore",
+         "envs.spatial_env:SpatialEnv": "envs.spatial_core:SpatialCore",
          "envs.end_to_end:EndToEndEnv": "envs.end_to_end_core:EndToEndCore",
          "envs.digit_end_to_end:DigitEndToEndEnv": "envs.digit_end_to_end_core:DigitEndToEndCore"}
 

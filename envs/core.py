@@ -263,7 +263,7 @@ class WorldsCore:
 
 
 class TaskSpaceCoreBase(WorldsCore):
-    """The HL step every task-space core shares (the planar TaskSpaceCore and the 3D DigitCore):
+    """The HL step every task-space core shares (the planar TaskSpaceCore and the 3D SpatialCore):
     the world loop with its simulator-failure checks, the Python per-tick loop (touchdown check,
     gait references, low-level controller, actuation delay, physics), domain randomization at
     reset, and the observation / reward tail. A robot's core supplies the hooks:

@@ -22,11 +22,11 @@ TensorDict contract (batch_size [N]; float32; nj = 20 motors in actuator order):
     reward       (N, 1)  w . [r_orient, r_joint, r_vx, r_vy], each in [0, 1]:
         r_orient = exp(-(roll^2 + pitch^2 + yaw^2) / sigma_orient^2) (Siekmann: orientation, 0.30)
         r_joint  = exp(-mean_j (q_j - q_ref_j(phi))^2 / sigma_joint^2) over the motors (joints, 0.20)
-        r_vx, r_vy = exp(-((v_avg - v_d) / sigma_v)^2) per axis, v_avg as in DigitEnv (forward
+        r_vx, r_vy = exp(-((v_avg - v_d) / sigma_v)^2) per axis, v_avg as in SpatialEnv (forward
                    speed 0.20; his lateral term exp(-|v_y|) 0.20 becomes tracking of the commanded
                    v_y). His drift (0.05) and spring (0.05) terms are left out (v_y tracking covers
                    the drift; the reduced model's springs are rigid): weights (0.3, 0.2, 0.2, 0.2) / 0.9
-    done, terminated, truncated (N, 1): as DigitEnv (|torso roll| or |pitch| >= pitch_limit, base
+    done, terminated, truncated (N, 1): as SpatialEnv (|torso roll| or |pitch| >= pitch_limit, base
                           height above the lower sole < min_base_height, non-finite state;
                           truncated at episode_steps or a simulator failure)
     info/v_avg (N, 2), info/v_des (N, 2), info/base_pos (N, 3), info/phase (N, 1) clock phase,
@@ -35,11 +35,11 @@ TensorDict contract (batch_size [N]; float32; nj = 20 motors in actuator order):
     info/clipped, info/non_foot_contact, info/sim_failure (N, 1)
 
 Commands (v_x, v_y) from speed_range x speed_range_y (or speed_profile entries (t, v_x, v_y)),
-slopes from slope_range_deg, pushes, episode length and the NaN/shape action errors are DigitEnv's.
+slopes from slope_range_deg, pushes, episode length and the NaN/shape action errors are SpatialEnv's.
 Reset ("reference" init, Siekmann's): the reference state at a uniformly drawn clock phase, base at
 x = 0 (the reference's lateral sway kept), lowered or raised so the lower sole touches the ground
 (on a slope: the ground under it), motor-angle and velocity noise, tarsus = -knee restored; "stand":
-DigitEnv's nominal stand (clock phase 0).
+SpatialEnv's nominal stand (clock phase 0).
 """
 
 from envs.base import WorldsEnv

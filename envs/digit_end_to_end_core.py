@@ -10,12 +10,12 @@ import numpy as np
 
 from envs.config import Commands, Episode, JointPD, Pushes, Reward, Terrain, replace_checked
 from envs.core import validate_common
-from envs.digit_core import DigitConfig, tilt_about, torso_rpy, validate_digit
 from envs.end_to_end_core import JointPDCore, make_position_servos
 from envs.reference_gait import load_references
 from envs.robots.digit import constants as C
-from envs.robots.digit_model import SIDES, load_digit
-from envs.world3d import DigitWorld
+from envs.robots.digit.model import SIDES, load_digit
+from envs.spatial_core import SpatialConfig, tilt_about, torso_rpy, validate_spatial
+from envs.world3d import SpatialWorld
 
 REWARD_TERMS = ("r_orient", "r_joint", "r_vx", "r_vy")
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "phase": 1, "episode_step": 1, "step_count": 1,
@@ -51,7 +51,7 @@ class DigitEndToEndConfig:
     # v_x range; speed_profile ((t s, v_x, v_y m/s), ...)
     commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
     speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
-    terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # DigitEnv's training range
+    terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # the paper's training range
     pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
     init_qvel_std: float = 0.05  # rad/s per motor
     extra: dict = field(default_factory=dict)
@@ -66,7 +66,7 @@ class DigitEndToEndConfig:
         validate_common(self, REWARD_TERMS)
         if not self.sigma_orient > 0:
             raise ValueError(f"sigma_orient must be > 0 rad, got {self.sigma_orient}")
-        validate_digit(self)
+        validate_spatial(self)
 
 
 class DigitEndToEndCore(JointPDCore):
@@ -101,8 +101,8 @@ class DigitEndToEndCore(JointPDCore):
         # tarsus = -knee (the joint equality); restored after noise on the knee
         adr = {j: model.jnt_qposadr[model.joint(j).id] for s in SIDES for j in (f"tarsus_{s}", f"knee_{s}")}
         self._coupled = [(adr[f"tarsus_{s}"], adr[f"knee_{s}"]) for s in SIDES]
-        # v_avg over DigitEnv's window (a stride), so both methods are judged by the same speed
-        return model, low, high, 2 * DigitConfig().gait.step_duration
+        # v_avg over the task-space env's window (a stride), so both methods are judged by the same speed
+        return model, low, high, 2 * SpatialConfig().gait.step_duration
 
     def _init_joint_pd(self):
         self.phase = np.zeros(self.cfg.num_worlds)
@@ -110,7 +110,7 @@ class DigitEndToEndCore(JointPDCore):
 
     def _build_worlds(self, cfg, model):
         model = model if model is not None else load_digit()
-        return model, C.ROBOT, None, [DigitWorld(model, twin=_NO_TWIN) for _ in range(cfg.num_worlds)]
+        return model, C.ROBOT, None, [SpatialWorld("digit", model, twin=_NO_TWIN) for _ in range(cfg.num_worlds)]
 
     # ------------------------------------------------------------------ reset
     def _reset_world(self, i):
@@ -199,7 +199,7 @@ class DigitEndToEndCore(JointPDCore):
 
 
 class _NoTwin:
-    """Stands in for DigitWorld's pinocchio twin: the joint-PD env never asks for the TSID state."""
+    """Stands in for SpatialWorld's pinocchio twin: the joint-PD env never asks for the TSID state."""
 
     def state_from_mujoco(self, qpos, qvel):
         raise RuntimeError("DigitEndToEndEnv has no pinocchio twin")

@@ -1,6 +1,6 @@
 """Gymnasium adapters of the registered envs, for code outside TorchRL (SB3, CleanRL, your own loop).
 
-Both wrap the numpy cores (envs.make_core: envs/task_space_core.py, envs/digit_core.py and the
+Both wrap the numpy cores (envs.make_core: envs/task_space_core.py, envs/spatial_core.py and the
 end-to-end baselines' envs/end_to_end_core.py, envs/digit_end_to_end_core.py: the same physics, low
 level, observation and reward as the TorchRL env), so they import neither torch nor TorchRL:
 

@@ -18,13 +18,13 @@ low level with the same ticks, for trajectory dumps and randomized actuation del
 TSID has both (its per-tick call and a queue in C++).
 
 The config's `low_level` names one entry of LOW_LEVELS (planar: "fast", "reference", "idqp";
-Digit: "compiled", "python"); `register_low_level` adds a Python one.
+3D: "compiled", "python"); `register_low_level` adds a Python one.
 """
 
 from collections.abc import Callable
 from dataclasses import dataclass
 
-PLANAR, SPATIAL = 2, 3  # LowLevelSpec.dims: the planar TaskSpaceCore, the 3D DigitCore
+PLANAR, SPATIAL = 2, 3  # LowLevelSpec.dims: the planar TaskSpaceCore, the 3D SpatialCore
 
 
 @dataclass(frozen=True)
@@ -54,10 +54,11 @@ def _idqp(core):
 
 
 def _tsid(core):
-    """The Python TSID (pinocchio + piqp) about the standing pose of world 0 (posture task)."""
-    from envs.world3d import make_tsid  # noqa: PLC0415  (imports pinocchio)
+    """The Python TSID (pinocchio + piqp) of the core's robot (its SpatialParts.make_tsid) about
+    the standing pose of world 0 (posture task)."""
+    from envs.robots import spatial_parts  # noqa: PLC0415
 
-    return make_tsid(core.model, core.twin, core.cfg.tsid, core.worlds[0].state()[0])
+    return spatial_parts(core.cfg.robot).make_tsid(core.model, core.twin, core.cfg.tsid, core.worlds[0].state()[0])
 
 
 def _tsid_compiled(core):
@@ -107,7 +108,7 @@ def register_low_level(name: str, factory: Callable, controller: str = "custom",
     in this module's docstring; anything else is a TypeError when the env is built). A built-in one
     cannot be replaced; a registration lives in this process."""
     if dims not in (PLANAR, SPATIAL):
-        raise ValueError(f"dims must be {PLANAR} (planar robots) or {SPATIAL} (Digit), got {dims!r}")
+        raise ValueError(f"dims must be {PLANAR} (planar robots) or {SPATIAL} (3D robots), got {dims!r}")
     if name in BUILT_IN or (name in LOW_LEVELS and not replace):
         raise ValueError(f"low level {name!r} is already registered"
                          + ("" if name in BUILT_IN else "; pass replace=True to redefine it"))

@@ -194,7 +194,7 @@ class TaskSpaceCore(TaskSpaceCoreBase):
 
     @property
     def stance(self) -> np.ndarray:
-        """Each world's stance leg now (0 left, 1 right) on either low-level path, as DigitCore's
+        """Each world's stance leg now (0 left, 1 right) on either low-level path, as SpatialCore's
         `stance` array (read by per-tick recorders such as recipes/make_reference_gait.py)."""
         return np.array([self._gait_status(i)[0] for i in range(self.cfg.num_worlds)], dtype=int)
 

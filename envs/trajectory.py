@@ -1,7 +1,7 @@
 """Trajectory dumps: every LL tick of an evaluation (states, torques, task-space references and
 actuals, contacts) plus the HL steps, in one columnar .npz file for offline analysis.
 
-    rec = TrajectoryRecorder(env)          # TaskSpaceEnv (low_level "reference" or "idqp") or DigitEnv
+    rec = TrajectoryRecorder(env)          # TaskSpaceEnv (low_level "reference" or "idqp") or SpatialEnv
     logs = tsl_rl.rollout.rollout(env, policy, steps)
     rec.save("run.npz", logs)
 
@@ -59,7 +59,7 @@ class TrajectoryRecorder:
                                  "low_level='reference' (same rollout) or 'idqp' to record trajectories")
             self.outputs = PLANAR_OUTPUTS + (FLAT_FOOT_OUTPUTS if env.task.flat_feet else ())
         # wrapped, the Digit controller is no longer the bare compiled one: its HL steps take the
-        # Python tick loop (DigitCore._compiled_step)
+        # Python tick loop (SpatialCore._compiled_step)
         self._ctl = env.controller
         env.controller = self
 
@@ -93,7 +93,7 @@ class TrajectoryRecorder:
 
     @staticmethod
     def _digit_actual(w, stance: int) -> np.ndarray:
-        from envs.digit_core import torso_rpy  # noqa: PLC0415  (imports pinocchio)
+        from envs.spatial_core import torso_rpy  # noqa: PLC0415  (imports pinocchio)
 
         sw = w.sole_pos(1 - stance)
         com = w.com()

@@ -1,6 +1,6 @@
 """One MuJoCo world: a robot on a slope, 1 kHz stepping, contacts, pushes, state readout.
 
-`WorldBase` is what every world has, planar (`World`, here) and 3D (`envs.world3d.DigitWorld`):
+`WorldBase` is what every world has, planar (`World`, here) and 3D (`envs.world3d.SpatialWorld`):
 the model and its MjData (`m`, `d`, `dt`), the robot's constants, its base body (`base_body`:
 the torso, where pushes act) and mass, the foot and floor geoms, the tilted ground (`set_slope`,
 `alpha`, `normal`, `ground_height`), pushes (`set_push`, applied tick by tick), `step(ctrl)` (one
@@ -8,7 +8,7 @@ physics tick with actuator commands, then `on_step(d)` if set), `forward()`, and
 `foot_in_contact(leg)`, `foot_force(leg)`, `non_foot_contact()`, `contact_point(leg)`,
 `base_pos()`, `com()`, `torso_pitch()`, `point_velocity(point, body)` and
 `angular_momentum(point)`. The planar World adds the planar task model, its packed readout and
-the stand-pose IK; DigitWorld adds the pinocchio twin (`state()`) and the sole sites.
+the stand-pose IK; SpatialWorld adds the pinocchio twin (`state()`) and the sole sites.
 
 Planar stepping
 keeps the invariant "mj_step1 has run for the current state": kinematics, M, bias

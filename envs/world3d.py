@@ -1,5 +1,5 @@
-"""One MuJoCo world of the 3D robot (Digit): the model, its pinocchio twin and TSID, a slope,
-pushes, 1 kHz stepping and the readout the planners and the 3D env use.
+"""One MuJoCo world of a registered 3D robot (Digit; envs.robots.SPATIAL): the model, its pinocchio
+twin, a slope, pushes, 1 kHz stepping and the readout the planners and the 3D env use.
 
 Coordinates: world z up; the ground is a plane on a mocap body tilted by the slope alpha about +y
 (uphill toward +x), as in the planar worlds (envs/world.py). The TSID works on the pinocchio
@@ -10,26 +10,9 @@ twin's state (tsl_rl.control.pin_model: quaternion x y z w, base velocity in the
 import mujoco
 import numpy as np
 
-from envs.robots.digit import constants as C
-from envs.robots.digit_model import XML_PATH, load_digit, nominal_qpos
+from envs.robots import get_robot, load_model, model_path, spatial_parts
 from envs.world import WorldBase
 from tsl_rl.control.pin_model import PinTwin
-from tsl_rl.control.tsid import TaskSpaceID, TSIDConfig
-
-SIDE_NAMES = ("l", "r")
-
-
-def make_tsid(model: mujoco.MjModel, twin: PinTwin, cfg: TSIDConfig, posture_q: np.ndarray) -> TaskSpaceID:
-    """Digit's TSID: actuators in ctrl order with their MuJoCo limits, arms held at the posture,
-    toe pitch/roll through the toe-motor map, the foot box's sole size."""
-    names = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
-    toe_pairs = [(names.index(f"toe_pitch_{s}"), names.index(f"toe_roll_{s}")) for s in SIDE_NAMES]
-    arms = [f"{j}_{s}" for s in SIDE_NAMES for j in C.ARM_MOTORS]
-    half = C.FOOT_BOX["half"]  # box y is the sole's long axis
-    return TaskSpaceID(twin, cfg, names, model.actuator_ctrlrange[:, 1].copy(), posture_q,
-                       foot_frames=C.ROBOT.foot_sites, base_frame=C.ROBOT.base_site, arm_joints=arms,
-                       toe_pairs=toe_pairs, toe_map=C.TOE_MOTOR_MAP, toe_motor_limit=C.TOE_MOTOR_LIMIT,
-                       sole_half_size=(half[1], half[0]))
 
 
 def torso_rpy(quat) -> tuple[float, float, float]:
@@ -41,20 +24,28 @@ def torso_rpy(quat) -> tuple[float, float, float]:
     return float(roll), float(pitch), float(yaw)
 
 
-class DigitWorld(WorldBase):
-    """Digit on a slope in one MjData, with its pinocchio twin (the world API: envs.world)."""
+def make_twin(robot: str) -> PinTwin:
+    """The pinocchio twin of 3D robot `robot`, read from its MJCF file."""
+    return PinTwin(model_path(get_robot(robot)))
 
-    def __init__(self, model: mujoco.MjModel | None = None, twin: PinTwin | None = None):
-        model = model if model is not None else load_digit()
-        self.twin = twin if twin is not None else PinTwin(XML_PATH)
-        self._init_world(model, C.ROBOT, model.body(C.ROBOT.torso_body).id)  # the floating torso is the root
-        self.sole = tuple(self.m.site(s).id for s in C.ROBOT.foot_sites)
+
+class SpatialWorld(WorldBase):
+    """3D robot `robot` (default Digit) on a slope in one MjData, with its pinocchio twin (the world
+    API: envs.world); model and twin default to the robot's own."""
+
+    def __init__(self, robot: str = "digit", model: mujoco.MjModel | None = None, twin: PinTwin | None = None):
+        self.parts = spatial_parts(robot)  # raises naming the registered 3D robots
+        model = model if model is not None else load_model(robot)[0]
+        self.twin = twin if twin is not None else make_twin(robot)
+        constants = get_robot(robot)
+        self._init_world(model, constants, model.body(constants.torso_body).id)  # the floating torso is the root
+        self.sole = tuple(self.m.site(s).id for s in constants.foot_sites)
 
     def stand(self) -> None:
         """Nominal pose on flat ground, soles touching it, at rest."""
         mujoco.mj_resetData(self.m, self.d)
         self.set_slope(self.alpha)
-        self.d.qpos[:] = nominal_qpos(self.m)
+        self.d.qpos[:] = self.parts.nominal_qpos(self.m)
         mujoco.mj_kinematics(self.m, self.d)
         self.d.qpos[2] -= min(self.d.site_xpos[s][2] for s in self.sole)
         mujoco.mj_forward(self.m, self.d)

@@ -1,5 +1,5 @@
 """Train Digit's HL policy from scratch: LSTM PPO (2 x 256 units, the paper's Digit size) over the
-3D task-space env with the TSID low level (envs/digit_env.py). The project's main job.
+3D task-space env with the TSID low level (envs/spatial_env.py). The project's main job.
 
     python recipes/digit_ppo.py                                   # train here: multiprocess collector
                                                                   # sized to the cores, offline W&B,
@@ -16,7 +16,7 @@ range (one slope per evaluation world, 0..10 deg, drawn from the evaluation seed
 evaluation) with seeds never used for training. One Digit world step costs 30 TSID solves; the compiled low level
 (the default, tsl_rl/control/fast_tsid.py, with eiquadprog's QP solver; `--compiled-qp proxqp` takes
 ProxQP's, which every run before 2026-12-22 used) collects ~300 samples/s per core on this machine
-(bench/README.md), the Python reference (DigitConfig low_level="python") ~50. Long runs belong
+(bench/README.md), the Python reference (SpatialConfig low_level="python") ~50. Long runs belong
 on a cluster (cluster/README.md). The shared config and main are recipes/task_space_ppo.py's.
 """
 
@@ -88,7 +88,7 @@ def digit_preset(name: str) -> Config:
         # 'paper2' with what its seed 1 showed from rest on slopes (results/digit_ppo/README.md, the
         # start on a slope): every reset tilted the whole standing robot with the ground, so on
         # +10 deg it began 0.2 m (H sin(alpha)) behind its soles, already falling backward, and the
-        # policy's first steps were a recovery. Started upright instead (DigitConfig.upright_start),
+        # policy's first steps were a recovery. Started upright instead (SpatialConfig.upright_start),
         # the iteration-460 actor of paper2 no longer falls at (0.5, +0.5) m/s on +10 deg (0 of 4
         # worlds against 3 of 4). Training and evaluation both start upright.
         # And the base height follows the slope (GaitConfig.height_follows_slope): held above the

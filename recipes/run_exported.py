@@ -7,7 +7,7 @@ the deployment loop (what a robot's HL computer runs, with the simulator in plac
     python recipes/run_exported.py --onnx results/digit_ppo/digit_iter_000475.onnx --robot digit --speed-y 0.1
 
 The loop: observation (N, 9) from the numpy core (envs/task_space_core.py; Digit:
-envs/digit_core.py, TSID included), one onnxruntime call (obs, h, c) -> (mean action, h, c), one
+envs/spatial_core.py, TSID included), one onnxruntime call (obs, h, c) -> (mean action, h, c), one
 HL step; the recurrent state starts at zero and is zeroed where an episode ends (then that world is
 reset). With --realtime each HL step waits for its 30 ms slot and the loop reports missed
 deadlines. Prints speed tracking and falls. Flat ground, constant command.

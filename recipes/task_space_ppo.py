@@ -49,11 +49,11 @@ class Config:
     push_duration_s: tuple[float, float] = (0.1, 1.0)  # s, duration of the training pushes
     # Digit's compiled TSID QP solver ("eiquadprog" or "proxqp", TSIDConfig.compiled_qp); "" = the default
     compiled_qp: str = ""
-    # Digit's first stance leg at every reset ("left", "right" or "random", DigitConfig.first_stance;
+    # Digit's first stance leg at every reset ("left", "right" or "random", SpatialConfig.first_stance;
     # training and evaluation); "" = the env's default (left)
     first_stance: str = ""
     # Digit on a slope: start with the torso upright and the feet flat on the ground
-    # (DigitConfig.upright_start; training and evaluation); False = the env's default
+    # (SpatialConfig.upright_start; training and evaluation); False = the env's default
     upright_start: bool = False
     # on a slope: the base height reference above the ground under the base, not above the stance
     # contact (GaitConfig.height_follows_slope; training and evaluation); False = the env's default

@@ -6,8 +6,8 @@ import pinocchio as pin
 import pytest
 
 from envs.robots.digit import constants as C
-from envs.robots.digit_model import XML_PATH, build_xml, four_bar_tarsus, load_digit, nominal_qpos
-from envs.world3d import DigitWorld, make_tsid
+from envs.robots.digit.model import XML_PATH, build_xml, four_bar_tarsus, load_digit, make_tsid, nominal_qpos
+from envs.world3d import SpatialWorld
 from tsl_rl.control.pin_model import PinTwin
 from tsl_rl.control.tsid import TSIDConfig, TSIDTargets
 
@@ -23,7 +23,7 @@ def twin():
 
 
 def test_committed_xml_is_what_the_builder_writes():
-    assert XML_PATH.read_text() == build_xml(), "run `python -m envs.robots.digit_model` and commit digit.xml"
+    assert XML_PATH.read_text() == build_xml(), "run `python -m envs.robots.digit.model` and commit digit.xml"
 
 
 def test_mass_motors_and_limits(model):
@@ -75,7 +75,7 @@ def test_tarsus_follows_knee_as_the_four_bar_dictates(model, side):
         d.qpos[knee_adr] = sign * knee
         errors.append(four_bar_tarsus(model, d, side) + sign * knee)
     assert np.degrees(np.max(np.abs(errors))) < 0.05
-    w = DigitWorld(model)
+    w = SpatialWorld("digit", model)
     w.stand()
     for _ in range(200):  # no control: the robot sags and the knees move
         w.step(np.zeros(model.nu))
@@ -125,7 +125,7 @@ def test_pinocchio_twin_agrees_with_mujoco(model, twin):
 
 
 def test_tsid_stands_ten_seconds_and_recovers_from_a_push(model, twin):
-    w = DigitWorld(model, twin)
+    w = SpatialWorld("digit", model, twin)
     w.stand()
     ctl = make_tsid(model, twin, TSIDConfig(), w.state()[0])
     z0, com0 = w.d.qpos[2], w.com()[:2]
@@ -150,7 +150,7 @@ def test_tsid_retries_a_failed_updated_solver_fresh_before_the_fallback(model, t
     fresh solve's, not the PD fallback's. A fresh solver that fails still falls back."""
     import piqp  # noqa: PLC0415
 
-    w = DigitWorld(model, twin)
+    w = SpatialWorld("digit", model, twin)
     w.stand()
     targets = TSIDTargets(torso_rpy=np.zeros(3), base_height=w.d.qpos[2], com_xy=w.com()[:2])
     q, v = w.state()
@@ -249,7 +249,7 @@ def test_alip_planner_walks_digit_on_ten_degree_slopes(slope_deg, qp):
 
 
 def test_digit_walks_through_pushes():
-    """Pushes in the 3D env (DigitWorld.set_push at the torso): 0.2 s of 60 N forward, then 40 N
+    """Pushes in the 3D env (SpatialWorld.set_push at the torso): 0.2 s of 60 N forward, then 40 N
     sideways, at 0.5 m/s under the ALIP planner: no fall, speed recovered."""
     from envs import make_env  # noqa: PLC0415
     from tsl_rl.planners import alip3d_planner_for  # noqa: PLC0415
@@ -270,7 +270,7 @@ def test_digit_walks_through_pushes():
 
 
 def test_first_stance_right_mirrors_the_left_start_and_random_draws_both():
-    """DigitConfig.first_stance: "right" starts on the right sole, the CoM moving toward it (v_y < 0)
+    """SpatialConfig.first_stance: "right" starts on the right sole, the CoM moving toward it (v_y < 0)
     and the initial action the left sole's position in the mirrored frame (y < 0, inside the
     bounds); the ALIP planner walks 3 s from it. "random" draws both legs over resets, and the
     default "left" keeps the earlier initial action (y sign-flipped, clipped to the bound)."""
@@ -338,7 +338,7 @@ def test_the_uphill_limp_follows_the_first_stance_leg():
 
 @pytest.mark.parametrize("slope_deg", [10.0, -10.0])
 def test_upright_start_stands_on_the_slope_as_on_flat_ground(slope_deg):
-    """DigitConfig.upright_start: on a slope the reset pose keeps the torso upright and turns the feet
+    """SpatialConfig.upright_start: on a slope the reset pose keeps the torso upright and turns the feet
     flat on the ground, so the CoM sits over the soles as on flat ground (tilt_about's pose, the
     default, leans it H sin(alpha) downhill: 0.2 m behind the soles at +10 deg). The ALIP planner
     walks 3 s at 0.5 m/s from it."""

@@ -11,8 +11,8 @@ import torch
 
 from envs import make_env
 from envs.digit_end_to_end import OBS_DIM, REWARD_TERMS, default_gains
-from envs.digit_env import torso_rpy
 from envs.reference_gait import load_reference
+from envs.spatial_env import torso_rpy
 
 
 def test_digit_reference_gait_regenerates_bit_identically(tmp_path):

@@ -400,7 +400,7 @@ def test_a_low_level_answers_one_interface_and_a_forwarding_wrapper_is_refused()
 
 def test_a_digit_low_level_is_one_registration():
     """The same for Digit: a registered 3D tick controller (a call-counting Python TSID) runs in
-    DigitCore's Python tick loop, and walks exactly as the Python TSID does."""
+    SpatialCore's Python tick loop, and walks exactly as the Python TSID does."""
     import envs  # noqa: PLC0415
     from envs import low_level as ll  # noqa: PLC0415
 

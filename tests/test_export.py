@@ -108,8 +108,8 @@ def test_runtime_loop_without_torchrl_matches_native_rollout(tmp_path):
 
 
 def test_digit_runtime_loop_without_torchrl_matches_native_rollout(tmp_path):
-    """The same deployment loop for Digit: envs/digit_core.py (TSID included) from the ONNX file of
-    a (smoke-trained) Digit actor gives the native actor's actions on DigitEnv, with a lateral
+    """The same deployment loop for Digit: envs/spatial_core.py (TSID included) from the ONNX file of
+    a (smoke-trained) Digit actor gives the native actor's actions on SpatialEnv, with a lateral
     command, and imports no torch / TorchRL / tensordict."""
     pytest.importorskip("onnxruntime")
     import dataclasses  # noqa: PLC0415

@@ -73,7 +73,7 @@ def test_delay_needs_a_python_low_level_and_delays_torques():
 
 @pytest.mark.parametrize("low_level", ["compiled", "python"])
 def test_digit_worlds_draw_their_own_dynamics_and_still_walk(low_level):
-    """DigitEnv under randomization: per-world model copies redrawn at reset (logged as
+    """SpatialEnv under randomization: per-world model copies redrawn at reset (logged as
     info/dr_*), torques delayed by the drawn ticks; the nominal-model TSID under the 3D ALIP
     planner walks 3 s on every draw. Off by default: the shared nominal model, draws of 1."""
     dr = RandomizationConfig(enabled=True, delay_ticks=(2, 2), obs_noise_std=(0.005,))

@@ -41,7 +41,7 @@ def test_digit_dump(tmp_path):
     logs = rollout(env, alip3d_planner_for(env), 5, seed=0)
     cols, schema = load(rec.save(tmp_path / "digit.npz", logs))
     assert cols["tick/y"].shape == (150, 7) and cols["tick/tau"].shape == (150, 20)
-    assert schema["env"] == "DigitEnv" and len(schema["actuators"]) == 20
+    assert schema["env"] == "SpatialEnv" and len(schema["actuators"]) == 20
     assert np.abs(cols["tick/y"][:, 3] - cols["tick/y_ref"][:, 3]).max() < 0.05  # base height tracked
     assert np.all(cols["tick/contact"][:, 0] == 1.0)  # the left foot stands during the first step
 

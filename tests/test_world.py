@@ -46,7 +46,7 @@ WORLD_API = ("set_slope", "ground_height", "set_push", "step", "forward", "foot_
 
 @pytest.mark.parametrize("name", ["rabbit", "walker2d", "digit"])
 def test_one_world_api_planar_and_3d(name):
-    """The planar World and the 3D DigitWorld answer the same readout calls, with the same meaning:
+    """The planar World and the 3D SpatialWorld answer the same readout calls, with the same meaning:
     after a reset the robot stands upright on its feet (loaded once stepped, nothing else touching), its base
     above the CoM's ground point, the momentum about any point is the subtree sum's (an
     independent per-body sum) for any velocity, and a point's velocity is the Jacobian's."""
@@ -112,7 +112,7 @@ def test_push_applies_force_in_window():
 
 
 def test_one_world_api_for_the_planar_and_the_3d_robot():
-    """World (planar) and DigitWorld (3D) share WorldBase's API (envs/world.py): base body and
+    """World (planar) and SpatialWorld (3D) share WorldBase's API (envs/world.py): base body and
     mass, feet and floor geoms, the tilted ground, pushes applied tick by tick on the base body,
     step(ctrl), foot contacts."""
     from envs.world import WorldBase  # noqa: PLC0415

@@ -49,7 +49,7 @@ class GaitConfig:
     # touchdown as on flat ground (the contacts differ along the slope, parallel to the velocity).
     # Held above the contact, each downhill touchdown adds m dz v_x and starts the base dz too
     # high. The planar gait's swing-z target (p_x tan(alpha) below the base's H_nom + dh) assumes
-    # it. Applied per tick by the cores (envs/task_space_core.py, envs/digit_core.py) and the C / C++
+    # it. Applied per tick by the cores (envs/task_space_core.py, envs/spatial_core.py) and the C / C++
     # HL steps; equal on flat ground
     height_follows_slope: bool = False
 

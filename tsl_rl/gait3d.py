@@ -1,7 +1,7 @@
 """Gait generator of the 3D robot (Digit): step timing and task-space references for one world.
 
 The planar gait (tsl_rl.gait) in three dimensions, with the centre of mass as the reference point
-of the horizontal swing motion (the 3D ALIP state is the CoM's, see envs/digit_env.py):
+of the horizontal swing motion (the 3D ALIP state is the CoM's, see envs/spatial_env.py):
 
 - swing x and y (sole centre minus CoM, world axes) are quintics re-planned at each HL command
   from the current reference position, velocity and acceleration to the commanded landing point

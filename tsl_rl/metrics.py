@@ -38,7 +38,7 @@ def speed_rmse(obs, terminated, settle_steps: int = 0, axis: str = "x"):
     """RMSE of e_vx = v_avg - v_d (obs[..., 4]; axis "y": e_vy, obs[..., 5]) per world over the
     steps before its first fall, excluding the first `settle_steps` after each change of that
     axis' command. obs (T, N, 9) (the TaskSpaceEnv observation), terminated (T, N). Digit's
-    observation mirrors the lateral quantities with the stance leg (envs/digit_env.py), so v_y^d
+    observation mirrors the lateral quantities with the stance leg (envs/spatial_env.py), so v_y^d
     flips sign at each touchdown: axis "y" detects command changes on |v_y^d| (the error's square
     is mirror-invariant; a reversal to the same magnitude goes unnoticed)."""
     if axis not in ("x", "y"):
@@ -67,7 +67,7 @@ def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step
     torque-saturation fraction of LL ticks; non-foot-contact ticks; variance of v_avg_x about its
     command where the command has been constant for settle_steps [m^2/s^2].
     Touchdown instants come from info/phase: (k + 1) dt - phase_k T at the first HL step k of a
-    step. Needs TaskSpaceEnv info keys (DigitEnv's: max_slip_m is then nan)."""
+    step. Needs TaskSpaceEnv info keys (SpatialEnv's: max_slip_m is then nan)."""
     term = logs["terminated"][..., 0].astype(bool)
     alive = (np.cumsum(term, axis=0) - term) == 0
     steps, phase = logs["info/step_count"][..., 0], logs["info/phase"][..., 0]

@@ -101,7 +101,7 @@ def _alip_parameters(env) -> dict:
 
 @dataclass(frozen=True)
 class ALIP3DPlannerConfig:
-    """3D ALIP model (CoM state) and planner gains for the mirrored 3D env (envs/digit_env.py)."""
+    """3D ALIP model (CoM state) and planner gains for the mirrored 3D env (envs/spatial_env.py)."""
 
     mass: float  # kg
     height: float  # m, H: CoM height above the contact
@@ -177,7 +177,7 @@ class ALIP3DPlanner:
 
 
 def alip3d_planner_for(env, **overrides) -> ALIP3DPlanner:
-    """ALIP3DPlanner for a 3D task-space env (a DigitEnv-like one); overrides: other
+    """ALIP3DPlanner for a 3D task-space env (a SpatialEnv-like one); overrides: other
     ALIP3DPlannerConfig fields."""
     params = _alip_parameters(env)
     if params.pop("dims") != 3:

@@ -1,6 +1,8 @@
 """Named constants of one robot (data only). Each robot folder instantiates one: a planar robot a
-RobotConstants, Digit its DigitConstants; both are a RobotDescription."""
+RobotConstants, a 3D robot (Digit) a SpatialConstants; both are a RobotDescription. A 3D robot also
+gives the code the 3D core needs beside its constants (SpatialParts: its standing pose and TSID)."""
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -65,3 +67,50 @@ class RobotConstants:
     # ((kp per motor N m/rad), (kd per motor N m s/rad)) of the end-to-end joint-PD baseline
     # (envs.register_end_to_end_env); () = the robot has none
     joint_pd_gains: tuple = ()
+
+
+@dataclass(frozen=True)
+class SpatialConstants:
+    """Names, units and task-space gait parameters of a 3D robot with flat feet (the defaults of
+    its envs/spatial_core.py SpatialConfig; Digit's: envs/robots/digit/constants.py)."""
+
+    name: str
+    model_file: str  # MJCF in the robot folder (or an absolute path): MuJoCo and the pinocchio twin read it
+    total_mass: float  # kg (checked against the compiled model in tests)
+    nominal_base_height: float  # m, base above flat ground in the standing pose
+    physics_dt: float  # s, the model's timestep (the only one its envs run at)
+    torso_body: str  # the floating root body, whose roll and pitch terminate
+    base_site: str  # site at the base (the IMU): base height and pushes
+    foot_bodies: tuple[str, str]  # (left, right)
+    foot_sites: tuple[str, str]  # sole centres, x forward, z the sole normal
+    foot_geoms: tuple[str, str]  # geoms whose ground contact is a touchdown
+    pitch_limit: float  # rad: |torso pitch| or |roll| >= this terminates
+    min_base_height: float  # m: base height above the stance sole below this terminates
+    speed_range_x: tuple[float, float]  # m/s, commanded v_x
+    speed_range_y: tuple[float, float]  # m/s, commanded v_y
+    step_duration: float  # s, T
+    swing_clearance: float  # m above the start-end line at T/2
+    gait_height: float  # m, the gait's base height above the stance sole
+    touchdown_min_phase: float  # a swing-foot contact before this phase is not a touchdown
+    # HL action (p_sw_x, p_sw_y rel. CoM [m], torso pitch [rad], dh [m]) in the left-stance frame
+    # (the swing foot is the right one: p_sw_y < 0)
+    action_low: tuple[float, float, float, float]
+    action_high: tuple[float, float, float, float]
+    min_step_width: float  # m, swing landing at least this far beside the stance sole
+    variants: dict = field(default_factory=lambda: {"nominal": {}})  # geometry variant -> {geom: radius m}
+    max_slope_deg: float = 45.0  # |slope| its envs accept; measure it (the default is unmeasured)
+
+
+@dataclass(frozen=True)
+class SpatialParts:
+    """The code a 3D robot gives envs/spatial_core.py beside its SpatialConstants (registered with
+    envs.robots.register_robot(..., spatial=...)). Each callable is called with the robot's
+    compiled MjModel; the mirror convention is the core's (left and right swap with y -> -y)."""
+
+    # (model) -> qpos (nq,): the standing pose on flat ground, base upright at the nominal height
+    nominal_qpos: Callable
+    # (model, twin, TSIDConfig, posture q) -> tsl_rl.control.tsid.TaskSpaceID: the robot's TSID
+    # (actuators in ctrl order, limits, joints held at the posture, sole size)
+    make_tsid: Callable
+    # (left, right) joints that turn each sole about its y axis: the stand flat on a slope
+    foot_pitch_joints: tuple[str, str]

@@ -9,7 +9,7 @@ import torch
 
 from envs import make_env
 from envs.digit_end_to_end import default_gains
-from envs.robots.digit_model import load_digit
+from envs.robots.digit.model import load_digit
 
 kp0, kd0 = default_gains(load_digit())
 for sp, sd in [(1, 1), (2, 2), (4, 2), (4, 4), (8, 4), (8, 8)]:

@@ -4,7 +4,7 @@
     controller.last_fallback -> bool   the tick used the documented fallback (info/ll_fallback)
     controller.reset(world=None)       forget solver state of world index `world` (all: None)
 
-- `world`: the simulated world the tick runs in (envs/world.py's World or DigitWorld): its MjData
+- `world`: the simulated world the tick runs in (envs/world.py's World or SpatialWorld): its MjData
   `d`, ground normal `normal`, pinocchio state `state()` and index `index` among the core's
   worlds (a controller with per-world solver state, such as the compiled TSID, keys it by that).
 - `stance`: the stance leg, 0 left, 1 right.

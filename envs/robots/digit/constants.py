@@ -2,7 +2,7 @@
 from the Agility-exported Digit v3 MJCF (osudrl/roadrunner `digit-v3-new.xml`, "DG1") and its
 LLAPI limits ("DG2"). Units: m, kg, kg m^2, degrees where a name says `_deg`, N m, rad/s.
 
-Left side only; the right side follows the mirror rule (envs.robots.digit_model.mirror_*):
+Left side only; the right side follows the mirror rule (envs.robots.digit.model.mirror_*):
 body pos y -> -y, euler (a, b, c) -> (-a, b, -c), CoM y -> -y, Ixy and Iyz change sign, joint
 ranges [lo, hi] -> [-hi, -lo], joint axes unchanged in the local frames, nominal angles negated.
 
@@ -15,7 +15,7 @@ The model built from these tables is the "reduced" model of robot_facts section 
 - the masses of dropped parts are kept as jointless bodies welded to their parents at qpos0.
 """
 
-from dataclasses import dataclass, field
+from envs.robots.spec import SpatialConstants
 
 # ----------------------------------------------------------------------------------- bodies
 # name: (parent, pos m, euler deg (intrinsic x-y-z), mass kg, CoM m, fullinertia (Ixx Iyy Izz Ixy Ixz Iyz))
@@ -130,39 +130,34 @@ NOMINAL = {"hip_roll": 0.3330, "hip_yaw": -0.0266, "hip_pitch": 0.1924, "knee": 
            "shoulder_roll": -0.1055, "shoulder_pitch": 0.8949, "shoulder_yaw": -0.0086, "elbow": 0.0448}
 
 
-@dataclass(frozen=True)
-class DigitConstants:
-    """Names, units and gait parameters of the Digit model."""
-
-    name: str = "digit"
-    model_file: str = "digit.xml"
-    total_mass: float = 47.93  # kg, sum of the DG1 masses (checked against the compiled model)
-    nominal_base_height: float = 1.00  # m, torso origin above flat ground in the nominal pose
-    physics_dt: float = 0.001  # s; Agility's model uses 0.5 ms for its stiff rods and springs
-    torso_body: str = "torso"
-    base_site: str = "base"  # torso origin (the IMU)
-    foot_bodies: tuple[str, str] = ("toe_roll_l", "toe_roll_r")
-    foot_sites: tuple[str, str] = ("sole_l", "sole_r")  # sole centres, x forward, z sole normal
-    foot_geoms: tuple[str, str] = ("foot_l", "foot_r")
-    pitch_limit: float = 1.0  # rad, paper's termination
-    min_base_height: float = 0.5  # m
-    speed_range_x: tuple[float, float] = (-1.0, 1.5)  # m/s, paper's commands
-    speed_range_y: tuple[float, float] = (-0.5, 0.5)
-    # the task-space gait (envs/digit_core.py's DigitConfig reads these as its defaults)
-    step_duration: float = 0.4  # s, T
-    swing_clearance: float = 0.08  # m above the start-end line at T/2
-    gait_height: float = 0.97  # m, the gait's base height above the stance sole (0.03 below the stand)
-    touchdown_min_phase: float = 0.5  # a swing-foot contact before this phase is not a touchdown
+ROBOT = SpatialConstants(
+    name="digit",
+    model_file="digit.xml",
+    total_mass=47.93,  # kg, sum of the DG1 masses (checked against the compiled model)
+    nominal_base_height=1.00,  # m, torso origin above flat ground in the nominal pose
+    physics_dt=0.001,  # s; Agility's model uses 0.5 ms for its stiff rods and springs
+    torso_body="torso",
+    base_site="base",  # torso origin (the IMU)
+    foot_bodies=("toe_roll_l", "toe_roll_r"),
+    foot_sites=("sole_l", "sole_r"),  # sole centres, x forward, z sole normal
+    foot_geoms=("foot_l", "foot_r"),
+    pitch_limit=1.0,  # rad, paper's termination
+    min_base_height=0.5,  # m
+    speed_range_x=(-1.0, 1.5),  # m/s, paper's commands
+    speed_range_y=(-0.5, 0.5),
+    # the task-space gait (envs/spatial_core.py's SpatialConfig reads these as its defaults)
+    step_duration=0.4,  # s, T
+    swing_clearance=0.08,  # m above the start-end line at T/2
+    gait_height=0.97,  # m, the gait's base height above the stance sole (0.03 below the stand)
+    touchdown_min_phase=0.5,  # a swing-foot contact before this phase is not a touchdown
     # HL action (p_sw_x, p_sw_y rel. CoM [m], torso pitch [rad], dh [m]) in the left-stance frame
     # (the swing foot is the right one: p_sw_y < 0)
-    action_low: tuple[float, float, float, float] = (-0.6, -0.6, -0.2, -0.10)
-    action_high: tuple[float, float, float, float] = (0.6, 0.05, 0.2, 0.05)
-    min_step_width: float = 0.10  # m, swing landing at least this far beside the stance sole
-    variants: dict = field(default_factory=lambda: {"nominal": {}})  # one geometry: the committed MJCF
+    action_low=(-0.6, -0.6, -0.2, -0.10),
+    action_high=(0.6, 0.05, 0.2, 0.05),
+    min_step_width=0.10,  # m, swing landing at least this far beside the stance sole
+    variants={"nominal": {}},  # one geometry: the committed MJCF
     # |slope| [deg] its envs accept: measured 2026-12-18 (reset, then 3 HL steps of the mid-range
     # action without a simulator failure, both signs, 5 deg grid): 55; less a 5 deg margin. The
     # paper tests to 10 deg
-    max_slope_deg: float = 50.0
-
-
-ROBOT = DigitConstants()
+    max_slope_deg=50.0,
+)

@@ -37,8 +37,8 @@ schedules walk (0.5, 0) m/s for 3 s, then (0.5, v_y):
   (0.5, +0.5), (0.5, -0.5), (0.5, 0), (1, 0), (-0.5, 0), (0, 0) m/s: how many worlds fall, and when.
 
 In the environment: FIRST_STANCE=right (or random) starts every world on that leg instead of the
-left (DigitConfig.first_stance); UPRIGHT_START=1 starts upright on the slope
-(DigitConfig.upright_start); HEIGHT_FOLLOWS_SLOPE=1 holds the base height above the ground under
+left (SpatialConfig.first_stance); UPRIGHT_START=1 starts upright on the slope
+(SpatialConfig.upright_start); HEIGHT_FOLLOWS_SLOPE=1 holds the base height above the ground under
 the base (GaitConfig.height_follows_slope). The defaults are the env's.
 """
 

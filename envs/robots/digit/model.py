@@ -1,6 +1,6 @@
 """Build the Digit MJCF from envs/robots/digit/constants.py (the one source of its numbers).
 
-`python -m envs.robots.digit_model` rewrites envs/robots/digit/digit.xml; a test checks the
+`python -m envs.robots.digit.model` rewrites envs/robots/digit/digit.xml; a test checks the
 committed file equals what this module builds. MuJoCo loads that file (load_digit)
 and so does pinocchio (tsl_rl.control.pin_model), so both simulators read the same numbers.
 
@@ -18,8 +18,9 @@ import mujoco
 import numpy as np
 
 from envs.robots.digit import constants as C
+from envs.robots.spec import SpatialParts
 
-XML_PATH = Path(__file__).parent / "digit" / C.ROBOT.model_file
+XML_PATH = Path(__file__).parent / C.ROBOT.model_file
 SIDES = ("l", "r")
 _FLOOR_BIT, _LEFT_LEG_BIT = 1, 2
 
@@ -203,6 +204,26 @@ def build_xml() -> str:
 def load_digit() -> mujoco.MjModel:
     """Compile the committed MJCF."""
     return mujoco.MjModel.from_xml_path(str(XML_PATH))
+
+
+def make_tsid(model: mujoco.MjModel, twin, cfg, posture_q: np.ndarray):
+    """Digit's TSID (tsl_rl.control.tsid.TaskSpaceID on the pinocchio twin `twin` with TSIDConfig
+    `cfg`): actuators in ctrl order with their MuJoCo limits, arms held at the posture, toe pitch
+    and roll through the toe-motor map, the foot box's sole size."""
+    from tsl_rl.control.tsid import TaskSpaceID  # noqa: PLC0415  (imports pinocchio)
+
+    names = [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
+    toe_pairs = [(names.index(f"toe_pitch_{s}"), names.index(f"toe_roll_{s}")) for s in SIDES]
+    arms = [f"{j}_{s}" for s in SIDES for j in C.ARM_MOTORS]
+    half = C.FOOT_BOX["half"]  # box y is the sole's long axis
+    return TaskSpaceID(twin, cfg, names, model.actuator_ctrlrange[:, 1].copy(), posture_q,
+                       foot_frames=C.ROBOT.foot_sites, base_frame=C.ROBOT.base_site, arm_joints=arms,
+                       toe_pairs=toe_pairs, toe_map=C.TOE_MOTOR_MAP, toe_motor_limit=C.TOE_MOTOR_LIMIT,
+                       sole_half_size=(half[1], half[0]))
+
+
+# what the 3D core needs of Digit beside its constants (envs.robots.register_robot)
+PARTS = SpatialParts(nominal_qpos=nominal_qpos, make_tsid=make_tsid, foot_pitch_joints=("toe_pitch_l", "toe_pitch_r"))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""DigitEnv: the seed paper's HL task-space env for the 3D robot, natively batched over N worlds.
+"""SpatialEnv: the seed paper's HL task-space env for a 3D robot (Digit, or any robot registered with
+SpatialParts: envs.register_spatial_env), natively batched over N worlds.
 
 One env step is one HL step (33.3 Hz): the 4-d action goes to each world's 3D gait
 (tsl_rl.gait3d), then `ticks_per_step` (30) ticks of TSID (tsl_rl.control.tsid, pinocchio +
@@ -37,7 +38,7 @@ TensorDict contract (batch_size [N]; float32):
     info/dr_mass_scale, info/dr_friction, info/dr_torque_scale: the episode's domain-randomization
                           draws (1 when off)
 
-Reset: the nominal stand (envs.world3d.DigitWorld.stand), rotated with the ground for slopes,
+Reset: the nominal stand (envs.world3d.SpatialWorld.stand), rotated with the ground for slopes,
 left stance, and the lateral CoM velocity of the periodic ALIP gait at a left touchdown
 (w d tanh(w T / 2) toward the left foot, d = half the stance width), so the first step is an
 ordinary step; plus small joint-velocity noise. Commands (v_x, v_y) are drawn from speed_range and
@@ -52,11 +53,11 @@ The TSID keeps the nominal pinocchio twin, so every drawn quantity is unknown to
 
 
 from envs.base import WorldsEnv
-from envs.digit_core import (  # noqa: F401  (re-exported: the env's public names)
+from envs.spatial_core import (  # noqa: F401  (re-exported: the env's public names)
     INFO_KEYS,
     REWARD_TERMS,
-    DigitConfig,
-    DigitCore,
+    SpatialConfig,
+    SpatialCore,
     tilt_about,
     torso_rpy,
 )
@@ -64,10 +65,10 @@ from tsl_rl.control.interface import STANCE_NAMES  # noqa: F401  (re-exported: t
 from tsl_rl.observation import OBS_DIM
 
 
-class DigitEnv(DigitCore, WorldsEnv):
+class SpatialEnv(SpatialCore, WorldsEnv):
     """Batched 3D HL task-space env (see the module docstring): the numpy core
-    (envs/digit_core.py) under TorchRL's EnvBase."""
+    (envs/spatial_core.py) under TorchRL's EnvBase."""
 
-    def __init__(self, cfg: DigitConfig, device: str = "cpu"):
+    def __init__(self, cfg: SpatialConfig, device: str = "cpu"):
         WorldsEnv.__init__(self, cfg, OBS_DIM, cfg.action_low, cfg.action_high, 2 * cfg.gait.step_duration, device)
-        self._init_digit()
+        self._init_spatial()

@@ -1,7 +1,13 @@
-"""The numpy core of the 3D task-space env (no torch, no TorchRL): N Digit worlds, each HL step
-30 ticks of the 3D gait + TSID (pinocchio + piqp) + 1 kHz physics. envs/digit_env.py's DigitEnv
-puts TorchRL's EnvBase on top and holds the contract (keys, mirroring, reset); a deployment loop
-drives the core alone (recipes/run_exported.py --robot digit)."""
+"""The numpy core of the 3D task-space env (no torch, no TorchRL): N worlds of a registered 3D
+robot (Digit; envs.robots.SPATIAL), each HL step 30 ticks of the 3D gait + TSID (pinocchio + piqp)
++ 1 kHz physics. envs/spatial_env.py's SpatialEnv puts TorchRL's EnvBase on top and holds the
+contract (keys, mirroring, reset); a deployment loop drives the core alone
+(recipes/run_exported.py --robot digit).
+
+The robot enters through its registration only: its SpatialConstants give the config's defaults
+(`SpatialConfig.for_robot(name)`), its MJCF the MuJoCo model and the pinocchio twin, and its
+SpatialParts the standing pose, the TSID and the joints that turn the soles flat on a slope.
+"""
 
 
 from dataclasses import dataclass, field
@@ -13,12 +19,11 @@ from envs.config import Commands, Episode, Pushes, Reward, Terrain, replace_chec
 from envs.core import TaskSpaceCoreBase, validate_common
 from envs.low_level import SPATIAL, low_level
 from envs.randomization import RandomizationConfig
+from envs.robots import SpatialConstants, get_robot, load_model, spatial_parts
 from envs.robots.digit import constants as C
-from envs.robots.digit_model import XML_PATH, load_digit
-from envs.world3d import DigitWorld, torso_rpy
+from envs.world3d import SpatialWorld, make_twin, torso_rpy
 from tsl_rl import alip
 from tsl_rl.control import fast_tsid
-from tsl_rl.control.pin_model import PinTwin
 from tsl_rl.control.tsid import TSIDConfig, TSIDTargets
 from tsl_rl.gait import GaitConfig
 from tsl_rl.gait3d import Gait3D
@@ -29,24 +34,44 @@ INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "com_rel": 3, "L_com": 3, "p
              "episode_step": 1, "stance": 1, "saturated": 1, "clipped": 1, "crossing_guard": 1, "non_foot_contact": 1,
              "ll_fallback": 1, "ll_fallback_episode": 1, "sim_failure": 1,
              "dr_mass_scale": 1, "dr_friction": 1, "dr_torque_scale": 1}
-FIRST_STANCES = ("left", "right", "random")  # DigitConfig.first_stance
+FIRST_STANCES = ("left", "right", "random")  # SpatialConfig.first_stance
 
 
-def validate_digit(cfg) -> None:
-    """Checks every Digit env config shares: lateral command range, the model's physics step."""
+def spatial_robot(name: str) -> SpatialConstants:
+    """The constants of registered 3D robot `name`; ValueError naming the 3D robots otherwise."""
+    spatial_parts(name)  # raises for a planar or unknown robot
+    return get_robot(name)
+
+
+def validate_spatial(cfg) -> None:
+    """Checks every 3D env config shares: a registered 3D robot, the lateral command range, the
+    model's physics step."""
+    robot = spatial_robot(cfg.robot)
     if len(cfg.speed_range_y) != 2 or cfg.speed_range_y[0] > cfg.speed_range_y[1]:
         raise ValueError(f"speed_range_y must be (low, high) with low <= high, got {cfg.speed_range_y}")
-    if cfg.episode.physics_dt not in (0.0, C.ROBOT.physics_dt):
-        raise ValueError(f"Digit runs at the model's {C.ROBOT.physics_dt} s step; got physics_dt "
+    if cfg.episode.physics_dt not in (0.0, robot.physics_dt):
+        raise ValueError(f"{cfg.robot} runs at its model's {robot.physics_dt} s step; got physics_dt "
                          f"{cfg.episode.physics_dt}")
 
 
+def robot_defaults(robot: SpatialConstants) -> dict:
+    """The fields of SpatialConfig that 3D robot `robot`'s constants give (its gait, action bounds,
+    step width, terminations and command ranges)."""
+    return dict(robot=robot.name,
+                gait=GaitConfig(step_duration=robot.step_duration, swing_clearance=robot.swing_clearance,
+                                nominal_height=robot.gait_height, touchdown_min_phase=robot.touchdown_min_phase),
+                action_low=robot.action_low, action_high=robot.action_high, min_step_width=robot.min_step_width,
+                episode=Episode(pitch_limit=robot.pitch_limit, min_base_height=robot.min_base_height),
+                commands=Commands(speed_range=robot.speed_range_x), speed_range_y=robot.speed_range_y)
+
+
 @dataclass(frozen=True)
-class DigitConfig:
-    """Configuration of DigitEnv (`DigitConfig.for_robot("digit", **overrides)`)."""
+class SpatialConfig:
+    """Configuration of SpatialEnv (`SpatialConfig.for_robot(robot, **overrides)`: the defaults of a
+    registered 3D robot; the class defaults are Digit's, `for_robot("digit")`)."""
 
     robot: str = "digit"
-    # the defaults from the robot's constants (envs/robots/digit/constants.py)
+    # the defaults from the robot's constants (envs/robots/digit/constants.py; robot_defaults)
     gait: GaitConfig = field(default_factory=lambda: GaitConfig(
         step_duration=C.ROBOT.step_duration, swing_clearance=C.ROBOT.swing_clearance,
         nominal_height=C.ROBOT.gait_height, touchdown_min_phase=C.ROBOT.touchdown_min_phase))
@@ -85,37 +110,38 @@ class DigitConfig:
     extra: dict = field(default_factory=dict)
 
     @classmethod
-    def for_robot(cls, robot: str = "digit", **overrides) -> "DigitConfig":
-        if robot != "digit":
-            raise ValueError(f"DigitConfig is for robot 'digit', got {robot!r}")
-        return replace_checked(cls(), **overrides)
+    def for_robot(cls, robot: str = "digit", **overrides) -> "SpatialConfig":
+        """The config of 3D robot `robot` (its constants' defaults, robot_defaults) with overrides."""
+        if "robot" in overrides:
+            raise ValueError(f"for_robot takes the robot as its first argument, got robot={overrides['robot']!r} too")
+        return replace_checked(cls(**robot_defaults(spatial_robot(robot))), **overrides)
 
     def __post_init__(self):
         validate_common(self, TaskSpaceCoreBase.REWARD_TERMS)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
             raise ValueError("action_low and action_high must have 4 entries")
-        validate_digit(self)
+        validate_spatial(self)
         if self.min_step_width < 0:
             raise ValueError(f"min_step_width must be >= 0 m, got {self.min_step_width}")
         if self.first_stance not in FIRST_STANCES:
             raise ValueError(f"first_stance must be one of {FIRST_STANCES}, got {self.first_stance!r}")
         if low_level(self.low_level, SPATIAL).compiled and self.randomization.delay_ticks[1] >= fast_tsid.MAXDELAY:
-            raise ValueError(f"the compiled Digit low level queues at most {fast_tsid.MAXDELAY - 1} ticks of "
+            raise ValueError(f"the compiled TSID low level queues at most {fast_tsid.MAXDELAY - 1} ticks of "
                              f"actuation delay, got delay_ticks {self.randomization.delay_ticks}")
 
 
-class DigitCore(TaskSpaceCoreBase):
-    """Numpy state and dynamics of N Digit worlds (envs/digit_env.py's contract, without TorchRL):
-    `DigitCore(cfg)`, then seed_np / reset_np / step_np (envs/core.py)."""
+class SpatialCore(TaskSpaceCoreBase):
+    """Numpy state and dynamics of N worlds of a 3D robot (envs/spatial_env.py's contract, without
+    TorchRL): `SpatialCore(cfg)`, then seed_np / reset_np / step_np (envs/core.py)."""
 
     REWARD_TERMS = REWARD_TERMS
     INFO_KEYS = INFO_KEYS
 
-    def __init__(self, cfg: "DigitConfig"):
+    def __init__(self, cfg: "SpatialConfig"):
         self._init_core(cfg, OBS_DIM, cfg.action_low, cfg.action_high, 2 * cfg.gait.step_duration)
-        self._init_digit()
+        self._init_spatial()
 
-    def _init_digit(self):
+    def _init_spatial(self):
         cfg = self.cfg
         n = cfg.num_worlds
         w0 = self.worlds[0]
@@ -139,9 +165,10 @@ class DigitCore(TaskSpaceCoreBase):
         self._init_randomization(OBS_DIM)
 
     def _build_worlds(self, cfg, model):
-        model = model if model is not None else load_digit()
-        self.twin = PinTwin(XML_PATH)
-        return model, C.ROBOT, None, [DigitWorld(model, self.twin) for _ in range(cfg.num_worlds)]
+        model = model if model is not None else load_model(cfg.robot)[0]
+        self.twin = make_twin(cfg.robot)
+        worlds = [SpatialWorld(cfg.robot, model, self.twin) for _ in range(cfg.num_worlds)]
+        return model, get_robot(cfg.robot), None, worlds
 
     # ------------------------------------------------------------------ reset
     def alip_parameters(self) -> dict:
@@ -305,9 +332,10 @@ def _slope_rotation(alpha: float) -> np.ndarray:
     return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
 
 
-def stand_upright_on_slope(w: DigitWorld, alpha: float) -> None:
-    """The standing robot (DigitWorld.stand) on the ground tilted by alpha [rad] with its torso and
-    legs as on flat ground: each foot turned about its toe-pitch joint by the tilt, so that its sole
+def stand_upright_on_slope(w: SpatialWorld, alpha: float) -> None:
+    """The standing robot (SpatialWorld.stand) on the ground tilted by alpha [rad] with its torso and
+    legs as on flat ground: each foot turned about its pitch joint (SpatialParts.foot_pitch_joints;
+    Digit's toe pitch) by the tilt, so that its sole
     keeps its flat-ground orientation relative to the ground, then the robot lowered or raised until
     the soles' centres touch the ground (z = tan(alpha) x). The CoM then sits above the soles as on
     flat ground, where tilt_about's pose puts it about H sin(alpha) downhill of them."""
@@ -318,7 +346,7 @@ def stand_upright_on_slope(w: DigitWorld, alpha: float) -> None:
         return float(np.arctan2(R[0, 2], R[2, 2]))
 
     mujoco.mj_kinematics(m, d)
-    for side, name in enumerate(("toe_pitch_l", "toe_pitch_r")):
+    for side, name in enumerate(w.parts.foot_pitch_joints):
         adr = m.jnt_qposadr[m.joint(name).id]
         target = sole_pitch(side) - alpha  # the ground's normal leans back by alpha, uphill toward +x
         q0, f0 = d.qpos[adr], sole_pitch(side) - target
@@ -339,7 +367,7 @@ def stand_upright_on_slope(w: DigitWorld, alpha: float) -> None:
     mujoco.mj_forward(m, d)
 
 
-def tilt_about(w: DigitWorld, alpha: float) -> None:
+def tilt_about(w: SpatialWorld, alpha: float) -> None:
     """Rotate the standing robot by the ground's tilt about the midpoint of its soles."""
     q = np.zeros(4)
     mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), -alpha)
