@@ -113,6 +113,8 @@ PRESET_HELP = {
                   "and the periodic evaluation on flat ground",
     "robust": "'slope_push' with the base height held above the ground under the base, not above the stance "
               "contact (GaitConfig.height_follows_slope)",
+    "robust2": "'robust' with the speed-reward width 0.5 m/s and training pushes over the push grid's range "
+               "(F_x -80..60 N for 0.15-3 s, 0.005 per HL step)",
     "smoke": "seconds, for tests",
 }
 
@@ -146,6 +148,15 @@ def presets(robot: str) -> dict:
         # slope 5 and 0 (results/rabbit_slope/README.md)
         "robust": planar("robust", speed_reward_scale=1.0, push_prob=0.01, push_force_range=(-60.0, 60.0),
                          push_duration_s=(0.1, 1.0), eval_slope_deg=0.0, height_follows_slope=True, **slope),
+        # Rabbit 'robust' seed 1 on held-out 424242 (results/rabbit_slope/robust_s1_seed424242): its
+        # failed pushes are all beyond its training pushes (-80 N for >= 1 s, +-60 N for 2-3 s), and
+        # on -15..-20 deg it runs downhill at 1.2-1.5 m/s for every v_d >= 0. At width 1 m/s a 1 m/s
+        # speed error keeps exp(-1) = 0.37 of the speed reward, at 0.5 m/s exp(-4) = 0.02; width 0.5
+        # also moves the reward's optimum at v_d 0.5 from 0.25 to 0.43 m/s (scripts/reward_speed_optimum.py).
+        # Pushes as long as the grid's at half the start rate: about as much pushed time as 'robust'.
+        # Both changes at once: which one matters is not measured
+        "robust2": planar("robust2", speed_reward_scale=0.5, push_prob=0.005, push_force_range=(-80.0, 60.0),
+                          push_duration_s=(0.15, 3.0), eval_slope_deg=0.0, height_follows_slope=True, **slope),
         "smoke": Config(train=TrainConfig(iterations=2, steps_per_iter=40, log=LogConfig(
             run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
             num_worlds=2),

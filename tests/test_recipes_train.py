@@ -511,6 +511,20 @@ def test_robust_preset_is_slope_push_with_the_height_following_the_slope(tmp_pat
     assert training_env_overrides(ck) == {"gait": {"height_follows_slope": True}}
 
 
+def test_robust2_preset_is_robust_with_width_half_and_the_push_grids_range():
+    """'robust2' is 'robust' with the speed-reward width 0.5 m/s and training pushes spanning the
+    push grid (-80..60 N, 0.15-3 s) at half the start rate; nothing else differs."""
+    for robot in ("rabbit", "walker2d"):
+        table = task_space_ppo.presets(robot)
+        robust, robust2 = table["robust"], table["robust2"]
+        assert robust2.train.log.run_dir == f"runs/{robot}_robust2"
+        assert (robust2.speed_reward_scale, robust2.push_prob, robust2.push_force_range, robust2.push_duration_s) == (
+            0.5, 0.005, (-80.0, 60.0), (0.15, 3.0))
+        assert dataclasses.replace(robust2, speed_reward_scale=1.0, push_prob=0.01, push_force_range=(-60.0, 60.0),
+                                   push_duration_s=(0.1, 1.0), train=dataclasses.replace(
+                                       robust2.train, log=robust.train.log)) == robust
+
+
 def test_sample_efficiency_reach_table_first_sustained_means_ratio_and_hl_budget(tmp_path):
     """reach_table: per seed the first passing evaluation and the one after which all pass; per
     method the mean over the seeds that reached it (and how many did); the end-to-end / task-space
