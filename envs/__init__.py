@@ -196,7 +196,7 @@ def compiled_qp_overrides(name: str, compiled_qp: str) -> dict:
         return {}
     if not hasattr(make_config(name), "tsid"):
         raise ValueError(f"compiled_qp={compiled_qp!r} is a TSID setting; env {name!r} has no TSID "
-                         f"(expected a Digit task-space env)")
+                         f"(expected a 3D task-space env)")
     return {"tsid": {"compiled_qp": compiled_qp}}
 
 
@@ -240,11 +240,12 @@ def hl_period(name: str, **overrides) -> float:
     """Seconds per HL step of registered env `name` with overrides: ticks_per_step x the physics
     step (physics_dt, or the robot model's timestep)."""
     cfg = make_config(name, **overrides)
-    dt = cfg.episode.physics_dt or robot_traits(name).physics_dt
-    if not dt:  # a registered robot without the trait: compile its model
-        from envs.robots import load_model  # noqa: PLC0415
+    from envs.robots import get_robot, load_model  # noqa: PLC0415
 
-        dt = float(load_model(cfg.robot, cfg.variant)[0].opt.timestep)
+    # a 3D robot's constants hold its step (SpatialConstants.physics_dt)
+    dt = cfg.episode.physics_dt or robot_traits(name).physics_dt or getattr(get_robot(cfg.robot), "physics_dt", 0.0)
+    if not dt:  # a registered robot without the trait: compile its model
+        dt = float(load_model(cfg.robot, getattr(cfg, "variant", None))[0].opt.timestep)
     return cfg.episode.ticks_per_step * dt
 
 

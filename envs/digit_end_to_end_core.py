@@ -102,7 +102,7 @@ class DigitEndToEndCore(JointPDCore):
         adr = {j: model.jnt_qposadr[model.joint(j).id] for s in SIDES for j in (f"tarsus_{s}", f"knee_{s}")}
         self._coupled = [(adr[f"tarsus_{s}"], adr[f"knee_{s}"]) for s in SIDES]
         # v_avg over the task-space env's window (a stride), so both methods are judged by the same speed
-        return model, low, high, 2 * SpatialConfig().gait.step_duration
+        return model, low, high, 2 * SpatialConfig.for_robot("digit").gait.step_duration
 
     def _init_joint_pd(self):
         self.phase = np.zeros(self.cfg.num_worlds)

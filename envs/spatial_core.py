@@ -20,7 +20,6 @@ from envs.core import TaskSpaceCoreBase, validate_common
 from envs.low_level import SPATIAL, low_level
 from envs.randomization import RandomizationConfig
 from envs.robots import SpatialConstants, get_robot, load_model, spatial_parts
-from envs.robots.digit import constants as C
 from envs.world3d import SpatialWorld, make_twin, torso_rpy
 from tsl_rl import alip
 from tsl_rl.control import fast_tsid
@@ -65,31 +64,30 @@ def robot_defaults(robot: SpatialConstants) -> dict:
                 commands=Commands(speed_range=robot.speed_range_x), speed_range_y=robot.speed_range_y)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SpatialConfig:
-    """Configuration of SpatialEnv (`SpatialConfig.for_robot(robot, **overrides)`: the defaults of a
-    registered 3D robot; the class defaults are Digit's, `for_robot("digit")`)."""
+    """Configuration of SpatialEnv: `SpatialConfig.for_robot(robot, **overrides)` (or
+    envs.make_config(env name)) gives a registered 3D robot's defaults. The fields that the robot's
+    constants give (robot_defaults) have no class default, so a config cannot take another robot's
+    by mistake."""
 
-    robot: str = "digit"
-    # the defaults from the robot's constants (envs/robots/digit/constants.py; robot_defaults)
-    gait: GaitConfig = field(default_factory=lambda: GaitConfig(
-        step_duration=C.ROBOT.step_duration, swing_clearance=C.ROBOT.swing_clearance,
-        nominal_height=C.ROBOT.gait_height, touchdown_min_phase=C.ROBOT.touchdown_min_phase))
+    robot: str
+    # from the robot's constants (robot_defaults; Digit's: envs/robots/digit/constants.py)
+    gait: GaitConfig
     tsid: TSIDConfig = field(default_factory=lambda: TSIDConfig(w_com_xy=0.0))
     # (p_sw_x, p_sw_y rel. CoM [m], torso pitch [rad], dh [m]) in the left-stance frame (the
-    # swing foot is the right one: p_sw_y < 0)
-    action_low: tuple[float, ...] = C.ROBOT.action_low
-    action_high: tuple[float, ...] = C.ROBOT.action_high
-    min_step_width: float = C.ROBOT.min_step_width  # m, swing landing at least this far beside the stance sole
-    # pitch_limit also applies to roll; the model's 1 ms step only
-    episode: Episode = field(default_factory=lambda: Episode(pitch_limit=C.ROBOT.pitch_limit,
-                                                             min_base_height=C.ROBOT.min_base_height))
+    # swing foot is the right one: p_sw_y < 0); from the robot's constants
+    action_low: tuple[float, ...]
+    action_high: tuple[float, ...]
+    min_step_width: float  # m, swing landing at least this far beside the stance sole (robot's constants)
+    # pitch_limit also applies to roll; the model's step only (robot's constants)
+    episode: Episode
     num_worlds: int = 4
     # (r_vx, r_vy, r_Lcom, r_a): the paper's Digit weights
     reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.3, 0.3, 0.2, 0.2)))
-    # v_x range; speed_profile ((t s, v_x, v_y m/s), ...)
-    commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
-    speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
+    # v_x range (robot's constants); speed_profile ((t s, v_x, v_y m/s), ...)
+    commands: Commands
+    speed_range_y: tuple[float, float]  # robot's constants
     terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # paper's training range
     pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
     init_qvel_std: float = 0.02
@@ -119,7 +117,8 @@ class SpatialConfig:
     def __post_init__(self):
         validate_common(self, TaskSpaceCoreBase.REWARD_TERMS)
         if len(self.action_low) != 4 or len(self.action_high) != 4:
-            raise ValueError("action_low and action_high must have 4 entries")
+            raise ValueError(f"action_low and action_high must have 4 entries (p_sw_x, p_sw_y, pitch, dh), got "
+                             f"{self.action_low} and {self.action_high}")
         validate_spatial(self)
         if self.min_step_width < 0:
             raise ValueError(f"min_step_width must be >= 0 m, got {self.min_step_width}")

@@ -34,12 +34,23 @@ class SpatialWorld(WorldBase):
     API: envs.world); model and twin default to the robot's own."""
 
     def __init__(self, robot: str = "digit", model: mujoco.MjModel | None = None, twin: PinTwin | None = None):
+        if not isinstance(robot, str):
+            raise TypeError(f"SpatialWorld(robot, model=None, twin=None) takes the robot's name first, got "
+                            f"{type(robot).__name__}")
         self.parts = spatial_parts(robot)  # raises naming the registered 3D robots
         model = model if model is not None else load_model(robot)[0]
         self.twin = twin if twin is not None else make_twin(robot)
         constants = get_robot(robot)
         self._init_world(model, constants, model.body(constants.torso_body).id)  # the floating torso is the root
         self.sole = tuple(self.m.site(s).id for s in constants.foot_sites)
+        for joint in self.parts.foot_pitch_joints:
+            if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint) < 0:
+                raise ValueError(f"robot {robot!r}: SpatialParts.foot_pitch_joints names {joint!r}, not a joint of "
+                                 f"its model")
+        q = np.asarray(self.parts.nominal_qpos(model))
+        if q.shape != (model.nq,):
+            raise ValueError(f"robot {robot!r}: SpatialParts.nominal_qpos gives shape {q.shape}, expected "
+                             f"({model.nq},)")
 
     def stand(self) -> None:
         """Nominal pose on flat ground, soles touching it, at rest."""

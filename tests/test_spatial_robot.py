@@ -175,10 +175,11 @@ def test_a_new_3d_robot_stands_flat_on_a_slope_through_its_foot_pitch_joints(toy
 
 def test_a_3d_registration_is_checked_by_name(toy3d):
     """register_robot takes SpatialParts with a SpatialConstants only, and needs them for one; the
-    3D env and config refuse a planar robot; Digit's config is the class defaults."""
+    3D env and config refuse a planar robot; a config takes its robot-given fields from the
+    robot's constants only."""
     import envs  # noqa: PLC0415
     from envs import robots  # noqa: PLC0415
-    from envs.spatial_core import SpatialConfig  # noqa: PLC0415
+    from envs.spatial_core import SpatialConfig, robot_defaults  # noqa: PLC0415
 
     toy = robots.get_robot(toy3d)
     with pytest.raises(ValueError, match="needs its SpatialParts"):
@@ -189,11 +190,38 @@ def test_a_3d_registration_is_checked_by_name(toy3d):
     with pytest.raises(ValueError, match="does not exist"):
         robots.register_robot(dataclasses.replace(toy, name="bad3d", model_file="/nonexistent/toy.xml"),
                               spatial=robots.SPATIAL[toy3d])
+    with pytest.raises(ValueError, match="make_tsid must be a callable"):
+        dataclasses.replace(robots.SPATIAL[toy3d], make_tsid=None)
+    with pytest.raises(ValueError, match="foot_pitch_joints"):
+        dataclasses.replace(robots.SPATIAL[toy3d], foot_pitch_joints="ab")
+    with pytest.raises(ValueError, match="action_low needs 4 entries"):
+        dataclasses.replace(toy, action_low=(-0.5, -0.5, -0.2))
+    with pytest.raises(ValueError, match="one geometry"):
+        dataclasses.replace(toy, variants={"thick": {"foot_l": 0.05}})
     assert "bad3d" not in robots.ROBOTS
+    from envs.world3d import SpatialWorld  # noqa: PLC0415
+
+    with pytest.raises(TypeError, match="robot's name first"):
+        SpatialWorld(robots.load_model(toy3d)[0])
+    with pytest.raises(ValueError, match="not a joint of its model"):
+        robots.register_robot(dataclasses.replace(toy, name="bad3d"), spatial=dataclasses.replace(
+            robots.SPATIAL[toy3d], foot_pitch_joints=("ankle_l", "ankle_pitch_r")))
+        SpatialWorld("bad3d")
+    robots.ROBOTS.pop("bad3d", None), robots.BUILDERS.pop("bad3d", None), robots.SPATIAL.pop("bad3d", None)
+    # the HL period from the robot's constants when its traits leave physics_dt at 0
+    envs.register_spatial_env("toy3d_dt", toy3d, dataclasses.replace(envs.robot_traits(toy3d), physics_dt=0.0),
+                              replace=True)
+    try:
+        assert envs.hl_period("toy3d_dt") == pytest.approx(0.03)
+    finally:
+        envs.REGISTRY.pop("toy3d_dt"), envs.ENV_ROBOT.pop("toy3d_dt")
+        envs.ROBOT_TRAITS[toy3d] = dataclasses.replace(envs.robot_traits(toy3d), physics_dt=0.001)
     with pytest.raises(ValueError, match="not a registered 3D robot"):
         envs.register_spatial_env("bad3d", "rabbit")
     with pytest.raises(ValueError, match="not a registered 3D robot"):
         SpatialConfig.for_robot("walker2d")
     with pytest.raises(ValueError, match="outside"):
         envs.make_config(toy3d, slope_range_deg=(0.0, 20.0))  # beyond the toy's 15 deg
-    assert SpatialConfig.for_robot("digit") == SpatialConfig() == envs.make_config("digit")
+    with pytest.raises(TypeError, match="missing"):  # no robot's defaults without the robot's constants
+        SpatialConfig(robot="toy3d")
+    assert SpatialConfig(**robot_defaults(robots.get_robot("digit"))) == envs.make_config("digit")

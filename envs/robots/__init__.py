@@ -98,7 +98,7 @@ def register_robot(robot: RobotDescription, build_spec: Callable[[RobotDescripti
                              f"{type(spatial).__name__}")
         if build_spec is not mjcf_spec:
             raise ValueError(f"robot {robot.name!r}: a 3D robot's pinocchio twin reads its MJCF file, so it takes the "
-                             f"generic builder (write the model to model_file instead of passing build_spec)")
+                             f"generic builder; got build_spec={build_spec!r} (write the model to model_file instead)")
         if not model_path(robot).is_file():
             raise ValueError(f"robot {robot.name!r}: model_file {str(model_path(robot))!r} does not exist")
     ROBOTS[robot.name] = robot

@@ -97,8 +97,28 @@ class SpatialConstants:
     action_low: tuple[float, float, float, float]
     action_high: tuple[float, float, float, float]
     min_step_width: float  # m, swing landing at least this far beside the stance sole
-    variants: dict = field(default_factory=lambda: {"nominal": {}})  # geometry variant -> {geom: radius m}
+    # one geometry, as its MJCF file has it (the pinocchio twin reads the file: a resized variant
+    # would differ from it)
+    variants: dict = field(default_factory=lambda: {"nominal": {}})
     max_slope_deg: float = 45.0  # |slope| its envs accept; measure it (the default is unmeasured)
+
+    def __post_init__(self):
+        for name in ("action_low", "action_high"):
+            if len(getattr(self, name)) != 4:
+                raise ValueError(f"{self.name}: {name} needs 4 entries (p_sw_x, p_sw_y, pitch, dh), got "
+                                 f"{getattr(self, name)!r}")
+        if any(lo > hi for lo, hi in zip(self.action_low, self.action_high, strict=True)):
+            raise ValueError(f"{self.name}: action_low {self.action_low} must be <= action_high {self.action_high}")
+        for name in ("speed_range_x", "speed_range_y"):
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"{self.name}: {name} must be (low, high) with low <= high, got {(lo, hi)}")
+        for name in ("physics_dt", "step_duration", "gait_height", "total_mass", "nominal_base_height"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{self.name}: {name} must be > 0, got {getattr(self, name)!r}")
+        if list(self.variants) != ["nominal"] or self.variants["nominal"]:
+            raise ValueError(f"{self.name}: a 3D robot has one geometry, its MJCF file's (variants "
+                             f"{{'nominal': {{}}}}; the pinocchio twin reads the file), got {self.variants!r}")
 
 
 @dataclass(frozen=True)
@@ -114,3 +134,12 @@ class SpatialParts:
     make_tsid: Callable
     # (left, right) joints that turn each sole about its y axis: the stand flat on a slope
     foot_pitch_joints: tuple[str, str]
+
+    def __post_init__(self):
+        for name in ("nominal_qpos", "make_tsid"):
+            if not callable(getattr(self, name)):
+                raise ValueError(f"SpatialParts.{name} must be a callable, got {getattr(self, name)!r}")
+        joints = self.foot_pitch_joints
+        if not (isinstance(joints, tuple) and len(joints) == 2 and all(isinstance(j, str) and j for j in joints)):
+            raise ValueError(f"SpatialParts.foot_pitch_joints must be (left joint name, right joint name), "
+                             f"got {joints!r}")

@@ -1,6 +1,6 @@
-// Compiled Digit low level: the TSID of tsl_rl/control/tsid.py (pinocchio C++ for the rigid-body
+// Compiled 3D low level (Digit's, any SpatialParts robot's): the TSID of tsl_rl/control/tsid.py (pinocchio C++ for the rigid-body
 // terms, ProxQP dense for the QP) and one HL step of the 3D gait + TSID + 1 kHz MuJoCo ticks
-// (tsl_rl/gait3d.py and DigitCore._hl_step in envs/digit_core.py), for one world per call.
+// (tsl_rl/gait3d.py and SpatialCore._hl_step in envs/spatial_core.py), for one world per call.
 //
 // The Python TSID is the readable reference and the test oracle (tests/test_fast_tsid.py); keep
 // the two in step. Called through ctypes (tsl_rl/control/fast_tsid.py); the pinocchio model is
@@ -724,7 +724,7 @@ static void gait_advance(FtGait* g, const FtGaitParams* P, double com_x, double*
   g->t += P->dt;
 }
 
-// ------------------------------------------------------------------ the world (DigitWorld)
+// ------------------------------------------------------------------ the world (SpatialWorld)
 static double foot_force(const mjModel* m, const mjData* d, const FtGaitParams* P, int side) {
   double total = 0.0, f6[6];
   int fg = P->foot_geom[side], fl = P->floor_geom;
@@ -747,7 +747,7 @@ static int non_foot_contact(const mjData* d, const FtGaitParams* P) {
   return 0;
 }
 
-// sole of `leg` minus the CoM (x, y), its rate, and the sole's height (DigitCore._swing_state)
+// sole of `leg` minus the CoM (x, y), its rate, and the sole's height (SpatialCore._swing_state)
 static void swing_state(const mjModel* m, mjData* d, const FtGaitParams* P, int leg, double* p_rel,
                         double* v_rel, double* z) {
   double jp[3 * FT_MAXV];
