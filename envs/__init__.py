@@ -26,10 +26,10 @@ def _spatial_config(robot, **kw):
     return SpatialConfig.for_robot(robot, **kw)
 
 
-def _digit_e2e_config(**kw):
-    from envs.digit_end_to_end_core import DigitEndToEndConfig  # noqa: PLC0415  (imports pinocchio)
+def _spatial_e2e_config(robot, **kw):
+    from envs.spatial_end_to_end_core import SpatialEndToEndConfig  # noqa: PLC0415  (imports pinocchio)
 
-    return DigitEndToEndConfig.for_robot("digit", **kw)
+    return SpatialEndToEndConfig.for_robot(robot, **kw)
 
 
 # a planar robot's reference recording (RobotTraits.reference_recording): the Python FL, and a
@@ -141,11 +141,22 @@ def register_spatial_env(name: str, robot: str, traits: RobotTraits | None = Non
 
 
 def register_end_to_end_env(name: str, robot: str, *, replace: bool = False, **defaults) -> None:
-    """Register the planar end-to-end joint-PD baseline `name` of robot `robot` (EndToEndEnv,
-    Siekmann et al. 2020 style), whose constants give its PD gains (joint_pd_gains; a robot without
-    them is refused by EndToEndConfig.for_robot)."""
-    register_env(name, robot, "envs.end_to_end:EndToEndEnv",
-                 _config_factory(name, robot, lambda **kw: _e2e_config(robot, **kw), defaults), replace=replace)
+    """Register the end-to-end joint-PD baseline `name` of robot `robot` (Siekmann et al. 2020
+    style). A planar robot gets EndToEndEnv, whose constants give its PD gains (joint_pd_gains; a
+    robot without them is refused by EndToEndConfig.for_robot); a 3D robot (registered with
+    SpatialParts) gets SpatialEndToEndEnv, with gains from its motors' torque limits
+    (envs.spatial_end_to_end_core.default_gains). Both read the robot's recorded reference gait
+    (`python recipes/make_reference_gait.py --robot <name>`, or the reference_file default)."""
+    from envs.robots import SPATIAL  # noqa: PLC0415
+
+    _check_robot(robot)
+    if robot in SPATIAL:  # checked at first use when it has no defaults (the 3D config imports pinocchio)
+        make = _config_factory(name, robot, lambda **kw: _spatial_e2e_config(robot, **kw), defaults,
+                               check=bool(defaults))
+        register_env(name, robot, "envs.spatial_end_to_end:SpatialEndToEndEnv", make, replace=replace)
+    else:
+        register_env(name, robot, "envs.end_to_end:EndToEndEnv",
+                     _config_factory(name, robot, lambda **kw: _e2e_config(robot, **kw), defaults), replace=replace)
 
 
 # the built-in envs, in this order
@@ -166,7 +177,7 @@ register_spatial_env("digit", "digit", RobotTraits(
     lateral=True, hidden=256, low_level="TSID", train_slopes_deg=(0.0, 10.0), reference_gait_speed=0.8,
     physics_dt=0.001, reference_recording={"low_level": "python",
                                            "tsid": {"w_com_xy": 0.0, "w_reg": 1e-7, "w_reg_wrench": 1e-7}}))
-register_env("digit_e2e", "digit", "envs.digit_end_to_end:DigitEndToEndEnv", _digit_e2e_config)
+register_end_to_end_env("digit_e2e", "digit")
 ALL_ENVS = tuple(REGISTRY)
 
 
@@ -211,7 +222,7 @@ def make_env(name: str, device: str = "cpu", **overrides):
 CORES = {"envs.task_space:TaskSpaceEnv": "envs.task_space_core:TaskSpaceCore",
          "envs.spatial_env:SpatialEnv": "envs.spatial_core:SpatialCore",
          "envs.end_to_end:EndToEndEnv": "envs.end_to_end_core:EndToEndCore",
-         "envs.digit_end_to_end:DigitEndToEndEnv": "envs.digit_end_to_end_core:DigitEndToEndCore"}
+         "envs.spatial_end_to_end:SpatialEndToEndEnv": "envs.spatial_end_to_end_core:SpatialEndToEndCore"}
 
 
 def make_core(name: str, **overrides):

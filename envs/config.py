@@ -1,6 +1,6 @@
 """The parts every world env config is composed of, and how a config is built from flat keys.
 
-Each env config (TaskSpaceConfig, SpatialConfig, EndToEndConfig, DigitEndToEndConfig) holds these
+Each env config (TaskSpaceConfig, SpatialConfig, EndToEndConfig, SpatialEndToEndConfig) holds these
 parts as fields, with its own defaults, instead of repeating their fields:
 - `Commands`: the speed commands (range, resampling, ramps, a fixed profile);
 - `Episode`: HL steps per episode, LL ticks per HL step, the physics step, the fall limits;

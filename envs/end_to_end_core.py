@@ -82,7 +82,7 @@ def make_position_servos(m: mujoco.MjModel, kp, kd, limit, ctrl_low, ctrl_high) 
 
 
 class JointPDCore(WorldsCore):
-    """What the joint-PD cores share (EndToEndCore, envs.digit_end_to_end_core.DigitEndToEndCore):
+    """What the joint-PD cores share (EndToEndCore, envs.spatial_end_to_end_core.SpatialEndToEndCore):
     the action bounds about the reference, the reset and the step (PD targets, clock, commands).
     The core sets self.reference and self.phase and defines _reset_world(i), _pd_step(i, target)
     and _observe(idx)."""

@@ -1,7 +1,7 @@
 """Gymnasium adapters of the registered envs, for code outside TorchRL (SB3, CleanRL, your own loop).
 
 Both wrap the numpy cores (envs.make_core: envs/task_space_core.py, envs/spatial_core.py and the
-end-to-end baselines' envs/end_to_end_core.py, envs/digit_end_to_end_core.py: the same physics, low
+end-to-end baselines' envs/end_to_end_core.py, envs/spatial_end_to_end_core.py: the same physics, low
 level, observation and reward as the TorchRL env), so they import neither torch nor TorchRL:
 
     import gymnasium as gym
@@ -16,7 +16,7 @@ Lx, Ly, e_vx, e_vy, vx_d, vy_d, alpha), float32. Action: the 4-d task-space comm
 p_sw_y, torso pitch, height offset), float32, within the robot's bounds (outside them it is
 clipped and counted in info["clipped"]); one step is one HL step (30 ms). The end-to-end baselines
 (RabbitE2E, Walker2DE2E, DigitE2E): the observation and PD-target action of envs/end_to_end.py and
-envs/digit_end_to_end.py, also at 33.3 Hz. Episodes end by a fall (terminated) or the episode
+envs/spatial_end_to_end.py, also at 33.3 Hz. Episodes end by a fall (terminated) or the episode
 length / a simulator failure (truncated). The vector env resets finished worlds in the same step
 (gymnasium's SAME_STEP autoreset): the returned observation is the new episode's, the last one is
 in info["final_obs"][i] with info["_final_obs"][i] set.

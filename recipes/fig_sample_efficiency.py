@@ -40,8 +40,8 @@ from task_space_ppo import Config as RunConfig  # noqa: E402
 from task_space_ppo import main as train_main  # noqa: E402
 
 from envs import make_config, robot_traits  # noqa: E402
-from envs.digit_end_to_end import default_gains  # noqa: E402
 from envs.robots.digit.model import load_digit  # noqa: E402
+from envs.spatial_end_to_end import default_gains  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.policy import PolicyConfig  # noqa: E402
 from tsl_rl.ppo import PPOConfig  # noqa: E402

@@ -1,4 +1,4 @@
-"""DigitEndToEndEnv (Digit's joint-PD baseline) and its reference gait. The generic contract
+"""SpatialEndToEndEnv (Digit's joint-PD baseline) and its reference gait. The generic contract
 tests (specs, seeding, reward sums, fuzzing) run over it through ALL_ENVS in test_env_contract.py
 and test_faults.py."""
 
@@ -10,8 +10,8 @@ import pytest
 import torch
 
 from envs import make_env
-from envs.digit_end_to_end import OBS_DIM, REWARD_TERMS, default_gains
 from envs.reference_gait import load_reference
+from envs.spatial_end_to_end import REWARD_TERMS, default_gains, obs_dim
 from envs.spatial_env import torso_rpy
 
 
@@ -52,7 +52,7 @@ def test_observation_layout_and_reward_terms():
     td = env.rollout(4, break_when_any_done=False)
     assert abs(sum(env.cfg.reward.reward_weights) - 1.0) < 1e-9 and env.REWARD_TERMS == REWARD_TERMS
     obs = td["next", "observation"][:, -1].numpy()
-    assert obs.shape == (2, OBS_DIM) == (2, 55)
+    assert obs.shape == (2, obs_dim(20)) == (2, 55)
     for i, w in enumerate(env.worlds):
         d = w.d
         assert obs[i, 0] == pytest.approx(d.qpos[2], abs=1e-6)  # flat ground
@@ -100,8 +100,9 @@ def test_reference_init_on_the_ground_at_random_phases():
         gaps = [w.d.site_xpos[s][2] - w.ground_height(w.d.site_xpos[s][0]) for s in w.sole]
         assert min(gaps) == pytest.approx(0.0, abs=1e-9) and max(gaps) < 0.2
         assert np.allclose(w.d.qpos[env.joint_qpos], q_ref[i, env.joint_qpos], atol=1e-12)  # the reference's
-        for tarsus, knee in env._coupled:  # the equality restored (the recorded one holds to ~1e-3 rad)
-            assert w.d.qpos[tarsus] == -w.d.qpos[knee]
+        assert len(env._coupled) == 2  # tarsus = -knee per leg, read from the model's joint equalities
+        for tarsus, knee, c0, c1 in env._coupled:  # the equality restored (the recorded one holds to ~1e-3 rad)
+            assert (c0, c1) == (0.0, -1.0) and w.d.qpos[tarsus] == -w.d.qpos[knee]
 
 
 def test_push_path_equals_the_single_call_path():
@@ -189,7 +190,7 @@ def test_per_speed_references_follow_the_command():
     (dict(init="random"), "init must be one of"),
     (dict(speed_range_y=(0.5, -0.5)), "speed_range_y"),
     (dict(physics_dt=0.002), "physics_dt"),
-    (dict(low_level="tsid"), "unknown DigitEndToEndConfig keys"),
+    (dict(low_level="tsid"), "unknown SpatialEndToEndConfig keys"),
 ])
 def test_bad_digit_end_to_end_config_rejected(overrides, match):
     with pytest.raises(ValueError, match=match):

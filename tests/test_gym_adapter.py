@@ -67,7 +67,7 @@ def test_every_registered_env_has_a_numpy_core_and_an_unknown_one_is_refused():
 
     # the registry names each env class's core (no branch on robot names)
     cores = {"walker2d": "TaskSpaceCore", "digit": "SpatialCore", "walker2d_e2e": "EndToEndCore",
-             "digit_e2e": "DigitEndToEndCore"}
+             "digit_e2e": "SpatialEndToEndCore"}
     for name, core in cores.items():
         assert type(envs.make_core(name, num_worlds=1)).__name__ == core
     assert set(ga.GYM_IDS.values()) == set(envs.ALL_ENVS)

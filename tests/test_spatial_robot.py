@@ -105,7 +105,7 @@ def toy3d(tmp_path):
     robots.register_robot(robot, spatial=parts)
     envs.register_spatial_env("toy3d", "toy3d", envs.RobotTraits(
         lateral=True, hidden=256, low_level="TSID", train_slopes_deg=(0.0, 10.0), reference_gait_speed=0.3,
-        physics_dt=0.001))
+        physics_dt=0.001, reference_recording={"low_level": "python"}))
     yield "toy3d"
     for table in (envs.REGISTRY, envs.ENV_ROBOT, envs.ROBOT_TRAITS, robots.ROBOTS, robots.BUILDERS, robots.SPATIAL):
         table.pop("toy3d", None)
@@ -225,3 +225,40 @@ def test_a_3d_registration_is_checked_by_name(toy3d):
     with pytest.raises(TypeError, match="missing"):  # no robot's defaults without the robot's constants
         SpatialConfig(robot="toy3d")
     assert SpatialConfig(**robot_defaults(robots.get_robot("digit"))) == envs.make_config("digit")
+
+
+def test_a_new_3d_robot_gets_its_end_to_end_baseline_from_a_recorded_reference(toy3d, tmp_path):
+    """The joint-PD baseline of the same 3D core takes the toy as it is: its reference cycle
+    recorded by recipes/make_reference_gait.py (ALIP planner + Python TSID at 0.3 m/s: two steps,
+    left touchdown to left touchdown), then register_end_to_end_env gives SpatialEndToEndEnv with
+    its 12 motors (39-d observation, gains from the torque limits). Replaying the reference's motor
+    angles as PD targets from the reference start keeps it up for 1 s with the joint reward near 1."""
+    import make_reference_gait  # noqa: PLC0415  (pytest's pythonpath holds recipes/)
+
+    import envs  # noqa: PLC0415
+    from envs.reference_gait import load_reference  # noqa: PLC0415
+    from envs.spatial_end_to_end_core import default_gains, obs_dim  # noqa: PLC0415
+
+    path = tmp_path / "toy3d_reference.csv"
+    path.write_text(make_reference_gait.record(toy3d, 0.3, 4.0, 50))
+    ref = load_reference(toy3d, path)
+    assert 2 * 0.8 * 0.4 <= ref.cycle_duration <= 2 * 1.05 * 0.4 and abs(ref.speed - 0.3) < 0.1, ref
+    envs.register_end_to_end_env("toy3d_e2e", toy3d, reference_file=str(path))
+    try:
+        core = envs.make_core("toy3d_e2e", num_worlds=2, speed_range=(0.3, 0.3), speed_range_y=(0.0, 0.0),
+                              speed_resample_prob=0.0, slope_range_deg=(0.0, 0.0))
+        assert type(core).__name__ == "SpatialEndToEndCore" and core.obs.shape == (2, obs_dim(12)) == (2, 39)
+        assert core.cfg.episode.min_base_height == 0.4 and core.cfg.speed_range_y == (0.0, 0.0)
+        assert core.cfg.joint_pd.kp == () and default_gains(envs.robots.load_model(toy3d)[0])[0][3] == 200 / 0.25
+        core.seed_np(0)
+        core.reset_np()
+        for _ in range(33):  # 1 s
+            v = core.v_des[:, 0]
+            phase = (core.phase + core.dt_hl / core.reference.cycle_duration(v)) % 1.0  # the step's end phase
+            q_ref = core.reference.at(phase, v)[0][:, core.joint_qpos]
+            _, _, terminated, _, _ = core.step_np(np.clip(q_ref, core.low, core.high))
+            assert not terminated.any()
+        assert np.all(core.terms[:, 1] > 0.8), core.terms  # r_joint: the motors follow the reference
+    finally:
+        for table in (envs.REGISTRY, envs.ENV_ROBOT):
+            table.pop("toy3d_e2e", None)

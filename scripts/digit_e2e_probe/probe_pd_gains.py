@@ -1,5 +1,5 @@
 """digit_e2e: how long the open-loop replay of the reference gait (action_residual, zero offset)
-stays up under scaled PD gains (kp x sp, kd x sd of envs.digit_end_to_end.default_gains).
+stays up under scaled PD gains (kp x sp, kd x sd of envs.spatial_end_to_end.default_gains).
 8 worlds, seed 123, v_d 0.8 m/s (the reference's speed), flat, 300 HL steps.
 
     python scripts/digit_e2e_probe/probe_pd_gains.py     (~1 min; output: probe_pd_gains.txt)
@@ -8,8 +8,8 @@ import numpy as np
 import torch
 
 from envs import make_env
-from envs.digit_end_to_end import default_gains
 from envs.robots.digit.model import load_digit
+from envs.spatial_end_to_end import default_gains
 
 kp0, kd0 = default_gains(load_digit())
 for sp, sd in [(1, 1), (2, 2), (4, 2), (4, 4), (8, 4), (8, 8)]:

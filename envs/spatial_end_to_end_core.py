@@ -1,6 +1,10 @@
-"""The numpy core of DigitEndToEndEnv (no torch, no TorchRL): the Digit joint-PD baseline's
-config, gains and worlds. envs/digit_end_to_end.py's DigitEndToEndEnv holds the TensorDict contract
-and adds TorchRL's EnvBase.
+"""The numpy core of SpatialEndToEndEnv (no torch, no TorchRL): the joint-PD baseline of a
+registered 3D robot (Digit; envs.robots.SPATIAL): config, gains and worlds.
+envs/spatial_end_to_end.py's SpatialEndToEndEnv holds the TensorDict contract and adds TorchRL's
+EnvBase. The robot enters through its registration: its SpatialConstants give the config's
+defaults, its MJCF the model (joint equalities q_a = c0 + c1 q_b, Digit's tarsus = -knee, are
+restored after the start's joint noise), its standing pose the "stand" start, and its recorded
+reference gait (envs/robots/<name>/reference_gait.csv, or reference_file) the rest.
 """
 
 from dataclasses import dataclass, field
@@ -12,15 +16,21 @@ from envs.config import Commands, Episode, JointPD, Pushes, Reward, Terrain, rep
 from envs.core import validate_common
 from envs.end_to_end_core import JointPDCore, make_position_servos
 from envs.reference_gait import load_references
-from envs.robots.digit import constants as C
-from envs.robots.digit.model import SIDES, load_digit
-from envs.spatial_core import SpatialConfig, tilt_about, torso_rpy, validate_spatial
+from envs.robots import get_robot, load_model
+from envs.spatial_core import SpatialConfig, spatial_robot, tilt_about, torso_rpy, validate_spatial
 from envs.world3d import SpatialWorld
 
 REWARD_TERMS = ("r_orient", "r_joint", "r_vx", "r_vy")
 INFO_KEYS = {"v_avg": 2, "v_des": 2, "base_pos": 3, "phase": 1, "episode_step": 1, "step_count": 1,
              "saturated": 1, "clipped": 1, "non_foot_contact": 1, "sim_failure": 1}
-OBS_DIM = 1 + 4 + 3 + 3 + 2 * 20 + 2 + 2
+
+
+def obs_dim(nu: int) -> int:
+    """Observation size of a robot with nu motors: base height, quaternion, base linear and angular
+    velocity, motor angles and rates, clock (sin, cos), command (v_x, v_y)."""
+    return 1 + 4 + 3 + 3 + 2 * nu + 2 + 2
+
+
 # PD gains per motor: kp = torque limit / GAIN_ERROR_RAD (a target GAIN_ERROR_RAD away saturates the
 # motor), kd = kp / 10. Siekmann's Cassie gains (hip 100, knee 96, foot 50 N m/rad) let Digit's
 # knees sag ~0.6 rad while standing (the TSID's standing knee torque is 59 N m per leg, twice that
@@ -34,33 +44,42 @@ def default_gains(model: mujoco.MjModel) -> tuple[tuple[float, ...], tuple[float
     return tuple(float(k) for k in kp), tuple(float(k) / 10.0 for k in kp)
 
 
-@dataclass(frozen=True)
-class DigitEndToEndConfig:
-    """Configuration of DigitEndToEndEnv (`DigitEndToEndConfig.for_robot("digit", **overrides)`)."""
+def robot_defaults(robot) -> dict:
+    """The fields of SpatialEndToEndConfig that 3D robot `robot`'s constants give (terminations,
+    command ranges)."""
+    return dict(robot=robot.name, episode=Episode(pitch_limit=robot.pitch_limit, min_base_height=robot.min_base_height),
+                commands=Commands(speed_range=robot.speed_range_x), speed_range_y=robot.speed_range_y)
 
-    robot: str = "digit"
-    # pitch_limit also applies to roll
-    episode: Episode = field(default_factory=lambda: Episode(pitch_limit=C.ROBOT.pitch_limit,
-                                                             min_base_height=C.ROBOT.min_base_height))
-    # PD gains (() = default_gains), action range, reference (envs/robots/digit/), initial state
+
+@dataclass(frozen=True, kw_only=True)
+class SpatialEndToEndConfig:
+    """Configuration of SpatialEndToEndEnv: `SpatialEndToEndConfig.for_robot(robot, **overrides)`
+    (or envs.make_config(env name)) gives a registered 3D robot's defaults; the robot-given fields
+    (robot_defaults) have no class default."""
+
+    robot: str
+    # pitch_limit also applies to roll (robot's constants)
+    episode: Episode
+    # PD gains (() = default_gains), action range, reference (envs/robots/<robot>/), initial state
     joint_pd: JointPD = field(default_factory=JointPD)
     num_worlds: int = 8
     # (r_orient, r_joint, r_vx, r_vy)
     reward: Reward = field(default_factory=lambda: Reward(reward_weights=(0.3 / 0.9, 0.2 / 0.9, 0.2 / 0.9, 0.2 / 0.9)))
     sigma_orient: float = 0.2  # rad
-    # v_x range; speed_profile ((t s, v_x, v_y m/s), ...)
-    commands: Commands = field(default_factory=lambda: Commands(speed_range=C.ROBOT.speed_range_x))
-    speed_range_y: tuple[float, float] = C.ROBOT.speed_range_y
+    # v_x range (robot's constants); speed_profile ((t s, v_x, v_y m/s), ...)
+    commands: Commands
+    speed_range_y: tuple[float, float]  # robot's constants
     terrain: Terrain = field(default_factory=lambda: Terrain(slope_range_deg=(0.0, 10.0)))  # the paper's training range
     pushes: Pushes = field(default_factory=Pushes)  # random training pushes: off
     init_qvel_std: float = 0.05  # rad/s per motor
     extra: dict = field(default_factory=dict)
 
     @classmethod
-    def for_robot(cls, robot: str = "digit", **overrides) -> "DigitEndToEndConfig":
-        if robot != "digit":
-            raise ValueError(f"DigitEndToEndConfig is for robot 'digit', got {robot!r}")
-        return replace_checked(cls(), **overrides)
+    def for_robot(cls, robot: str = "digit", **overrides) -> "SpatialEndToEndConfig":
+        """The config of 3D robot `robot` (its constants' defaults, robot_defaults) with overrides."""
+        if "robot" in overrides:
+            raise ValueError(f"for_robot takes the robot as its first argument, got robot={overrides['robot']!r} too")
+        return replace_checked(cls(**robot_defaults(spatial_robot(robot))), **overrides)
 
     def __post_init__(self):
         validate_common(self, REWARD_TERMS)
@@ -69,48 +88,48 @@ class DigitEndToEndConfig:
         validate_spatial(self)
 
 
-class DigitEndToEndCore(JointPDCore):
-    """Batched joint-PD Digit worlds as numpy arrays (DigitEndToEndEnv's contract,
-    envs/digit_end_to_end.py, without TensorDicts): `DigitEndToEndCore(cfg)`, then seed_np /
+class SpatialEndToEndCore(JointPDCore):
+    """Batched joint-PD worlds of a 3D robot as numpy arrays (SpatialEndToEndEnv's contract,
+    envs/spatial_end_to_end.py, without TensorDicts): `SpatialEndToEndCore(cfg)`, then seed_np /
     reset_np / step_np (envs/core.py)."""
 
     REWARD_TERMS = REWARD_TERMS
     INFO_KEYS = INFO_KEYS
 
-    def __init__(self, cfg: DigitEndToEndConfig):
+    def __init__(self, cfg: SpatialEndToEndConfig):
         model, low, high, window_s = self._prepare(cfg)
-        self._init_core(cfg, OBS_DIM, low, high, window_s, model=model)
+        self._init_core(cfg, obs_dim(model.nu), low, high, window_s, model=model)
         self._init_joint_pd()
 
     def _prepare(self, cfg):
         """(model with PD servos, action bounds, v_avg window [s]) before the worlds exist."""
-        model = load_digit()
-        self.reference = load_references("digit", cfg.joint_pd.reference_file, cfg.joint_pd.reference_speeds)
+        model = load_model(cfg.robot)[0]
+        self.reference = load_references(cfg.robot, cfg.joint_pd.reference_file, cfg.joint_pd.reference_speeds)
         nu = model.nu
         kp, kd = (cfg.joint_pd.kp, cfg.joint_pd.kd) if cfg.joint_pd.kp else default_gains(model)
         if len(kp) != nu:
-            raise ValueError(f"digit has {nu} motors; kp/kd have {len(kp)} entries")
+            raise ValueError(f"{cfg.robot} has {nu} motors; kp/kd have {len(kp)} entries")
         if self.reference.qpos.shape[1] != model.nq:
             raise ValueError(f"reference gait has {self.reference.qpos.shape[1]} qpos entries, the model {model.nq}; "
-                             "regenerate it with `python recipes/make_reference_gait.py --robot digit`")
+                             f"regenerate it with `python recipes/make_reference_gait.py --robot {cfg.robot}`")
         low, high = self._pd_action_bounds(model, cfg)
         limit = model.actuator_ctrlrange[:, 1].copy()  # the motor torque limits of the TSID model
         lo, hi = (self.q_low, self.q_high) if cfg.joint_pd.action_residual else (low, high)
         self._limit = make_position_servos(model, kp, kd, limit, lo, hi)
         self.nj = nu
-        # tarsus = -knee (the joint equality); restored after noise on the knee
-        adr = {j: model.jnt_qposadr[model.joint(j).id] for s in SIDES for j in (f"tarsus_{s}", f"knee_{s}")}
-        self._coupled = [(adr[f"tarsus_{s}"], adr[f"knee_{s}"]) for s in SIDES]
+        # the model's joint couplings q_a = c0 + c1 q_b (Digit: tarsus = -knee); restored after the noise
+        self._coupled = joint_couplings(model)
         # v_avg over the task-space env's window (a stride), so both methods are judged by the same speed
-        return model, low, high, 2 * SpatialConfig.for_robot("digit").gait.step_duration
+        return model, low, high, 2 * SpatialConfig.for_robot(cfg.robot).gait.step_duration
 
     def _init_joint_pd(self):
         self.phase = np.zeros(self.cfg.num_worlds)
         self.contact = np.zeros((self.cfg.num_worlds, 2), dtype=bool)
 
     def _build_worlds(self, cfg, model):
-        model = model if model is not None else load_digit()
-        return model, C.ROBOT, None, [SpatialWorld("digit", model, twin=_NO_TWIN) for _ in range(cfg.num_worlds)]
+        model = model if model is not None else load_model(cfg.robot)[0]
+        worlds = [SpatialWorld(cfg.robot, model, twin=_NO_TWIN) for _ in range(cfg.num_worlds)]
+        return model, get_robot(cfg.robot), None, worlds
 
     # ------------------------------------------------------------------ reset
     def _reset_world(self, i):
@@ -128,8 +147,8 @@ class DigitEndToEndCore(JointPDCore):
             d.qpos[0] = 0.0
             d.qpos[3:7] /= np.linalg.norm(d.qpos[3:7])
             d.qpos[self.joint_qpos] += cfg.joint_pd.init_qpos_std * rng.standard_normal(self.nj)
-            for tarsus, knee in self._coupled:
-                d.qpos[tarsus] = -d.qpos[knee]
+            for joint, source, c0, c1 in self._coupled:
+                d.qpos[joint] = c0 + c1 * d.qpos[source]
             mujoco.mj_kinematics(w.m, d)
             gap = min(w.d.site_xpos[s][2] - w.ground_height(w.d.site_xpos[s][0]) for s in w.sole)
             d.qpos[2] -= gap
@@ -198,11 +217,27 @@ class DigitEndToEndCore(JointPDCore):
         self.terminated[idx] = ~finite | (tilt >= ep.pitch_limit) | (base[:, 2] - low_sole < ep.min_base_height)
 
 
+def joint_couplings(model: mujoco.MjModel) -> list[tuple[int, int, float, float]]:
+    """(qpos address of joint a, of joint b, c0, c1) of each active joint equality q_a = c0 + c1 q_b
+    (linear polycoef only: pinocchio's twin reads the same), in the model's order."""
+    out = []
+    for e in range(model.neq):
+        if model.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or not model.eq_active0[e]:
+            continue
+        a, b = model.eq_obj1id[e], model.eq_obj2id[e]
+        coef = model.eq_data[e, :5]
+        if b < 0 or np.any(coef[2:] != 0.0):
+            raise ValueError(f"joint equality {e} ({model.joint(a).name}): only a linear two-joint coupling "
+                             f"q_a = c0 + c1 q_b is supported, got polycoef {coef.tolist()}")
+        out.append((int(model.jnt_qposadr[a]), int(model.jnt_qposadr[b]), float(coef[0]), float(coef[1])))
+    return out
+
+
 class _NoTwin:
     """Stands in for SpatialWorld's pinocchio twin: the joint-PD env never asks for the TSID state."""
 
     def state_from_mujoco(self, qpos, qvel):
-        raise RuntimeError("DigitEndToEndEnv has no pinocchio twin")
+        raise RuntimeError("SpatialEndToEndEnv has no pinocchio twin")
 
 
 _NO_TWIN = _NoTwin()

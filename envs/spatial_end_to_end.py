@@ -1,6 +1,9 @@
-"""DigitEndToEndEnv: the joint-PD baseline in the style of Siekmann et al. 2020 for the 3D robot,
-natively batched (the planar robots' twin is envs/end_to_end.py; this one shares its servo model,
-reward shapes and clock, with Digit's 3D state, lateral commands and floating base).
+"""SpatialEndToEndEnv: the joint-PD baseline in the style of Siekmann et al. 2020 for a 3D robot
+(Digit, or any robot registered with SpatialParts and a recorded reference gait:
+envs.register_end_to_end_env), natively batched (the planar robots' twin is envs/end_to_end.py;
+this one shares its servo model, reward shapes and clock, with the 3D state, lateral commands and
+floating base). The numbers below are Digit's (20 motors: a robot with nu motors observes
+obs_dim(nu) = 15 + 2 nu).
 
 One env step is one policy step at the HL rate (33.3 Hz, `ticks_per_step` = 30 ticks of 1 ms): the
 action sets the 20 motors' PD targets and MuJoCo's actuators run the PD at every tick (position
@@ -38,27 +41,27 @@ Commands (v_x, v_y) from speed_range x speed_range_y (or speed_profile entries (
 slopes from slope_range_deg, pushes, episode length and the NaN/shape action errors are SpatialEnv's.
 Reset ("reference" init, Siekmann's): the reference state at a uniformly drawn clock phase, base at
 x = 0 (the reference's lateral sway kept), lowered or raised so the lower sole touches the ground
-(on a slope: the ground under it), motor-angle and velocity noise, tarsus = -knee restored; "stand":
-SpatialEnv's nominal stand (clock phase 0).
+(on a slope: the ground under it), motor-angle and velocity noise, the model's joint equalities
+(Digit's tarsus = -knee) restored; "stand": SpatialEnv's nominal stand (clock phase 0).
 """
 
 from envs.base import WorldsEnv
-from envs.digit_end_to_end_core import (  # noqa: F401  (re-exported: the env's public names)
+from envs.spatial_end_to_end_core import (  # noqa: F401  (re-exported: the env's public names)
     GAIN_ERROR_RAD,
     INFO_KEYS,
-    OBS_DIM,
     REWARD_TERMS,
-    DigitEndToEndConfig,
-    DigitEndToEndCore,
+    SpatialEndToEndConfig,
+    SpatialEndToEndCore,
     default_gains,
+    obs_dim,
 )
 
 
-class DigitEndToEndEnv(DigitEndToEndCore, WorldsEnv):
-    """Batched joint-PD env for Digit (see the module docstring for the TensorDict contract): the
-    numpy core (envs/digit_end_to_end_core.py) under TorchRL's EnvBase."""
+class SpatialEndToEndEnv(SpatialEndToEndCore, WorldsEnv):
+    """Batched joint-PD env for a 3D robot (see the module docstring for the TensorDict contract):
+    the numpy core (envs/spatial_end_to_end_core.py) under TorchRL's EnvBase."""
 
-    def __init__(self, cfg: DigitEndToEndConfig, device: str = "cpu"):
+    def __init__(self, cfg: SpatialEndToEndConfig, device: str = "cpu"):
         model, low, high, window_s = self._prepare(cfg)
-        WorldsEnv.__init__(self, cfg, OBS_DIM, low, high, window_s, device, model=model)
+        WorldsEnv.__init__(self, cfg, obs_dim(model.nu), low, high, window_s, device, model=model)
         self._init_joint_pd()
