@@ -79,7 +79,8 @@ def register_env(name: str, robot: str, env_class: str, make_config: Callable, t
     if name in REGISTRY and not replace:
         raise ValueError(f"env {name!r} is already registered; pass replace=True to redefine it")
     if traits is None and robot not in ROBOT_TRAITS:
-        raise ValueError(f"env {name!r} is robot {robot!r}'s first: pass its RobotTraits")
+        raise ValueError(f"env {name!r} is robot {robot!r}'s first: pass its RobotTraits (or register its task-space "
+                         f"env first, register_task_space_env / register_spatial_env, which take them)")
     REGISTRY[name] = (env_class, make_config)
     ENV_ROBOT[name] = robot
     if traits is not None:
@@ -105,6 +106,9 @@ def _config_factory(name: str, robot: str, build: Callable, defaults: dict, chec
         build(**defaults)  # raises naming an unknown key, a bad value or a robot the env cannot take
 
     def make(**kw):
+        if "robot" in kw:
+            raise ValueError(f"env {name!r} is robot {robot!r}'s; got robot={kw['robot']!r} (register an env of that "
+                             f"robot instead)")
         fixed = sorted(set(kw) & set(defaults))
         if fixed:
             raise ValueError(f"env {name!r} fixes {fixed} ({ {k: defaults[k] for k in fixed} }); register another "

@@ -108,7 +108,7 @@ class SpatialConfig:
     extra: dict = field(default_factory=dict)
 
     @classmethod
-    def for_robot(cls, robot: str = "digit", **overrides) -> "SpatialConfig":
+    def for_robot(cls, robot: str = "digit", /, **overrides) -> "SpatialConfig":
         """The config of 3D robot `robot` (its constants' defaults, robot_defaults) with overrides."""
         if "robot" in overrides:
             raise ValueError(f"for_robot takes the robot as its first argument, got robot={overrides['robot']!r} too")

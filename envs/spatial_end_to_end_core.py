@@ -2,8 +2,8 @@
 registered 3D robot (Digit; envs.robots.SPATIAL): config, gains and worlds.
 envs/spatial_end_to_end.py's SpatialEndToEndEnv holds the TensorDict contract and adds TorchRL's
 EnvBase. The robot enters through its registration: its SpatialConstants give the config's
-defaults, its MJCF the model (joint equalities q_a = c0 + c1 q_b, Digit's tarsus = -knee, are
-restored after the start's joint noise), its standing pose the "stand" start, and its recorded
+defaults, its MJCF the model (its joint equalities, Digit's tarsus = -knee, are restored after
+the start's joint noise), its standing pose the "stand" start, and its recorded
 reference gait (envs/robots/<name>/reference_gait.csv, or reference_file) the rest.
 """
 
@@ -17,7 +17,7 @@ from envs.core import validate_common
 from envs.end_to_end_core import JointPDCore, make_position_servos
 from envs.reference_gait import load_references
 from envs.robots import get_robot, load_model
-from envs.spatial_core import SpatialConfig, spatial_robot, tilt_about, torso_rpy, validate_spatial
+from envs.spatial_core import spatial_robot, tilt_about, torso_rpy, validate_spatial
 from envs.world3d import SpatialWorld
 
 REWARD_TERMS = ("r_orient", "r_joint", "r_vx", "r_vy")
@@ -75,7 +75,7 @@ class SpatialEndToEndConfig:
     extra: dict = field(default_factory=dict)
 
     @classmethod
-    def for_robot(cls, robot: str = "digit", **overrides) -> "SpatialEndToEndConfig":
+    def for_robot(cls, robot: str = "digit", /, **overrides) -> "SpatialEndToEndConfig":
         """The config of 3D robot `robot` (its constants' defaults, robot_defaults) with overrides."""
         if "robot" in overrides:
             raise ValueError(f"for_robot takes the robot as its first argument, got robot={overrides['robot']!r} too")
@@ -117,10 +117,10 @@ class SpatialEndToEndCore(JointPDCore):
         lo, hi = (self.q_low, self.q_high) if cfg.joint_pd.action_residual else (low, high)
         self._limit = make_position_servos(model, kp, kd, limit, lo, hi)
         self.nj = nu
-        # the model's joint couplings q_a = c0 + c1 q_b (Digit: tarsus = -knee); restored after the noise
+        # the model's joint couplings (Digit: tarsus = -knee); restored after the noise
         self._coupled = joint_couplings(model)
         # v_avg over the task-space env's window (a stride), so both methods are judged by the same speed
-        return model, low, high, 2 * SpatialConfig.for_robot(cfg.robot).gait.step_duration
+        return model, low, high, 2 * spatial_robot(cfg.robot).step_duration
 
     def _init_joint_pd(self):
         self.phase = np.zeros(self.cfg.num_worlds)
@@ -147,8 +147,8 @@ class SpatialEndToEndCore(JointPDCore):
             d.qpos[0] = 0.0
             d.qpos[3:7] /= np.linalg.norm(d.qpos[3:7])
             d.qpos[self.joint_qpos] += cfg.joint_pd.init_qpos_std * rng.standard_normal(self.nj)
-            for joint, source, c0, c1 in self._coupled:
-                d.qpos[joint] = c0 + c1 * d.qpos[source]
+            for joint, source, c0, c1, q0, q0_source in self._coupled:
+                d.qpos[joint] = q0 + c0 + c1 * (d.qpos[source] - q0_source)
             mujoco.mj_kinematics(w.m, d)
             gap = min(w.d.site_xpos[s][2] - w.ground_height(w.d.site_xpos[s][0]) for s in w.sole)
             d.qpos[2] -= gap
@@ -217,19 +217,24 @@ class SpatialEndToEndCore(JointPDCore):
         self.terminated[idx] = ~finite | (tilt >= ep.pitch_limit) | (base[:, 2] - low_sole < ep.min_base_height)
 
 
-def joint_couplings(model: mujoco.MjModel) -> list[tuple[int, int, float, float]]:
-    """(qpos address of joint a, of joint b, c0, c1) of each active joint equality q_a = c0 + c1 q_b
-    (linear polycoef only: pinocchio's twin reads the same), in the model's order."""
+def joint_couplings(model: mujoco.MjModel) -> list[tuple[int, int, float, float, float, float]]:
+    """(qpos address of joint a, of joint b, c0, c1, qpos0 of a, qpos0 of b) of each active joint
+    equality, MuJoCo's q_a - q0_a = c0 + c1 (q_b - q0_b) with q0 the joints' reference positions
+    (linear polycoef only, as pinocchio's twin reads), in the model's order."""
     out = []
     for e in range(model.neq):
         if model.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or not model.eq_active0[e]:
             continue
         a, b = model.eq_obj1id[e], model.eq_obj2id[e]
         coef = model.eq_data[e, :5]
-        if b < 0 or np.any(coef[2:] != 0.0):
-            raise ValueError(f"joint equality {e} ({model.joint(a).name}): only a linear two-joint coupling "
-                             f"q_a = c0 + c1 q_b is supported, got polycoef {coef.tolist()}")
-        out.append((int(model.jnt_qposadr[a]), int(model.jnt_qposadr[b]), float(coef[0]), float(coef[1])))
+        if b < 0:
+            raise ValueError(f"joint equality {e} fixes one joint ({model.joint(a).name}, no joint2); expected a "
+                             f"two-joint coupling")
+        if np.any(coef[2:] != 0.0):
+            raise ValueError(f"joint equality {e} ({model.joint(a).name}): only a linear coupling q_a = c0 + c1 q_b "
+                             f"is supported, got polycoef {coef.tolist()}")
+        qa, qb = int(model.jnt_qposadr[a]), int(model.jnt_qposadr[b])
+        out.append((qa, qb, float(coef[0]), float(coef[1]), float(model.qpos0[qa]), float(model.qpos0[qb])))
     return out
 
 

@@ -40,7 +40,7 @@ from task_space_ppo import Config as RunConfig  # noqa: E402
 from task_space_ppo import main as train_main  # noqa: E402
 
 from envs import make_config, robot_traits  # noqa: E402
-from envs.robots.digit.model import load_digit  # noqa: E402
+from envs.robots import load_model  # noqa: E402
 from envs.spatial_end_to_end import default_gains  # noqa: E402
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
 from tsl_rl.policy import PolicyConfig  # noqa: E402
@@ -156,8 +156,8 @@ def _e2e_overrides(robot: str, setting: str) -> tuple[dict, float]:
     scale = env_kw.pop("kp_scale", 1.0)
     if scale != 1.0:
         base = make_config(f"{robot}_e2e")
-        pd = base.joint_pd  # digit_e2e: kp = () is default_gains
-        kp, kd = (pd.kp, pd.kd) if pd.kp else default_gains(load_digit())
+        pd = base.joint_pd  # a 3D robot's: kp = () is default_gains of its model
+        kp, kd = (pd.kp, pd.kd) if pd.kp else default_gains(load_model(base.robot)[0])
         env_kw.update(kp=tuple(scale * k for k in kp), kd=tuple(scale * k for k in kd))
     return env_kw, std
 

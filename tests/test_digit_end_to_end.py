@@ -101,8 +101,8 @@ def test_reference_init_on_the_ground_at_random_phases():
         assert min(gaps) == pytest.approx(0.0, abs=1e-9) and max(gaps) < 0.2
         assert np.allclose(w.d.qpos[env.joint_qpos], q_ref[i, env.joint_qpos], atol=1e-12)  # the reference's
         assert len(env._coupled) == 2  # tarsus = -knee per leg, read from the model's joint equalities
-        for tarsus, knee, c0, c1 in env._coupled:  # the equality restored (the recorded one holds to ~1e-3 rad)
-            assert (c0, c1) == (0.0, -1.0) and w.d.qpos[tarsus] == -w.d.qpos[knee]
+        for tarsus, knee, c0, c1, q0, q0_knee in env._coupled:  # restored (the recorded one holds to ~1e-3 rad)
+            assert (c0, c1, q0, q0_knee) == (0.0, -1.0, 0.0, 0.0) and w.d.qpos[tarsus] == -w.d.qpos[knee]
 
 
 def test_push_path_equals_the_single_call_path():

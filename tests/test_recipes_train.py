@@ -208,7 +208,7 @@ def test_fig_sample_efficiency_runs_for_digit(tmp_path):
         assert recipe["env"] == env and recipe["recipe"]["train"]["policy"]["hidden"] == 256
         assert recipe["train_env"]["slope_range_deg"] == [0.0, 10.0]
     kw, _ = fig._e2e_overrides("digit", "kp_x2")
-    assert len(kw["kp"]) == 20 and kw["kp"][3] == pytest.approx(2 * fig.default_gains(fig.load_digit())[0][3])
+    assert len(kw["kp"]) == 20 and kw["kp"][3] == pytest.approx(2 * fig.default_gains(fig.load_model("digit")[0])[0][3])
     with pytest.raises(ValueError, match="robot must be one of"):
         fig.Config(robot="cassie")
 

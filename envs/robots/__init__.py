@@ -101,6 +101,10 @@ def register_robot(robot: RobotDescription, build_spec: Callable[[RobotDescripti
                              f"generic builder; got build_spec={build_spec!r} (write the model to model_file instead)")
         if not model_path(robot).is_file():
             raise ValueError(f"robot {robot.name!r}: model_file {str(model_path(robot))!r} does not exist")
+        timestep = mujoco.MjModel.from_xml_path(str(model_path(robot))).opt.timestep
+        if timestep != robot.physics_dt:
+            raise ValueError(f"robot {robot.name!r}: physics_dt {robot.physics_dt} s is not its MJCF's timestep "
+                             f"{timestep} s")
     ROBOTS[robot.name] = robot
     BUILDERS[robot.name] = build_spec
     if spatial is not None:

@@ -103,6 +103,16 @@ class SpatialConstants:
     max_slope_deg: float = 45.0  # |slope| its envs accept; measure it (the default is unmeasured)
 
     def __post_init__(self):
+        for name in ("action_low", "action_high", "speed_range_x", "speed_range_y"):
+            value = getattr(self, name)
+            if not isinstance(value, tuple) or not all(isinstance(v, (int, float)) for v in value):
+                raise ValueError(f"{self.name}: {name} must be a tuple of numbers, got {value!r}")
+        for name in ("physics_dt", "step_duration", "gait_height", "total_mass", "nominal_base_height"):
+            if not isinstance(getattr(self, name), (int, float)):
+                raise ValueError(f"{self.name}: {name} must be a number, got {getattr(self, name)!r}")
+        for name in ("speed_range_x", "speed_range_y"):
+            if len(getattr(self, name)) != 2:
+                raise ValueError(f"{self.name}: {name} must be (low, high), got {getattr(self, name)!r}")
         for name in ("action_low", "action_high"):
             if len(getattr(self, name)) != 4:
                 raise ValueError(f"{self.name}: {name} needs 4 entries (p_sw_x, p_sw_y, pitch, dh), got "

@@ -3,8 +3,9 @@
 pinocchio's MJCF parser reads the robot's bodies, inertials, joints, armature and sites (as
 frames) from the file MuJoCo compiles; the world bodies (the mocap ground) are left out of the copy
 it parses. MuJoCo joint equalities `<joint joint1=a joint2=b polycoef="c0 c1 0 0 0">` (linear
-couplings q_a = c0 + c1 q_b, which pinocchio's parser does not read) become constraint rows
-J_eq = e_a - c1 e_b read from the same file.
+couplings about the joints' reference positions, q_a - q0_a = c0 + c1 (q_b - q0_b), which
+pinocchio's parser does not read) become constraint rows J_eq = e_a - c1 e_b (their velocity
+relation, the only part the twin uses) read from the same file.
 
 Coordinates: pinocchio's free-flyer q = (p, quat x y z w, joints), v = (linear velocity of the base
 origin in the base frame, angular velocity in the base frame, joint rates). MuJoCo's free joint
