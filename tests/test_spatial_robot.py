@@ -135,8 +135,10 @@ def test_a_new_3d_robot_walks_under_the_alip_planner_and_the_compiled_tsid(toy3d
     0.2 m/s sideways without a fall, within 0.05 m/s of the command over the last 5 s (measured
     0.296 / 0.190 m/s), in about 0.4 s steps. Its config's defaults are its constants'.
     Measured beyond the test (seed 0, one world): -0.3 m/s walks (0.287); at 0.5 m/s it stays up
-    but its speed swings between 0.32 and 0.55 m/s; at 0.8 m/s it falls after 2.5 s, the base rising
-    off the stance leg with the normal force at the TSID's minimum (planner and gait tuned for Digit)."""
+    but its speed swings between 0.32 and 0.55 m/s; at 0.8 m/s it falls after 2.5 s: after each
+    touchdown the Python TSID's stance normal force peaks at 1.5 mg (519 N), lifting the base up to
+    6 cm above its height reference, then drops to its 5 N minimum (planner, gait and TSID weights
+    are Digit's)."""
     env, td, base = _walk(toy3d, vx, vy, "compiled")
     assert env.cfg.robot == "toy3d" and env.cfg.action_high == (0.5, 0.05, 0.2, 0.05)
     assert env.cfg.gait.nominal_height == 0.77 and env.cfg.episode.min_base_height == 0.4
