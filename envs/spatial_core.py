@@ -64,6 +64,14 @@ def robot_defaults(robot: SpatialConstants) -> dict:
                 commands=Commands(speed_range=robot.speed_range_x), speed_range_y=robot.speed_range_y)
 
 
+def config_for_robot(cls, defaults, robot: str, overrides: dict):
+    """cls(**defaults(constants of 3D robot `robot`)) with overrides (replace_checked): the
+    for_robot of every 3D env config; `robot` itself is not an override."""
+    if "robot" in overrides:
+        raise ValueError(f"for_robot takes the robot as its first argument, got robot={overrides['robot']!r} too")
+    return replace_checked(cls(**defaults(spatial_robot(robot))), **overrides)
+
+
 @dataclass(frozen=True, kw_only=True)
 class SpatialConfig:
     """Configuration of SpatialEnv: `SpatialConfig.for_robot(robot, **overrides)` (or
@@ -110,9 +118,7 @@ class SpatialConfig:
     @classmethod
     def for_robot(cls, robot: str = "digit", /, **overrides) -> "SpatialConfig":
         """The config of 3D robot `robot` (its constants' defaults, robot_defaults) with overrides."""
-        if "robot" in overrides:
-            raise ValueError(f"for_robot takes the robot as its first argument, got robot={overrides['robot']!r} too")
-        return replace_checked(cls(**robot_defaults(spatial_robot(robot))), **overrides)
+        return config_for_robot(cls, robot_defaults, robot, overrides)
 
     def __post_init__(self):
         validate_common(self, TaskSpaceCoreBase.REWARD_TERMS)

@@ -12,12 +12,12 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from envs.config import Commands, Episode, JointPD, Pushes, Reward, Terrain, replace_checked
+from envs.config import Commands, Episode, JointPD, Pushes, Reward, Terrain
 from envs.core import validate_common
 from envs.end_to_end_core import JointPDCore, make_position_servos
 from envs.reference_gait import load_references
 from envs.robots import get_robot, load_model
-from envs.spatial_core import spatial_robot, tilt_about, torso_rpy, validate_spatial
+from envs.spatial_core import config_for_robot, spatial_robot, tilt_about, torso_rpy, validate_spatial
 from envs.world3d import SpatialWorld
 
 REWARD_TERMS = ("r_orient", "r_joint", "r_vx", "r_vy")
@@ -77,9 +77,7 @@ class SpatialEndToEndConfig:
     @classmethod
     def for_robot(cls, robot: str = "digit", /, **overrides) -> "SpatialEndToEndConfig":
         """The config of 3D robot `robot` (its constants' defaults, robot_defaults) with overrides."""
-        if "robot" in overrides:
-            raise ValueError(f"for_robot takes the robot as its first argument, got robot={overrides['robot']!r} too")
-        return replace_checked(cls(**robot_defaults(spatial_robot(robot))), **overrides)
+        return config_for_robot(cls, robot_defaults, robot, overrides)
 
     def __post_init__(self):
         validate_common(self, REWARD_TERMS)
