@@ -206,6 +206,26 @@ def test_evaluation_uses_the_training_env_overrides(tmp_path, actor_checkpoint):
     assert training_env_overrides(tmp_path / "none.pt") == {}
 
 
+def test_a_stochastic_evaluation_draws_actions_with_the_scaled_training_std(actor_checkpoint):
+    """run_policy(std_scale=S) rolls the actor out with its exploration noise times S: the action
+    noise about the deterministic rollout's actions scales with S, and a bad S is refused by name."""
+    from envs import EnvFactory  # noqa: PLC0415
+    from tsl_rl.experiment import run_policy  # noqa: PLC0415
+
+    ck = actor_checkpoint("rabbit")
+    det, _, _ = run_policy(ck, "rabbit", 2, 900_001, env_factory=EnvFactory, episode_steps=1)
+    spread = {}
+    for s in (1.0, 0.25):
+        logs, _, _ = run_policy(ck, "rabbit", 2, 900_001, env_factory=EnvFactory, episode_steps=1, std_scale=s)
+        again, _, _ = run_policy(ck, "rabbit", 2, 900_001, env_factory=EnvFactory, episode_steps=1, std_scale=s)
+        assert np.array_equal(logs["action"], again["action"])  # seeded
+        spread[s] = np.abs(logs["action"][0] - det["action"][0]).mean()  # the first step: same state
+    assert spread[1.0] > 0 and 2.5 < spread[1.0] / spread[0.25] < 6.0, spread  # ~4x
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="std_scale must be a finite number > 0"):
+            run_policy(ck, "rabbit", 1, 900_001, env_factory=EnvFactory, episode_steps=1, std_scale=bad)
+
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

@@ -276,6 +276,36 @@ def test_resume_reads_the_runs_config_and_refuses_changes_unless_allowed(tmp_pat
     assert not (tmp_path / "nothing").exists()
 
 
+def test_an_allowed_change_of_the_fixed_std_takes_effect_on_resume(tmp_path):
+    """The checkpoint holds the actor's fixed log-std; a resume with another (allowed) std_fraction
+    collects and saves with the new one, and the run's own std is kept when it is unchanged."""
+    import dataclasses  # noqa: PLC0415
+    import math  # noqa: PLC0415
+
+    import torch  # noqa: PLC0415
+
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    def saved_log_std(run, it):
+        ck = ckpt_io.load(next((run / "checkpoints").glob(f"iter_{it:06d}_*.pt")))
+        return next(v for k, v in ck["actor"].items() if k.endswith("state_independent_scale"))
+
+    run = tmp_path / "run"
+    cfg = _tiny_cfg(run, 1)  # std_fraction 0.05
+    train(cfg, CueFactory(cfg.policy))
+    before = saved_log_std(run, 1)
+    train(dataclasses.replace(cfg, iterations=2), CueFactory(cfg.policy), resume=str(run))
+    assert torch.equal(saved_log_std(run, 2), before)  # unchanged std: the run's own
+    halved = dataclasses.replace(cfg.policy, std_fraction=0.025)
+    train(dataclasses.replace(cfg, iterations=3, policy=halved, allow_change=("policy.std_fraction",)),
+          CueFactory(halved), resume=str(run))
+    after = saved_log_std(run, 3)
+    assert torch.allclose(after - before, torch.full_like(before, math.log(0.5)), atol=1e-6), (before, after)
+    rows = (run / "metrics.csv").read_text().splitlines()
+    col = rows[0].split(",").index("log_std")
+    assert abs(float(rows[-1].split(",")[col]) - float(after.mean())) < 1e-6  # collected with the new std
+
+
 @pytest.mark.fault(
     "stale_temp_files",
     fault=("temporary files of interrupted writes (`.<name>.<random>.tmp`, and older checkpoint temporaries "

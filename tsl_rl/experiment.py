@@ -1,16 +1,20 @@
 """What the recipes share, as library code instead of script imports.
 
-`run_policy` rolls a checkpoint's actor out, deterministically, on the env it was trained on (its
-recipe's env overrides, then the caller's). tsl_rl never imports envs (README.md, Layout), so the env comes
-from an injected factory, as in `tsl_rl.train.train`: recipes pass `envs.EnvFactory`.
+`run_policy` rolls a checkpoint's actor out, deterministically (or with its exploration noise,
+scaled), on the env it was trained on (its recipe's env overrides, then the caller's). tsl_rl
+never imports envs (README.md, Layout), so the env comes from an injected factory, as in
+`tsl_rl.train.train`: recipes pass `envs.EnvFactory`.
 """
 
 from __future__ import annotations
 
+import math
+
+import torch
 from torchrl.envs import ExplorationType, set_exploration_type
 
 from tsl_rl import checkpoint as ckpt_io
-from tsl_rl.policy import PolicyConfig
+from tsl_rl.policy import PolicyConfig, parts
 from tsl_rl.rollout import rollout
 from tsl_rl.train import TrainingEnvFactory, load_actor
 
@@ -23,8 +27,10 @@ def training_env_overrides(checkpoint, ck: dict | None = None) -> dict:
 
 
 def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, on_step=None,
-               stop_when_all_fell: bool = False, **env_overrides):
-    """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall).
+               stop_when_all_fell: bool = False, std_scale: float | None = None, **env_overrides):
+    """Deterministic rollout of a checkpoint's actor for one episode (worlds not reset on a fall);
+    with std_scale > 0, stochastic instead: actions drawn as in training collection, from the
+    actor's std times std_scale (1: the training noise), torch's generator seeded with `seed`.
 
     env_factory(robot, num_worlds=..., **overrides) -> a callable that builds the base env
     (`envs.EnvFactory`); the training transforms for the checkpoint's policy go on top
@@ -41,7 +47,16 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, o
     overrides = {**training_env_overrides(checkpoint, ck), **env_overrides}
     env = TrainingEnvFactory(env_factory(robot, num_worlds=worlds, **overrides), pcfg)()
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
-    with set_exploration_type(ExplorationType.DETERMINISTIC):
+    exploration = ExplorationType.DETERMINISTIC
+    if std_scale is not None:
+        if not (isinstance(std_scale, int | float) and math.isfinite(std_scale) and std_scale > 0):
+            raise ValueError(f"std_scale must be a finite number > 0 (or None: deterministic), got {std_scale!r}")
+        log_std = parts(actor).head[2].state_independent_scale  # a buffer, or a Parameter if learned
+        with torch.no_grad():
+            log_std.add_(math.log(std_scale))  # scale_mapping "exp": std = exp(buffer)
+        torch.manual_seed(seed)
+        exploration = ExplorationType.RANDOM
+    with set_exploration_type(exploration):
         logs = rollout(env, actor, env.base_env.cfg.episode.episode_steps, seed=seed, stop_on_done=False,
                        on_step=on_step(env.base_env) if on_step is not None else None,
                        stop_when_all_fell=stop_when_all_fell)

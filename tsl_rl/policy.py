@@ -270,6 +270,8 @@ class ActorCritic(nn.Module):
     def __init__(self, cfg: PolicyConfig, obs_dim: int, action_spec):
         super().__init__()
         self.actor, self.critic = _networks(cfg, obs_dim, action_spec)
+        # the config's log-std (a plain attribute: the state_dict keys stay TorchRL's)
+        self.__dict__["_config_log_std"] = parts(self.actor).head[2].state_independent_scale.detach().clone()
 
     @property
     def recurrent(self) -> bool:
@@ -355,3 +357,9 @@ class ActorCritic(nn.Module):
     def std_log(self) -> float:
         """Mean log-std of the actor (for logging)."""
         return float(parts(self.actor).head[2].state_independent_scale.mean())
+
+    def reset_std(self) -> None:
+        """Set the actor's log-std to the one its PolicyConfig gives (std_fraction, min_std): a
+        fixed std loaded from a checkpoint of another std_fraction is replaced by this config's."""
+        with torch.no_grad():
+            parts(self.actor).head[2].state_independent_scale.copy_(self._config_log_std)

@@ -433,6 +433,8 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     if resume:
         actor.load_state_dict(ck["actor"])
         critic.load_state_dict(ck["critic"])
+        if not cfg.policy.learn_std and any(k in changes for k in ("policy.std_fraction", "policy.min_std")):
+            ac.reset_std()  # an allowed change of the fixed std takes effect (the checkpoint holds the old one)
     learner = Learner(ac, cfg.device)
     ppo = PPO(cfg.ppo, learner.l_ac, shifted_budget=budget)
     if resume:
