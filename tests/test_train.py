@@ -306,6 +306,44 @@ def test_an_allowed_change_of_the_fixed_std_takes_effect_on_resume(tmp_path):
     assert abs(float(rows[-1].split(",")[col]) - float(after.mean())) < 1e-6  # collected with the new std
 
 
+def test_a_scheduled_std_decays_by_iteration_and_resumes_exactly(tmp_path):
+    """PolicyConfig.std_fraction_final: the fixed std falls linearly from std_anneal_start to the
+    last iteration (metrics.csv log_std per iteration), and a run resumed mid-schedule ends with
+    the uninterrupted run's weights (as lr's, the schedule follows the run's length: a run extended
+    with more iterations is another schedule); a rising 'decay' is refused by name."""
+    import dataclasses  # noqa: PLC0415
+    import math  # noqa: PLC0415
+    import shutil  # noqa: PLC0415
+
+    import torch  # noqa: PLC0415
+
+    from tsl_rl import checkpoint as ckpt_io  # noqa: PLC0415
+
+    def sched(run, iterations):
+        cfg = _tiny_cfg(run, iterations)
+        policy = dataclasses.replace(cfg.policy, std_fraction_final=0.025, std_anneal_start=1)
+        return dataclasses.replace(cfg, policy=policy)
+
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    cfg = sched(full, 3)
+    assert [cfg.policy.std_fraction_at(i, 3) for i in (1, 2, 3)] == pytest.approx([0.05, 0.0375, 0.025])
+    train(cfg, CueFactory(cfg.policy))
+    rows = (full / "metrics.csv").read_text().splitlines()
+    col = rows[0].split(",").index("log_std")
+    logged = [float(r.split(",")[col]) for r in rows[1:]]
+    assert logged[0] - logged[2] == pytest.approx(math.log(2), abs=1e-5), logged  # half the std at the end
+    assert logged[0] > logged[1] > logged[2]
+    shutil.copytree(full, cut)  # the same run, resumed from its iteration-2 checkpoint
+    for p in (cut / "checkpoints").glob("iter_000003_*"):
+        p.unlink()
+    train(sched(cut, 3), CueFactory(cfg.policy), resume=str(cut))
+    a, b = (ckpt_io.load(next((r / "checkpoints").glob("iter_000003_*.pt"))) for r in (full, cut))
+    for key in ("actor", "critic"):
+        assert all(torch.equal(a[key][k], b[key][k]) for k in a[key]), key
+    with pytest.raises(ValueError, match=r"std_fraction_final must be <= std_fraction \(0.05\)"):
+        dataclasses.replace(cfg.policy, std_fraction_final=0.1)
+
+
 @pytest.mark.fault(
     "stale_temp_files",
     fault=("temporary files of interrupted writes (`.<name>.<random>.tmp`, and older checkpoint temporaries "

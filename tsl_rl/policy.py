@@ -29,6 +29,10 @@ class PolicyConfig:
     layers: int = 2  # stacked LSTM layers (paper: 2 hidden layers)
     recurrent: bool = True  # False: a ReLU MLP of the same width (ablations, memory test)
     std_fraction: float = 0.1  # fixed action std as a fraction of each action range
+    # linear decay of the fixed std from `std_fraction` at iteration `std_anneal_start` to
+    # `std_fraction_final` at the run's last iteration (as PPOConfig's lr); <= 0: constant
+    std_fraction_final: float = 0.0
+    std_anneal_start: int = 0
     min_std: float = 1e-2  # floor for actions with (near) zero range
     learn_std: bool = False  # paper: fixed covariance
     norm_clip: float = 10.0  # clip normalized observations to +/- this
@@ -38,6 +42,24 @@ class PolicyConfig:
             raise ValueError(f"hidden and layers must be >= 1, got {self.hidden}, {self.layers}")
         if self.std_fraction <= 0:
             raise ValueError(f"std_fraction must be > 0, got {self.std_fraction}")
+        if self.std_fraction_final > self.std_fraction:
+            raise ValueError(f"std_fraction_final must be <= std_fraction ({self.std_fraction}) for a decay, "
+                             f"got {self.std_fraction_final}")
+        if self.std_fraction_final > 0 and self.learn_std:
+            raise ValueError("std_fraction_final schedules a fixed std; it cannot go with learn_std")
+        if self.std_anneal_start < 0:
+            raise ValueError(f"std_anneal_start must be >= 0 (an iteration), got {self.std_anneal_start}")
+
+    @property
+    def std_scheduled(self) -> bool:
+        return self.std_fraction_final > 0
+
+    def std_fraction_at(self, iteration: int, iterations: int) -> float:
+        """The fixed std's fraction of the action range at `iteration` (1-based) of `iterations`."""
+        if not self.std_scheduled or iteration <= self.std_anneal_start:
+            return self.std_fraction
+        frac = min(1.0, (iteration - self.std_anneal_start) / max(1, iterations - self.std_anneal_start))
+        return self.std_fraction + frac * (self.std_fraction_final - self.std_fraction)
 
 
 class RunningNorm(nn.Module):
@@ -133,6 +155,16 @@ def _trunk(cfg: PolicyConfig, obs_dim: int, tag: str, norm: RunningNorm) -> tupl
     return TensorDictSequential(*mods), core
 
 
+def _fixed_std(fraction: float, span: torch.Tensor, min_std: float) -> torch.Tensor:
+    return torch.clamp(fraction * span, min=min_std)
+
+
+def _action_span(action_spec) -> torch.Tensor:
+    low = action_spec.space.low.reshape(-1, action_spec.shape[-1])[0].float()
+    high = action_spec.space.high.reshape(-1, action_spec.shape[-1])[0].float()
+    return high - low
+
+
 def _networks(cfg: PolicyConfig, obs_dim: int, action_spec):
     """(actor, critic): a ProbabilisticActor (IndependentNormal, sigmoid-bounded mean,
     state-independent std) and a ValueOperator, each with its own trunk and normalizer, their
@@ -140,7 +172,7 @@ def _networks(cfg: PolicyConfig, obs_dim: int, action_spec):
     low = action_spec.space.low.reshape(-1, action_spec.shape[-1])[0].float()
     high = action_spec.space.high.reshape(-1, action_spec.shape[-1])[0].float()
     act_dim = low.shape[-1]
-    std = torch.clamp(cfg.std_fraction * (high - low), min=cfg.min_std)
+    std = _fixed_std(cfg.std_fraction, high - low, cfg.min_std)
     norm_a, norm_c = RunningNorm(obs_dim, cfg.norm_clip), RunningNorm(obs_dim, cfg.norm_clip)
     scale = AddStateIndependentNormalScale(act_dim, scale_mapping="exp", make_param=cfg.learn_std)
     with torch.no_grad():  # per-dimension log-std (a buffer when fixed, a Parameter when learned)
@@ -270,8 +302,9 @@ class ActorCritic(nn.Module):
     def __init__(self, cfg: PolicyConfig, obs_dim: int, action_spec):
         super().__init__()
         self.actor, self.critic = _networks(cfg, obs_dim, action_spec)
-        # the config's log-std (a plain attribute: the state_dict keys stay TorchRL's)
+        # the config's log-std and what a scheduled one needs (plain attributes: the state_dict keys stay TorchRL's)
         self.__dict__["_config_log_std"] = parts(self.actor).head[2].state_independent_scale.detach().clone()
+        self.__dict__["_span"], self.__dict__["_min_std"] = _action_span(action_spec), cfg.min_std
 
     @property
     def recurrent(self) -> bool:
@@ -357,6 +390,13 @@ class ActorCritic(nn.Module):
     def std_log(self) -> float:
         """Mean log-std of the actor (for logging)."""
         return float(parts(self.actor).head[2].state_independent_scale.mean())
+
+    def set_std_fraction(self, fraction: float) -> None:
+        """Set the actor's fixed std to `fraction` of each action range (floored at min_std), as
+        PolicyConfig.std_fraction_at schedules it."""
+        scale = parts(self.actor).head[2].state_independent_scale
+        with torch.no_grad():
+            scale.copy_(_fixed_std(fraction, self._span, self._min_std).log().to(scale))
 
     def reset_std(self) -> None:
         """Set the actor's log-std to the one its PolicyConfig gives (std_fraction, min_std): a

@@ -464,6 +464,9 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
     for it in range(start + 1, cfg.iterations + 1):
         t0 = time.perf_counter()
         rng_before = torch.get_rng_state()
+        if cfg.policy.std_scheduled:  # this iteration's fixed std, for its collection and its loss
+            for net in {id(n): n for n in (ac, learner.l_ac)}.values():
+                net.set_std_fraction(cfg.policy.std_fraction_at(it, cfg.iterations))
         while True:
             try:  # every call here talks to the workers
                 check_workers(collector)
