@@ -34,7 +34,7 @@ from tsl_rl.policy import PolicyConfig
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig
 
-PRESETS = ("default", "paper", "paper2", "paper3", "quick", "smoke")
+PRESETS = ("default", "paper", "paper2", "paper3", "paper4", "quick", "smoke")
 
 
 def digit_preset(name: str) -> Config:
@@ -46,7 +46,8 @@ def digit_preset(name: str) -> Config:
     ground, the periodic evaluation on flat ground, reward width 0.5 m/s, 900 iterations), 'paper3'
     ('paper2' with its slope episodes starting upright, the feet turned flat on the ground, instead
     of tilted with the ground, and the base height held above the ground under the base instead of
-    above the stance contact), 'quick'
+    above the stance contact), 'paper4' ('paper3' with half the exploration std, 0.05 of each
+    action range, and the TSID's base-height weight 10 instead of 1), 'quick'
     (a few minutes: 2 iterations of 2 x 4 worlds x 30 HL steps, one evaluation episode) and 'smoke'
     (tests)."""
     if name not in PRESETS:
@@ -100,6 +101,26 @@ def digit_preset(name: str) -> Config:
             paper2, train=dataclasses.replace(paper2.train,
                                               log=dataclasses.replace(paper2.train.log, run_dir="runs/digit_paper3")),
             upright_start=True, height_follows_slope=True)
+    if name == "paper4":
+        # 'paper3' with what its seed 1 showed after 7.6M samples (results/digit_ppo/README.md):
+        # - the exploration noise, not the policy, made most training episodes fall: its iteration-705
+        #   actor on its own training distribution (scripts/digit_ppo/training_baselines.py, 18 worlds
+        #   x 300 HL steps, seeds 777 / 778) falls in 0 / 6 % of the worlds deterministically, 17 / 17 %
+        #   with half the training std and 67 / 50 % with the training std itself (std_fraction 0.1),
+        #   so most of its batches' episodes end in falls the noise made. So half the std, still fixed
+        #   (the paper's fixed covariance). A 30-iteration branch of that run with half the std had
+        #   episodes of 271 HL steps against 206 and the same periodic SWEEP; whether it tracks better
+        #   from the start is what this preset's runs measure;
+        # - the TSID let the base rise up to 6.7 cm above its height reference at 1.5 m/s, the speed of
+        #   every command-grid fall (scripts/digit_ppo/height_tracking.py); weight 10 on the height task
+        #   holds it within 8 mm, and the ALIP planner's test walks keep no fall and the same speeds
+        #   (scripts/digit_ppo/alip_tsid_weights.py).
+        paper3 = digit_preset("paper3")
+        return dataclasses.replace(
+            paper3, train=dataclasses.replace(paper3.train, policy=dataclasses.replace(paper3.train.policy,
+                                                                                       std_fraction=0.05),
+                                              log=dataclasses.replace(paper3.train.log, run_dir="runs/digit_paper4")),
+            tsid_w_height=10.0)
     if name == "quick":
         return Config(train=TrainConfig(iterations=2, steps_per_iter=30, policy=policy,
                                         log=LogConfig(run_dir="runs/digit_quick", eval_every=2)),

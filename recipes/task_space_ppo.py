@@ -58,6 +58,9 @@ class Config:
     # on a slope: the base height reference above the ground under the base, not above the stance
     # contact (GaitConfig.height_follows_slope; training and evaluation); False = the env's default
     height_follows_slope: bool = False
+    # Digit's TSID weight of the base-height task (TSIDConfig.w_height; training and evaluation);
+    # 0 = the env's default (1, as the swing task's)
+    tsid_w_height: float = 0.0
     eval_video: bool = True  # W&B video of eval world 0 (offscreen MuJoCo; skipped without an OpenGL backend)
 
 
@@ -189,6 +192,13 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     env_overrides = {**starts, **(env_overrides or {})}
     if cfg.height_follows_slope:
         env_overrides["gait"] = {"height_follows_slope": True, **env_overrides.get("gait", {})}
+    if cfg.tsid_w_height:
+        if not cfg.tsid_w_height > 0:
+            raise ValueError(f"tsid_w_height must be > 0 (or 0: the env's default), got {cfg.tsid_w_height!r}")
+        if not hasattr(envs.make_config(name), "tsid"):
+            raise ValueError(f"tsid_w_height={cfg.tsid_w_height!r} is a TSID setting; env {name!r} has no TSID "
+                             f"(expected a 3D task-space env)")
+        env_overrides["tsid"] = {"w_height": float(cfg.tsid_w_height), **env_overrides.get("tsid", {})}
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
               "slope_flat_prob": cfg.slope_flat_prob,

@@ -100,6 +100,31 @@ def test_start_settings_reach_training_and_evaluation_and_paper3_starts_upright(
             task_space_ppo.main("rabbit", rabbit)
 
 
+def test_paper4_is_paper3_with_half_the_std_and_the_tsid_height_weight_10(tmp_path):
+    """'paper4' differs from 'paper3' in the exploration std (0.05 of each action range) and the
+    TSID's w_height (10) only; Config.tsid_w_height reaches the training and the evaluation env and
+    every later evaluation of the checkpoint (training_env_overrides); a bad weight, or an env
+    without a TSID, is refused by name."""
+    paper4, paper3 = digit_ppo.parse(["--preset", "paper4"]), digit_ppo.parse(["--preset", "paper3"])
+    assert paper4.train.policy.std_fraction == 0.05 and paper3.train.policy.std_fraction == 0.1
+    assert paper4.tsid_w_height == 10.0 and paper3.tsid_w_height == 0.0
+    assert dataclasses.replace(paper4, tsid_w_height=0.0, train=dataclasses.replace(
+        paper4.train, policy=paper3.train.policy, log=paper3.train.log)) == paper3
+    cfg = dataclasses.replace(_digit_cfg(tmp_path, 1), tsid_w_height=10.0)
+    task_space_ppo.main("digit", cfg)
+    recipe = json.loads((tmp_path / "recipe.json").read_text())
+    assert recipe["train_env"]["tsid"]["w_height"] == recipe["eval_env"]["tsid"]["w_height"] == 10.0
+    from tsl_rl.experiment import training_env_overrides  # noqa: PLC0415
+
+    ck = next((tmp_path / "checkpoints").glob("iter_*.pt"))
+    assert training_env_overrides(ck) == {"tsid": {"w_height": 10.0}}
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(ValueError, match="tsid_w_height must be > 0"):
+            task_space_ppo.main("digit", dataclasses.replace(cfg, tsid_w_height=bad))
+    with pytest.raises(ValueError, match="tsid_w_height=10.0 is a TSID setting; env 'digit_e2e'"):
+        task_space_ppo.main("digit", dataclasses.replace(cfg, env="digit_e2e"))
+
+
 def test_digit_ppo_takes_the_compiled_qp_solver(tmp_path):
     """--compiled-qp proxqp trains on ProxQP (recorded in recipe.json, as every run before
     2026-12-22 used); the end-to-end env, which has no TSID, refuses it by name."""
