@@ -87,9 +87,11 @@ def main(cfg: Config) -> dict:
         if cfg.seconds:
             over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
         pol_logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=EnvFactory, **over)
-        # the baseline walks on the policy's gait (its height reference on slopes, GaitConfig)
-        gait = training_env_overrides(ckpt, ck).get("gait")
-        alip_env = make_env(robot, num_worlds=cfg.worlds, **({"gait": gait} if gait else {}), **over)
+        # the baseline walks on the policy's gait (its height reference on slopes, GaitConfig) and
+        # low level (its TSID weights, e.g. paper4's w_height)
+        trained = training_env_overrides(ckpt, ck)
+        same = {k: trained[k] for k in ("gait", "tsid") if trained.get(k)}
+        alip_env = make_env(robot, num_worlds=cfg.worlds, **same, **over)
         alip_logs = rollout(alip_env, alip_planner_for(alip_env), alip_env.cfg.episode.episode_steps, seed=cfg.seed,
                             stop_on_done=False)
         t = np.arange(1, len(pol_logs["done"]) + 1) * env.dt_hl

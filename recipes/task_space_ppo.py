@@ -3,6 +3,7 @@ and main. Trains the HL policy from scratch (no ALIP residual, no warm start) on
 task-space env, evaluating on the SWEEP speed profile with seeds never used for training."""
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass, field
 
@@ -193,8 +194,9 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     if cfg.height_follows_slope:
         env_overrides["gait"] = {"height_follows_slope": True, **env_overrides.get("gait", {})}
     if cfg.tsid_w_height:
-        if not cfg.tsid_w_height > 0:
-            raise ValueError(f"tsid_w_height must be > 0 (or 0: the env's default), got {cfg.tsid_w_height!r}")
+        if not (math.isfinite(cfg.tsid_w_height) and cfg.tsid_w_height > 0):
+            raise ValueError(f"tsid_w_height must be a finite weight > 0 (or 0: the env's default), "
+                             f"got {cfg.tsid_w_height!r}")
         if not hasattr(envs.make_config(name), "tsid"):
             raise ValueError(f"tsid_w_height={cfg.tsid_w_height!r} is a TSID setting; env {name!r} has no TSID "
                              f"(expected a 3D task-space env)")

@@ -10,7 +10,7 @@ from torchrl.modules import set_recurrent_mode
 
 from envs import EnvFactory
 from tsl_rl.collect import CollectorConfig, make_collector
-from tsl_rl.policy import ActorCritic, PolicyConfig, RolloutPolicy
+from tsl_rl.policy import ActorCritic, PolicyConfig, RolloutPolicy, parts
 from tsl_rl.ppo import PPO, PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, TrainingEnvFactory, train
 
@@ -184,8 +184,13 @@ def test_workers_get_weights_and_shared_normalization(backend, ray_local):
         for norm in ac.normalizers():
             norm.update(data["observation"])
         col.update_policy_weights_()
+    ac.set_std_fraction(0.03)  # a scheduled fixed std (PolicyConfig.std_fraction_final) reaches every worker
+    col.update_policy_weights_()
     data = next(it).reshape(-1, T)
     col.shutdown()
+    std = parts(actor).head[2].state_independent_scale.exp()
+    assert not torch.allclose(std, ac._config_log_std.exp())  # another std than the one the workers were made with
+    assert torch.allclose(data["scale"], std.expand_as(data["scale"])), (data["scale"][0, 0], std)
     changed = [k for k, v in actor.state_dict().items() if not torch.equal(v, before[k])]
     assert any("weight" in k for k in changed) and any("mean" in k for k in changed)
     # every worker normalized with the driver's current statistics and acted with its weights

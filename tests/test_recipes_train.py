@@ -118,8 +118,14 @@ def test_paper4_is_paper3_with_half_the_std_and_the_tsid_height_weight_10(tmp_pa
 
     ck = next((tmp_path / "checkpoints").glob("iter_*.pt"))
     assert training_env_overrides(ck) == {"tsid": {"w_height": 10.0}}
-    for bad in (-1.0, float("nan")):
-        with pytest.raises(ValueError, match="tsid_w_height must be > 0"):
+    from envs import EnvFactory  # noqa: PLC0415
+    from tsl_rl.experiment import run_policy  # noqa: PLC0415
+
+    # an evaluation that sets another TSID field (evaluate_policy.py --compiled-qp) keeps the weight
+    _, env, _ = run_policy(ck, "", 1, 900_001, env_factory=EnvFactory, episode_steps=1, tsid={"compiled_qp": "proxqp"})
+    assert env.cfg.tsid.w_height == 10.0 and env.cfg.tsid.compiled_qp == "proxqp"
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="tsid_w_height must be a finite weight > 0"):
             task_space_ppo.main("digit", dataclasses.replace(cfg, tsid_w_height=bad))
     with pytest.raises(ValueError, match="tsid_w_height=10.0 is a TSID setting; env 'digit_e2e'"):
         task_space_ppo.main("digit", dataclasses.replace(cfg, env="digit_e2e"))

@@ -293,14 +293,20 @@ def test_an_allowed_change_of_the_fixed_std_takes_effect_on_resume(tmp_path):
     run = tmp_path / "run"
     cfg = _tiny_cfg(run, 1)  # std_fraction 0.05
     train(cfg, CueFactory(cfg.policy))
+    path = next((run / "checkpoints").glob("iter_000001_*.pt"))
+    ck = ckpt_io.load(path)  # a checkpoint whose std is not its config's (an allowed change under older code)
+    key = next(k for k in ck["actor"] if k.endswith("state_independent_scale"))
+    ck["actor"][key] = ck["actor"][key] + 0.1
+    ckpt_io.save(path, ck)
     before = saved_log_std(run, 1)
     train(dataclasses.replace(cfg, iterations=2), CueFactory(cfg.policy), resume=str(run))
-    assert torch.equal(saved_log_std(run, 2), before)  # unchanged std: the run's own
+    assert torch.equal(saved_log_std(run, 2), before)  # no std change on this resume: the checkpoint's std
     halved = dataclasses.replace(cfg.policy, std_fraction=0.025)
     train(dataclasses.replace(cfg, iterations=3, policy=halved, allow_change=("policy.std_fraction",)),
           CueFactory(halved), resume=str(run))
     after = saved_log_std(run, 3)
-    assert torch.allclose(after - before, torch.full_like(before, math.log(0.5)), atol=1e-6), (before, after)
+    # the new config's std: half the original config's (before is that + 0.1)
+    assert torch.allclose(after - (before - 0.1), torch.full_like(before, math.log(0.5)), atol=1e-6), (before, after)
     rows = (run / "metrics.csv").read_text().splitlines()
     col = rows[0].split(",").index("log_std")
     assert abs(float(rows[-1].split(",")[col]) - float(after.mean())) < 1e-6  # collected with the new std

@@ -8,7 +8,9 @@ never imports envs (README.md, Layout), so the env comes from an injected factor
 
 from __future__ import annotations
 
+import contextlib
 import math
+import numbers
 
 import torch
 from torchrl.envs import ExplorationType, set_exploration_type
@@ -41,26 +43,40 @@ def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, o
     base env. stop_when_all_fell: end the rollout once every world has fallen (logs then shorter
     than the episode). Returns (logs from tsl_rl.rollout.rollout, the base env, the checkpoint dict).
     """
+    if std_scale is not None and not (isinstance(std_scale, numbers.Real) and not isinstance(std_scale, bool)
+                                      and math.isfinite(std_scale) and std_scale > 0):
+        raise ValueError(f"std_scale must be a finite number > 0 (or None: deterministic), got {std_scale!r}")
     ck = ckpt_io.load(checkpoint)
     robot = ckpt_io.resolve_env(checkpoint, robot, ck)
     pcfg = PolicyConfig(**ck["config"]["policy"])
-    overrides = {**training_env_overrides(checkpoint, ck), **env_overrides}
+    overrides = merge_overrides(training_env_overrides(checkpoint, ck), env_overrides)
     env = TrainingEnvFactory(env_factory(robot, num_worlds=worlds, **overrides), pcfg)()
     actor, _ = load_actor(str(checkpoint), env.observation_spec["observation"].shape[-1], env.base_env.action_spec)
     exploration = ExplorationType.DETERMINISTIC
     if std_scale is not None:
-        if not (isinstance(std_scale, int | float) and math.isfinite(std_scale) and std_scale > 0):
-            raise ValueError(f"std_scale must be a finite number > 0 (or None: deterministic), got {std_scale!r}")
         log_std = parts(actor).head[2].state_independent_scale  # a buffer, or a Parameter if learned
         with torch.no_grad():
             log_std.add_(math.log(std_scale))  # scale_mapping "exp": std = exp(buffer)
-        torch.manual_seed(seed)
         exploration = ExplorationType.RANDOM
-    with set_exploration_type(exploration):
+    # a stochastic rollout draws from its own seeded generator; the caller's is left as it was
+    with torch.random.fork_rng() if std_scale is not None else contextlib.nullcontext(), \
+            set_exploration_type(exploration):
+        if std_scale is not None:
+            torch.manual_seed(seed)
         logs = rollout(env, actor, env.base_env.cfg.episode.episode_steps, seed=seed, stop_on_done=False,
                        on_step=on_step(env.base_env) if on_step is not None else None,
                        stop_when_all_fell=stop_when_all_fell)
     return logs, env.base_env, ck
+
+
+def merge_overrides(trained: dict, given: dict) -> dict:
+    """A checkpoint's training env overrides updated by a caller's: a sub-config given on both
+    sides (e.g. trained {"tsid": {"w_height": 10}}, given {"tsid": {"compiled_qp": "proxqp"}}) is
+    merged key by key, so that the caller's entry does not drop the trained ones."""
+    out = dict(trained)
+    for k, v in given.items():
+        out[k] = {**out[k], **v} if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
 
 
 def preset_argv(argv, names) -> list[str]:

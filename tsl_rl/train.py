@@ -477,6 +477,9 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
             except Exception as e:  # a dead worker, a lost Ray actor, an env that raised
                 if restarts >= cfg.collector_restarts:
                     torch.set_rng_state(rng_before)
+                    if cfg.policy.std_scheduled:  # the checkpoint of done_it holds done_it's std
+                        for net in {id(n): n for n in (ac, learner.l_ac)}.values():
+                            net.set_std_fraction(cfg.policy.std_fraction_at(max(1, done_it), cfg.iterations))
                     wall = wall0 + time.perf_counter() - t_start
                     _checkpoint(run_dir, cfg, done_it, done_frames, actor, critic, ppo, wall, run_id, recipe)
                     _shutdown_quietly(collector)
