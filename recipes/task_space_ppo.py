@@ -16,7 +16,7 @@ from envs import EnvFactory
 from envs.randomization import RandomizationConfig
 from envs.scenarios import SWEEP
 from tsl_rl.evaluate import evaluate_policy
-from tsl_rl.experiment import preset_argv
+from tsl_rl.experiment import merge_overrides, preset_argv
 from tsl_rl.ppo import PPOConfig
 from tsl_rl.train import LogConfig, TrainConfig, TrainingEnvFactory, config_to_dict, train
 
@@ -189,10 +189,9 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
     # they join env_overrides: recipe.json keeps them, and every evaluation of the checkpoint runs
     # the same way (training_env_overrides). Only Digit's config has the start keys: another env
     # refuses them by name
-    starts = {k: v for k, v in (("first_stance", cfg.first_stance), ("upright_start", cfg.upright_start)) if v}
-    env_overrides = {**starts, **(env_overrides or {})}
+    own = {k: v for k, v in (("first_stance", cfg.first_stance), ("upright_start", cfg.upright_start)) if v}
     if cfg.height_follows_slope:
-        env_overrides["gait"] = {"height_follows_slope": True, **env_overrides.get("gait", {})}
+        own["gait"] = {"height_follows_slope": True}
     if cfg.tsid_w_height:
         if not (math.isfinite(cfg.tsid_w_height) and cfg.tsid_w_height > 0):
             raise ValueError(f"tsid_w_height must be a finite weight > 0 (or 0: the env's default), "
@@ -200,13 +199,13 @@ def main(robot: str, cfg: Config, env_overrides: dict | None = None) -> dict:
         if not hasattr(envs.make_config(name), "tsid"):
             raise ValueError(f"tsid_w_height={cfg.tsid_w_height!r} is a TSID setting; env {name!r} has no TSID "
                              f"(expected a 3D task-space env)")
-        env_overrides["tsid"] = {"w_height": float(cfg.tsid_w_height), **env_overrides.get("tsid", {})}
+        own["tsid"] = {"w_height": float(cfg.tsid_w_height)}
+    env_overrides = merge_overrides(own, env_overrides or {})  # the caller's entries win, key by key
     # env_overrides win over the recipe's slope range and reward width (e.g. a tuning setting's flat ground)
     env_kw = {"slope_range_deg": (cfg.slope_min_deg, cfg.slope_max_deg), "speed_reward_scale": cfg.speed_reward_scale,
               "slope_flat_prob": cfg.slope_flat_prob,
               **({"reward_weights": tuple(cfg.reward_weights)} if cfg.reward_weights else {}), **env_overrides}
-    for key, value in envs.compiled_qp_overrides(name, cfg.compiled_qp).items():
-        env_kw[key] = {**env_kw.get(key, {}), **value}
+    env_kw = merge_overrides(env_kw, envs.compiled_qp_overrides(name, cfg.compiled_qp))
     eval_kw = dict(env_kw)
     if cfg.eval_slope_deg is not None:
         eval_kw.update(slope_range_deg=(cfg.eval_slope_deg, cfg.eval_slope_deg), slope_flat_prob=0.0)

@@ -184,12 +184,13 @@ def test_workers_get_weights_and_shared_normalization(backend, ray_local):
         for norm in ac.normalizers():
             norm.update(data["observation"])
         col.update_policy_weights_()
+    made_with = parts(actor).head[2].state_independent_scale.exp().clone()  # the std the workers were made with
     ac.set_std_fraction(0.03)  # a scheduled fixed std (PolicyConfig.std_fraction_final) reaches every worker
     col.update_policy_weights_()
     data = next(it).reshape(-1, T)
     col.shutdown()
     std = parts(actor).head[2].state_independent_scale.exp()
-    assert not torch.allclose(std, ac._config_log_std.exp())  # another std than the one the workers were made with
+    assert not torch.allclose(std, made_with)  # another std than the one the workers were made with
     assert torch.allclose(data["scale"], std.expand_as(data["scale"])), (data["scale"][0, 0], std)
     changed = [k for k, v in actor.state_dict().items() if not torch.equal(v, before[k])]
     assert any("weight" in k for k in changed) and any("mean" in k for k in changed)

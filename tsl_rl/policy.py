@@ -159,18 +159,18 @@ def _fixed_std(fraction: float, span: torch.Tensor, min_std: float) -> torch.Ten
     return torch.clamp(fraction * span, min=min_std)
 
 
-def _action_span(action_spec) -> torch.Tensor:
+def _action_bounds(action_spec) -> tuple[torch.Tensor, torch.Tensor]:
+    """(low, high) of one world's action."""
     low = action_spec.space.low.reshape(-1, action_spec.shape[-1])[0].float()
     high = action_spec.space.high.reshape(-1, action_spec.shape[-1])[0].float()
-    return high - low
+    return low, high
 
 
 def _networks(cfg: PolicyConfig, obs_dim: int, action_spec):
     """(actor, critic): a ProbabilisticActor (IndependentNormal, sigmoid-bounded mean,
     state-independent std) and a ValueOperator, each with its own trunk and normalizer, their
     Parts attached."""
-    low = action_spec.space.low.reshape(-1, action_spec.shape[-1])[0].float()
-    high = action_spec.space.high.reshape(-1, action_spec.shape[-1])[0].float()
+    low, high = _action_bounds(action_spec)
     act_dim = low.shape[-1]
     std = _fixed_std(cfg.std_fraction, high - low, cfg.min_std)
     norm_a, norm_c = RunningNorm(obs_dim, cfg.norm_clip), RunningNorm(obs_dim, cfg.norm_clip)
@@ -302,9 +302,9 @@ class ActorCritic(nn.Module):
     def __init__(self, cfg: PolicyConfig, obs_dim: int, action_spec):
         super().__init__()
         self.actor, self.critic = _networks(cfg, obs_dim, action_spec)
-        # the config's log-std and what a scheduled one needs (plain attributes: the state_dict keys stay TorchRL's)
-        self.__dict__["_config_log_std"] = parts(self.actor).head[2].state_independent_scale.detach().clone()
-        self.__dict__["_span"], self.__dict__["_min_std"] = _action_span(action_spec), cfg.min_std
+        # what set_std_fraction / reset_std need (plain attributes: the state_dict keys stay TorchRL's)
+        low, high = _action_bounds(action_spec)
+        self.__dict__.update(_span=high - low, _min_std=cfg.min_std, _std_fraction=cfg.std_fraction)
 
     @property
     def recurrent(self) -> bool:
@@ -401,5 +401,4 @@ class ActorCritic(nn.Module):
     def reset_std(self) -> None:
         """Set the actor's log-std to the one its PolicyConfig gives (std_fraction, min_std): a
         fixed std loaded from a checkpoint of another std_fraction is replaced by this config's."""
-        with torch.no_grad():
-            parts(self.actor).head[2].state_independent_scale.copy_(self._config_log_std)
+        self.set_std_fraction(self._std_fraction)

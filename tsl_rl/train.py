@@ -130,6 +130,11 @@ class Learner:
         """`data` on the learner's device."""
         return data.to(self.device) if self.separate else data
 
+    def set_std_fraction(self, fraction: float) -> None:
+        """The fixed exploration std of the collectors' and the learner's actor (ActorCritic.set_std_fraction)."""
+        for net in {id(n): n for n in (self.ac, self.l_ac)}.values():
+            net.set_std_fraction(fraction)
+
     def publish(self) -> None:
         """Copy the learner's weights and buffers (normalizer statistics) to the CPU networks."""
         if self.separate:
@@ -465,8 +470,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
         t0 = time.perf_counter()
         rng_before = torch.get_rng_state()
         if cfg.policy.std_scheduled:  # this iteration's fixed std, for its collection and its loss
-            for net in {id(n): n for n in (ac, learner.l_ac)}.values():
-                net.set_std_fraction(cfg.policy.std_fraction_at(it, cfg.iterations))
+            learner.set_std_fraction(cfg.policy.std_fraction_at(it, cfg.iterations))
         while True:
             try:  # every call here talks to the workers
                 check_workers(collector)
@@ -478,8 +482,7 @@ def _train(cfg: TrainConfig, env_fn, eval_fn, ck, run_dir: Path, run_id: str, re
                 if restarts >= cfg.collector_restarts:
                     torch.set_rng_state(rng_before)
                     if cfg.policy.std_scheduled:  # the checkpoint of done_it holds done_it's std
-                        for net in {id(n): n for n in (ac, learner.l_ac)}.values():
-                            net.set_std_fraction(cfg.policy.std_fraction_at(max(1, done_it), cfg.iterations))
+                        learner.set_std_fraction(cfg.policy.std_fraction_at(max(1, done_it), cfg.iterations))
                     wall = wall0 + time.perf_counter() - t_start
                     _checkpoint(run_dir, cfg, done_it, done_frames, actor, critic, ppo, wall, run_id, recipe)
                     _shutdown_quietly(collector)

@@ -11,6 +11,7 @@ import numpy as np
 
 import envs
 from tsl_rl.planners import alip3d_planner_for
+from tsl_rl.rollout import rollout
 
 CONDITIONS = [(0.5, 0.0, 0.0), (0.8, 0.0, 0.0), (0.0, 0.3, 0.0), (-0.3, 0.0, 0.0), (1.5, 0.0, 0.0),
               (0.5, 0.0, 10.0), (0.5, 0.0, -10.0)]  # (v_x, v_y m/s, slope deg)
@@ -21,21 +22,13 @@ def main():
     for vx, vy, slope in CONDITIONS:
         env = envs.make_env("digit", num_worlds=2, speed_profile=((0.0, vx, vy),), slope_range_deg=(slope, slope),
                             tsid={"w_height": w_height})
-        planner = alip3d_planner_for(env)
-        env.set_seed(0)
-        td, base, fell = env.reset(), [], False
-        for _ in range(300):
-            td = env.step(planner(td))["next"]
-            base.append(td["info", "base_pos"].numpy().astype(float))
-            if td["terminated"].any():
-                fell = True
-                break
-        walked = "-"
+        logs = rollout(env, alip3d_planner_for(env), 300, seed=0)  # ends at the first fall
+        fell, walked = bool(logs["terminated"].any()), "-"
         if not fell:
-            b, k = np.array(base), int(round(5.0 / env.dt_hl))
+            b, k = logs["info/base_pos"].astype(float), int(round(5.0 / env.dt_hl))
             walked = np.round((b[-1, :, :2] - b[-1 - k, :, :2]) / (k * env.dt_hl), 3).tolist()
         print(f"w_height {w_height} cmd ({vx},{vy}) slope {slope}: fell {fell}, v last 5 s {walked}, "
-              f"fallbacks {int(td['info', 'll_fallback_episode'].max())}")
+              f"fallbacks {int(logs['info/ll_fallback_episode'][-1].max())}")
 
 
 if __name__ == "__main__":
