@@ -31,7 +31,7 @@ def tracking_and_actions_plot(t, v_cmd, v_actual, actions, action_names, path, t
     for i in range(v_actual.shape[1]):
         ax.plot(t, v_actual[:, i], lw=1, alpha=0.8, label=f"world {i}")
     ax.set_ylabel("v_avg [m/s]")
-    ax.set_title(title)
+    ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=3)
     ax = axes[1]
