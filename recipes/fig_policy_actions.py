@@ -6,8 +6,11 @@ like p_sw_y of the planar robots, are in the CSV but not plotted).
     python recipes/fig_policy_actions.py --checkpoint results/rabbit_ppo/checkpoint_iter525.pt --robot rabbit
     python recipes/fig_policy_actions.py ... --seconds 1 --no-wandb          # smoke
 
-Deterministic policy, world 0 of `seed`. Writes <out>/policy_actions_<robot>.csv (time, then
-per scenario: command, v_avg and the four actions) and .png, and logs them to W&B.
+Deterministic policy, world 0 of `seed`, on flat ground unless --slope-deg (the paper's figure is
+flat; a checkpoint trained on slopes would otherwise draw world 0's slope from its training range).
+A fallen world is not reset: its v_avg and actions after the fall step are NaN in the CSV and end
+its line in the figure. Writes <out>/policy_actions_<robot>.csv (time, then per scenario: command,
+v_avg and the four actions) and .png, and logs them to W&B.
 """
 
 from dataclasses import asdict, dataclass, replace
@@ -42,6 +45,9 @@ class Config:
     step_change: tuple[float, float, float] = (3.0, -0.5, 1.0)  # (t [s], v before, v after)
     seconds: float = 9.0
     seed: int = 900_001
+    # deg, every scenario on this slope (0: flat, the paper's condition); None: the checkpoint's
+    # training slope range, world 0's slope drawn from the seed (it is in the title)
+    slope_deg: float | None = 0.0
     out: Path = Path("results/fig_policy_actions")
     wandb: bool = True
     wandb_online: bool = False
@@ -49,6 +55,8 @@ class Config:
     def __post_init__(self):
         if self.seconds <= 0:
             raise ValueError(f"seconds must be > 0, got {self.seconds}")
+        if self.slope_deg is not None and not np.isfinite(self.slope_deg):
+            raise ValueError(f"slope_deg must be a finite angle in degrees or None, got {self.slope_deg}")
 
 
 def main(cfg: Config) -> dict:
@@ -57,16 +65,25 @@ def main(cfg: Config) -> dict:
     t0, v0, v1 = cfg.step_change
     scenarios = {f"v_d = {v:+.1f}": ((0.0, v),) for v in cfg.speeds}
     scenarios[f"step {v0:+.1f} -> {v1:+.1f} at {t0} s"] = ((0.0, v0), (t0, v1))
-    res, t = {}, None
+    slope = {} if cfg.slope_deg is None else {"slope_range_deg": (cfg.slope_deg, cfg.slope_deg)}
+    res, t, slopes = {}, None, set()
     for name, profile in scenarios.items():
         logs, env, ck = run_policy(cfg.checkpoint, cfg.robot, 1, cfg.seed, env_factory=EnvFactory,
-                                   speed_profile=profile, episode_steps=episode_steps_for(cfg.seconds, cfg.robot))
-        fell = bool(logs["terminated"][..., 0].any())
-        res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": logs["info/v_avg"][:, 0, 0],
-                     "actions": logs["action"][:, 0], "fell": fell}
+                                   speed_profile=profile, episode_steps=episode_steps_for(cfg.seconds, cfg.robot),
+                                   **slope)
+        term = np.asarray(logs["terminated"][:, 0, 0], dtype=bool)
+        fell = bool(term.any())
+        v_avg, a = logs["info/v_avg"][:, 0, 0].astype(float), logs["action"][:, 0].astype(float)
+        if fell:  # the world lies where it fell from the step after: not walking
+            k = int(np.argmax(term)) + 1
+            v_avg[k:], a[k:] = np.nan, np.nan
         t = np.arange(1, len(logs["done"]) + 1) * env.dt_hl
-        a = logs["action"][:, 0]
-        print(f"{name}: fell={fell}, mean actions (last half) {np.round(a[len(a) // 2:].mean(0), 3).tolist()}")
+        res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": v_avg, "actions": a, "fell": fell,
+                     "t_fall_s": float(t[int(np.argmax(term))]) if fell else float("nan")}
+        slopes.add(round(float(np.rad2deg(np.asarray(env.alpha).reshape(-1)[0])), 2))
+        half = a[len(a) // 2:][np.isfinite(a[len(a) // 2:, 0])]
+        print(f"{name}: fell={fell}" + (f" at {res[name]['t_fall_s']:.2f} s" if fell else "")
+              + f", mean actions (last half, before a fall) {np.round(half.mean(0), 3).tolist() if len(half) else '-'}")
     names = list(res)
     header = ["t_s"] + [f"{n}/{c}" for n in names for c in ("v_cmd", "v_avg", "p_sw_x", "p_sw_y", "pitch", "dh")]
     rows = [[t[k]] + [x for n in names for x in (res[n]["v_cmd"][k], res[n]["v_avg"][k], *res[n]["actions"][k])]
@@ -79,7 +96,7 @@ def main(cfg: Config) -> dict:
     fig, axes = plt.subplots(1 + len(used), 1, figsize=(9, 2.3 * (1 + len(used))), sharex=True)
     for j, n in enumerate(names):
         style = dict(color=f"C{j}", lw=1.2, ls="-" if n.startswith("v_d") else "--")
-        label = n + (" (fell)" if res[n]["fell"] else "")
+        label = n + (f" (fell at {res[n]['t_fall_s']:.1f} s)" if res[n]["fell"] else "")
         axes[0].plot(t, res[n]["v_avg"], label=label, **style)
         axes[0].plot(t, res[n]["v_cmd"], color=f"C{j}", lw=0.6, ls=":")
         for row, i in enumerate(used):
@@ -91,7 +108,9 @@ def main(cfg: Config) -> dict:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=3)
     axes[-1].set_xlabel("time [s]")
-    axes[0].set_title(f"{cfg.robot}: HL policy actions ({cfg.checkpoint.name}, {ck['frames']} samples)")
+    where = ", ".join(f"{x:g}" for x in sorted(slopes))
+    axes[0].set_title(f"{cfg.robot}: HL policy actions ({cfg.checkpoint.name}, {ck['frames']:,} samples), "
+                      f"slope {where} deg", fontsize=10)
     fig.tight_layout()
     atomic_write(cfg.out / f"{stem}.png", lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)

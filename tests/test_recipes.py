@@ -112,6 +112,26 @@ def test_fig_policy_actions_smoke(tmp_path):
     assert (tmp_path / "policy_actions_rabbit.png").stat().st_size > 1000
 
 
+def test_fig_policy_actions_runs_flat_and_ends_a_fallen_trace(tmp_path):
+    """Flat unless --slope-deg; a world that falls (a flat-trained Rabbit on -25 deg) is not
+    reset, so its v_avg and actions after the fall step are NaN, in the CSV too."""
+    import fig_policy_actions as fig  # noqa: PLC0415
+
+    res = fig.main(fig.Config(checkpoint=RABBIT_CKPT, speeds=(1.0,), step_change=(0.3, 0.0, 0.5), seconds=3.0,
+                              slope_deg=-25.0, out=tmp_path, wandb=False))
+    r = res["v_d = +1.0"]
+    assert r["fell"] and 0 < r["t_fall_s"] < 3.0
+    k = int(np.argmax(np.isnan(r["v_avg"])))
+    assert k > 0 and np.isnan(r["v_avg"][k:]).all() and np.isnan(r["actions"][k:]).all()
+    assert np.isfinite(r["v_avg"][:k]).all() and np.isfinite(r["actions"][:k]).all()
+    lines = (tmp_path / "policy_actions_rabbit.csv").read_text().splitlines()
+    col = lines[0].split(",").index("v_d = +1.0/v_avg")
+    csv_v = np.array([float(line.split(",")[col]) for line in lines[1:]])
+    assert np.isnan(csv_v[k:]).all() and np.isfinite(csv_v[:k]).all()
+    with pytest.raises(ValueError, match="slope_deg"):
+        fig.Config(slope_deg=float("nan"))
+
+
 def test_fig_slope_grid_smoke(tmp_path):
     import fig_slope_grid as fig  # noqa: PLC0415
 
