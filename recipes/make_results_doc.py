@@ -210,6 +210,31 @@ def main(cfg: Config) -> str:
     return text
 
 
+def digit_acceptance(r: Path) -> list[str]:
+    """The held-out acceptance tables of Digit's final checkpoints (results/digit_ppo/<run>_seed<seed>/
+    acceptance.csv, written by recipes/acceptance.py through scripts/digit_ppo/acceptance.sh): one
+    table per run, a column per held-out seed."""
+    runs: dict[str, dict[str, list[dict]]] = {}
+    for path in sorted((r / "digit_ppo").glob("*_seed*/acceptance.csv")):
+        run, seed = path.parent.name.rsplit("_seed", 1)
+        runs.setdefault(run, {})[seed] = read(path)
+    body = []
+    for run, seeds in runs.items():
+        names = list(seeds)
+        body += ["", f"Held-out acceptance of `{run}`'s final checkpoint (`results/digit_ppo/{run}_seed*/"
+                 f"acceptance.csv`; `results/digit_ppo/README.md`):", "",
+                 "| criterion | " + " | ".join(f"seed {n}" for n in names) + " | bound |",
+                 "|---|" + "---|" * len(names) + "---|"]
+        for i, row in enumerate(seeds[names[0]]):
+            cells = []
+            for n in names:
+                x = seeds[n][i] if i < len(seeds[n]) else {}
+                cells.append(f"{float(x['measured']):.3g} ({x['result']})" if x else "-")
+            bound = f"{row.get('kind', '')} {row['bound']}".strip()
+            body.append(f"| {row['criterion'].replace('|', chr(92) + '|')} | " + " | ".join(cells) + f" | {bound} |")
+    return body
+
+
 def digit_section(r: Path) -> list[str]:
     """Digit: the 3D ALIP planner + TSID runs (results/alip_walk_digit/*.csv: last 5 s mean of
     v_avg) and the from-scratch training's progress (results/digit_ppo/)."""
@@ -249,6 +274,8 @@ def digit_section(r: Path) -> list[str]:
                      "| v_x^d [m/s] (v_y^d = 0) | episodes | fall fraction | RMSE v_x [m/s] |", "|---|---|---|---|"]
             body += [f"| {float(c['v_x_d']):+.1f} | {c['episodes']} | {float(c['fall_fraction']):.2f} | "
                      f"{float(c['rmse_vx_mean']):.3f} |" for c in accept]
+    body += digit_acceptance(r)
+    if metrics:
         body += ["", "Digit's rows of the slope grid, the pushes, the ALIP comparison, the sample-efficiency and "
                  "the RL comparison figures are in their sections above."]
     return section("Digit: walking core and training (paper Digit figures)",

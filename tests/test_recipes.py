@@ -210,6 +210,9 @@ def test_make_results_doc_from_committed_csvs(tmp_path):
     text = doc.main(doc.Config(results=root / "results", out=tmp_path / "results.md"))
     assert text.startswith("# Results against the paper") and (tmp_path / "results.md").read_text() == text
     assert "| ideal | FL |" in text  # the committed ALIP-prediction table
+    # Digit's held-out acceptance, a column per seed, read from the committed acceptance.csv files
+    assert "Held-out acceptance of `paper3_s1`'s final checkpoint" in text
+    assert "| STAIRS: falls | 0 (pass) | 0 (pass) | <= 0 |" in text
 
 
 def test_evaluation_uses_the_training_env_overrides(tmp_path, actor_checkpoint):
