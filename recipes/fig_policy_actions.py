@@ -7,7 +7,8 @@ like p_sw_y of the planar robots, are in the CSV but not plotted).
     python recipes/fig_policy_actions.py ... --seconds 1 --no-wandb          # smoke
 
 Deterministic policy, world 0 of `seed`, on flat ground unless --slope-deg (the paper's figure is
-flat; a checkpoint trained on slopes would otherwise draw world 0's slope from its training range).
+flat; with --slope-deg None world 0's slope is drawn from the seed in the checkpoint's training
+env's slope range: Digit 0..10 deg, the planar recipes their env's default, flat).
 A fallen world is not reset: its v_avg and actions after the fall step are NaN in the CSV and end
 its line in the figure. Writes <out>/policy_actions_<robot>.csv (time, then per scenario: command,
 v_avg and the four actions) and .png, and logs them to W&B.
@@ -30,6 +31,7 @@ from envs import (
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
+from tsl_rl.metrics import until_fall
 from tsl_rl.report import log_figure_run  # noqa: E402
 
 ACTIONS = ("p_sw_x [m]", "p_sw_y [m]", "torso pitch [rad]", "height offset [m]")
@@ -46,7 +48,8 @@ class Config:
     seconds: float = 9.0
     seed: int = 900_001
     # deg, every scenario on this slope (0: flat, the paper's condition); None: the checkpoint's
-    # training slope range, world 0's slope drawn from the seed (it is in the title)
+    # training env's slope range, world 0's slope drawn from the seed (Digit: 0..10 deg; the planar
+    # recipes: their env's default, flat); the slope is in the title
     slope_deg: float | None = 0.0
     out: Path = Path("results/fig_policy_actions")
     wandb: bool = True
@@ -73,14 +76,14 @@ def main(cfg: Config) -> dict:
                                    **slope)
         term = np.asarray(logs["terminated"][:, 0, 0], dtype=bool)
         fell = bool(term.any())
-        v_avg, a = logs["info/v_avg"][:, 0, 0].astype(float), logs["action"][:, 0].astype(float)
-        if fell:  # the world lies where it fell from the step after: not walking
-            k = int(np.argmax(term)) + 1
-            v_avg[k:], a[k:] = np.nan, np.nan
+        # the world lies where it fell from the step after its fall: not walking data
+        v_avg = until_fall(logs["info/v_avg"][:, :1, 0], term[:, None])[:, 0]
+        a = until_fall(logs["action"][:, 0], np.repeat(term[:, None], logs["action"].shape[-1], axis=1))
         t = np.arange(1, len(logs["done"]) + 1) * env.dt_hl
         res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": v_avg, "actions": a, "fell": fell,
-                     "t_fall_s": float(t[int(np.argmax(term))]) if fell else float("nan")}
-        slopes.add(round(float(np.rad2deg(np.asarray(env.alpha).reshape(-1)[0])), 2))
+                     "t_fall_s": float(t[int(np.argmax(term))]) if fell else float("nan"),
+                     "slope_deg": float(np.rad2deg(np.asarray(env.alpha).reshape(-1)[0]))}
+        slopes.add(round(res[name]["slope_deg"], 2))
         half = a[len(a) // 2:][np.isfinite(a[len(a) // 2:, 0])]
         print(f"{name}: fell={fell}" + (f" at {res[name]['t_fall_s']:.2f} s" if fell else "")
               + f", mean actions (last half, before a fall) {np.round(half.mean(0), 3).tolist() if len(half) else '-'}")

@@ -221,17 +221,18 @@ def digit_acceptance(r: Path) -> list[str]:
     body = []
     for run, seeds in runs.items():
         names = list(seeds)
+        by_seed = {n: {row["criterion"]: row for row in rows} for n, rows in seeds.items()}
+        criteria = list(dict.fromkeys(row["criterion"] for rows in seeds.values() for row in rows))  # in order
         body += ["", f"Held-out acceptance of `{run}`'s final checkpoint (`results/digit_ppo/{run}_seed*/"
                  f"acceptance.csv`; `results/digit_ppo/README.md`):", "",
                  "| criterion | " + " | ".join(f"seed {n}" for n in names) + " | bound |",
                  "|---|" + "---|" * len(names) + "---|"]
-        for i, row in enumerate(seeds[names[0]]):
-            cells = []
-            for n in names:
-                x = seeds[n][i] if i < len(seeds[n]) else {}
-                cells.append(f"{float(x['measured']):.3g} ({x['result']})" if x else "-")
-            bound = f"{row.get('kind', '')} {row['bound']}".strip()
-            body.append(f"| {row['criterion'].replace('|', chr(92) + '|')} | " + " | ".join(cells) + f" | {bound} |")
+        for c in criteria:
+            rows = [by_seed[n].get(c) for n in names]
+            cells = [f"{float(x['measured']):.3g} ({x['result']})" if x else "-" for x in rows]
+            first = next(x for x in rows if x)
+            kind = first.get("kind") or "?"  # a CSV from before the kind column: the direction is not recorded
+            body.append(f"| {c.replace('|', chr(92) + '|')} | " + " | ".join(cells) + f" | {kind} {first['bound']} |")
     return body
 
 

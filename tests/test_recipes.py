@@ -120,14 +120,18 @@ def test_fig_policy_actions_runs_flat_and_ends_a_fallen_trace(tmp_path):
     res = fig.main(fig.Config(checkpoint=RABBIT_CKPT, speeds=(1.0,), step_change=(0.3, 0.0, 0.5), seconds=3.0,
                               slope_deg=-25.0, out=tmp_path, wandb=False))
     r = res["v_d = +1.0"]
-    assert r["fell"] and 0 < r["t_fall_s"] < 3.0
-    k = int(np.argmax(np.isnan(r["v_avg"])))
-    assert k > 0 and np.isnan(r["v_avg"][k:]).all() and np.isnan(r["actions"][k:]).all()
-    assert np.isfinite(r["v_avg"][:k]).all() and np.isfinite(r["actions"][:k]).all()
+    assert r["fell"] and 0 < r["t_fall_s"] < 3.0 and r["slope_deg"] == pytest.approx(-25.0)
     lines = (tmp_path / "policy_actions_rabbit.csv").read_text().splitlines()
-    col = lines[0].split(",").index("v_d = +1.0/v_avg")
-    csv_v = np.array([float(line.split(",")[col]) for line in lines[1:]])
-    assert np.isnan(csv_v[k:]).all() and np.isfinite(csv_v[:k]).all()
+    head = lines[0].split(",")
+    t_s, csv_v = (np.array([float(line.split(",")[head.index(c)]) for line in lines[1:]])
+                  for c in ("t_s", "v_d = +1.0/v_avg"))
+    k = int(np.argmin(np.abs(t_s - r["t_fall_s"]))) + 1  # the step after the fall step
+    assert t_s[k - 1] == pytest.approx(r["t_fall_s"], abs=1e-4)
+    for x in (r["v_avg"], r["actions"], csv_v):  # the fall step is the last walking data
+        assert np.isfinite(x[:k]).all() and np.isnan(x[k:]).all()
+    flat = fig.main(fig.Config(checkpoint=RABBIT_CKPT, speeds=(0.5,), step_change=(0.3, 0.0, 0.5), seconds=0.3,
+                               out=tmp_path / "flat", wandb=False))
+    assert all(x["slope_deg"] == 0.0 and not x["fell"] for x in flat.values())
     with pytest.raises(ValueError, match="slope_deg"):
         fig.Config(slope_deg=float("nan"))
 
