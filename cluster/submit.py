@@ -77,8 +77,9 @@ def _known() -> list[str]:
 AGENT_NOT_READY = "No available agent to submit job"
 
 
-def _submit(client, agent_wait_s: float = 120.0, poll_s: float = 2.0, **job) -> str:
-    """client.submit_job(**job), retried for up to agent_wait_s while the cluster has no job agent yet."""
+def _submit(client, agent_wait_s: float = 300.0, poll_s: float = 2.0, **job) -> str:
+    """client.submit_job(**job), retried for up to agent_wait_s while the cluster has no job agent yet
+    (120 s was not enough for a fresh head on a 2-CPU machine beside two trainings, 2026-12-24)."""
     t0 = time.time()
     while True:
         try:

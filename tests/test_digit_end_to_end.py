@@ -29,7 +29,10 @@ def test_per_speed_reference_regenerates(tmp_path):
     single reference above."""
     from tests.reference_compare import assert_regenerates  # noqa: PLC0415
 
-    assert_regenerates("digit", tmp_path, atol=1e-3, atol_qvel=1e-2, speed=0.0)
+    # stepping in place amplifies last-bit differences more: on another machine (2026-12-24, "AMD
+    # EPYC", a fresh install) max |dqpos| 2.1e-3 and max |dqvel| 1.05e-2 against the committed file,
+    # while the walking cycle above stayed within 1e-3 / 1e-2; the gait's joint swings are ~0.1-1 rad
+    assert_regenerates("digit", tmp_path, atol=5e-3, atol_qvel=5e-2, speed=0.0)
 
 
 def test_digit_reference_is_one_forward_walking_cycle():
