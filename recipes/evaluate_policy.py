@@ -32,7 +32,7 @@ from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write_text
-from tsl_rl.metrics import gait_diagnostics, mean_ci95, settled_mask, speed_rmse, tracking_rmse
+from tsl_rl.metrics import alive_mask, gait_diagnostics, mean_ci95, settled_mask, speed_rmse, tracking_rmse
 from tsl_rl.plots import tracking_and_actions_plot
 from tsl_rl.tables import write_table
 
@@ -144,8 +144,7 @@ def main(cfg: Config) -> dict:
         print(f"wrote {summary['trajectory']}")
     # the settled RMSE's steps (before a fall, world 0's count): a profile whose commands last about
     # the settle time (SWEEP) leaves almost none, and the title says so
-    t0 = np.asarray(term[:, 0], dtype=int)
-    n_settled = int((settled_mask(v_cmd[:, :1], cfg.settle_steps)[:, 0] & ((np.cumsum(t0) - t0) == 0)).sum())
+    n_settled = int((settled_mask(v_cmd, cfg.settle_steps) & alive_mask(term))[:, 0].sum())
     atomic_write_text(cfg.out / f"{stem}.csv", header + "\n" + "\n".join(rows) + "\n")
     atomic_write_text(cfg.out / f"{stem}_summary.json", json.dumps(summary, indent=1) + "\n")
     title = (f"{cfg.robot}: policy {cfg.checkpoint.stem} ({ck['frames']:,} samples), {cfg.profile}, "

@@ -26,7 +26,7 @@ import tyro  # noqa: E402
 from envs import EnvFactory, episode_steps_for, make_env, robot_traits, scenarios  # noqa: E402
 from tsl_rl.experiment import run_policy, training_env_overrides
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
-from tsl_rl.metrics import speed_rmse, until_fall  # noqa: E402
+from tsl_rl.metrics import alive_mask, speed_rmse, until_fall  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 from tsl_rl.rollout import rollout  # noqa: E402
@@ -60,7 +60,7 @@ class Config:
 def summarize(robot: str, controller: str, logs: dict, settle_steps: int) -> dict:
     """One table row from a rollout (worlds before their first fall)."""
     term = logs["terminated"][..., 0]
-    alive = (np.cumsum(term, axis=0) - term) == 0
+    alive = alive_mask(term)
     v_d = logs["observation"][..., 6]
     L = np.abs(_L_com(logs))
     slow, fast = alive & (np.abs(v_d) <= 0.5), alive & (np.abs(v_d) >= 0.99)

@@ -31,7 +31,7 @@ from envs import (
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
-from tsl_rl.metrics import until_fall
+from tsl_rl.metrics import alive_mask
 from tsl_rl.report import log_figure_run  # noqa: E402
 
 ACTIONS = ("p_sw_x [m]", "p_sw_y [m]", "torso pitch [rad]", "height offset [m]")
@@ -69,7 +69,7 @@ def main(cfg: Config) -> dict:
     scenarios = {f"v_d = {v:+.1f}": ((0.0, v),) for v in cfg.speeds}
     scenarios[f"step {v0:+.1f} -> {v1:+.1f} at {t0} s"] = ((0.0, v0), (t0, v1))
     slope = {} if cfg.slope_deg is None else {"slope_range_deg": (cfg.slope_deg, cfg.slope_deg)}
-    res, t, slopes = {}, None, set()
+    res, t = {}, None
     for name, profile in scenarios.items():
         logs, env, ck = run_policy(cfg.checkpoint, cfg.robot, 1, cfg.seed, env_factory=EnvFactory,
                                    speed_profile=profile, episode_steps=episode_steps_for(cfg.seconds, cfg.robot),
@@ -77,14 +77,14 @@ def main(cfg: Config) -> dict:
         term = np.asarray(logs["terminated"][:, 0, 0], dtype=bool)
         fell = bool(term.any())
         # the world lies where it fell from the step after its fall: not walking data
-        v_avg = until_fall(logs["info/v_avg"][:, :1, 0], term[:, None])[:, 0]
-        a = until_fall(logs["action"][:, 0], np.repeat(term[:, None], logs["action"].shape[-1], axis=1))
+        walking = alive_mask(term)
+        v_avg = np.where(walking, logs["info/v_avg"][:, 0, 0], np.nan)
+        a = np.where(walking[:, None], logs["action"][:, 0], np.nan)
         t = np.arange(1, len(logs["done"]) + 1) * env.dt_hl
         res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": v_avg, "actions": a, "fell": fell,
                      "t_fall_s": float(t[int(np.argmax(term))]) if fell else float("nan"),
                      "slope_deg": float(np.rad2deg(np.asarray(env.alpha).reshape(-1)[0]))}
-        slopes.add(round(res[name]["slope_deg"], 2))
-        half = a[len(a) // 2:][np.isfinite(a[len(a) // 2:, 0])]
+        half = a[len(a) // 2:][walking[len(a) // 2:]]
         print(f"{name}: fell={fell}" + (f" at {res[name]['t_fall_s']:.2f} s" if fell else "")
               + f", mean actions (last half, before a fall) {np.round(half.mean(0), 3).tolist() if len(half) else '-'}")
     names = list(res)
@@ -111,7 +111,7 @@ def main(cfg: Config) -> dict:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=3)
     axes[-1].set_xlabel("time [s]")
-    where = ", ".join(f"{x:g}" for x in sorted(slopes))
+    where = ", ".join(f"{x:g}" for x in sorted({round(r["slope_deg"], 2) for r in res.values()}))
     axes[0].set_title(f"{cfg.robot}: HL policy actions ({cfg.checkpoint.name}, {ck['frames']:,} samples), "
                       f"slope {where} deg", fontsize=10)
     fig.tight_layout()

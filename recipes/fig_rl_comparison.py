@@ -34,6 +34,7 @@ from envs import (
 from envs.scenarios import STAIRS, SWEEP  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write  # noqa: E402
+from tsl_rl.metrics import alive_mask
 from tsl_rl.report import log_figure_run  # noqa: E402
 from tsl_rl.tables import write_table  # noqa: E402
 
@@ -74,8 +75,7 @@ def per_speed(runs: list[tuple[dict, float]], settle_s: float) -> list[dict]:
         v_avg = logs["info/v_avg"][..., 0]
         x = logs["info/base_pos"][..., 0]
         v_inst = np.diff(x, axis=0, prepend=x[:1]) / dt
-        term = logs["terminated"][..., 0].astype(int)
-        alive = (np.cumsum(term, axis=0) - term) == 0
+        alive = alive_mask(logs["terminated"][..., 0])
         t = np.arange(len(v_cmd)) * dt
         change = np.r_[0, np.flatnonzero(np.diff(v_cmd[:, 0]) != 0) + 1]
         since = t - t[change[np.searchsorted(change, np.arange(len(t)), side="right") - 1]]

@@ -48,13 +48,18 @@ def speed_rmse(obs, terminated, settle_steps: int = 0, axis: str = "x"):
     return tracking_rmse(obs[..., 5], np.abs(obs[..., 7]), terminated, settle_steps)
 
 
+def alive_mask(terminated):
+    """(T, N) bool: the steps up to each world's first fall, the fall step included (its last
+    walking data). terminated (T, N)."""
+    term = np.asarray(terminated, dtype=int)
+    return (np.cumsum(term, axis=0) - term) == 0
+
+
 def tracking_rmse(error, command, terminated, settle_steps: int = 0):
     """Per-world RMSE of `error` (T, N) over the steps before each world's first fall, without
     the first settle_steps after each change of `command` (T, N). Any env: e.g. error =
     info/v_avg - info/v_des along x."""
-    term = np.asarray(terminated, dtype=int)
-    alive = (np.cumsum(term, axis=0) - term) == 0
-    use = alive & settled_mask(command, settle_steps)
+    use = alive_mask(terminated) & settled_mask(command, settle_steps)
     e = np.asarray(error)
     return np.array([np.sqrt(np.mean(e[use[:, i], i] ** 2)) if use[:, i].any() else np.nan
                      for i in range(e.shape[1])])
@@ -69,7 +74,7 @@ def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step
     Touchdown instants come from info/phase: (k + 1) dt - phase_k T at the first HL step k of a
     step. Needs TaskSpaceEnv info keys (SpatialEnv's: max_slip_m is then nan)."""
     term = logs["terminated"][..., 0].astype(bool)
-    alive = (np.cumsum(term, axis=0) - term) == 0
+    alive = alive_mask(term)
     steps, phase = logs["info/step_count"][..., 0], logs["info/phase"][..., 0]
     base_x = logs["info/base_pos"][..., 0]
     settled = settled_mask(logs["observation"][..., 6], settle_steps) & alive
@@ -113,10 +118,8 @@ def mean_ci95(x, n_boot: int = 2000, seed: int = 0) -> tuple[float, float, float
 def until_fall(x, terminated):
     """Copy of x (T, N) with the steps after each world's fall set to nan (for plots: a fallen
     robot's state is not walking data). terminated (T, N)."""
-    term = np.asarray(terminated, dtype=int)
-    after = (np.cumsum(term, axis=0) - term) > 0
     out = np.array(x, dtype=float)
-    out[after] = np.nan
+    out[~alive_mask(terminated)] = np.nan
     return out
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from tsl_rl.io import atomic_write_text
-from tsl_rl.metrics import speed_rmse
+from tsl_rl.metrics import alive_mask, speed_rmse
 
 
 def file_sha256(path) -> str:
@@ -26,7 +26,7 @@ def episode_table(logs: dict, dt: float, settle_steps: int, params: dict, checkp
     of v_x and v_y before the fall without the first settle_steps after command changes [m/s],
     fell, time of the fall [s] (nan if none), |L_CoM| mean and max before the fall [kg m^2/s]."""
     term = logs["terminated"][..., 0].astype(bool)
-    alive = (np.cumsum(term, axis=0) - term) == 0
+    alive = alive_mask(term)
     obs = logs["observation"]
     rx, ry = speed_rmse(obs, term, settle_steps, "x"), speed_rmse(obs, term, settle_steps, "y")
     L = np.abs(logs["info/L_com"][..., 0]) if "info/L_com" in logs else None
