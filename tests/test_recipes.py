@@ -217,6 +217,16 @@ def test_make_results_doc_from_committed_csvs(tmp_path):
     # Digit's held-out acceptance, a column per seed, read from the committed acceptance.csv files
     assert "Held-out acceptance of `paper3_s1`'s final checkpoint" in text
     assert "| STAIRS: falls | 0 (pass) | 0 (pass) | <= 0 |" in text
+    # Digit's figure rows are the chosen run's held-out evaluation, not the older figure-recipe files
+    assert "(../results/digit_ppo/paper3_s1_seed424242/slope_grid/slope_grid_digit.png)" in text
+    assert "(../results/fig_slope_grid/slope_grid_digit.png)" not in text
+    assert "## Policy actions, digit" in text and "History: the first from-scratch run" in text
+    other = doc.main(doc.Config(results=root / "results", out=tmp_path / "b.md", digit_run="paper_s1",
+                                digit_seed=31337))
+    assert "(../results/digit_ppo/paper_s1_seed31337/force_push/force_push_digit.png)" in other
+    with pytest.raises(SystemExit, match="--digit-run 'paper9_s1' --digit-seed 424242: no .*expected one of"):
+        doc.main(doc.Config(results=root / "results", out=tmp_path / "c.md", digit_run="paper9_s1"))
+    assert not (tmp_path / "c.md").exists()
 
 
 def test_evaluation_uses_the_training_env_overrides(tmp_path, actor_checkpoint):
