@@ -179,6 +179,20 @@ def main(cfg: Config) -> str:
         lines += section(f"Force pushes, {robot} (paper Fig. 'Robustness test to external disturbances')",
                          "pushes F_x in [-80, 60] N lasting 0.15-3 s without a fall.", push_png, body, r)
 
+    for robot in ("rabbit", "walker2d"):  # the slope-trained planar runs' held-out acceptance (issue 27)
+        body = acceptance_tables(r, f"{robot}_slope")
+        evaluated = sorted((r / f"{robot}_slope").glob("*_seed*/slope_grid"))
+        png = (f"{robot}_slope/{evaluated[-1].parent.name}/slope_grid/slope_grid_{robot}.png" if evaluated
+               else "(none)")
+        if evaluated:
+            run, seed = evaluated[-1].parent.name.rsplit("_seed", 1)
+            body = [f"The figure: `{run}`'s final checkpoint's slope grid on held-out seed {seed}. The slope and push "
+                    "sections above show the flat-trained policy.", *body]
+        lines += section(f"Slope-trained {robot}: held-out acceptance (paper: trained on slopes up to 20 deg)",
+                         "good speed tracking on slopes up to 20 deg and pushes of -80..60 N survived.", png,
+                         body or [f"No slope-trained {robot} checkpoint has a held-out evaluation yet "
+                                  f"(`results/{robot}_slope/README.md`)."], r)
+
     for robot in ("rabbit", "walker2d", "digit"):
         reach = read(r / f"fig_sample_efficiency/sample_efficiency_{robot}_reach.csv")
         body = ["not run"]
@@ -244,12 +258,12 @@ def main(cfg: Config) -> str:
     return text
 
 
-def digit_acceptance(r: Path) -> list[str]:
-    """The held-out acceptance tables of Digit's final checkpoints (results/digit_ppo/<run>_seed<seed>/
-    acceptance.csv, written by recipes/acceptance.py through scripts/digit_ppo/acceptance.sh): one
-    table per run, a column per held-out seed."""
+def acceptance_tables(r: Path, folder: str) -> list[str]:
+    """The held-out acceptance tables of the final checkpoints under results/<folder>/ (<run>_seed<seed>/
+    acceptance.csv, written by recipes/acceptance.py through scripts/digit_ppo/acceptance.sh or
+    scripts/planar_acceptance.sh): one table per run, a column per held-out seed."""
     runs: dict[str, dict[str, list[dict]]] = {}
-    for path in sorted((r / "digit_ppo").glob("*_seed*/acceptance.csv")):
+    for path in sorted((r / folder).glob("*_seed*/acceptance.csv")):
         run, seed = path.parent.name.rsplit("_seed", 1)
         runs.setdefault(run, {})[seed] = read(path)
     body = []
@@ -257,8 +271,8 @@ def digit_acceptance(r: Path) -> list[str]:
         names = list(seeds)
         by_seed = {n: {row["criterion"]: row for row in rows} for n, rows in seeds.items()}
         criteria = list(dict.fromkeys(row["criterion"] for rows in seeds.values() for row in rows))  # in order
-        body += ["", f"Held-out acceptance of `{run}`'s final checkpoint (`results/digit_ppo/{run}_seed*/"
-                 f"acceptance.csv`; `results/digit_ppo/README.md`):", "",
+        body += ["", f"Held-out acceptance of `{run}`'s final checkpoint (`results/{folder}/{run}_seed*/"
+                 f"acceptance.csv`; `results/{folder}/README.md`):", "",
                  "| criterion | " + " | ".join(f"seed {n}" for n in names) + " | bound |",
                  "|---|" + "---|" * len(names) + "---|"]
         for c in criteria:
@@ -324,7 +338,7 @@ def digit_section(r: Path, run: str, dig: Path, dig_src: str) -> list[str]:
     if cells:
         png = dig / "command_grid/slope_grid_digit.png"
         body += ["", *grid_summary(cells, dig_src), "", f"![Command grid, digit](../results/{png})"]
-    body += digit_acceptance(r)
+    body += acceptance_tables(r, "digit_ppo")
     body += ["", "Digit's rows of the slope grid, the pushes, the ALIP comparison, the policy actions, the "
              "sample-efficiency and the RL comparison figures are in their sections above."]
     history = run_summary(r, ".", "the first from-scratch run (2026-12-12; its recipe changed mid-run)")

@@ -221,6 +221,7 @@ def test_make_results_doc_from_committed_csvs(tmp_path):
     assert "(../results/digit_ppo/paper3_s1_seed424242/slope_grid/slope_grid_digit.png)" in text
     assert "(../results/fig_slope_grid/slope_grid_digit.png)" not in text
     assert "## Policy actions, digit" in text and "History: the first from-scratch run" in text
+    assert "Held-out acceptance of `robust_s1`'s final checkpoint (`results/rabbit_slope/" in text  # planar, slopes
     other = doc.main(doc.Config(results=root / "results", out=tmp_path / "b.md", digit_run="paper_s1",
                                 digit_seed=31337))
     assert "(../results/digit_ppo/paper_s1_seed31337/force_push/force_push_digit.png)" in other
