@@ -8,19 +8,23 @@ criterion with its measured value, its bound, pass / fail and the margin; over s
     python recipes/acceptance.py --robot rabbit --folders <s1> <s2> <s3> --out <mean.csv>
 
 A missing input is reported as such ("missing"), never as a pass; a mean over seeds is missing
-when any seed's value is. The tracking RMSEs are those of the recipes: e_vx = v_avg - v_d with
+when any seed's value is. Each grid is checked against the grid its criterion is defined on (the
+commands, slopes and episodes per cell below; the push grid's 8 forces x 5 durations x 3 phases x 2
+initial states): the criteria of a grid that differs cannot pass ("missing", the difference in the
+detail; a fail stays a fail). The tracking RMSEs are those of the recipes: e_vx = v_avg - v_d with
 the env's base-position velocity window, without the settle time after each command change, up to
 each episode's fall.
 
 Digit (`--robot digit`), what scripts/digit_ppo/acceptance.sh writes:
 - `command_grid/slope_grid_digit_cells.csv`: v_x in {-1, -0.5, 0, 0.5, 1, 1.5} x v_y in
   {-0.5, 0, 0.5} m/s, 9 s, flat. Criteria: no fall, and settled v_x and v_y RMSE <= 0.15 m/s in
-  every cell.
+  every cell (a cell whose every episode fell before the settle time: inf).
 - `sweep/sweep_summary.json` and `stairs/stairs_summary.json` + `stairs/stairs.csv`
   (recipes/evaluate_policy.py, settle 1.5 s). Criteria: no fall, settled RMSE <= 0.2 m/s; on
   STAIRS, each stair's settled mean v_avg within 0.15 m/s of its command (over the worlds).
-  SWEEP's settled RMSE is "undefined": each SWEEP command lasts 1.5 s, the settle time, so no
-  step is settled; its RMSE over every step stands beside it as "info" (not a criterion).
+  SWEEP's settled RMSE is "undefined": each SWEEP command lasts 1.5 s, the settle time, so at
+  most the episode's last step is settled; its RMSE over every step stands beside it as "info"
+  (not a criterion). The per-stair means leave the worlds that fell out (every world fell: inf).
 - `slope_grid/slope_grid_digit_cells.csv`: 9 v_x in [-1, 1] x 5 v_y x 5 slopes in -10..10 deg.
   Criteria: falls <= 5 % overall; on 0..10 deg, v_x RMSE <= 0.25 m/s in every cell with
   v_x^d >= 0.
@@ -35,12 +39,14 @@ Rabbit and Walker2D (`--robot rabbit|walker2d`), what scripts/planar_acceptance.
 - `slope_grid/slope_grid_<robot>_cells.csv`: 9 v_x in [-1, 1] x 9 slopes in -20..20 deg x 3
   episodes. Criteria: no fall within +/-10 deg; <= 10 % of the episodes fall at +/-15..20 deg;
   v_x RMSE <= 0.2 m/s within +/-10 deg (over the surviving episodes of those cells, pooled: the
-  root of the cells' mean squared RMSE; the worst cell in the detail).
+  root of the cells' mean squared RMSE; the worst cell beside it as "info", with how many cells
+  exceed 0.2, since unlike Digit's this criterion is not stated per cell).
 - `force_push/force_push_<robot>.csv`: the committed push grid (8 forces x 5 durations x 3 phases
   x 2 states). Criterion: >= 95 % of the pushed episodes survive (the 0 N column left out).
 - `speed_tracking/speed_tracking_rmse.csv` (recipes/fig_speed_tracking.py: SWEEP and AGGRESSIVE
   under FL and ID-QP, each with the high and the low gain set). Criteria per profile and gain
-  set: no fall under FL or ID-QP, and ID-QP's settled RMSE <= 1.5 x FL's.
+  set: no fall under FL or ID-QP, and ID-QP's settled RMSE <= 1.5 x FL's (settled: fig_speed_tracking's
+  own settle time, 25 HL steps = 0.75 s, as scripts/planar_acceptance.sh runs it).
 """
 
 import csv
@@ -110,32 +116,101 @@ def missing(name: str, why: str) -> dict:
             "margin": math.nan, "detail": why}
 
 
+# the grids the criteria are defined on (the issues' text): the cells CSVs' command and slope values,
+# and the episodes per cell (None: any)
+COMMAND_GRID = {"v_x_d": (-1.0, -0.5, 0.0, 0.5, 1.0, 1.5), "v_y_d": (-0.5, 0.0, 0.5), "slope_deg": (0.0,)}
+DIGIT_SLOPE_GRID = {"v_x_d": tuple(np.linspace(-1.0, 1.0, 9)), "v_y_d": tuple(np.linspace(-0.5, 0.5, 5)),
+                    "slope_deg": (-10.0, -5.0, 0.0, 5.0, 10.0)}
+PLANAR_SLOPE_GRID = {"v_x_d": tuple(np.linspace(-1.0, 1.0, 9)), "slope_deg": tuple(np.linspace(-20.0, 20.0, 9))}
+SLOPE_GRID_EPISODES = 3
+
+
+def grid_difference(cells: list[dict], spec: dict[str, tuple[float, ...]], episodes: int | None = None) -> str:
+    """How `cells` (a cells CSV's rows) differ from the grid `spec` defines, every combination of
+    its values once (with `episodes` episodes each); "" when they do not."""
+    want = {tuple(round(v, 6) for v in combo) for combo in
+            np.array(np.meshgrid(*spec.values(), indexing="ij")).reshape(len(spec), -1).T.tolist()}
+    have = [tuple(round(_f(c.get(k)), 6) for k in spec) for c in cells]
+    problems = []
+    if len(have) != len(set(have)):
+        problems.append(f"{len(have) - len(set(have))} repeated cells")
+    if lacking := want - set(have):
+        example = dict(zip(spec, sorted(lacking)[0], strict=True))
+        problems.append(f"{len(lacking)} of {len(want)} cells absent, e.g. {example}")
+    if extra := set(have) - want:
+        problems.append(f"{len(extra)} cells outside it, e.g. {dict(zip(spec, sorted(extra)[0], strict=True))}")
+    if episodes is not None and (counts := sorted({_f(c.get("episodes")) for c in cells} - {float(episodes)})):
+        problems.append(f"episodes per cell {counts}, expected {episodes}")
+    return "; ".join(problems)
+
+
+PUSH_GRID = {"force_n": (8, -80.0, 60.0), "duration_s": (5, 0.15, 3.0), "phase": (3, None, None),
+             "repeat": (2, None, None)}  # column: (how many values, min, max) of the push grid, 0 N included
+
+
+def push_grid_difference(rows: list[dict]) -> str:
+    """How a push grid CSV differs from the committed grid (PUSH_GRID: 8 forces in -80..60 N with
+    0 N, 5 durations in 0.15..3 s, 3 phases, 2 initial states, every combination once); "" if not."""
+    problems = []
+    for col, (n, lo, hi) in PUSH_GRID.items():
+        vals = sorted({_f(r.get(col)) for r in rows})
+        if len(vals) != n or (lo is not None and (vals[0] != lo or vals[-1] != hi)):
+            problems.append(f"{col} {vals}, expected {n} values" + (f" in {lo:g}..{hi:g}" if lo is not None else ""))
+    combos = {tuple(_f(r.get(c)) for c in PUSH_GRID) for r in rows}
+    if not problems and (len(combos) != len(rows) or len(rows) != int(np.prod([n for n, _, _ in PUSH_GRID.values()]))):
+        problems.append(f"{len(rows)} episodes, {len(combos)} distinct cells; expected every combination once")
+    return "; ".join(problems)
+
+
+def on_grid(rows: list[dict], difference: str) -> list[dict]:
+    """The criteria of a grid that differs from its definition cannot pass: a pass becomes
+    'missing' (a fail stays a fail), and the difference goes into each row's detail."""
+    if not difference:
+        return rows
+    return [{**r, "result": "missing" if r["result"] == "pass" else r["result"],
+             "detail": (r["detail"] + "; " if r["detail"] else "") + f"grid differs from the criterion's: {difference}"}
+            for r in rows]
+
+
+def _worst(cells: list[dict], key: str) -> tuple[dict, float]:
+    """The cell with the largest `key`; a cell without a value (every episode fell before the
+    settle time) is the worst, at inf."""
+    value = lambda c: _f(c[key]) if math.isfinite(_f(c[key])) else math.inf  # noqa: E731
+    worst = max(cells, key=value)
+    return worst, value(worst)
+
+
 def command_grid(folder: Path) -> list[dict]:
     path = folder / "command_grid" / "slope_grid_digit_cells.csv"
     if not path.is_file():
         return [missing("command grid", f"{path} not found")]
     cells = _rows(path)
     falls = max(_f(c["fall_fraction"]) for c in cells)
-    worst_x = max(cells, key=lambda c: _f(c["rmse_vx_mean"]))
-    worst_y = max(cells, key=lambda c: _f(c["rmse_vy_mean"]))
-    where = lambda c: f"v_x {c['v_x_d']}, v_y {c['v_y_d']}"  # noqa: E731
-    return [criterion("command grid: fall fraction, worst cell", falls, 0.0, "<=", f"{len(cells)} cells"),
-            criterion("command grid: settled v_x RMSE, worst cell", _f(worst_x["rmse_vx_mean"]), 0.15, "<=",
-                      where(worst_x)),
-            criterion("command grid: settled v_y RMSE, worst cell", _f(worst_y["rmse_vy_mean"]), 0.15, "<=",
-                      where(worst_y))]
+    (worst_x, rx), (worst_y, ry) = _worst(cells, "rmse_vx_mean"), _worst(cells, "rmse_vy_mean")
+    where = lambda c, v: f"v_x {c['v_x_d']}, v_y {c['v_y_d']}" + ("" if math.isfinite(v) else  # noqa: E731
+                                                                  " (no episode lived past the settle time)")
+    return on_grid([criterion("command grid: fall fraction, worst cell", falls, 0.0, "<=", f"{len(cells)} cells"),
+                    criterion("command grid: settled v_x RMSE, worst cell", rx, 0.15, "<=", where(worst_x, rx)),
+                    criterion("command grid: settled v_y RMSE, worst cell", ry, 0.15, "<=", where(worst_y, ry))],
+                   grid_difference(cells, COMMAND_GRID))
 
 
-def stair_means(path: Path, settle_s: float = SETTLE_S) -> list[tuple[float, float]]:
-    """(command, settled mean v_avg over the worlds) per STAIRS stair, from evaluate_policy's CSV."""
+def stair_means(path: Path, settle_s: float = SETTLE_S, fell: list[int] | None = None) -> list[tuple[float, float]]:
+    """(command, settled mean v_avg over the worlds) per STAIRS stair, from evaluate_policy's CSV;
+    the worlds that fell (`fell`, the summary's fell_per_world) are left out (the CSV goes on after
+    a fall; the falls are a criterion of their own)."""
     rows = _rows(path)
     t = np.array([_f(r["t_s"]) for r in rows])
     v = np.array([[_f(r[k]) for k in rows[0] if k.startswith("v_avg_")] for r in rows])
+    if fell is not None:
+        if len(fell) != v.shape[1]:
+            raise ValueError(f"{path}: {v.shape[1]} worlds, but fell_per_world has {len(fell)}")
+        v = v[:, [not f for f in fell]]
     starts = [s for s, _ in STAIRS] + [math.inf]
     out = []
     for (t0, cmd), t1 in zip(STAIRS, starts[1:], strict=True):
         use = (t > t0 + settle_s) & (t <= t1)
-        out.append((cmd, float(v[use].mean()) if use.any() else math.nan))
+        out.append((cmd, float(v[use].mean()) if use.any() and v.size else math.nan))
     return out
 
 
@@ -147,19 +222,19 @@ def profiles(folder: Path) -> list[dict]:
             out.append(missing(f"{name.upper()}", f"{path} not found"))
             continue
         s = json.loads(path.read_text())
+        out.append(criterion(f"{name.upper()}: falls", float(s["falls"]), 0.0, "<=", f"{len(s['fell_per_world'])} "
+                                                                                    "worlds"))
         settle_steps = round(SETTLE_S / hl_period("digit"))
         if s.get("settle_steps") != settle_steps:
             out.append(missing(f"{name.upper()}: settled RMSE", f"settle_steps {s.get('settle_steps')}, expected "
                                                                  f"{settle_steps} (1.5 s)"))
             continue
-        out.append(criterion(f"{name.upper()}: falls", float(s["falls"]), 0.0, "<=", f"{len(s['fell_per_world'])} "
-                                                                                    "worlds"))
         longest = max(b[0] - a[0] for a, b in zip(PROFILES[name], PROFILES[name][1:], strict=False))
-        if longest <= SETTLE_S + 1e-9:  # SWEEP: every command lasts 1.5 s, so no step is settled
+        if longest <= SETTLE_S + 1e-9:  # SWEEP: every command lasts 1.5 s, so (about) no step is settled
             out.append({"criterion": f"{name.upper()}: settled RMSE, worst world", "measured": math.nan,
                         "bound": 0.2, "kind": "<=", "result": "undefined", "margin": math.nan,
-                        "detail": f"each {name.upper()} command lasts at most {longest:g} s, the {SETTLE_S:g} s "
-                                  f"settle time: no step is settled"})
+                        "detail": f"each {name.upper()} command lasts {longest:g} s, the {SETTLE_S:g} s settle time: "
+                                  f"at most the episode's last step is past it"})
             out.append(criterion(f"{name.upper()}: RMSE over every step, worst world (for reference; not a "
                                  f"criterion)", float(s["speed_rmse_max"]), 0.2, "<="))
             out[-1]["result"] = "info"
@@ -167,12 +242,19 @@ def profiles(folder: Path) -> list[dict]:
         out.append(criterion(f"{name.upper()}: settled RMSE, worst world", float(s["speed_rmse_settled_max"]), 0.2,
                              "<="))
     csv_path = folder / "stairs" / "stairs.csv"
-    if csv_path.is_file():
-        worst = max(stair_means(csv_path), key=lambda cv: abs(cv[1] - cv[0]))
-        out.append(criterion("STAIRS: |settled mean v_avg - command|, worst stair", abs(worst[1] - worst[0]), 0.15,
-                             "<=", f"stair {worst[0]} m/s: {worst[1]:.3f}"))
+    summary = folder / "stairs" / "stairs_summary.json"
+    if csv_path.is_file() and summary.is_file():
+        fell = json.loads(summary.read_text())["fell_per_world"]
+        name = "STAIRS: |settled mean v_avg - command|, worst stair"
+        if all(fell):  # no world held any stair: not within the bound
+            out.append(criterion(name, math.inf, 0.15, "<=", f"every one of {len(fell)} worlds fell"))
+        else:
+            means = stair_means(csv_path, fell=fell)
+            worst = max(means, key=lambda cv: abs(cv[1] - cv[0]) if math.isfinite(cv[1]) else math.inf)
+            out.append(criterion(name, abs(worst[1] - worst[0]), 0.15, "<=", f"stair {worst[0]} m/s: {worst[1]:.3f}"
+                                 + (f"; {sum(fell)} fallen worlds left out" if any(fell) else "")))
     else:
-        out.append(missing("STAIRS: per-stair mean", f"{csv_path} not found"))
+        out.append(missing("STAIRS: per-stair mean", f"{csv_path} or {summary.name} not found"))
     return out
 
 
@@ -183,12 +265,12 @@ def slope_grid(folder: Path) -> list[dict]:
     cells = _rows(path)
     falls = float(np.mean([_f(c["fall_fraction"]) for c in cells]))
     home = [c for c in cells if 0.0 <= _f(c["slope_deg"]) <= 10.0 and _f(c["v_x_d"]) >= 0.0]
-    worst = max(home, key=lambda c: _f(c["rmse_vx_mean"]) if math.isfinite(_f(c["rmse_vx_mean"])) else math.inf)
-    rm = _f(worst["rmse_vx_mean"])
-    return [criterion("slope grid: fall fraction, all cells", falls, 0.05, "<=", f"{len(cells)} cells"),
-            criterion("slope grid: v_x RMSE on 0..10 deg with v_x^d >= 0, worst cell", rm if math.isfinite(rm) else
-                      math.inf, 0.25, "<=", f"v_x {worst['v_x_d']}, v_y {worst['v_y_d']}, slope {worst['slope_deg']}"
-                      + ("" if math.isfinite(rm) else " (every episode fell)"))]
+    worst, rm = _worst(home, "rmse_vx_mean")
+    return on_grid([criterion("slope grid: fall fraction, all cells", falls, 0.05, "<=", f"{len(cells)} cells"),
+                    criterion("slope grid: v_x RMSE on 0..10 deg with v_x^d >= 0, worst cell", rm, 0.25, "<=",
+                              f"v_x {worst['v_x_d']}, v_y {worst['v_y_d']}, slope {worst['slope_deg']}"
+                              + ("" if math.isfinite(rm) else " (every episode fell)"))],
+                   grid_difference(cells, DIGIT_SLOPE_GRID, SLOPE_GRID_EPISODES))
 
 
 def push_grid(folder: Path, robot: str = "digit", recovery: bool | None = None) -> list[dict]:
@@ -200,31 +282,38 @@ def push_grid(folder: Path, robot: str = "digit", recovery: bool | None = None) 
     path = folder / "force_push" / f"force_push_{robot}.csv"
     if not path.is_file():
         return [missing("push grid", f"{path} not found")]
-    pushed = [r for r in _rows(path) if _f(r["force_n"]) != 0.0]
-    ok = float(np.mean([_f(r["survived"]) for r in pushed]))
+    rows = _rows(path)
+    difference = push_grid_difference(rows)
+    pushed = [r for r in rows if _f(r["force_n"]) != 0.0]
+    ok = float(np.mean([_f(r["survived"]) for r in pushed]))  # an episode without a value makes it nan: missing
     out = [criterion("push grid: survived fraction (0 N left out)", ok, 0.95, ">=", f"{len(pushed)} pushed episodes")]
     if not recovery:
-        return out
+        return on_grid(out, difference)
     name = "push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"
     short = [r for r in pushed if _f(r["duration_s"]) <= 0.5]
     if not short or "v_err_recovered" not in short[0]:
-        return out + [missing(name, "no v_err_recovered column (a push grid from before 2026-12-20)")]
+        return on_grid(out + [missing(name, "no v_err_recovered column (a push grid from before 2026-12-20)")],
+                       difference)
     # a fallen episode has not recovered: it counts as infinitely far from v_d. A survivor without a
     # value (its recovery window did not fit in the episode) is unmeasured: the worst measured one
     # decides a fail; a pass needs every episode measured
-    errs = [math.inf if not _f(r["survived"]) or math.isfinite(_f(r["t_fall_s"])) else _f(r["v_err_recovered"])
-            for r in short]  # a fall after the survival window is not a recovery either
+    def recovered(r):  # a fall after the survival window is not a recovery either; no survival value: unmeasured
+        alive = _f(r["survived"])
+        if math.isnan(alive):
+            return math.nan
+        return math.inf if not alive or math.isfinite(_f(r["t_fall_s"])) else _f(r["v_err_recovered"])
+    errs = [recovered(r) for r in short]
     measured = [e for e in errs if not math.isnan(e)]
     unmeasured = len(errs) - len(measured)
     detail = f"{len(short)} pushed episodes of <= 0.5 s"
     if unmeasured:
         detail += f", {unmeasured} survivors unmeasured"
     if not measured:
-        return out + [missing(name, detail)]
+        return on_grid(out + [missing(name, detail)], difference)
     row = criterion(name, max(measured), 0.15, "<=", detail)
     if unmeasured and row["result"] == "pass":
         row["result"] = "missing"
-    return out + [row]
+    return on_grid(out + [row], difference)
 
 
 def planar_slope_grid(folder: Path, robot: str) -> list[dict]:
@@ -251,7 +340,14 @@ def planar_slope_grid(folder: Path, robot: str) -> list[dict]:
     worst = max(alive, key=lambda c: _f(c["rmse_vx_survivors"]))
     detail = (f"{len(alive)} of {len(near)} cells with a survivor; worst cell {_f(worst['rmse_vx_survivors']):.3f} "
               f"at v_x {worst['v_x_d']}, slope {worst['slope_deg']}")
-    return out + [criterion("slope grid: v_x RMSE within +/-10 deg (surviving episodes)", pooled, 0.2, "<=", detail)]
+    out.append(criterion("slope grid: v_x RMSE within +/-10 deg (surviving episodes)", pooled, 0.2, "<=", detail))
+    # the criterion is one RMSE over the +/-10 deg cells (unlike Digit's, which is per cell); the worst cell
+    # stands beside it, read against the same bound, as information
+    above = sum(_f(c["rmse_vx_survivors"]) > 0.2 for c in alive)
+    out.append({**criterion("slope grid: v_x RMSE within +/-10 deg, worst cell (for reference; not a criterion)",
+                            _f(worst["rmse_vx_survivors"]), 0.2, "<="), "result": "info",
+                "detail": f"{above} of {len(alive)} cells above 0.2 m/s"})
+    return on_grid(out, grid_difference(cells, PLANAR_SLOPE_GRID, SLOPE_GRID_EPISODES))
 
 
 def speed_tracking(folder: Path) -> list[dict]:

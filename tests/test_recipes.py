@@ -386,6 +386,8 @@ def test_digit_acceptance_reads_the_evaluations(tmp_path):
     assert rows["SWEEP"]["result"] == rows["slope grid"]["result"] == "missing"
     assert rows["push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"]["result"] == "missing"
     grid = (tmp_path / "force_push" / "force_push_digit.csv").read_text().splitlines()  # as a new grid writes it
+    # iteration 475's grid has one initial state; the second (column repeat) makes it the criterion's grid
+    grid += [",".join(r.split(",")[:6] + ["1"] + r.split(",")[7:]) for r in grid[1:]]
     short = [i for i, r in enumerate(grid[1:], 1) if r.split(",")[4] in ("0.15", "0.5")]  # duration_s
     survived = [i for i in short if grid[i].split(",")[8] == "1"]
     recovery = "push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"
@@ -517,3 +519,91 @@ def test_digit_acceptance_sweep_settled_rmse_is_undefined_and_unmeasured_recover
     (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(lines) + "\n")
     row = {r["criterion"]: r for r in acc.push_grid(tmp_path)}[recovery]
     assert row["result"] == "fail" and row["measured"] == float("inf") and "unmeasured" not in row["detail"]
+
+
+def test_acceptance_judges_only_the_defined_grids_and_counts_falls_against_the_criteria(tmp_path):
+    """A grid that differs from its criterion's definition (a cell absent, other episodes per cell,
+    one initial state) cannot pass: its passes read 'missing', with the difference in the detail; a
+    command-grid cell whose every episode fell before the settle time is the worst cell (inf), not
+    skipped; a summary with another settle time still has its falls judged; a push episode without a
+    survival value is unmeasured; STAIRS' per-stair means leave fallen worlds out (all fallen: inf);
+    the planar RMSE criterion is pooled, with its worst cell beside it as 'info'."""
+    import json  # noqa: PLC0415
+    import shutil  # noqa: PLC0415
+
+    import acceptance as acc  # noqa: PLC0415
+
+    root = Path(__file__).resolve().parents[1]
+    (tmp_path / "command_grid").mkdir()
+    cells_path = tmp_path / "command_grid" / "slope_grid_digit_cells.csv"
+    shutil.copy(root / "tests/fixtures/digit_iter475/slope_grid_digit_cells.csv", cells_path)
+    header, *cells = cells_path.read_text().splitlines()
+    cols = header.split(",")
+    good = []
+    for line in cells:  # every cell walks inside the bounds
+        c = dict(zip(cols, line.split(","), strict=True))
+        c.update(rmse_vx_mean="0.1", rmse_vy_mean="0.1", fall_fraction="0")
+        good.append(",".join(c[k] for k in cols))
+    cells_path.write_text("\n".join([header, *good]) + "\n")
+    rows = {r["criterion"]: r for r in acc.command_grid(tmp_path)}
+    assert {r["result"] for r in rows.values()} == {"pass"}
+    cells_path.write_text("\n".join([header, *good[1:]]) + "\n")  # one cell absent
+    rows = acc.command_grid(tmp_path)
+    assert {r["result"] for r in rows} == {"missing"} and all("1 of 18 cells absent" in r["detail"] for r in rows)
+    nan_cell = good[0].split(",")
+    nan_cell[cols.index("rmse_vx_mean")] = "nan"
+    cells_path.write_text("\n".join([header, ",".join(nan_cell), *good[1:]]) + "\n")
+    rows = {r["criterion"]: r for r in acc.command_grid(tmp_path)}
+    worst = rows["command grid: settled v_x RMSE, worst cell"]
+    assert worst["result"] == "fail" and worst["measured"] == float("inf") and "settle time" in worst["detail"]
+
+    (tmp_path / "stairs").mkdir()
+    (tmp_path / "stairs" / "stairs_summary.json").write_text(json.dumps(
+        {"settle_steps": 25, "falls": 1, "fell_per_world": [1, 0], "speed_rmse_settled_max": 0.1}))
+    rows = {r["criterion"]: r for r in acc.profiles(tmp_path)}
+    assert rows["STAIRS: falls"]["result"] == "fail" and rows["STAIRS: settled RMSE"]["result"] == "missing"
+    t = np.arange(1, 501) * 0.03
+    cmd = np.array([next(v for s, v in reversed(acc.STAIRS) if s <= x - 1e-9) for x in t])
+    lines = ["t_s,v_cmd,v_avg_0,v_avg_1"] + [f"{a:.5f},{c:.5f},{c + 3.0:.5f},{c + 0.05:.5f}"  # world 0 fell
+                                             for a, c in zip(t, cmd, strict=True)]
+    (tmp_path / "stairs" / "stairs.csv").write_text("\n".join(lines) + "\n")
+    stair = {r["criterion"]: r for r in acc.profiles(tmp_path)}["STAIRS: |settled mean v_avg - command|, worst stair"]
+    assert stair["result"] == "pass" and abs(stair["measured"] - 0.05) < 1e-6 and "1 fallen worlds" in stair["detail"]
+    (tmp_path / "stairs" / "stairs_summary.json").write_text(json.dumps(
+        {"settle_steps": 50, "falls": 2, "fell_per_world": [1, 1], "speed_rmse_settled_max": 0.1}))
+    stair = {r["criterion"]: r for r in acc.profiles(tmp_path)}["STAIRS: |settled mean v_avg - command|, worst stair"]
+    assert stair["result"] == "fail" and stair["measured"] == float("inf")
+
+    (tmp_path / "force_push").mkdir()
+    push = root / "results/digit_ppo/paper3_s1_seed424242/force_push/force_push_digit.csv"
+    grid = push.read_text().splitlines()
+    rows = {r["criterion"]: r for r in acc.push_grid(tmp_path.parent / "none")}
+    assert rows["push grid"]["result"] == "missing"
+    short_survivor = next(i for i, r in enumerate(grid[1:], 1) if r.split(",")[4] == "0.15" and r.split(",")[8] == "1")
+    blank = grid[short_survivor].split(",")
+    blank[8] = ""
+    grid[short_survivor] = ",".join(blank)
+    (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(grid) + "\n")
+    rows = {r["criterion"]: r for r in acc.push_grid(tmp_path)}
+    assert rows["push grid: survived fraction (0 N left out)"]["result"] == "missing"
+    assert "1 survivors unmeasured" in rows["push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"][
+        "detail"]
+    one_state = [grid[0]] + [r for r in grid[1:] if r.split(",")[6] == "0"]
+    (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(one_state) + "\n")
+    rows = acc.push_grid(tmp_path)
+    assert all("repeat [0.0], expected 2 values" in r["detail"] for r in rows)
+
+    planar = tmp_path / "rabbit"
+    shutil.copytree(root / "results/rabbit_slope/robust_s1_seed424242", planar)
+    rows = {r["criterion"]: r for r in acc.table(planar, "rabbit")}
+    info = rows["slope grid: v_x RMSE within +/-10 deg, worst cell (for reference; not a criterion)"]
+    assert info["result"] == "info" and abs(info["measured"] - 0.351) < 1e-3 and "14 of 45 cells" in info["detail"]
+    assert rows["slope grid: v_x RMSE within +/-10 deg (surviving episodes)"]["result"] == "pass"
+    grid_path = planar / "slope_grid" / "slope_grid_rabbit_cells.csv"
+    head, *rest = grid_path.read_text().splitlines()
+    episodes = head.split(",").index("episodes")
+    rest = [",".join(v if i != episodes else "2" for i, v in enumerate(r.split(","))) for r in rest]
+    grid_path.write_text("\n".join([head, *rest]) + "\n")
+    rows = {r["criterion"]: r for r in acc.table(planar, "rabbit")}
+    near = rows["slope grid: fall fraction within +/-10 deg"]
+    assert near["result"] == "missing" and "episodes per cell [2.0], expected 3" in near["detail"]
