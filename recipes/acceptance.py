@@ -141,7 +141,7 @@ def grid_difference(cells: list[dict], spec: dict[str, tuple[float, ...]], episo
         problems.append(f"{len(extra)} cells outside it, e.g. {dict(zip(spec, sorted(extra)[0], strict=True))}")
     if episodes is not None and (counts := sorted({_f(c.get("episodes")) for c in cells} - {float(episodes)})):
         problems.append(f"episodes per cell {counts}, expected {episodes}")
-    return "; ".join(problems)
+    return "the grid differs from the criterion's: " + "; ".join(problems) if problems else ""
 
 
 PUSH_GRID = {"force_n": (8, -80.0, 60.0), "duration_s": (5, 0.15, 3.0), "phase": (3, None, None),
@@ -159,16 +159,17 @@ def push_grid_difference(rows: list[dict]) -> str:
     combos = {tuple(_f(r.get(c)) for c in PUSH_GRID) for r in rows}
     if not problems and (len(combos) != len(rows) or len(rows) != int(np.prod([n for n, _, _ in PUSH_GRID.values()]))):
         problems.append(f"{len(rows)} episodes, {len(combos)} distinct cells; expected every combination once")
-    return "; ".join(problems)
+    return "the push grid differs from the criterion's: " + "; ".join(problems) if problems else ""
 
 
-def on_grid(rows: list[dict], difference: str) -> list[dict]:
-    """The criteria of a grid that differs from its definition cannot pass: a pass becomes
-    'missing' (a fail stays a fail), and the difference goes into each row's detail."""
-    if not difference:
+def cannot_pass(rows: list[dict], why: str) -> list[dict]:
+    """The criteria of a grid that differs from its definition (or of a folder whose evaluations
+    are of several checkpoints) cannot pass: a pass becomes 'missing' (a fail stays a fail), and
+    `why` goes into each row's detail ("" = judge them as they are)."""
+    if not why:
         return rows
     return [{**r, "result": "missing" if r["result"] == "pass" else r["result"],
-             "detail": (r["detail"] + "; " if r["detail"] else "") + f"grid differs from the criterion's: {difference}"}
+             "detail": (r["detail"] + "; " if r["detail"] else "") + why}
             for r in rows]
 
 
@@ -189,7 +190,7 @@ def command_grid(folder: Path) -> list[dict]:
     (worst_x, rx), (worst_y, ry) = _worst(cells, "rmse_vx_mean"), _worst(cells, "rmse_vy_mean")
     where = lambda c, v: f"v_x {c['v_x_d']}, v_y {c['v_y_d']}" + ("" if math.isfinite(v) else  # noqa: E731
                                                                   " (no episode lived past the settle time)")
-    return on_grid([criterion("command grid: fall fraction, worst cell", falls, 0.0, "<=", f"{len(cells)} cells"),
+    return cannot_pass([criterion("command grid: fall fraction, worst cell", falls, 0.0, "<=", f"{len(cells)} cells"),
                     criterion("command grid: settled v_x RMSE, worst cell", rx, 0.15, "<=", where(worst_x, rx)),
                     criterion("command grid: settled v_y RMSE, worst cell", ry, 0.15, "<=", where(worst_y, ry))],
                    grid_difference(cells, COMMAND_GRID))
@@ -266,7 +267,7 @@ def slope_grid(folder: Path) -> list[dict]:
     falls = float(np.mean([_f(c["fall_fraction"]) for c in cells]))
     home = [c for c in cells if 0.0 <= _f(c["slope_deg"]) <= 10.0 and _f(c["v_x_d"]) >= 0.0]
     worst, rm = _worst(home, "rmse_vx_mean")
-    return on_grid([criterion("slope grid: fall fraction, all cells", falls, 0.05, "<=", f"{len(cells)} cells"),
+    return cannot_pass([criterion("slope grid: fall fraction, all cells", falls, 0.05, "<=", f"{len(cells)} cells"),
                     criterion("slope grid: v_x RMSE on 0..10 deg with v_x^d >= 0, worst cell", rm, 0.25, "<=",
                               f"v_x {worst['v_x_d']}, v_y {worst['v_y_d']}, slope {worst['slope_deg']}"
                               + ("" if math.isfinite(rm) else " (every episode fell)"))],
@@ -288,11 +289,11 @@ def push_grid(folder: Path, robot: str = "digit", recovery: bool | None = None) 
     ok = float(np.mean([_f(r["survived"]) for r in pushed]))  # an episode without a value makes it nan: missing
     out = [criterion("push grid: survived fraction (0 N left out)", ok, 0.95, ">=", f"{len(pushed)} pushed episodes")]
     if not recovery:
-        return on_grid(out, difference)
+        return cannot_pass(out, difference)
     name = "push grid: |v_avg - v_d| from 3 s after pushes <= 0.5 s, worst episode"
     short = [r for r in pushed if _f(r["duration_s"]) <= 0.5]
     if not short or "v_err_recovered" not in short[0]:
-        return on_grid(out + [missing(name, "no v_err_recovered column (a push grid from before 2026-12-20)")],
+        return cannot_pass(out + [missing(name, "no v_err_recovered column (a push grid from before 2026-12-20)")],
                        difference)
     # a fallen episode has not recovered: it counts as infinitely far from v_d. A survivor without a
     # value (its recovery window did not fit in the episode) is unmeasured: the worst measured one
@@ -309,11 +310,11 @@ def push_grid(folder: Path, robot: str = "digit", recovery: bool | None = None) 
     if unmeasured:
         detail += f", {unmeasured} survivors unmeasured"
     if not measured:
-        return on_grid(out + [missing(name, detail)], difference)
+        return cannot_pass(out + [missing(name, detail)], difference)
     row = criterion(name, max(measured), 0.15, "<=", detail)
     if unmeasured and row["result"] == "pass":
         row["result"] = "missing"
-    return on_grid(out + [row], difference)
+    return cannot_pass(out + [row], difference)
 
 
 def planar_slope_grid(folder: Path, robot: str) -> list[dict]:
@@ -347,7 +348,7 @@ def planar_slope_grid(folder: Path, robot: str) -> list[dict]:
     out.append({**criterion("slope grid: v_x RMSE within +/-10 deg, worst cell (for reference; not a criterion)",
                             _f(worst["rmse_vx_survivors"]), 0.2, "<="), "result": "info",
                 "detail": f"{above} of {len(alive)} cells above 0.2 m/s"})
-    return on_grid(out, grid_difference(cells, PLANAR_SLOPE_GRID, SLOPE_GRID_EPISODES))
+    return cannot_pass(out, grid_difference(cells, PLANAR_SLOPE_GRID, SLOPE_GRID_EPISODES))
 
 
 def speed_tracking(folder: Path) -> list[dict]:
@@ -398,9 +399,31 @@ def table_for(robot: str):
                      f"table), got {robot!r}")
 
 
+def checkpoints_of(folder: Path) -> tuple[set[str], set[str]]:
+    """The checkpoints the folder's evaluations name: their file names (the CSVs' `checkpoint`
+    column, the summaries' `checkpoint`) and the sha256 prefixes the CSVs record."""
+    names, shas = set(), set()
+    for path in folder.rglob("*.csv"):
+        if path.name == "acceptance.csv":
+            continue
+        for r in _rows(path):
+            if r.get("checkpoint"):
+                names.add(Path(r["checkpoint"]).name)
+            if r.get("checkpoint_sha256"):
+                shas.add(r["checkpoint_sha256"][:12])
+    for path in folder.rglob("*_summary.json"):
+        if ck := json.loads(path.read_text()).get("checkpoint"):
+            names.add(Path(ck).name)
+    return names, shas
+
+
 def table(folder: Path, robot: str) -> list[dict]:
-    """The acceptance rows of one folder (one checkpoint on one held-out seed)."""
-    return table_for(robot)(folder)
+    """The acceptance rows of one folder (one checkpoint on one held-out seed); evaluations of more
+    than one checkpoint in it cannot pass (cannot_pass's rule)."""
+    names, shas = checkpoints_of(folder)
+    mixed = (f"the evaluations name {len(names)} checkpoints {sorted(names)}" if len(names) > 1 else
+             f"the evaluations hold {len(shas)} checkpoint sha256 prefixes {sorted(shas)}" if len(shas) > 1 else "")
+    return cannot_pass(table_for(robot)(folder), mixed)
 
 
 def over_seeds(tables: list[list[dict]], names: list[str]) -> list[dict]:

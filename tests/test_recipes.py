@@ -527,7 +527,8 @@ def test_acceptance_judges_only_the_defined_grids_and_counts_falls_against_the_c
     command-grid cell whose every episode fell before the settle time is the worst cell (inf), not
     skipped; a summary with another settle time still has its falls judged; a push episode without a
     survival value is unmeasured; STAIRS' per-stair means leave fallen worlds out (all fallen: inf);
-    the planar RMSE criterion is pooled, with its worst cell beside it as 'info'."""
+    the planar RMSE criterion is pooled, with its worst cell beside it as 'info'; a folder with
+    evaluations of two checkpoints cannot pass."""
     import json  # noqa: PLC0415
     import shutil  # noqa: PLC0415
 
@@ -591,7 +592,7 @@ def test_acceptance_judges_only_the_defined_grids_and_counts_falls_against_the_c
     one_state = [grid[0]] + [r for r in grid[1:] if r.split(",")[6] == "0"]
     (tmp_path / "force_push" / "force_push_digit.csv").write_text("\n".join(one_state) + "\n")
     rows = acc.push_grid(tmp_path)
-    assert all("repeat [0.0], expected 2 values" in r["detail"] for r in rows)
+    assert all("push grid differs from the criterion's: repeat [0.0], expected 2 values" in r["detail"] for r in rows)
 
     planar = tmp_path / "rabbit"
     shutil.copytree(root / "results/rabbit_slope/robust_s1_seed424242", planar)
@@ -607,3 +608,7 @@ def test_acceptance_judges_only_the_defined_grids_and_counts_falls_against_the_c
     rows = {r["criterion"]: r for r in acc.table(planar, "rabbit")}
     near = rows["slope grid: fall fraction within +/-10 deg"]
     assert near["result"] == "missing" and "episodes per cell [2.0], expected 3" in near["detail"]
+    track = planar / "speed_tracking" / "speed_tracking_rmse.csv"  # another checkpoint's evaluation in the folder
+    track.write_text(track.read_text().replace("checkpoint_iter550.pt", "checkpoint_iter540.pt"))
+    rows = acc.table(planar, "rabbit")
+    assert "pass" not in {r["result"] for r in rows} and all("name 2 checkpoints" in r["detail"] for r in rows)
