@@ -32,7 +32,7 @@ from envs.trajectory import TrajectoryRecorder
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write_text
-from tsl_rl.metrics import alive_mask, gait_diagnostics, mean_ci95, settled_mask, speed_rmse, tracking_rmse
+from tsl_rl.metrics import alive_mask, commanded_speed, gait_diagnostics, mean_ci95, settled_mask, speed_rmse
 from tsl_rl.plots import tracking_and_actions_plot
 from tsl_rl.tables import write_table
 
@@ -95,14 +95,10 @@ def main(cfg: Config) -> dict:
                                     on_step=attach if cfg.dump else None, **over)
     term = logs["terminated"][..., 0]
     task_space = hasattr(base_env.cfg, "gait")  # the HL env (its observation is s); else an end-to-end env
-    if task_space:  # e_vx and v_x^d of the observation (the numbers of every committed evaluation)
-        v_cmd = logs["observation"][..., 6]
-        rmse = speed_rmse(logs["observation"], term)
-        settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
-    else:  # an end-to-end observation holds joint states: the env's info, as the periodic evaluation reads it
-        v_cmd = logs["info/v_des"][..., 0]
-        e = logs["info/v_avg"][..., 0] - v_cmd
-        rmse, settled = tracking_rmse(e, v_cmd, term), tracking_rmse(e, v_cmd, term, cfg.settle_steps)
+    # every env's info (base-position window, command), as the periodic evaluation reads it; never the
+    # observation, which may carry observation noise (--randomize)
+    v_cmd = commanded_speed(logs)
+    rmse, settled = speed_rmse(logs), speed_rmse(logs, cfg.settle_steps)
     summary = {"checkpoint": str(cfg.checkpoint), "seed": cfg.seed, "profile": cfg.profile,
                "settle_steps": cfg.settle_steps, "randomized": cfg.randomize,
                "slope_deg_per_world": np.round(np.rad2deg(base_env.alpha), 3).tolist(),

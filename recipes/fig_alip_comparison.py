@@ -26,7 +26,7 @@ import tyro  # noqa: E402
 from envs import EnvFactory, episode_steps_for, make_env, robot_traits, scenarios  # noqa: E402
 from tsl_rl.experiment import run_policy, training_env_overrides
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
-from tsl_rl.metrics import alive_mask, speed_rmse, until_fall  # noqa: E402
+from tsl_rl.metrics import alive_mask, commanded_speed, speed_rmse, until_fall  # noqa: E402
 from tsl_rl.planners import alip_planner_for  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 from tsl_rl.rollout import rollout  # noqa: E402
@@ -61,12 +61,12 @@ def summarize(robot: str, controller: str, logs: dict, settle_steps: int) -> dic
     """One table row from a rollout (worlds before their first fall)."""
     term = logs["terminated"][..., 0]
     alive = alive_mask(term)
-    v_d = logs["observation"][..., 6]
+    v_d = commanded_speed(logs)
     L = np.abs(_L_com(logs))
     slow, fast = alive & (np.abs(v_d) <= 0.5), alive & (np.abs(v_d) >= 0.99)
     return {"robot": robot, "controller": controller, "falls": int(term.any(0).sum()), "worlds": term.shape[1],
-            "rmse_mps": float(np.nanmax(speed_rmse(logs["observation"], term))),
-            "rmse_settled_mps": float(np.nanmax(speed_rmse(logs["observation"], term, settle_steps))),
+            "rmse_mps": float(np.nanmax(speed_rmse(logs))),
+            "rmse_settled_mps": float(np.nanmax(speed_rmse(logs, settle_steps))),
             "L_com_abs_mean_slow": float(L[slow].mean()) if slow.any() else np.nan,
             "L_com_abs_mean_fast": float(L[fast].mean()) if fast.any() else np.nan}
 
@@ -98,7 +98,7 @@ def main(cfg: Config) -> dict:
         for name, logs in (("HL-RL", pol_logs), ("ALIP", alip_logs)):
             table.append(summarize(robot, name, logs, cfg.settle_steps))
             term = logs["terminated"][..., 0]  # plots and CSV stop at world 0's fall
-            series[(robot, name)] = (logs["observation"][:, 0, 6], until_fall(logs["info/v_avg"][..., 0], term)[:, 0],
+            series[(robot, name)] = (commanded_speed(logs)[:, 0], until_fall(logs["info/v_avg"][..., 0], term)[:, 0],
                                      until_fall(_L_com(logs), term)[:, 0], bool(term[:, 0].any()))
             print(", ".join(f"{k}={v:.4f}" if isinstance(v, float) else f"{k}={v}" for k, v in table[-1].items()))
 

@@ -30,7 +30,7 @@ from tsl_rl.control.fl import FLConfig
 from tsl_rl.control.idqp import FLAT_FOOT_IDQP  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
-from tsl_rl.metrics import speed_rmse, until_fall  # noqa: E402
+from tsl_rl.metrics import commanded_speed, speed_rmse, until_fall  # noqa: E402
 from tsl_rl.report import log_figure_run  # noqa: E402
 from tsl_rl.tables import write_table  # noqa: E402
 
@@ -97,8 +97,7 @@ def evaluate(cfg: Config, profile_name: str):
                     over["episode_steps"] = episode_steps_for(cfg.seconds, robot)
                 logs, env, ck = run_policy(ckpt, robot, cfg.worlds, cfg.seed, env_factory=EnvFactory, **over)
                 term = logs["terminated"][..., 0]
-                rmse = speed_rmse(logs["observation"], term)
-                settled = speed_rmse(logs["observation"], term, cfg.settle_steps)
+                rmse, settled = speed_rmse(logs), speed_rmse(logs, cfg.settle_steps)
                 table.append({"profile": profile_name, "label": label, "robot": robot, "controller": ctrl,
                               "gains": gname, "checkpoint": str(ckpt), "samples": ck["frames"],
                               "falls": int(term.any(0).sum()), "worlds": cfg.worlds,
@@ -111,7 +110,7 @@ def evaluate(cfg: Config, profile_name: str):
                 alive = np.flatnonzero(~term.any(0))
                 w = int(alive[0]) if len(alive) else 0
                 table[-1]["plotted_world"] = w
-                curves[label] = (logs["observation"][:, 0, 6], until_fall(logs["info/v_avg"][..., 0], term)[:, w])
+                curves[label] = (commanded_speed(logs)[:, 0], until_fall(logs["info/v_avg"][..., 0], term)[:, w])
                 print(", ".join(f"{k}={v:.4f}" if isinstance(v, float) else f"{k}={v}" for k, v in table[-1].items()))
     return table, t, curves
 

@@ -8,27 +8,35 @@ def test_settled_mask_counts_steps_since_command_change():
     assert settled_mask(v, 2)[:, 0].tolist() == [False, False, True, False, False, True, True]
 
 
+def _logs(v_avg, v_des, term):
+    """rollout-like logs of (T, N) forward and (T, N) lateral speeds: info/v_avg, info/v_des (T, N, 2)."""
+    return {"info/v_avg": np.stack(v_avg, -1), "info/v_des": np.stack(v_des, -1), "terminated": term[..., None]}
+
+
 def test_speed_rmse_stops_at_first_fall_and_skips_transients():
     T = 6
-    obs = np.zeros((T, 2, 9))
-    obs[:, :, 6] = np.array([0, 0, 0, 1, 1, 1])[:, None]  # command steps at t = 3
-    obs[:, 0, 4] = [0.1, 0.1, 0.1, 0.9, 0.1, 0.1]  # transient error right after the change
-    obs[:, 1, 4] = [0.2, 0.2, 5.0, 5.0, 5.0, 5.0]  # world 1 falls at t = 2 (its last counted step)
+    v_des = np.repeat(np.array([0, 0, 0, 1, 1, 1], float)[:, None], 2, 1)  # command steps at t = 3
+    err = np.zeros((T, 2))
+    err[:, 0] = [0.1, 0.1, 0.1, 0.9, 0.1, 0.1]  # transient error right after the change
+    err[:, 1] = [0.2, 0.2, 5.0, 5.0, 5.0, 5.0]  # world 1 falls at t = 2 (its last counted step)
     term = np.zeros((T, 2), dtype=bool)
     term[2, 1] = True
-    assert np.allclose(speed_rmse(obs, term, settle_steps=1)[0], 0.1)
-    assert np.isclose(speed_rmse(obs, term)[1], np.sqrt((0.04 + 0.04 + 25.0) / 3))
+    logs = _logs((v_des + err, np.zeros((T, 2))), (v_des, np.zeros((T, 2))), term)
+    assert np.allclose(speed_rmse(logs, settle_steps=1)[0], 0.1)
+    assert np.isclose(speed_rmse(logs)[1], np.sqrt((0.04 + 0.04 + 25.0) / 3))
 
 
-def test_lateral_rmse_ignores_the_mirror_flips_of_the_command():
-    """Digit's mirrored observation flips v_y^d and e_vy at each touchdown: not a command change."""
+def test_speed_rmse_reads_the_env_info_not_the_observation():
+    """The tracking error is the base-position window's speed against the command (info), whatever
+    the observation holds: observation noise, or Digit's stance-mirrored lateral entries, change
+    nothing; a lateral command reversal is a command change."""
     T = 40
-    obs = np.zeros((T, 1, 9))
-    sign = np.where((np.arange(T) // 13) % 2 == 0, 1.0, -1.0)  # a stance switch every 13 HL steps
-    obs[:, 0, 7] = 0.5 * sign
-    obs[:, 0, 5] = 0.2 * sign
-    rmse = speed_rmse(obs, np.zeros((T, 1), dtype=bool), settle_steps=25, axis="y")
-    assert np.isclose(rmse[0], 0.2)  # the 15 steps after the first 25 count
+    v_des_y = np.where(np.arange(T) < 20, 0.5, -0.5)[:, None]  # reverses at step 20
+    logs = _logs((np.zeros((T, 1)), v_des_y + 0.2), (np.zeros((T, 1)), v_des_y), np.zeros((T, 1), dtype=bool))
+    logs["observation"] = np.random.default_rng(0).normal(size=(T, 1, 9))  # noise only
+    assert np.isclose(speed_rmse(logs, settle_steps=5, axis="y")[0], 0.2)
+    assert np.isclose(speed_rmse(logs, axis="x")[0], 0.0)
+    assert settled_mask(v_des_y, 5)[20:25, 0].tolist() == [False] * 5  # the reversal restarts the settle time
 
 
 def test_push_at_phase_starts_at_the_phase_and_the_push_matters():
@@ -90,7 +98,7 @@ def test_headline_tracking_holds_with_half_the_physics_step():
                                   physics_dt=dt, ticks_per_step=ticks)
         assert abs(env.dt_hl - 0.03) < 1e-12
         term = logs["terminated"][..., 0]
-        out[dt] = (int(term.any(0).sum()), float(np.nanmax(speed_rmse(logs["observation"], term, 25))))
+        out[dt] = (int(term.any(0).sum()), float(np.nanmax(speed_rmse(logs, 25))))
     assert out[0.001][0] == out[0.0005][0] == 0
     assert out[0.0005][1] < 0.15 and abs(out[0.0005][1] - out[0.001][1]) < 0.03, out
 

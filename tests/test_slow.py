@@ -41,5 +41,5 @@ def test_fl_trained_walker_policy_tracks_sweep_under_flat_foot_idqp():
                                      fl=gains("walker2d", g), **over)
             term = logs["terminated"][..., 0]
             assert not term.any(), (g, name)
-            rmse[name] = float(np.nanmax(speed_rmse(logs["observation"], term)))
+            rmse[name] = float(np.nanmax(speed_rmse(logs)))
         assert rmse["idqp"] <= 1.5 * rmse["fl"], (g, rmse)

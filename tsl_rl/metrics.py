@@ -34,18 +34,23 @@ def settled_mask(v_cmd, settle_steps: int):
     return since >= settle_steps
 
 
-def speed_rmse(obs, terminated, settle_steps: int = 0, axis: str = "x"):
-    """RMSE of e_vx = v_avg - v_d (obs[..., 4]; axis "y": e_vy, obs[..., 5]) per world over the
-    steps before its first fall, excluding the first `settle_steps` after each change of that
-    axis' command. obs (T, N, 9) (the TaskSpaceEnv observation), terminated (T, N). Digit's
-    observation mirrors the lateral quantities with the stance leg (envs/spatial_env.py), so v_y^d
-    flips sign at each touchdown: axis "y" detects command changes on |v_y^d| (the error's square
-    is mirror-invariant; a reversal to the same magnitude goes unnoticed)."""
+def speed_rmse(logs: dict, settle_steps: int = 0, axis: str = "x"):
+    """RMSE of v_avg - v_d per world over the steps before its first fall, without the first
+    `settle_steps` after each change of that axis' command. Both come from the env's info, never
+    from the observation (which may carry observation noise, or Digit's stance mirroring):
+    info/v_avg is the base-position velocity window, info/v_des the command, in the world frame
+    (x: along the slope; y: lateral). logs: tsl_rl.rollout.rollout's (T, N, ...) arrays with
+    terminated, info/v_avg and info/v_des."""
     if axis not in ("x", "y"):
         raise ValueError(f"axis must be 'x' or 'y', got {axis!r}")
-    if axis == "x":
-        return tracking_rmse(obs[..., 4], obs[..., 6], terminated, settle_steps)
-    return tracking_rmse(obs[..., 5], np.abs(obs[..., 7]), terminated, settle_steps)
+    k = 0 if axis == "x" else 1
+    v_des = logs["info/v_des"][..., k]
+    return tracking_rmse(logs["info/v_avg"][..., k] - v_des, v_des, logs["terminated"][..., 0], settle_steps)
+
+
+def commanded_speed(logs: dict):
+    """(T, N) the commanded forward speed v_x^d of each step, from the env's info."""
+    return logs["info/v_des"][..., 0]
 
 
 def alive_mask(terminated):
@@ -77,8 +82,8 @@ def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step
     alive = alive_mask(term)
     steps, phase = logs["info/step_count"][..., 0], logs["info/phase"][..., 0]
     base_x = logs["info/base_pos"][..., 0]
-    settled = settled_mask(logs["observation"][..., 6], settle_steps) & alive
-    e = logs["info/v_avg"][..., 0] - logs["observation"][..., 6]
+    settled = settled_mask(commanded_speed(logs), settle_steps) & alive
+    e = logs["info/v_avg"][..., 0] - commanded_speed(logs)
     out = []
     for i in range(term.shape[1]):
         a = alive[:, i]

@@ -27,8 +27,7 @@ def episode_table(logs: dict, dt: float, settle_steps: int, params: dict, checkp
     fell, time of the fall [s] (nan if none), |L_CoM| mean and max before the fall [kg m^2/s]."""
     term = logs["terminated"][..., 0].astype(bool)
     alive = alive_mask(term)
-    obs = logs["observation"]
-    rx, ry = speed_rmse(obs, term, settle_steps, "x"), speed_rmse(obs, term, settle_steps, "y")
+    rx, ry = speed_rmse(logs, settle_steps, "x"), speed_rmse(logs, settle_steps, "y")
     L = np.abs(logs["info/L_com"][..., 0]) if "info/L_com" in logs else None
     ck = {"checkpoint": Path(checkpoint).name, "checkpoint_sha256": file_sha256(checkpoint)[:12]} if checkpoint else {}
     rows = []
