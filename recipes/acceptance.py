@@ -472,6 +472,13 @@ def main(cfg: Config) -> list[dict]:
     if len(folders) == 1:
         _print(tables[0])
         return tables[0]
+    seen: dict[str, Path] = {}
+    for folder in folders:  # the mean is over training seeds: one checkpoint per folder, each its own
+        for sha in checkpoints_of(folder)[1]:
+            if sha in seen:
+                raise ValueError(f"folders {seen[sha]} and {folder} evaluate the same checkpoint (sha256 {sha}...): "
+                                 "the mean over seeds is over training seeds, one folder per seed's checkpoint")
+            seen[sha] = folder
     rows = over_seeds(tables, [f.name for f in folders])
     write_table(cfg.out or folders[0].parent / "acceptance_mean.csv", rows)
     _print(rows)

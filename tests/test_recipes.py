@@ -612,3 +612,6 @@ def test_acceptance_judges_only_the_defined_grids_and_counts_falls_against_the_c
     track.write_text(track.read_text().replace("checkpoint_iter550.pt", "checkpoint_iter540.pt"))
     rows = acc.table(planar, "rabbit")
     assert "pass" not in {r["result"] for r in rows} and all("name 2 checkpoints" in r["detail"] for r in rows)
+    shutil.copytree(planar, tmp_path / "rabbit_again")  # the same checkpoint twice is not two training seeds
+    with pytest.raises(ValueError, match="evaluate the same checkpoint"):
+        acc.main(acc.Config(folders=(planar, tmp_path / "rabbit_again"), robot="rabbit", out=tmp_path / "m.csv"))
