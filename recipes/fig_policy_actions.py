@@ -24,14 +24,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from envs import (
+from envs import (  # noqa: E402
     EnvFactory,
-    episode_steps_for,  # noqa: E402
+    episode_steps_for,
+    robot_traits,
 )
 from tsl_rl import checkpoint as ckpt_io  # noqa: E402
 from tsl_rl.experiment import run_policy
 from tsl_rl.io import atomic_write, atomic_write_text  # noqa: E402
-from tsl_rl.metrics import alive_mask
+from tsl_rl.metrics import alive_mask, commanded_speed
 from tsl_rl.report import log_figure_run  # noqa: E402
 
 ACTIONS = ("p_sw_x [m]", "p_sw_y [m]", "torso pitch [rad]", "height offset [m]")
@@ -81,7 +82,7 @@ def main(cfg: Config) -> dict:
         v_avg = np.where(walking, logs["info/v_avg"][:, 0, 0], np.nan)
         a = np.where(walking[:, None], logs["action"][:, 0], np.nan)
         t = np.arange(1, len(logs["done"]) + 1) * env.dt_hl
-        res[name] = {"v_cmd": logs["observation"][:, 0, 6], "v_avg": v_avg, "actions": a, "fell": fell,
+        res[name] = {"v_cmd": commanded_speed(logs)[:, 0], "v_avg": v_avg, "actions": a, "fell": fell,
                      "t_fall_s": float(t[int(np.argmax(term))]) if fell else float("nan"),
                      "slope_deg": float(np.rad2deg(np.asarray(env.alpha).reshape(-1)[0]))}
         half = a[len(a) // 2:][walking[len(a) // 2:]]
@@ -106,7 +107,10 @@ def main(cfg: Config) -> dict:
             axes[row + 1].plot(t, res[n]["actions"][:, i], **style)
     axes[0].set_ylabel("v_avg [m/s]\n(dotted: command)")
     for row, i in enumerate(used):
-        axes[row + 1].set_ylabel(ACTIONS[i])
+        # a 3D robot's actions are in the frame of a left stance (right stances mirrored): p_sw_y < 0 is
+        # the swing foot's side of the stance foot at every step
+        axes[row + 1].set_ylabel(ACTIONS[i] + ("\n(left-stance frame)" if i == 1 and robot_traits(cfg.robot).lateral
+                                               else ""))
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=3)
