@@ -51,6 +51,7 @@ Rabbit and Walker2D (`--robot rabbit|walker2d`), what scripts/planar_acceptance.
 
 import csv
 import functools
+import itertools
 import json
 import math
 from dataclasses import dataclass
@@ -125,13 +126,25 @@ PLANAR_SLOPE_GRID = {"v_x_d": tuple(np.linspace(-1.0, 1.0, 9)), "slope_deg": tup
 SLOPE_GRID_EPISODES = 3
 
 
-def grid_difference(cells: list[dict], spec: dict[str, tuple[float, ...]], episodes: int | None = None) -> str:
-    """How `cells` (a cells CSV's rows) differ from the grid `spec` defines, every combination of
-    its values once (with `episodes` episodes each); "" when they do not."""
-    want = {tuple(round(v, 6) for v in combo) for combo in
-            np.array(np.meshgrid(*spec.values(), indexing="ij")).reshape(len(spec), -1).T.tolist()}
-    have = [tuple(round(_f(c.get(k)), 6) for k in spec) for c in cells]
+# the committed push grid (fig_force_push's defaults), one row per episode: 8 forces with the 0 N
+# column x 5 durations x 3 gait phases x 2 initial states
+PUSH_GRID = {"force_n": (-80.0, -60.0, -40.0, -20.0, 0.0, 20.0, 40.0, 60.0), "duration_s": (0.15, 0.5, 1.0, 2.0, 3.0),
+             "phase": (0.0, 0.33, 0.66), "repeat": (0.0, 1.0)}
+
+
+def grid_difference(cells: list[dict], spec: dict[str, tuple[float, ...]], episodes: int | None = None,
+                    what: str = "grid") -> str:
+    """How `cells` (a CSV's rows: one per cell, or per episode for the push grid) differ from the grid
+    `spec` defines, every combination of its values once (with `episodes` episodes each); "" when
+    they do not."""
+    key = lambda values: tuple(round(_f(v), 6) for v in values)  # noqa: E731
     problems = []
+    for col, values in spec.items():
+        have_values, want_values = sorted({key([c.get(col)])[0] for c in cells}), sorted(key(values))
+        if have_values != want_values:
+            problems.append(f"{col} {have_values}, expected {len(want_values)} values {want_values}")
+    want = {key(combo) for combo in itertools.product(*spec.values())}
+    have = [key([c.get(k) for k in spec]) for c in cells]
     if len(have) != len(set(have)):
         problems.append(f"{len(have) - len(set(have))} repeated cells")
     if lacking := want - set(have):
@@ -141,25 +154,7 @@ def grid_difference(cells: list[dict], spec: dict[str, tuple[float, ...]], episo
         problems.append(f"{len(extra)} cells outside it, e.g. {dict(zip(spec, sorted(extra)[0], strict=True))}")
     if episodes is not None and (counts := sorted({_f(c.get("episodes")) for c in cells} - {float(episodes)})):
         problems.append(f"episodes per cell {counts}, expected {episodes}")
-    return "the grid differs from the criterion's: " + "; ".join(problems) if problems else ""
-
-
-PUSH_GRID = {"force_n": (8, -80.0, 60.0), "duration_s": (5, 0.15, 3.0), "phase": (3, None, None),
-             "repeat": (2, None, None)}  # column: (how many values, min, max) of the push grid, 0 N included
-
-
-def push_grid_difference(rows: list[dict]) -> str:
-    """How a push grid CSV differs from the committed grid (PUSH_GRID: 8 forces in -80..60 N with
-    0 N, 5 durations in 0.15..3 s, 3 phases, 2 initial states, every combination once); "" if not."""
-    problems = []
-    for col, (n, lo, hi) in PUSH_GRID.items():
-        vals = sorted({_f(r.get(col)) for r in rows})
-        if len(vals) != n or (lo is not None and (vals[0] != lo or vals[-1] != hi)):
-            problems.append(f"{col} {vals}, expected {n} values" + (f" in {lo:g}..{hi:g}" if lo is not None else ""))
-    combos = {tuple(_f(r.get(c)) for c in PUSH_GRID) for r in rows}
-    if not problems and (len(combos) != len(rows) or len(rows) != int(np.prod([n for n, _, _ in PUSH_GRID.values()]))):
-        problems.append(f"{len(rows)} episodes, {len(combos)} distinct cells; expected every combination once")
-    return "the push grid differs from the criterion's: " + "; ".join(problems) if problems else ""
+    return f"the {what} differs from the criterion's: " + "; ".join(problems) if problems else ""
 
 
 def cannot_pass(rows: list[dict], why: str) -> list[dict]:
@@ -191,9 +186,9 @@ def command_grid(folder: Path) -> list[dict]:
     where = lambda c, v: f"v_x {c['v_x_d']}, v_y {c['v_y_d']}" + ("" if math.isfinite(v) else  # noqa: E731
                                                                   " (no episode lived past the settle time)")
     return cannot_pass([criterion("command grid: fall fraction, worst cell", falls, 0.0, "<=", f"{len(cells)} cells"),
-                    criterion("command grid: settled v_x RMSE, worst cell", rx, 0.15, "<=", where(worst_x, rx)),
-                    criterion("command grid: settled v_y RMSE, worst cell", ry, 0.15, "<=", where(worst_y, ry))],
-                   grid_difference(cells, COMMAND_GRID))
+                        criterion("command grid: settled v_x RMSE, worst cell", rx, 0.15, "<=", where(worst_x, rx)),
+                        criterion("command grid: settled v_y RMSE, worst cell", ry, 0.15, "<=", where(worst_y, ry))],
+                       grid_difference(cells, COMMAND_GRID))
 
 
 def stair_means(path: Path, settle_s: float = SETTLE_S, fell: list[int] | None = None) -> list[tuple[float, float]]:
@@ -211,18 +206,18 @@ def stair_means(path: Path, settle_s: float = SETTLE_S, fell: list[int] | None =
     out = []
     for (t0, cmd), t1 in zip(STAIRS, starts[1:], strict=True):
         use = (t > t0 + settle_s) & (t <= t1)
-        out.append((cmd, float(v[use].mean()) if use.any() and v.size else math.nan))
+        out.append((cmd, float(v[use].mean()) if use.any() else math.nan))
     return out
 
 
 def profiles(folder: Path) -> list[dict]:
-    out = []
+    out, summaries = [], {}
     for name in ("sweep", "stairs"):
         path = folder / name / f"{name}_summary.json"
         if not path.is_file():
             out.append(missing(f"{name.upper()}", f"{path} not found"))
             continue
-        s = json.loads(path.read_text())
+        s = summaries[name] = json.loads(path.read_text())
         out.append(criterion(f"{name.upper()}: falls", float(s["falls"]), 0.0, "<=", f"{len(s['fell_per_world'])} "
                                                                                     "worlds"))
         settle_steps = round(SETTLE_S / hl_period("digit"))
@@ -243,9 +238,8 @@ def profiles(folder: Path) -> list[dict]:
         out.append(criterion(f"{name.upper()}: settled RMSE, worst world", float(s["speed_rmse_settled_max"]), 0.2,
                              "<="))
     csv_path = folder / "stairs" / "stairs.csv"
-    summary = folder / "stairs" / "stairs_summary.json"
-    if csv_path.is_file() and summary.is_file():
-        fell = json.loads(summary.read_text())["fell_per_world"]
+    if csv_path.is_file() and "stairs" in summaries:
+        fell = summaries["stairs"]["fell_per_world"]
         name = "STAIRS: |settled mean v_avg - command|, worst stair"
         if all(fell):  # no world held any stair: not within the bound
             out.append(criterion(name, math.inf, 0.15, "<=", f"every one of {len(fell)} worlds fell"))
@@ -255,7 +249,7 @@ def profiles(folder: Path) -> list[dict]:
             out.append(criterion(name, abs(worst[1] - worst[0]), 0.15, "<=", f"stair {worst[0]} m/s: {worst[1]:.3f}"
                                  + (f"; {sum(fell)} fallen worlds left out" if any(fell) else "")))
     else:
-        out.append(missing("STAIRS: per-stair mean", f"{csv_path} or {summary.name} not found"))
+        out.append(missing("STAIRS: per-stair mean", f"{csv_path} or stairs_summary.json not found"))
     return out
 
 
@@ -268,10 +262,10 @@ def slope_grid(folder: Path) -> list[dict]:
     home = [c for c in cells if 0.0 <= _f(c["slope_deg"]) <= 10.0 and _f(c["v_x_d"]) >= 0.0]
     worst, rm = _worst(home, "rmse_vx_mean")
     return cannot_pass([criterion("slope grid: fall fraction, all cells", falls, 0.05, "<=", f"{len(cells)} cells"),
-                    criterion("slope grid: v_x RMSE on 0..10 deg with v_x^d >= 0, worst cell", rm, 0.25, "<=",
-                              f"v_x {worst['v_x_d']}, v_y {worst['v_y_d']}, slope {worst['slope_deg']}"
-                              + ("" if math.isfinite(rm) else " (every episode fell)"))],
-                   grid_difference(cells, DIGIT_SLOPE_GRID, SLOPE_GRID_EPISODES))
+                        criterion("slope grid: v_x RMSE on 0..10 deg with v_x^d >= 0, worst cell", rm, 0.25, "<=",
+                                  f"v_x {worst['v_x_d']}, v_y {worst['v_y_d']}, slope {worst['slope_deg']}"
+                                  + ("" if math.isfinite(rm) else " (every episode fell)"))],
+                       grid_difference(cells, DIGIT_SLOPE_GRID, SLOPE_GRID_EPISODES))
 
 
 def push_grid(folder: Path, robot: str = "digit", recovery: bool | None = None) -> list[dict]:
@@ -284,7 +278,7 @@ def push_grid(folder: Path, robot: str = "digit", recovery: bool | None = None) 
     if not path.is_file():
         return [missing("push grid", f"{path} not found")]
     rows = _rows(path)
-    difference = push_grid_difference(rows)
+    difference = grid_difference(rows, PUSH_GRID, what="push grid")
     pushed = [r for r in rows if _f(r["force_n"]) != 0.0]
     ok = float(np.mean([_f(r["survived"]) for r in pushed]))  # an episode without a value makes it nan: missing
     out = [criterion("push grid: survived fraction (0 N left out)", ok, 0.95, ">=", f"{len(pushed)} pushed episodes")]
@@ -294,7 +288,7 @@ def push_grid(folder: Path, robot: str = "digit", recovery: bool | None = None) 
     short = [r for r in pushed if _f(r["duration_s"]) <= 0.5]
     if not short or "v_err_recovered" not in short[0]:
         return cannot_pass(out + [missing(name, "no v_err_recovered column (a push grid from before 2026-12-20)")],
-                       difference)
+                           difference)
     # a fallen episode has not recovered: it counts as infinitely far from v_d. A survivor without a
     # value (its recovery window did not fit in the episode) is unmeasured: the worst measured one
     # decides a fail; a pass needs every episode measured

@@ -140,8 +140,8 @@ def main(cfg: Config) -> str:
             home_rm = [float(c["rmse_vx_mean"]) for c in home]
             where = "the training slopes 0-10 deg" if lateral else "flat ground (the training terrain)"
             body = [*source, f"{len(cells)} cells; episodes fell in {fall.mean():.0%} of them on average; mean RMSE "
-                    "over "
-                    f"cells with a survivor, over the surviving episodes, {np.nanmean(rm):.3f} m/s; on {where} RMSE "
+                    f"over cells with a survivor, over the surviving episodes, {np.nanmean(rm):.3f} m/s; on {where} "
+                    "RMSE "
                     f"{np.nanmin(home_rm):.3f}-{np.nanmax(home_rm):.3f} m/s with "
                     f"{np.mean([float(c['fall_fraction']) for c in home]):.0%} falls.", "",
                     "| slope [deg] | cells | fall fraction | mean RMSE v_x [m/s] (surviving episodes) |"
@@ -171,8 +171,7 @@ def main(cfg: Config) -> str:
             short = [int(p["survived"]) for p in pushed if float(p["duration_s"]) <= 0.5]
             control = [int(p["survived"]) for p in pushes if float(p["force_n"]) == 0.0]
             body = [*source, f"{len(pushed)} pushed episodes (F_x in [-80, 60] N without 0 N, 0.15-3 s, 3 gait "
-                    "phases): "
-                    f"{surv:.0%} survived; pushes of at most 0.5 s: {np.mean(short):.0%}"
+                    f"phases): {surv:.0%} survived; pushes of at most 0.5 s: {np.mean(short):.0%}"
                     + (f" (the {len(control)} unpushed 0 N control episodes: {np.mean(control):.0%} survived)."
                        if control else ".")]
         else:
@@ -232,7 +231,8 @@ def main(cfg: Config) -> str:
         early = ["", "Digit here: the first runs of both methods, 1.476M samples each (the HL one the 2026-12-12 run, "
                  "the end-to-end one the untuned `default` setting); not the HL presets above (`results/"
                  "fig_sample_efficiency/digit_tune/README.md`)."] if robot == "digit" else []
-        body = body + early if body != ["not run"] else body
+        if reach:
+            body += early
         lines += section(f"Sample efficiency, {robot} (paper Fig. 'Comparison of sample efficiency')",
                          "the task-space method uses fewer data samples than the end-to-end approach "
                          "(no numbers in the text). Penalized RMSE: SWEEP profile, a fallen world counts as "

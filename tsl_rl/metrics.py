@@ -82,8 +82,9 @@ def gait_diagnostics(logs: dict, dt: float, step_duration: float, ticks_per_step
     alive = alive_mask(term)
     steps, phase = logs["info/step_count"][..., 0], logs["info/phase"][..., 0]
     base_x = logs["info/base_pos"][..., 0]
-    settled = settled_mask(commanded_speed(logs), settle_steps) & alive
-    e = logs["info/v_avg"][..., 0] - commanded_speed(logs)
+    v_cmd = commanded_speed(logs)
+    settled = settled_mask(v_cmd, settle_steps) & alive
+    e = logs["info/v_avg"][..., 0] - v_cmd
     out = []
     for i in range(term.shape[1]):
         a = alive[:, i]
