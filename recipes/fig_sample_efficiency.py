@@ -252,8 +252,9 @@ def reach_table(rows: list[dict]) -> list[dict]:
     fall. Each as the first passing evaluation (`<criterion>`) and as the evaluation after which
     every later one passes (`<criterion>_sustained`); "" = not reached within the run. Then one
     row per method with the mean over the seeds that reached it (seed "mean", with `<criterion>_n`
-    the number of seeds that did) and one row "ratio" = end_to_end mean / task_space mean, where
-    both reached it."""
+    the number of seeds that did) and one row "ratio" = end_to_end mean / task_space mean (`ratio`).
+    Then one row "verdict" saying per criterion whether the task-space method needed >= FACTOR x
+    fewer samples (`verdict`)."""
     crit = {"no_fall": lambda r: r["falls"] == 0}
     for key, ths in THRESHOLDS.items():
         for th in ths:
@@ -285,12 +286,53 @@ def reach_table(rows: list[dict]) -> list[dict]:
         means[method] = mean
         out.append(mean)
     if len(means) == 2:
+        seeds = {m: [r for r in out if r["method"] == m and r["seed"] not in ("mean", "ratio")] for m in METHODS}
         ratio = {"method": "end_to_end / task_space", "seed": "ratio"}
+        verdict = {"method": f"task space >= {FACTOR:g}x fewer samples", "seed": "verdict"}
         for col in [c for c in means["task_space"] if c not in ("method", "seed") and not c.endswith("_n")]:
-            a, b = means["end_to_end"].get(col, ""), means["task_space"].get(col, "")
-            ratio[col] = round(a / b, 2) if a != "" and b not in ("", 0) else ""
-        out.append(ratio)
+            ratio[col] = ratio_of(seeds["end_to_end"], seeds["task_space"], col)
+            verdict[col] = ratio_verdict(ratio[col]) if col != "samples_run" else ""
+        out += [ratio, verdict]
     return out
+
+
+FACTOR = 5.0  # the claim "Digit sample efficiency" tests: >= 5x fewer samples to equal tracking
+
+
+def ratio_of(e2e: list[dict], ts: list[dict], col: str):
+    """End-to-end / task-space mean samples to reach criterion `col`, from each method's seed rows
+    (`samples_run`, and `col` = "" where the seed never reached it). Every seed of both reached
+    it: the ratio of the means (a float). A seed that never reached it needed more than its
+    `samples_run`; counted at that, its method's mean is a lower bound, so the ratio is ">x" when
+    only end-to-end seeds missed it and "<x" when only task-space seeds did; "" when both did."""
+    def mean(rows):
+        reached = [r[col] != "" for r in rows]
+        samples = [r[col] if ok else r["samples_run"] for r, ok in zip(rows, reached, strict=True)]
+        return float(np.mean(samples)), all(reached)
+
+    (a, a_all), (b, b_all) = mean(e2e), mean(ts)
+    if b == 0 or not e2e or not ts:
+        return ""
+    if a_all and b_all:
+        return round(a / b, 2)
+    if b_all:
+        return f">{a / b:.2f}"
+    if a_all:
+        return f"<{a / b:.2f}"
+    return ""
+
+
+def ratio_verdict(ratio) -> str:
+    """"holds" / "does not hold" / "not shown" (the end-to-end runs stopped before FACTOR x the
+    task space's samples without reaching it) / "unknown", for one `ratio_of` value."""
+    if ratio == "":
+        return "unknown"
+    if isinstance(ratio, float):
+        return "holds" if ratio >= FACTOR else "does not hold"
+    bound = float(ratio[1:])
+    if ratio[0] == ">":
+        return "holds" if bound >= FACTOR else "not shown"
+    return "does not hold" if bound <= FACTOR else "unknown"
 
 
 def hl_budget(rows: list[dict], threshold: float = 0.2) -> dict:

@@ -200,8 +200,8 @@ def main(cfg: Config) -> str:
             body = ["| method | seed | samples run | first without a fall | best penalized RMSE [m/s] | "
                     "samples to penalized 0.4 / 0.35 / 0.3 | best settled RMSE, no fall | "
                     "samples to settled 0.3 / 0.2 / 0.15 |", "|---|---|---|---|---|---|---|---|"]
-            summary = [row for row in reach if row["seed"] in ("mean", "ratio")]
-            for row in (row for row in reach if row["seed"] not in ("mean", "ratio")):
+            summary = [row for row in reach if row["seed"] in ("mean", "ratio", "verdict")]
+            for row in (row for row in reach if row["seed"] not in ("mean", "ratio", "verdict")):
                 pen = " / ".join(row.get(f"penalized_{t}", "") or "-" for t in ("0.4", "0.35", "0.3"))
                 sett = " / ".join(row.get(f"settled_{t}", "") or "-" for t in ("0.3", "0.2", "0.15"))
                 no_fall = row.get("no_fall", row.get("samples_to_no_fall", ""))  # the column's name before 2026-12-22
@@ -209,17 +209,25 @@ def main(cfg: Config) -> str:
                             f"{no_fall or '-'} | {fnum(row['best_penalized'])} | {pen} | "
                             f"{row['best_settled_no_fall'] or '-'} | {sett} |")
             if summary and "no_fall_sustained" in summary[0]:
-                body += ["", "Over the seeds (mean of the seeds that reached it, how many did; then end to end / "
-                         "task space), first passing evaluation and the one after which all pass:", "",
+                body += ["", "Over the seeds, at the first passing evaluation and at the one after which all pass: "
+                         "the mean of the seeds that reached it (how many did), then end to end / task space, "
+                         "where a seed that never reached it counts at its samples run (\">x\", \"<x\": bounds):", "",
                          "| method | | no fall | settled 0.3 | settled 0.2 | settled 0.15 |",
                          "|---|---|---|---|---|---|"]
-                for row in summary:
+                for row in (row for row in summary if row["seed"] != "verdict"):
                     for kind, suffix in (("first", ""), ("sustained", "_sustained")):
                         cells = []
                         for c in ("no_fall", "settled_0.3", "settled_0.2", "settled_0.15"):
                             v, n = row.get(c + suffix, ""), row.get(f"{c}{suffix}_n", "")
                             cells.append((f"{v} ({n})" if n else f"{v}") if v != "" else (f"- ({n})" if n else "-"))
                         body.append(f"| {row['method']} ({row['seed']}) | {kind} | " + " | ".join(cells) + " |")
+                ratio = next((row for row in summary if row["seed"] == "ratio"), None)
+                verdict = next((row for row in summary if row["seed"] == "verdict"), None)
+                if ratio and verdict:
+                    said = "; ".join(f"{c.replace('_', ' ')}: {verdict[c]} ({ratio[c] or 'no ratio'})"
+                                     for c in ("no_fall", "settled_0.3", "settled_0.2", "settled_0.15"))
+                    body += ["", f"{verdict['method'].capitalize()} to equal tracking (first passing evaluation; \"not "
+                             f"shown\": the end-to-end runs stopped first): {said}."]
             tuning = read(r / f"fig_sample_efficiency/tuning_{robot}.csv")
             if tuning:
                 body.append("")

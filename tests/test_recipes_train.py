@@ -209,7 +209,8 @@ def test_fig_sample_efficiency_smoke(tmp_path):
                      runs_root=tmp_path / "runs", out=tmp_path / "out", wandb=False)
     out = fig.main(cfg)
     assert {(r["method"], r["seed"]) for r in out["rows"]} == {(m, s) for m in fig.METHODS for s in (0, 1)}
-    assert all(r["samples"] in (40, 80) for r in out["rows"]) and len(out["reach"]) == 4 + 2 + 1  # seeds, means, ratio
+    # rows: 4 seeds, 2 means, the ratio and the verdict
+    assert all(r["samples"] in (40, 80) for r in out["rows"]) and len(out["reach"]) == 4 + 2 + 2
     assert (tmp_path / "out" / "sample_efficiency_rabbit.png").stat().st_size > 1000
     # a second run finds every run complete and trains nothing
     before = (tmp_path / "runs" / "rabbit_end_to_end_s1" / "metrics.csv").read_text()
@@ -580,7 +581,19 @@ def test_sample_efficiency_reach_table_first_sustained_means_ratio_and_hl_budget
     assert (mean["settled_0.2"], mean["settled_0.2_n"], mean["settled_0.15"], mean["settled_0.15_n"]) == \
         (2500, "2/2", 3000, "1/2")
     ratio = reach[("end_to_end / task_space", "ratio")]
-    assert ratio["no_fall"] == round(3000 / 1500, 2) and ratio["settled_0.2"] == ""  # end to end never reached it
+    assert ratio["no_fall"] == round(3000 / 1500, 2)  # both seeds of both methods reached it
+    # end to end never reached settled 0.2 in its 6000 samples: more than 6000 / 2500
+    assert ratio["settled_0.2"] == ">2.40"
+    # task-space seed 2 never reached settled 0.15 (counted at its 6000), end to end did not either
+    assert ratio["settled_0.15"] == ""
+    verdict = reach[("task space >= 5x fewer samples", "verdict")]
+    assert (verdict["no_fall"], verdict["settled_0.2"], verdict["settled_0.15"]) == \
+        ("does not hold", "not shown", "unknown")
+    assert [fig.ratio_verdict(v) for v in (5.0, 4.9, ">5.00", ">1.2", "<4.0", "<6.0")] == \
+        ["holds", "does not hold", "holds", "not shown", "does not hold", "unknown"]
+    e2e = [{"samples_run": 9000, "settled_0.3": 4000}]
+    ts = [{"samples_run": 9000, "settled_0.3": 1000}, {"samples_run": 9000, "settled_0.3": ""}]
+    assert fig.ratio_of(e2e, ts, "settled_0.3") == "<0.80"  # task space's mean is at least 5000
     budget = fig.hl_budget(rows)
     # means over the two seeds: falls at 1000 and 4000; settled 0.22 / 0.17 / 0.26 / 0.185 / 0.155
     assert budget == {"seeds": 2, "threshold": 0.2, "reached": True, "samples": 5000}
