@@ -120,7 +120,8 @@ def main(cfg: Config) -> dict:
         for name, color in (("HL-RL", "C0"), ("ALIP", "C3")):
             _, v, L, fell = series[(robot, name)]
             row = next(r for r in table if r["robot"] == robot and r["controller"] == name)
-            top.plot(t, v, color=color, lw=1.2, label=f"{name} (settled RMSE {row['rmse_settled_mps']:.3f}, "
+            before = " before the falls" if row["falls"] else ""  # speed_rmse stops at each world's fall
+            top.plot(t, v, color=color, lw=1.2, label=f"{name} (settled RMSE {row['rmse_settled_mps']:.3f}{before}, "
                                                        f"falls {row['falls']}/{row['worlds']})")
             bottom.plot(t, L, color=color, lw=1.0, label=name + (" (fell)" if fell else ""))
         top.set_title(f"{robot}: {cfg.profile}, world 0", fontsize=9)

@@ -51,6 +51,15 @@ def fnum(x, digits: int = 3) -> str:
     return f"{float(x):.{digits}f}"
 
 
+def settled_cell(x: dict, key: str = "rmse_settled_mps") -> str:
+    """A table row's settled RMSE, saying when it is (partly) from worlds before their falls: the
+    recipes' RMSE stops at each world's fall, so where every world fell it is the pre-fall value."""
+    falls, worlds = int(x["falls"]), int(x["worlds"])
+    if not falls:
+        return fnum(x[key])
+    return f"{fnum(x[key])} (all fell: before the falls)" if falls == worlds else f"{fnum(x[key])} (incl. pre-fall)"
+
+
 def section(title: str, claim: str, png: str, body: list[str], results: Path) -> list[str]:
     """Markdown for one figure."""
     img = f"![{title}](../results/{png})" if (results / png).is_file() else "(figure not run)"
@@ -102,7 +111,7 @@ def main(cfg: Config) -> str:
     body = ["| profile | condition | falls | RMSE [m/s] | settled RMSE [m/s] | QP fallback ticks |",
             "|---|---|---|---|---|---|"]
     body += [f"| {x['profile']} | {x['label']} | {x['falls']}/{x['worlds']} | {fnum(x['rmse_mps'])} "
-             f"| {fnum(x['rmse_settled_mps'])} | {x['ll_fallback_ticks']} |" for x in rows]
+             f"| {settled_cell(x)} | {x['ll_fallback_ticks']} |" for x in rows]
     lines += section("LL-controller agnosticism (paper Fig. 'Velocity tracking ... with different LL controllers')",
                      "a policy trained with FL tracks speeds as well under ID-QP and other gains.",
                      "fig_speed_tracking/speed_tracking_SWEEP.png", body if rows else ["not run"], r)
@@ -113,7 +122,7 @@ def main(cfg: Config) -> str:
     body = ["| robot | controller | falls | RMSE | settled RMSE | mean abs L_CoM, abs v_d <= 0.5 | at abs v_d = 1 |",
             "|---|---|---|---|---|---|---|"]
     body += [f"| {x['robot']} | {x['controller']} | {x['falls']}/{x['worlds']} | {fnum(x['rmse_mps'])} "
-             f"| {fnum(x['rmse_settled_mps'])} | {fnum(x['L_com_abs_mean_slow'])} | {fnum(x['L_com_abs_mean_fast'])} |"
+             f"| {settled_cell(x)} | {fnum(x['L_com_abs_mean_slow'])} | {fnum(x['L_com_abs_mean_fast'])} |"
              for x in rows]
     png = dig / "alip_comparison/alip_comparison.png"
     body += ["", f"The planar rows are the PNG above; Digit's are {dig_src}:", "",
