@@ -260,7 +260,17 @@ def test_fig_rl_comparison_smoke(tmp_path):
     assert hl[0]["falls"] == 0 and all(r["rmse"] < 0.2 for r in hl)  # the committed HL policy tracks
     e2e = [r for r in out["table"] if r["method"] == "end_to_end"]
     assert e2e[0]["checkpoints"] == 2 and e2e[0]["worlds"] == 2
-    assert (tmp_path / "out" / "rl_comparison_rabbit.png").stat().st_size > 1000
+    png = tmp_path / "out" / "rl_comparison_rabbit.png"
+    assert png.stat().st_size > 1000
+    # --replot redraws from the two CSVs alone, with the same table
+    png.unlink()
+    again = fig.main(fig.Config(robot="rabbit", e2e_checkpoints=(tmp_path / "gone.pt",), out=tmp_path / "out",
+                                wandb=False, replot=True))
+    assert png.stat().st_size > 1000
+    rmse = [r["rmse"] for r in out["table"]]
+    assert [r["rmse"] for r in again["table"]] == pytest.approx(rmse, rel=1e-5, nan_ok=True)
+    with pytest.raises(FileNotFoundError, match="run the comparison first"):
+        fig.main(fig.Config(robot="rabbit", out=tmp_path / "none", wandb=False, replot=True))
 
 
 @pytest.fixture(scope="module")
