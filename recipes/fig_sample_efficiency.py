@@ -10,7 +10,9 @@ evaluation, several seeds each.
         --task-space-runs runs/digit_paper2_s1 runs/digit_paper2_s2 ...   # the HL preset's own runs
 
 `tune` trains the end-to-end env once per SETTINGS entry for `tune_iterations` (seed 0) and ranks
-the settings by their last evaluation's fall-penalized speed RMSE (<out>/tuning_<robot>.csv).
+the settings by their last SWEEP evaluation (<out>/tuning_<robot>.csv; `rank` ranks the runs
+there are without training, e.g. `--mode rank --robot digit --runs-root
+results/fig_sample_efficiency/digit_tune`).
 `run` trains (or resumes, or skips when complete) both methods for every seed, then plots. Every
 run uses the PPO settings of the committed task-space runs (gamma 0.95, lr 5e-4, sigma_v 0.5 m/s,
 command resampling 0.02 per step); evaluation every `eval_every` iterations on the SWEEP speed
@@ -103,7 +105,7 @@ THRESHOLDS = {"speed_rmse_penalized": (0.4, 0.35, 0.3), "speed_rmse_settled": (0
 class Config:
     """Sample-efficiency comparison."""
 
-    mode: str = "run"  # tune | run | plot
+    mode: str = "run"  # tune | rank (the tuning runs there are, no training) | run | plot
     robot: str = "rabbit"  # rabbit | walker2d | digit
     seeds: tuple[int, ...] = (0, 1, 2)
     methods: tuple[str, ...] = METHODS  # run mode: which methods this process trains
@@ -127,8 +129,8 @@ class Config:
     def __post_init__(self):
         if self.robot not in ROBOTS:
             raise ValueError(f"robot must be one of {ROBOTS}, got {self.robot!r}")
-        if self.mode not in ("tune", "run", "plot"):
-            raise ValueError(f"mode must be tune, run or plot, got {self.mode!r}")
+        if self.mode not in ("tune", "rank", "run", "plot"):
+            raise ValueError(f"mode must be tune, rank, run or plot, got {self.mode!r}")
         if unknown := [t for t in self.tune_settings if t not in SETTINGS]:
             raise ValueError(f"unknown tune_settings {unknown}; expected among {sorted(SETTINGS)}")
         if self.e2e_setting not in SETTINGS:
@@ -411,14 +413,35 @@ def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
 
 
 def tune(cfg: Config) -> list[dict]:
-    """Train each SETTINGS entry (seed 0) and rank: settings whose last evaluation had no fall by
-    fall-penalized speed RMSE, then the others by their mean training episode length over the
-    last 3 iterations (longer first): a policy that still falls must first learn to stay up, and
-    its penalized RMSE is then about the standing-still 0.49 m/s whatever it does."""
-    table = []
+    """Train each SETTINGS entry (seed 0) for tune_iterations, then rank them (`rank`)."""
     for setting in cfg.tune_settings or settings_for(cfg.robot):
-        run = cfg.runs_root / f"{cfg.robot}_tune_{setting}"
-        train_one(cfg, "end_to_end", 0, run, cfg.tune_iterations, setting)
+        train_one(cfg, "end_to_end", 0, cfg.runs_root / f"{cfg.robot}_tune_{setting}", cfg.tune_iterations, setting)
+    return rank(cfg)
+
+
+def tune_run_dir(cfg: Config, setting: str) -> Path:
+    """A tuning run's dir: tune's <runs_root>/<robot>_tune_<setting>, or <runs_root>/<setting>
+    (the committed CSVs' layout, e.g. results/fig_sample_efficiency/digit_tune/<setting>)."""
+    own = cfg.runs_root / f"{cfg.robot}_tune_{setting}"
+    return own if own.is_dir() or not (cfg.runs_root / setting).is_dir() else cfg.runs_root / setting
+
+
+def rank(cfg: Config) -> list[dict]:
+    """Rank the tuning runs (tune_settings, or every setting of the robot with a run dir) by their
+    last SWEEP evaluation: fewer falls first; among fall-free ones the lower fall-penalized RMSE,
+    among the others the longer mean training episode over the last 3 iterations (a policy that
+    still falls must first learn to stay up, and its penalized RMSE is then about the
+    standing-still 0.49 m/s whatever it does). Writes <out>/tuning_<robot>.csv; `--mode rank`
+    reads runs only."""
+    settings = cfg.tune_settings or [s for s in settings_for(cfg.robot)
+                                     if (tune_run_dir(cfg, s) / "eval.csv").is_file()]
+    if not settings:
+        raise FileNotFoundError(f"no tuning run of {cfg.robot} under {cfg.runs_root}; run with --mode tune first")
+    table = []
+    for setting in settings:
+        run = tune_run_dir(cfg, setting)
+        if not (run / "eval.csv").is_file():
+            raise FileNotFoundError(f"tuning run {run} has no eval.csv; run it with --mode tune")
         last = _read(run / "eval.csv")[-1]
         lengths = [m["episode_length"] for m in _read(run / "metrics.csv")[-3:] if "episode_length" in m]
         table.append({"setting": setting, "overrides": str(_e2e_overrides(cfg.robot, setting)),
@@ -426,8 +449,7 @@ def tune(cfg: Config) -> list[dict]:
                       "speed_rmse_penalized": round(last["speed_rmse_penalized"], 4), "falls": int(last["falls"]),
                       "normalized_return": round(last["return"] / make_config(cfg.robot).episode.episode_steps, 4),
                       "train_episode_length": round(float(np.mean(lengths)), 1) if lengths else np.nan})
-    table.sort(key=lambda r: (r["falls"] > 0, r["speed_rmse_penalized"] if r["falls"] == 0 else 0.0,
-                              -r["train_episode_length"]))
+    table.sort(key=lambda r: (r["falls"], r["speed_rmse_penalized"] if r["falls"] == 0 else -r["train_episode_length"]))
     write_table(cfg.out / f"tuning_{cfg.robot}.csv", table)
     print("\n".join(str(r) for r in table))
     return table
@@ -435,8 +457,8 @@ def tune(cfg: Config) -> list[dict]:
 
 def main(cfg: Config) -> dict:
     cfg.out.mkdir(parents=True, exist_ok=True)
-    if cfg.mode == "tune":
-        return {"tuning": tune(cfg)}
+    if cfg.mode in ("tune", "rank"):
+        return {"tuning": tune(cfg) if cfg.mode == "tune" else rank(cfg)}
     if cfg.mode == "run":
         for method, seed, run in method_runs(cfg):
             if method in cfg.methods and not getattr(cfg, f"{method}_runs"):  # explicit run dirs are only read

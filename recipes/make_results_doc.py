@@ -243,8 +243,9 @@ def main(cfg: Config) -> str:
                 ranked = "; ".join(f"{t['setting']} (falls {t['falls']}, penalized RMSE "
                                    f"{fnum(t['speed_rmse_penalized'])} m/s, episode length "
                                    f"{t['train_episode_length']} steps)" for t in tuning)
-                body.append(f"End-to-end tuning sweep (seed 0, {tuning[0]['samples']} samples each; ranked: settings "
-                            f"without eval falls by penalized RMSE, the others by training episode length): {ranked}.")
+                body.append(f"End-to-end tuning sweep (seed 0, {tuning[0]['samples']} samples each; ranked by the last "
+                            f"SWEEP evaluation's falls, then by penalized RMSE where none fell, else by training "
+                            f"episode length): {ranked}.")
         early = ["", "Digit here: the first runs of both methods, 1.476M samples each (the HL one the 2026-12-12 run, "
                  "the end-to-end one the untuned `default` setting); not the HL presets above (`results/"
                  "fig_sample_efficiency/digit_tune/README.md`)."] if robot == "digit" else []

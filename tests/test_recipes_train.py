@@ -225,6 +225,27 @@ def test_fig_sample_efficiency_smoke(tmp_path):
         fig.Config(tune_settings=("residual_kp_x4_std_0.02_per_speed",))
 
 
+def test_sample_efficiency_rank_reads_tuning_runs_without_training(tmp_path):
+    """--mode rank: the tuning runs there are (tune's <robot>_tune_<setting> dirs or the committed
+    <setting> dirs), ranked by the last SWEEP evaluation's falls, then penalized RMSE (fall-free)
+    or training episode length (longer first)."""
+    import fig_sample_efficiency as fig  # noqa: PLC0415
+
+    runs = tmp_path / "tune"
+    for name, falls, rmse, length in (("rabbit_tune_default", 2, 0.50, 90.0), ("kp_x2", 0, 0.40, 10.0),
+                                      ("residual", 0, 0.30, 5.0), ("std_0.05", 2, 0.45, 120.0)):
+        (runs / name).mkdir(parents=True)
+        (runs / name / "eval.csv").write_text(f"iteration,frames,falls,speed_rmse_penalized,return\n"
+                                              f"5,100,5,0.6,1\n10,200,{falls},{rmse},30\n")
+        (runs / name / "metrics.csv").write_text("iteration,episode_length\n" + "".join(
+            f"{k},{length}\n" for k in range(1, 11)))
+    table = fig.main(fig.Config(mode="rank", runs_root=runs, out=tmp_path / "out", wandb=False))["tuning"]
+    assert [r["setting"] for r in table] == ["residual", "kp_x2", "std_0.05", "default"]
+    assert (tmp_path / "out" / "tuning_rabbit.csv").is_file() and table[0]["samples"] == 200
+    with pytest.raises(FileNotFoundError, match="no tuning run"):
+        fig.main(fig.Config(mode="rank", runs_root=tmp_path / "none", out=tmp_path / "out", wandb=False))
+
+
 def test_fig_sample_efficiency_runs_for_digit(tmp_path):
     """Digit's rows: the TSID task-space env against digit_e2e with the same PPO and evaluation
     (2 x 256 LSTMs, slopes 0-10 deg for both), and the stiffer-PD tuning setting."""
