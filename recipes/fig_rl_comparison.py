@@ -189,7 +189,11 @@ def main(cfg: Config) -> dict:
     for r in table:
         print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()})
     if cfg.wandb:
-        log_figure_run(stem.name, {k: str(v) for k, v in asdict(cfg).items()}, {},
+        config = {k: str(v) for k, v in asdict(cfg).items()}
+        if cfg.replot:  # the checkpoints given did not make the CSVs the figure is drawn from
+            config = {k: v for k, v in config.items() if not k.endswith("checkpoints")} | {
+                "replot_of": str(stem.with_suffix(".csv"))}
+        log_figure_run(stem.name, config, {},
                        {"rl_comparison": stem.with_suffix(".png")},
                        {"per_speed": stem.with_suffix(".csv")})
     return {"table": table}

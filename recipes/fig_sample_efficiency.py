@@ -18,14 +18,14 @@ run uses the PPO settings of the committed task-space runs (gamma 0.95, lr 5e-4,
 command resampling 0.02 per step); evaluation every `eval_every` iterations on the SWEEP speed
 profile (-1..1 m/s), 5 worlds seeded apart from training, deterministic policy. Outputs:
 <out>/sample_efficiency_<robot>.csv (one row per run x evaluation), ..._reach.csv (samples each
-run needed to reach no fall and each RMSE threshold, first and sustained, the mean over seeds and
-the end-to-end / task-space ratio), ..._hl_budget.csv (where the task-space seeds' mean settled
-RMSE stays <= 0.2 m/s without a fall) and ..._<robot>.png (metrics common to both methods:
-fall-penalized RMSE, settled RMSE and fall rate on SWEEP, against samples and against wall time;
-mean and min-max over seeds; each env's own reward is not comparable and is not plotted), logged
-to W&B. Digit runs use
-the paper's 2 x 256 LSTM and its training slopes (0-10 deg) for both methods (digit_ppo.py's
-default preset); the planar robots 2 x 128 on flat ground.
+run needed to reach no fall and each RMSE threshold, first and sustained, the mean over seeds,
+the end-to-end / task-space ratio or its bound, and whether >= 5x holds), ..._hl_budget.csv
+(where the task-space seeds' mean settled RMSE stays <= 0.2 m/s without a fall) and
+..._<robot>.png (metrics common to both methods: fall-penalized RMSE, settled RMSE and fall rate
+on SWEEP, against samples and against wall time; mean and min-max over seeds; each env's own
+reward is not comparable and is not plotted), logged to W&B. Digit runs use the paper's 2 x 256
+LSTM and its training slopes (0-10 deg) for both methods (digit_ppo.py's default preset); the
+planar robots 2 x 128 on flat ground.
 """
 
 import csv
@@ -254,9 +254,10 @@ def reach_table(rows: list[dict]) -> list[dict]:
     fall. Each as the first passing evaluation (`<criterion>`) and as the evaluation after which
     every later one passes (`<criterion>_sustained`); "" = not reached within the run. Then one
     row per method with the mean over the seeds that reached it (seed "mean", with `<criterion>_n`
-    the number of seeds that did) and one row "ratio" = end_to_end mean / task_space mean (`ratio`).
-    Then one row "verdict" saying per criterion whether the task-space method needed >= FACTOR x
-    fewer samples (`verdict`)."""
+    the number of seeds that did); one row "ratio", end to end / task space over all seeds with a
+    seed that never reached it counted at its samples run (`ratio_of`: a number, or a bound ">x" /
+    "<x"); one row "verdict", whether the task space needed >= FACTOR x fewer samples
+    (`ratio_verdict`, from the unrounded ratio)."""
     crit = {"no_fall": lambda r: r["falls"] == 0}
     for key, ths in THRESHOLDS.items():
         for th in ths:
@@ -292,8 +293,9 @@ def reach_table(rows: list[dict]) -> list[dict]:
         ratio = {"method": "end_to_end / task_space", "seed": "ratio"}
         verdict = {"method": f"task space >= {FACTOR:g}x fewer samples", "seed": "verdict"}
         for col in [c for c in means["task_space"] if c not in ("method", "seed") and not c.endswith("_n")]:
-            ratio[col] = ratio_of(seeds["end_to_end"], seeds["task_space"], col)
-            verdict[col] = ratio_verdict(ratio[col]) if col != "samples_run" else ""
+            rel, value = ratio_of(seeds["end_to_end"], seeds["task_space"], col)
+            ratio[col] = "" if not rel else round(value, 2) if rel == "=" else f"{rel}{value:.2f}"
+            verdict[col] = ratio_verdict(rel, value) if col != "samples_run" else ""
         out += [ratio, verdict]
     return out
 
@@ -301,40 +303,39 @@ def reach_table(rows: list[dict]) -> list[dict]:
 FACTOR = 5.0  # the claim "Digit sample efficiency" tests: >= 5x fewer samples to equal tracking
 
 
-def ratio_of(e2e: list[dict], ts: list[dict], col: str):
-    """End-to-end / task-space mean samples to reach criterion `col`, from each method's seed rows
-    (`samples_run`, and `col` = "" where the seed never reached it). Every seed of both reached
-    it: the ratio of the means (a float). A seed that never reached it needed more than its
-    `samples_run`; counted at that, its method's mean is a lower bound, so the ratio is ">x" when
-    only end-to-end seeds missed it and "<x" when only task-space seeds did; "" when both did."""
+def ratio_of(e2e: list[dict], ts: list[dict], col: str) -> tuple[str, float]:
+    """(relation, value): end-to-end / task-space samples to reach criterion `col`, from each
+    method's seed rows (`samples_run`, and `col` = "" where the seed never reached it), as the
+    ratio of the two methods' means over all their seeds. Every seed of both reached it: ("=", the
+    ratio). A seed that never reached it needed more than its `samples_run`; counted at that, its
+    method's mean is a lower bound, so (">", x) when only end-to-end seeds missed it, ("<", x)
+    when only task-space seeds did, ("", nan) when both did or a method has no seeds."""
+    if not e2e or not ts:
+        return "", float("nan")
+
     def mean(rows):
         reached = [r[col] != "" for r in rows]
         samples = [r[col] if ok else r["samples_run"] for r, ok in zip(rows, reached, strict=True)]
         return float(np.mean(samples)), all(reached)
 
     (a, a_all), (b, b_all) = mean(e2e), mean(ts)
-    if b == 0 or not e2e or not ts:
-        return ""
-    if a_all and b_all:
-        return round(a / b, 2)
-    if b_all:
-        return f">{a / b:.2f}"
-    if a_all:
-        return f"<{a / b:.2f}"
-    return ""
+    if b == 0 or not (a_all or b_all):
+        return "", float("nan")
+    return ("=" if a_all and b_all else ">" if b_all else "<"), a / b
 
 
-def ratio_verdict(ratio) -> str:
-    """"holds" / "does not hold" / "not shown" (the end-to-end runs stopped before FACTOR x the
-    task space's samples without reaching it) / "unknown", for one `ratio_of` value."""
-    if ratio == "":
-        return "unknown"
-    if isinstance(ratio, float):
-        return "holds" if ratio >= FACTOR else "does not hold"
-    bound = float(ratio[1:])
-    if ratio[0] == ">":
-        return "holds" if bound >= FACTOR else "not shown"
-    return "does not hold" if bound <= FACTOR else "unknown"
+def ratio_verdict(rel: str, value: float) -> str:
+    """Whether the task space needed >= FACTOR x fewer samples, from one unrounded `ratio_of`:
+    "holds"; "does not hold"; "not shown" (some end-to-end seeds never reached it, and counting
+    them at their samples run gives less than FACTOR: their runs stopped too early to tell);
+    "unknown" (no ratio, or task-space seeds missed it and the bound says nothing)."""
+    if rel == "=":
+        return "holds" if value >= FACTOR else "does not hold"
+    if rel == ">":
+        return "holds" if value >= FACTOR else "not shown"
+    if rel == "<":
+        return "does not hold" if value <= FACTOR else "unknown"
+    return "unknown"
 
 
 def hl_budget(rows: list[dict], threshold: float = 0.2) -> dict:
@@ -427,12 +428,13 @@ def tune_run_dir(cfg: Config, setting: str) -> Path:
 
 
 def rank(cfg: Config) -> list[dict]:
-    """Rank the tuning runs (tune_settings, or every setting of the robot with a run dir) by their
+    """Rank the tuning runs (tune_settings, or every setting of the robot whose run dir has an
+    eval.csv; a <setting> dir carries no robot name, so runs_root must hold this robot's runs) by their
     last SWEEP evaluation: fewer falls first; among fall-free ones the lower fall-penalized RMSE,
     among the others the longer mean training episode over the last 3 iterations (a policy that
     still falls must first learn to stay up, and its penalized RMSE is then about the
-    standing-still 0.49 m/s whatever it does). Writes <out>/tuning_<robot>.csv; `--mode rank`
-    reads runs only."""
+    standing-still 0.49 m/s whatever it does; a run without episode lengths last). Writes
+    <out>/tuning_<robot>.csv; `--mode rank` reads runs only."""
     settings = cfg.tune_settings or [s for s in settings_for(cfg.robot)
                                      if (tune_run_dir(cfg, s) / "eval.csv").is_file()]
     if not settings:
@@ -449,7 +451,11 @@ def rank(cfg: Config) -> list[dict]:
                       "speed_rmse_penalized": round(last["speed_rmse_penalized"], 4), "falls": int(last["falls"]),
                       "normalized_return": round(last["return"] / make_config(cfg.robot).episode.episode_steps, 4),
                       "train_episode_length": round(float(np.mean(lengths)), 1) if lengths else np.nan})
-    table.sort(key=lambda r: (r["falls"], r["speed_rmse_penalized"] if r["falls"] == 0 else -r["train_episode_length"]))
+    def key(r):
+        length = r["train_episode_length"] if np.isfinite(r["train_episode_length"]) else -np.inf  # none: last
+        return r["falls"], r["speed_rmse_penalized"] if r["falls"] == 0 else -length
+
+    table.sort(key=key)
     write_table(cfg.out / f"tuning_{cfg.robot}.csv", table)
     print("\n".join(str(r) for r in table))
     return table

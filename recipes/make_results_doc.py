@@ -51,13 +51,11 @@ def fnum(x, digits: int = 3) -> str:
     return f"{float(x):.{digits}f}"
 
 
-def settled_cell(x: dict, key: str = "rmse_settled_mps") -> str:
-    """A table row's settled RMSE, saying when it is (partly) from worlds before their falls: the
-    recipes' RMSE stops at each world's fall, so where every world fell it is the pre-fall value."""
-    falls, worlds = int(x["falls"]), int(x["worlds"])
-    if not falls:
-        return fnum(x[key])
-    return f"{fnum(x[key])} (all fell: before the falls)" if falls == worlds else f"{fnum(x[key])} (incl. pre-fall)"
+def fell_cell(x: dict, key: str) -> str:
+    """A speed-tracking table's RMSE: the worst world's, a fallen world's up to its fall (the
+    tables' headers say so); where every world fell it is only a pre-fall value, and says so."""
+    all_fell = int(x["falls"]) == int(x["worlds"])
+    return f"{fnum(x[key])} (all fell: pre-fall)" if all_fell else fnum(x[key])
 
 
 def section(title: str, claim: str, png: str, body: list[str], results: Path) -> list[str]:
@@ -108,10 +106,11 @@ def main(cfg: Config) -> str:
                      body if rows else ["not run"], r)
 
     rows = read(r / "fig_speed_tracking/speed_tracking_rmse.csv")
-    body = ["| profile | condition | falls | RMSE [m/s] | settled RMSE [m/s] | QP fallback ticks |",
+    body = ["RMSE: the worst world's, a fallen world's up to its fall.", "",
+            "| profile | condition | falls | RMSE [m/s] | settled RMSE [m/s] | QP fallback ticks |",
             "|---|---|---|---|---|---|"]
-    body += [f"| {x['profile']} | {x['label']} | {x['falls']}/{x['worlds']} | {fnum(x['rmse_mps'])} "
-             f"| {settled_cell(x)} | {x['ll_fallback_ticks']} |" for x in rows]
+    body += [f"| {x['profile']} | {x['label']} | {x['falls']}/{x['worlds']} | {fell_cell(x, 'rmse_mps')} "
+             f"| {fell_cell(x, 'rmse_settled_mps')} | {x['ll_fallback_ticks']} |" for x in rows]
     lines += section("LL-controller agnosticism (paper Fig. 'Velocity tracking ... with different LL controllers')",
                      "a policy trained with FL tracks speeds as well under ID-QP and other gains.",
                      "fig_speed_tracking/speed_tracking_SWEEP.png", body if rows else ["not run"], r)
@@ -119,11 +118,12 @@ def main(cfg: Config) -> str:
     # the planar rows from the figure recipe's table, Digit's from the Digit run's held-out evaluation
     rows = [x for x in read(r / "fig_alip_comparison/alip_comparison_table.csv") if x["robot"] != "digit"]
     rows += read(r / dig / "alip_comparison/alip_comparison_table.csv")
-    body = ["| robot | controller | falls | RMSE | settled RMSE | mean abs L_CoM, abs v_d <= 0.5 | at abs v_d = 1 |",
+    body = ["RMSE [m/s]: the worst world's, a fallen world's up to its fall.", "",
+            "| robot | controller | falls | RMSE | settled RMSE | mean abs L_CoM, abs v_d <= 0.5 | at abs v_d = 1 |",
             "|---|---|---|---|---|---|---|"]
-    body += [f"| {x['robot']} | {x['controller']} | {x['falls']}/{x['worlds']} | {fnum(x['rmse_mps'])} "
-             f"| {settled_cell(x)} | {fnum(x['L_com_abs_mean_slow'])} | {fnum(x['L_com_abs_mean_fast'])} |"
-             for x in rows]
+    body += [f"| {x['robot']} | {x['controller']} | {x['falls']}/{x['worlds']} | {fell_cell(x, 'rmse_mps')} "
+             f"| {fell_cell(x, 'rmse_settled_mps')} | {fnum(x['L_com_abs_mean_slow'])} "
+             f"| {fnum(x['L_com_abs_mean_fast'])} |" for x in rows]
     png = dig / "alip_comparison/alip_comparison.png"
     body += ["", f"The planar rows are the PNG above; Digit's are {dig_src}:", "",
              f"![HL-RL vs the ALIP controller, digit](../results/{png})" if (r / png).is_file() else "(figure not run)"]
@@ -239,9 +239,11 @@ def main(cfg: Config) -> str:
                 verdict = next((row for row in summary if row["seed"] == "verdict"), None)
                 if ratio and verdict:
                     said = "; ".join(f"{c.replace('_', ' ')}: {verdict[c]} ({ratio[c] or 'no ratio'})"
-                                     for c in ("no_fall", "settled_0.3", "settled_0.2", "settled_0.15"))
+                                     for c in ("no_fall", "settled_0.3", "settled_0.2", "settled_0.15",
+                                               "penalized_0.4", "penalized_0.35", "penalized_0.3") if c in verdict)
                     body += ["", f"{verdict['method'].capitalize()} to equal tracking (first passing evaluation; \"not "
-                             f"shown\": the end-to-end runs stopped first): {said}."]
+                             f"shown\": end-to-end seeds that never reached it, counted at their samples run, give "
+                             f"less than 5x, so their runs stopped too early to tell): {said}."]
             tuning = read(r / f"fig_sample_efficiency/tuning_{robot}.csv")
             if tuning:
                 body.append("")

@@ -232,15 +232,18 @@ def test_sample_efficiency_rank_reads_tuning_runs_without_training(tmp_path):
     import fig_sample_efficiency as fig  # noqa: PLC0415
 
     runs = tmp_path / "tune"
+    # speed_weighted: 1 fall with short episodes ranks above 2 falls with long ones (ordering by
+    # episode length alone among falling settings would put it last)
     for name, falls, rmse, length in (("rabbit_tune_default", 2, 0.50, 90.0), ("kp_x2", 0, 0.40, 10.0),
-                                      ("residual", 0, 0.30, 5.0), ("std_0.05", 2, 0.45, 120.0)):
+                                      ("residual", 0, 0.30, 5.0), ("std_0.05", 2, 0.45, 120.0),
+                                      ("speed_weighted", 1, 0.60, 3.0)):
         (runs / name).mkdir(parents=True)
         (runs / name / "eval.csv").write_text(f"iteration,frames,falls,speed_rmse_penalized,return\n"
                                               f"5,100,5,0.6,1\n10,200,{falls},{rmse},30\n")
         (runs / name / "metrics.csv").write_text("iteration,episode_length\n" + "".join(
             f"{k},{length}\n" for k in range(1, 11)))
     table = fig.main(fig.Config(mode="rank", runs_root=runs, out=tmp_path / "out", wandb=False))["tuning"]
-    assert [r["setting"] for r in table] == ["residual", "kp_x2", "std_0.05", "default"]
+    assert [r["setting"] for r in table] == ["residual", "kp_x2", "speed_weighted", "std_0.05", "default"]
     assert (tmp_path / "out" / "tuning_rabbit.csv").is_file() and table[0]["samples"] == 200
     with pytest.raises(FileNotFoundError, match="no tuning run"):
         fig.main(fig.Config(mode="rank", runs_root=tmp_path / "none", out=tmp_path / "out", wandb=False))
@@ -620,11 +623,15 @@ def test_sample_efficiency_reach_table_first_sustained_means_ratio_and_hl_budget
     verdict = reach[("task space >= 5x fewer samples", "verdict")]
     assert (verdict["no_fall"], verdict["settled_0.2"], verdict["settled_0.15"]) == \
         ("does not hold", "not shown", "unknown")
-    assert [fig.ratio_verdict(v) for v in (5.0, 4.9, ">5.00", ">1.2", "<4.0", "<6.0")] == \
-        ["holds", "does not hold", "holds", "not shown", "does not hold", "unknown"]
+    verdicts = [fig.ratio_verdict(*r) for r in (("=", 5.0), ("=", 4.9), (">", 5.0), (">", 4.996), (">", 1.2),
+                                                 ("<", 4.0), ("<", 6.0), ("", float("nan")))]
+    # 4.996 prints as ">5.00" but is below 5: the verdict is from the unrounded value
+    assert verdicts == ["holds", "does not hold", "holds", "not shown", "not shown", "does not hold", "unknown",
+                        "unknown"]
     e2e = [{"samples_run": 9000, "settled_0.3": 4000}]
     ts = [{"samples_run": 9000, "settled_0.3": 1000}, {"samples_run": 9000, "settled_0.3": ""}]
-    assert fig.ratio_of(e2e, ts, "settled_0.3") == "<0.80"  # task space's mean is at least 5000
+    assert fig.ratio_of(e2e, ts, "settled_0.3") == ("<", 0.8)  # task space's mean is at least 5000
+    assert fig.ratio_of([], ts, "settled_0.3")[0] == ""
     budget = fig.hl_budget(rows)
     # means over the two seeds: falls at 1000 and 4000; settled 0.22 / 0.17 / 0.26 / 0.185 / 0.155
     assert budget == {"seeds": 2, "threshold": 0.2, "reached": True, "samples": 5000}
