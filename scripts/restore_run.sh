@@ -17,7 +17,7 @@ if ! ls "$ckdir"/iter_*.pt > /dev/null 2>&1; then
 fi
 ck=$(ls "$ckdir"/iter_*.pt | sort | tail -n 1)
 mkdir -p "$run/checkpoints"
-for f in metrics.csv eval.csv config.json recipe.json config_history.jsonl best_actor.pt best_actor.pt.sha256 best_actor.json; do
+for f in metrics.csv eval.csv config.json recipe.json config_history.jsonl best_actor.pt best_actor.pt.sha256 best_actor.json e2e_setting.txt; do
   if [ -f "$snap/$f" ]; then cp "$snap/$f" "$run/"; fi
 done
 cp "$ck" "$ck.sha256" "$run/checkpoints/"

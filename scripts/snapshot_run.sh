@@ -22,7 +22,7 @@ if [ "${FULL:-1}" = 1 ]; then
   rm -f "$dest"/iter_*.pt "$dest"/iter_*.pt.sha256 "$ckdir"/iter_*.pt "$ckdir"/iter_*.pt.sha256
   cp "$ck" "$ck.sha256" "$ckdir/"
 fi
-for f in metrics.csv eval.csv config.json recipe.json config_history.jsonl; do
+for f in metrics.csv eval.csv config.json recipe.json config_history.jsonl e2e_setting.txt; do
   if [ -f "$run/$f" ]; then cp "$run/$f" "$dest/"; fi
 done
 for f in best_actor.pt best_actor.pt.sha256 best_actor.json; do if [ -f "$run/$f" ]; then cp "$run/$f" "$dest/"; fi; done

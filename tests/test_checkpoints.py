@@ -237,6 +237,7 @@ def test_snapshot_puts_the_resume_checkpoint_under_snapshots_and_restore_finds_i
     (run / "checkpoints").mkdir(parents=True)
     shutil.copy(ROOT / "tests/fixtures/run_rabbit_slope_s1/metrics.csv", run / "metrics.csv")
     (run / "config.json").write_text("{}")
+    (run / "e2e_setting.txt").write_text("residual\n")  # an end-to-end run's setting travels too
     for it in (4, 5):
         ckpt_io.save(run / "checkpoints" / f"iter_{it:06d}_ab.pt", {"iteration": it})
     sh = lambda *a: subprocess.run(["bash", *a], cwd=repo, capture_output=True, text=True)  # noqa: E731
@@ -245,7 +246,8 @@ def test_snapshot_puts_the_resume_checkpoint_under_snapshots_and_restore_finds_i
     assert sorted(p.name for p in (repo / "snapshots/x/r1").iterdir()) == ["iter_000005_ab.pt",
                                                                            "iter_000005_ab.pt.sha256"]
     assert not list((repo / "results/x/r1").glob("iter_*"))
-    assert {"metrics.csv", "config.json", "curves.png"} <= {p.name for p in (repo / "results/x/r1").iterdir()}
+    assert {"metrics.csv", "config.json", "curves.png", "e2e_setting.txt"} <= {
+        p.name for p in (repo / "results/x/r1").iterdir()}
     ckpt_io.save(run / "checkpoints" / "iter_000006_ab.pt", {"iteration": 6})
     assert sh("scripts/snapshot_run.sh", "runs/r1", "./results/x/r1/").returncode == 0  # the same folder, spelt so
     assert sorted(p.name for p in (repo / "snapshots/x/r1").iterdir())[0] == "iter_000006_ab.pt"  # replaced
@@ -253,6 +255,7 @@ def test_snapshot_puts_the_resume_checkpoint_under_snapshots_and_restore_finds_i
     assert out.returncode == 0, out.stderr
     assert ckpt_io.load(repo / "runs/r2/checkpoints/iter_000006_ab.pt")["iteration"] == 6
     assert (repo / "runs/r2/metrics.csv").read_bytes() == (run / "metrics.csv").read_bytes()
+    assert (repo / "runs/r2/e2e_setting.txt").read_text() == "residual\n"
     shutil.move(repo / "snapshots/x/r1/iter_000006_ab.pt", repo / "results/x/r1")  # an older snapshot's layout
     shutil.move(repo / "snapshots/x/r1/iter_000006_ab.pt.sha256", repo / "results/x/r1")
     assert sh("scripts/restore_run.sh", "results/x/r1", "runs/r3").returncode == 0
