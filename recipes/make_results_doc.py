@@ -208,7 +208,13 @@ def main(cfg: Config) -> str:
                                   f"(`results/{robot}_slope/README.md`)."], r)
 
     for robot in ("rabbit", "walker2d", "digit"):
-        reach = read(r / f"fig_sample_efficiency/sample_efficiency_{robot}_reach.csv")
+        # Digit: the paper3 HL seeds against the tuned end-to-end seeds where plotted
+        # (scripts/fig_sample_efficiency/digit_plot_paper3.sh), else the first runs' figure
+        se = "fig_sample_efficiency"
+        paper3 = robot == "digit" and (r / se / "digit_paper3/sample_efficiency_digit_reach.csv").is_file()
+        if paper3:
+            se = "fig_sample_efficiency/digit_paper3"
+        reach = read(r / f"{se}/sample_efficiency_{robot}_reach.csv")
         body = ["not run"]
         if reach:
             body = ["| method | seed | samples run | first without a fall | best penalized RMSE [m/s] | "
@@ -257,11 +263,15 @@ def main(cfg: Config) -> str:
                  "the end-to-end one the untuned `default` setting); not the HL presets above (`results/"
                  "fig_sample_efficiency/digit_tune/README.md`)."] if robot == "digit" else []
         if reach:
-            body += early
+            body += (["", "Digit here: the `paper3` HL seeds (those of the HL section) against the tuned end-to-end "
+                      "setting's seeds, each as far as it has trained (samples run above; runs still training are "
+                      "marked in `results/digit_ppo/README.md` and `results/fig_sample_efficiency/digit_tune/"
+                      "README.md`). The first 1.476M-sample runs' figure: `results/fig_sample_efficiency/"
+                      "sample_efficiency_digit.png`."] if paper3 else early)
         lines += section(f"Sample efficiency, {robot} (paper Fig. 'Comparison of sample efficiency')",
                          "the task-space method uses fewer data samples than the end-to-end approach "
                          "(no numbers in the text). Penalized RMSE: SWEEP profile, a fallen world counts as "
-                         "standing still.", f"fig_sample_efficiency/sample_efficiency_{robot}.png", body, r)
+                         "standing still.", f"{se}/sample_efficiency_{robot}.png", body, r)
         rl = read(r / f"fig_rl_comparison/rl_comparison_{robot}.csv")
         body = ["not run"]
         if rl:
