@@ -12,8 +12,9 @@ and slope, deterministic policy, FL low level. RMSE is over each episode's steps
 without the first `settle_s` (start-up from standing); a cell's RMSE is the mean over its episodes
 that lived past settle_s (blank where none did); cells where every episode fell are hatched grey,
 without a colour, and the cells CSV also gives the RMSE over the episodes that did not fall
-(`rmse_vx_survivors`). `--replot` redraws from the committed episode CSV. Policies trained on flat ground only
-(slope_max_deg = 0) meet every non-zero slope outside their training distribution.
+(`rmse_vx_survivors`, `rmse_vy_survivors`). `--replot` redraws from the committed episode CSV.
+Policies trained on flat ground only (slope_max_deg = 0) meet every non-zero slope outside their
+training distribution.
 Cells run in `workers` processes; each finished cell is kept in <out>/.slope_grid_<robot>.progress.jsonl,
 so a rerun of an interrupted grid (same settings and checkpoint) resumes it with identical results.
 Writes <out>/slope_grid_<robot>.csv (one row per episode: tsl_rl.tables.episode_table),
@@ -132,12 +133,14 @@ def main(cfg: Config) -> dict:
                     finite = [r[f"rmse_{axis}"] for r in sel if np.isfinite(r[f"rmse_{axis}"])]  # nan: fell settling
                     rmse[axis][k, i, j] = np.mean(finite) if finite else np.nan
                 falls[k, i, j] = np.mean([r["fell"] for r in sel])
-                alive = [r["rmse_vx"] for r in sel if not r["fell"] and np.isfinite(r["rmse_vx"])]
+                alive = {axis: [r[f"rmse_{axis}"] for r in sel if not r["fell"] and np.isfinite(r[f"rmse_{axis}"])]
+                         for axis in ("vx", "vy")}
                 cells.append({"robot": cfg.robot, "slope_deg": a, "v_x_d": v, "v_y_d": vy, "episodes": len(sel),
                               "rmse_vx_mean": float(rmse["vx"][k, i, j]), "rmse_vy_mean": float(rmse["vy"][k, i, j]),
                               # over the episodes that did not fall (nan where all fell)
-                              "rmse_vx_survivors": float(np.mean(alive)) if alive else float("nan"),
-                              "fall_fraction": float(falls[k, i, j])})
+                              "rmse_vx_survivors": float(np.mean(alive["vx"])) if alive["vx"] else float("nan"),
+                              "fall_fraction": float(falls[k, i, j]),
+                              "rmse_vy_survivors": float(np.mean(alive["vy"])) if alive["vy"] else float("nan")})
     write_table(cfg.out / f"{stem}_cells.csv", cells)
 
     axes_shown = ("vx", "vy") if lateral else ("vx",)

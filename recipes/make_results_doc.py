@@ -146,20 +146,21 @@ def main(cfg: Config) -> str:
             fall = np.array([float(c["fall_fraction"]) for c in cells])
             trained = robot_traits(robot).train_slopes_deg
             home = [c for c in cells if trained[0] <= float(c["slope_deg"]) <= trained[1]]
-            home_rm = [float(c["rmse_vx_mean"]) for c in home]
+            home_rm = [float(c.get("rmse_vx_survivors", c["rmse_vx_mean"])) for c in home]
             where = "the training slopes 0-10 deg" if lateral else "flat ground (the training terrain)"
             body = [*source, f"{len(cells)} cells; episodes fell in {fall.mean():.0%} of them on average; mean RMSE "
                     f"over cells with a survivor, over the surviving episodes, {np.nanmean(rm):.3f} m/s; on {where} "
-                    "RMSE "
+                    "RMSE (surviving episodes) "
                     f"{np.nanmin(home_rm):.3f}-{np.nanmax(home_rm):.3f} m/s with "
                     f"{np.mean([float(c['fall_fraction']) for c in home]):.0%} falls.", "",
                     "| slope [deg] | cells | fall fraction | mean RMSE v_x [m/s] (surviving episodes) |"
-                    + (" mean RMSE v_y [m/s] |" if lateral else ""),
+                    + ((" mean RMSE v_y [m/s] (surviving episodes) |" if "rmse_vy_survivors" in cells[0]
+                        else " mean RMSE v_y [m/s] |") if lateral else ""),
                     "|---|---|---|---|" + ("---|" if lateral else "")]
             for a in sorted({float(c["slope_deg"]) for c in cells}):
                 sel = [c for c in cells if float(c["slope_deg"]) == a]
                 vx = [float(c.get("rmse_vx_survivors", c["rmse_vx_mean"])) for c in sel]
-                vy = [float(c.get("rmse_vy_mean", "nan")) for c in sel]
+                vy = [float(c.get("rmse_vy_survivors", c.get("rmse_vy_mean", "nan"))) for c in sel]
                 body.append(f"| {a:+g} | {len(sel)} | {np.mean([float(c['fall_fraction']) for c in sel]):.2f} | "
                             f"{mean_or_dash(vx)} |" + (f" {mean_or_dash(vy)} |" if lateral else ""))
             body += ["", "Differs: the committed Digit policy was trained on slopes of 0-10 deg (the paper's "
