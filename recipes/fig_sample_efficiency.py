@@ -381,7 +381,8 @@ def plot(cfg: Config, rows: list[dict], path: Path, setting: str) -> None:
         seeds = sorted({r["seed"] for r in rs})
         longest = max((r["samples"] for r in rs), default=0)
         n_full = sum(1 for s in seeds if max(r["samples"] for r in rs if r["seed"] == s) >= longest)
-        label = f"{method} ({len(seeds)} seeds" + ("" if n_full == len(seeds) else f", {n_full} to the end") + ")"
+        label = (f"{method} ({len(seeds)} seed{'s' if len(seeds) > 1 else ''}"
+                 + ("" if n_full == len(seeds) else f", {n_full} to the end") + ")")
         for ax, key, xkey in panels:
             by_it = {}
             for s in seeds:
