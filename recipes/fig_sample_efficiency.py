@@ -265,7 +265,7 @@ def reach_table(rows: list[dict]) -> list[dict]:
                 crit[f"settled_{th}"] = lambda r, th=th: r["falls"] == 0 and r["speed_rmse_settled"] <= th
             else:
                 crit[f"{key.removeprefix('speed_rmse_')}_{th}"] = lambda r, th=th, key=key: r[key] <= th
-    out, means = [], {}
+    out, means, seeds = [], {}, {}
     for method in METHODS:
         per_seed = []
         for seed in sorted({r["seed"] for r in rows if r["method"] == method}):
@@ -278,6 +278,7 @@ def reach_table(rows: list[dict]) -> list[dict]:
                 row[name], row[f"{name}_sustained"] = _first_and_sustained(rs, passes)
             per_seed.append(row)
         out += per_seed
+        seeds[method] = per_seed
         if not per_seed:
             continue
         mean = {"method": method, "seed": "mean", "samples_run": int(np.mean([r["samples_run"] for r in per_seed]))}
@@ -289,7 +290,6 @@ def reach_table(rows: list[dict]) -> list[dict]:
         means[method] = mean
         out.append(mean)
     if len(means) == 2:
-        seeds = {m: [r for r in out if r["method"] == m and r["seed"] not in ("mean", "ratio")] for m in METHODS}
         ratio = {"method": "end_to_end / task_space", "seed": "ratio"}
         verdict = {"method": f"task space >= {FACTOR:g}x fewer samples", "seed": "verdict"}
         for col in [c for c in means["task_space"] if c not in ("method", "seed") and not c.endswith("_n")]:

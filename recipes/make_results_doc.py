@@ -198,9 +198,9 @@ def main(cfg: Config) -> str:
             run, seed = evaluated[-1].parent.name.rsplit("_seed", 1)
             body = [f"The figure: `{run}`'s final checkpoint's slope grid on held-out seed {seed}. The slope and push "
                     "sections above show the flat-trained policy.", *body]
-            for name, kind in (("force_push", "push map"), ("speed_tracking", "AGGRESSIVE under FL and ID-QP")):
-                fig_png = evaluated[-1].parent / name / (f"force_push_{robot}.png" if name == "force_push"
-                                                         else "speed_tracking_AGGRESSIVE.png")
+            for name, kind in ((f"force_push/force_push_{robot}.png", "push map"),
+                               ("speed_tracking/speed_tracking_AGGRESSIVE.png", "AGGRESSIVE under FL and ID-QP")):
+                fig_png = evaluated[-1].parent / name
                 if fig_png.is_file():
                     body += ["", f"![{robot} {run}, {kind}, seed {seed}](../results/{fig_png.relative_to(r)})"]
         lines += section(f"Slope-trained {robot}: held-out acceptance (paper: trained on slopes up to 20 deg)",
