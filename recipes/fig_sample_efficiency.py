@@ -84,15 +84,24 @@ SETTINGS = {
     "residual_kp_x4_std_0.05_per_speed": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
                                            "slope_range_deg": (0.0, 0.0), "speed_range": (-0.3, 1.0),
                                            "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05),
+    # the same on SWEEP's whole v_x range, -1..1 m/s, with a -0.5 m/s cycle added (the ALIP planner + TSID
+    # fall recording -0.6 m/s and faster backward; commands below -0.5 keep its cycle): trained on
+    # -0.3..1.0 m/s, a policy tracking perfectly inside that range and walking -0.3 m/s below it scores a
+    # settled SWEEP RMSE of 0.297 m/s, so the 0.2 and 0.15 thresholds were out of its reach
+    "residual_kp_x4_std_0.05_per_speed_pm1": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
+                                               "slope_range_deg": (0.0, 0.0), "speed_range": (-1.0, 1.0),
+                                               "reference_speeds": (-0.5, -0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05),
 }
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
                             "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.02_per_speed": {"speed_range_y": (0.0, 0.0)},
-                            "residual_kp_x4_std_0.05_per_speed": {"speed_range_y": (0.0, 0.0)}}}
+                            "residual_kp_x4_std_0.05_per_speed": {"speed_range_y": (0.0, 0.0)},
+                            "residual_kp_x4_std_0.05_per_speed_pm1": {"speed_range_y": (0.0, 0.0)}}}
 # settings that need per-robot data (Digit's per-speed reference cycles): the robots that have it
-SETTING_ROBOTS = {"residual_kp_x4_std_0.02_per_speed": ("digit",), "residual_kp_x4_std_0.05_per_speed": ("digit",)}
+SETTING_ROBOTS = {"residual_kp_x4_std_0.02_per_speed": ("digit",), "residual_kp_x4_std_0.05_per_speed": ("digit",),
+                  "residual_kp_x4_std_0.05_per_speed_pm1": ("digit",)}
 METHODS = ("task_space", "end_to_end")
 ROBOTS = ("rabbit", "walker2d", "digit")
 # m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average

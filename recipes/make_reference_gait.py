@@ -3,7 +3,7 @@
     python recipes/make_reference_gait.py --robot rabbit      # 0.8 m/s (the paper's Digit speed)
     python recipes/make_reference_gait.py --robot walker2d    # 0.5 m/s (the planner's top tested speed)
     python recipes/make_reference_gait.py --robot digit       # 0.8 m/s forward (the paper's reference)
-    python recipes/make_reference_gait.py --robot digit --speeds -0.3 0 0.25 0.5 0.8
+    python recipes/make_reference_gait.py --robot digit --speeds -0.5 -0.3 0 0.25 0.5 0.8
                                       # one cycle per command: envs/robots/digit/reference_gaits/v<speed>.csv
 
 One world starts from the nominal stand pose without noise and walks `seconds` at the command

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from envs import make_env
+from envs import make_core, make_env
 from envs.reference_gait import load_reference
 from envs.spatial_end_to_end import REWARD_TERMS, default_gains, obs_dim
 from envs.spatial_env import torso_rpy
@@ -168,6 +168,29 @@ def test_reference_set_blends_the_per_speed_cycles():
         load_references("digit", "", (0.6,))
     with pytest.raises(ValueError, match="not both"):
         load_references("digit", "x.csv", (0.5,))
+
+
+def test_backward_cycle_walks_the_replay_further_backward():
+    """The -0.5 m/s cycle (the fastest backward one the ALIP planner + TSID record without a fall)
+    in the SWEEP-range setting: its zero residual walks further backward at a -1 m/s command than
+    the set without it (which clamps at the -0.3 cycle), without a fall. Measured 2026-12-24
+    (5 worlds x 9 s, seed 900001): -0.31..-0.34 m/s against -0.15."""
+    import fig_sample_efficiency as fig  # noqa: PLC0415
+
+    walked = {}
+    for setting in ("residual_kp_x4_std_0.05_per_speed", "residual_kp_x4_std_0.05_per_speed_pm1"):
+        kw, _ = fig._e2e_overrides("digit", setting)
+        core = make_core("digit_e2e", num_worlds=2, speed_profile=((0.0, -1.0, 0.0),), episode_steps=150, **kw)
+        core.seed_np(7)
+        core.reset_np()
+        v = []
+        for _ in range(150):  # 4.5 s
+            _, _, term, _, info = core.step_np(np.zeros((2, core.low.size)))
+            assert not term.any()
+            v.append(info["v_avg"][:, 0])
+        walked[setting] = float(np.mean(v[50:]))  # from 1.5 s
+    assert walked["residual_kp_x4_std_0.05_per_speed"] > -0.2
+    assert walked["residual_kp_x4_std_0.05_per_speed_pm1"] < -0.27
 
 
 def test_per_speed_references_follow_the_command():
