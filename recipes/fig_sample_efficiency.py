@@ -87,7 +87,8 @@ SETTINGS = {
     # the same on SWEEP's whole v_x range, -1..1 m/s, with a -0.5 m/s cycle added (the ALIP planner + TSID
     # fall recording -0.6 m/s and faster backward; commands below -0.5 keep its cycle): trained on
     # -0.3..1.0 m/s, a policy tracking perfectly inside that range and walking -0.3 m/s below it scores a
-    # settled SWEEP RMSE of 0.297 m/s, so the 0.2 and 0.15 thresholds were out of its reach
+    # settled SWEEP RMSE of 0.303 m/s (the periodic evaluation's settled steps: 24-26 per stair, 26 on
+    # the -1 m/s one), so even the 0.3 threshold was out of its reach
     "residual_kp_x4_std_0.05_per_speed_pm1": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
                                                "slope_range_deg": (0.0, 0.0), "speed_range": (-1.0, 1.0),
                                                "reference_speeds": (-0.5, -0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05),
@@ -490,7 +491,9 @@ def main(cfg: Config) -> dict:
     write_table(Path(f"{stem}_hl_budget.csv"), [budget])
     marks = {(run / "e2e_setting.txt").read_text().strip() for method, _, run in method_runs(cfg)
              if method == "end_to_end" and (run / "e2e_setting.txt").is_file()}
-    plot(cfg, rows, stem.with_suffix(".png"), ", ".join(sorted(marks)) or cfg.e2e_setting)
+    setting = ", ".join(sorted(marks)) or cfg.e2e_setting
+    atomic_write_text(Path(f"{stem}_e2e_setting.txt"), setting + "\n")  # the setting the figure names
+    plot(cfg, rows, stem.with_suffix(".png"), setting)
     print("\n".join(str(r) for r in reach))
     if cfg.wandb:
         log_figure_run(f"sample_efficiency_{cfg.robot}", {k: str(v) for k, v in asdict(cfg).items()}, {},

@@ -269,6 +269,19 @@ def main(cfg: Config) -> str:
                       "marked in `results/digit_ppo/README.md` and `results/fig_sample_efficiency/digit_tune/"
                       "README.md`). The first 1.476M-sample runs' figure: `results/fig_sample_efficiency/"
                       "sample_efficiency_digit.png`."] if paper3 else early)
+            stopped = r / "fig_sample_efficiency/digit_paper3_per_speed/sample_efficiency_digit.png"
+            if paper3 and (r / se / "sample_efficiency_digit_e2e_setting.txt").is_file():
+                setting = (r / se / "sample_efficiency_digit_e2e_setting.txt").read_text().strip()
+                body += ["", f"The end-to-end setting in this figure: `{setting}`."]
+            if paper3 and stopped.is_file():
+                body += ["", "The first long end-to-end run (`residual_kp_x4_std_0.05_per_speed`, stopped at 1.99M "
+                         "samples) trained on v_x in -0.3..1.0 m/s: tracking perfectly inside that range and walking "
+                         "-0.3 m/s below it scores a settled SWEEP RMSE of 0.303 m/s, so it could not reach even the "
+                         "0.3 threshold. The long runs since 2026-12-24 use `residual_kp_x4_std_0.05_per_speed_pm1`, "
+                         "trained on SWEEP's -1..1 m/s (`results/fig_sample_efficiency/digit_tune/README.md`). The "
+                         "stopped run's figure, for the record:", "",
+                         f"![Digit sample efficiency with the stopped per_speed end-to-end run]"
+                         f"(../results/{stopped.relative_to(r)})"]
         lines += section(f"Sample efficiency, {robot} (paper Fig. 'Comparison of sample efficiency')",
                          "the task-space method uses fewer data samples than the end-to-end approach "
                          "(no numbers in the text). Penalized RMSE: SWEEP profile, a fallen world counts as "

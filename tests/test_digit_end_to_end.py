@@ -11,6 +11,7 @@ import torch
 
 from envs import make_core, make_env
 from envs.reference_gait import load_reference
+from envs.robots import load_model
 from envs.spatial_end_to_end import REWARD_TERMS, default_gains, obs_dim
 from envs.spatial_env import torso_rpy
 
@@ -136,7 +137,7 @@ def test_residual_action_at_zero_tracks_the_reference():
     assert np.allclose([w.d.ctrl for w in env.worlds], env.reference.at(nxt)[0][:, env.joint_qpos], atol=1e-12)
 
 
-DIGIT_SPEEDS = (-0.3, 0.0, 0.25, 0.5, 0.8)  # the committed per-speed cycles (reference_gaits/)
+DIGIT_SPEEDS = (-0.3, 0.0, 0.25, 0.5, 0.8)  # the per_speed settings' cycles (reference_gaits/ also has -0.5)
 
 
 def test_reference_set_blends_the_per_speed_cycles():
@@ -171,10 +172,11 @@ def test_reference_set_blends_the_per_speed_cycles():
 
 
 def test_backward_cycle_walks_the_replay_further_backward():
-    """The -0.5 m/s cycle (the fastest backward one the ALIP planner + TSID record without a fall)
-    in the SWEEP-range setting: its zero residual walks further backward at a -1 m/s command than
-    the set without it (which clamps at the -0.3 cycle), without a fall. Measured 2026-12-24
-    (5 worlds x 9 s, seed 900001): -0.31..-0.34 m/s against -0.15."""
+    """The SWEEP-range setting (pm1) trains on -1..1 m/s, no lateral command, on x4 servos, with the
+    -0.5 m/s cycle (the fastest backward one the ALIP planner + TSID record without a fall): its zero
+    residual walks further backward at a -1 m/s command than the per_speed set (which clamps at the
+    -0.3 cycle), without a fall. Here 2 worlds x 4.5 s, seed 7, mean v_avg from 1.5 s; the
+    constant-command check (5 worlds x 9 s, seed 900001) measured -0.31..-0.34 against -0.15 m/s."""
     import fig_sample_efficiency as fig  # noqa: PLC0415
 
     walked = {}
@@ -189,6 +191,11 @@ def test_backward_cycle_walks_the_replay_further_backward():
             assert not term.any()
             v.append(info["v_avg"][:, 0])
         walked[setting] = float(np.mean(v[50:]))  # from 1.5 s
+        if setting.endswith("_pm1"):
+            assert kw["speed_range"] == (-1.0, 1.0) and kw["speed_range_y"] == (0.0, 0.0)
+            assert kw["reference_speeds"][0] == -0.5
+            kp, kd = default_gains(load_model("digit")[0])
+            assert np.allclose(kw["kp"], 4.0 * np.asarray(kp)) and np.allclose(kw["kd"], 4.0 * np.asarray(kd))
     assert walked["residual_kp_x4_std_0.05_per_speed"] > -0.2
     assert walked["residual_kp_x4_std_0.05_per_speed_pm1"] < -0.27
 
