@@ -84,15 +84,15 @@ SETTINGS = {
     "residual_kp_x4_std_0.05_per_speed": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
                                            "slope_range_deg": (0.0, 0.0), "speed_range": (-0.3, 1.0),
                                            "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05),
-    # the same on SWEEP's whole v_x range, -1..1 m/s, with a -0.5 m/s cycle added (the ALIP planner + TSID
-    # fall recording -0.6 m/s and faster backward; commands below -0.5 keep its cycle): trained on
-    # -0.3..1.0 m/s, a policy tracking perfectly inside that range and walking -0.3 m/s below it scores a
-    # settled SWEEP RMSE of 0.303 m/s (the periodic evaluation's settled steps: 24-26 per stair, 26 on
-    # the -1 m/s one), so even the 0.3 threshold was out of its reach
-    "residual_kp_x4_std_0.05_per_speed_pm1": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
-                                               "slope_range_deg": (0.0, 0.0), "speed_range": (-1.0, 1.0),
-                                               "reference_speeds": (-0.5, -0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05),
 }
+# per_speed (std 0.05) on SWEEP's whole v_x range, -1..1 m/s, with a -0.5 m/s cycle added (the ALIP planner +
+# TSID fall recording -0.6 m/s and faster backward; commands below -0.5 keep its cycle): trained on
+# -0.3..1.0 m/s, a policy tracking perfectly inside that range and walking -0.3 m/s below it scores a
+# settled SWEEP RMSE of 0.303 m/s (the periodic evaluation's settled steps: 24-26 per stair, 26 on
+# the -1 m/s one), so even the 0.3 threshold was out of its reach
+SETTINGS["residual_kp_x4_std_0.05_per_speed_pm1"] = (
+    {**SETTINGS["residual_kp_x4_std_0.05_per_speed"][0], "speed_range": (-1.0, 1.0),
+     "reference_speeds": (-0.5, -0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05)
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
@@ -100,9 +100,8 @@ ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4,
                             "residual_kp_x4_std_0.02_per_speed": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.05_per_speed": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.05_per_speed_pm1": {"speed_range_y": (0.0, 0.0)}}}
-# settings that need per-robot data (Digit's per-speed reference cycles): the robots that have it
-SETTING_ROBOTS = {"residual_kp_x4_std_0.02_per_speed": ("digit",), "residual_kp_x4_std_0.05_per_speed": ("digit",),
-                  "residual_kp_x4_std_0.05_per_speed_pm1": ("digit",)}
+# settings that need per-robot data (per-speed reference cycles, only Digit's recorded): the robots that have it
+SETTING_ROBOTS = {name: ("digit",) for name, (kw, _) in SETTINGS.items() if "reference_speeds" in kw}
 METHODS = ("task_space", "end_to_end")
 ROBOTS = ("rabbit", "walker2d", "digit")
 # m/s: fall-penalized RMSE over the whole SWEEP (standing still scores 0.49; the 0.4 s average

@@ -270,9 +270,9 @@ def main(cfg: Config) -> str:
                       "README.md`). The first 1.476M-sample runs' figure: `results/fig_sample_efficiency/"
                       "sample_efficiency_digit.png`."] if paper3 else early)
             stopped = r / "fig_sample_efficiency/digit_paper3_per_speed/sample_efficiency_digit.png"
-            if paper3 and (r / se / "sample_efficiency_digit_e2e_setting.txt").is_file():
-                setting = (r / se / "sample_efficiency_digit_e2e_setting.txt").read_text().strip()
-                body += ["", f"The end-to-end setting in this figure: `{setting}`."]
+            named = r / se / "sample_efficiency_digit_e2e_setting.txt"  # written by fig_sample_efficiency's plot
+            if paper3 and named.is_file():
+                body += ["", f"The end-to-end setting in this figure: `{named.read_text().strip()}`."]
             if paper3 and stopped.is_file():
                 body += ["", "The first long end-to-end run (`residual_kp_x4_std_0.05_per_speed`, stopped at 1.99M "
                          "samples) trained on v_x in -0.3..1.0 m/s: tracking perfectly inside that range and walking "
