@@ -316,26 +316,45 @@ def main(cfg: Config) -> str:
 def acceptance_tables(r: Path, folder: str) -> list[str]:
     """The held-out acceptance tables of the final checkpoints under results/<folder>/ (<run>_seed<seed>/
     acceptance.csv, written by recipes/acceptance.py through scripts/digit_ppo/acceptance.sh or
-    scripts/planar_acceptance.sh): one table per run, a column per held-out seed."""
+    scripts/planar_acceptance.sh): one table per run, a column per held-out seed; then the means over
+    training seeds (<preset>_mean_seed<seed>.csv, `recipes/acceptance.py --folders <run>_seed<seed> ...
+    --out`): one table per preset, each held-out seed's mean with the seeds' range."""
     runs: dict[str, dict[str, list[dict]]] = {}
     for path in sorted((r / folder).glob("*_seed*/acceptance.csv")):
         run, seed = path.parent.name.rsplit("_seed", 1)
         runs.setdefault(run, {})[seed] = read(path)
     body = []
     for run, seeds in runs.items():
-        names = list(seeds)
-        by_seed = {n: {row["criterion"]: row for row in rows} for n, rows in seeds.items()}
-        criteria = list(dict.fromkeys(row["criterion"] for rows in seeds.values() for row in rows))  # in order
         body += ["", f"Held-out acceptance of `{run}`'s final checkpoint (`results/{folder}/{run}_seed*/"
-                 f"acceptance.csv`; `results/{folder}/README.md`):", "",
-                 "| criterion | " + " | ".join(f"seed {n}" for n in names) + " | bound |",
-                 "|---|" + "---|" * len(names) + "---|"]
-        for c in criteria:
-            rows = [by_seed[n].get(c) for n in names]
-            cells = [f"{float(x['measured']):.3g} ({x['result']})" if x else "-" for x in rows]
-            first = next(x for x in rows if x)
-            kind = first.get("kind") or "?"  # a CSV from before the kind column: the direction is not recorded
-            body.append(f"| {c.replace('|', chr(92) + '|')} | " + " | ".join(cells) + f" | {kind} {first['bound']} |")
+                 f"acceptance.csv`; `results/{folder}/README.md`):", ""]
+        body += criteria_table(seeds, lambda x: f"{float(x['measured']):.3g} ({x['result']})")
+    presets: dict[str, dict[str, list[dict]]] = {}
+    for path in sorted((r / folder).glob("*_mean_seed*.csv")):
+        preset, seed = path.stem.rsplit("_mean_seed", 1)
+        presets.setdefault(preset, {})[seed] = read(path)
+    for preset, seeds in presets.items():
+        averaged = sorted({part.split(":")[0].strip().rsplit("_seed", 1)[0] for rows in seeds.values()
+                           for row in rows for part in row["per_seed"].split(";") if ":" in part})
+        body += ["", f"Mean over the training seeds of `{preset}` ({', '.join(f'`{x}`' for x in averaged)}; "
+                 f"`results/{folder}/{preset}_mean_seed*.csv`), each held-out seed's mean with the seeds' range:", ""]
+        body += criteria_table(seeds, lambda x: f"{float(x['measured']):.3g} ({x['result']}; "
+                               f"{float(x['seed_min']):.3g}..{float(x['seed_max']):.3g})")
+    return body
+
+
+def criteria_table(seeds: dict[str, list[dict]], cell) -> list[str]:
+    """A markdown table of acceptance rows: a line per criterion (in order of appearance), a column per
+    held-out seed (`cell(row)`, "-" where that seed lacks the criterion), then the bound."""
+    names = list(seeds)
+    by_seed = {n: {row["criterion"]: row for row in rows} for n, rows in seeds.items()}
+    body = ["| criterion | " + " | ".join(f"seed {n}" for n in names) + " | bound |",
+            "|---|" + "---|" * len(names) + "---|"]
+    for c in dict.fromkeys(row["criterion"] for rows in seeds.values() for row in rows):
+        rows = [by_seed[n].get(c) for n in names]
+        first = next(x for x in rows if x)
+        kind = first.get("kind") or "?"  # a CSV from before the kind column: the direction is not recorded
+        body.append(f"| {c.replace('|', chr(92) + '|')} | " + " | ".join(cell(x) if x else "-" for x in rows)
+                    + f" | {kind} {first['bound']} |")
     return body
 
 

@@ -1,4 +1,5 @@
 import dataclasses
+import re
 from pathlib import Path
 
 import alip_walk
@@ -217,6 +218,9 @@ def test_make_results_doc_from_committed_csvs(tmp_path):
     # Digit's held-out acceptance, a column per seed, read from the committed acceptance.csv files
     assert "Held-out acceptance of `paper3_s1`'s final checkpoint" in text
     assert "| STAIRS: falls | 0 (pass) | 0 (pass) | <= 0 |" in text
+    # the mean over training seeds (paper3_mean_seed*.csv): which runs it averages, mean and range per seed
+    assert "Mean over the training seeds of `paper3` (`paper3_s1`, `paper3_s2`" in text
+    assert re.search(r"\| STAIRS: falls \| [0-9.]+ \((pass|fail); [0-9.]+\.\.[0-9.]+\) \| ", text)
     # Digit's figure rows are the chosen run's held-out evaluation, not the older figure-recipe files
     assert "(../results/digit_ppo/paper3_s1_seed424242/slope_grid/slope_grid_digit.png)" in text
     assert "(../results/fig_slope_grid/slope_grid_digit.png)" not in text
