@@ -21,8 +21,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "recipes"))
 import fig_sample_efficiency  # noqa: E402
 
 
-def replay(setting: str, v: float) -> dict:
-    """Logs of the zero residual action on `setting`'s digit_e2e env at constant v."""
+def replay(setting: str, v: float) -> tuple[dict, object]:
+    """Logs of the zero residual action on `setting`'s digit_e2e env at constant v (with each reward
+    term as `terms/<name>`, as run_policy logs them), and the env core (its REWARD_TERMS, weights)."""
+    if setting not in fig_sample_efficiency.SETTINGS:
+        raise ValueError(f"unknown setting {setting!r}; expected one of {sorted(fig_sample_efficiency.SETTINGS)}")
     kw, _ = fig_sample_efficiency._e2e_overrides("digit", setting)
     if not kw.get("action_residual"):
         raise ValueError(f"setting {setting!r} is not a residual one: its zero action is no replay")
@@ -30,24 +33,28 @@ def replay(setting: str, v: float) -> dict:
                           **{**kw, "slope_range_deg": (0.0, 0.0)})
     core.seed_np(900_001)
     core.reset_np()
-    keys = ("terminated", "info/v_avg", "info/step_count")
+    keys = ("terminated", "info/v_avg", "info/step_count", *(f"terms/{k}" for k in core.REWARD_TERMS))
     logs = {k: [] for k in keys}
     for _ in range(300):
         _, _, term, _, info = core.step_np(np.zeros((5, core.low.size)))
         logs["terminated"].append(term[:, None])
         logs["info/v_avg"].append(info["v_avg"])
         logs["info/step_count"].append(info["step_count"])
-    return {k: np.array(v) for k, v in logs.items()}
+        for j, k in enumerate(core.REWARD_TERMS):
+            logs[f"terms/{k}"].append(core.terms[:, j:j + 1].copy())
+    return {k: np.array(v) for k, v in logs.items()}, core
+
+
+def actor(checkpoint: str, v: float) -> dict:
+    """run_policy's logs of `checkpoint`'s actor at constant v: 5 worlds, 9 s, flat, seed 900001."""
+    return run_policy(checkpoint, "", 5, 900_001, env_factory=EnvFactory, speed_profile=((0.0, v, 0.0),),
+                      episode_steps=300, slope_range_deg=(0.0, 0.0))[0]
 
 
 if __name__ == "__main__":
     ck, speeds = sys.argv[1], [float(v) for v in sys.argv[2:]] or [0.5, 0.8, 1.0]
     for v in speeds:
-        if ck.startswith("replay:"):
-            logs = replay(ck.split(":", 1)[1], v)
-        else:
-            logs = run_policy(ck, "", 5, 900_001, env_factory=EnvFactory, speed_profile=((0.0, v, 0.0),),
-                              episode_steps=300, slope_range_deg=(0.0, 0.0))[0]
+        logs = replay(ck.split(":", 1)[1], v)[0] if ck.startswith("replay:") else actor(ck, v)
         term = logs["terminated"][..., 0]
         fell = term.any(0)
         first = np.where(fell, term.argmax(0), len(term))
