@@ -93,13 +93,24 @@ SETTINGS = {
 SETTINGS["residual_kp_x4_std_0.05_per_speed_pm1"] = (
     {**SETTINGS["residual_kp_x4_std_0.05_per_speed"][0], "speed_range": (-1.0, 1.0),
      "reference_speeds": (-0.5, -0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05)
+# pm1 with speed weighted above orientation (r_orient, r_joint, r_vx, r_vy) = (0.2, 0.2, 0.4, 0.2), as
+# speed_weighted: on pm1's training reward (0.333, 0.222, 0.222, 0.222; speed width 0.5 m/s) its long run
+# stopped tracking while its return rose, the actor scoring 0.04-0.07 per step below its own zero
+# residual at -0.5 / 0.5 / 1.0 m/s on constant commands but falling less, with a level torso
+# (results/fig_sample_efficiency/digit_e2e_pm1_s1/reward_terms_iter644.txt); here a 0.5 m/s error costs
+# 0.4 x (1 - e^-1) = 0.25 per step instead of 0.14, and a level torso earns 0.6 of what it did
+for _std in (0.05, 0.02):
+    SETTINGS[f"residual_kp_x4_std_{_std}_per_speed_pm1_speed_0.6"] = (
+        {**SETTINGS["residual_kp_x4_std_0.05_per_speed_pm1"][0], "reward_weights": (0.2, 0.2, 0.4, 0.2)}, _std)
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
                             "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.02_per_speed": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.05_per_speed": {"speed_range_y": (0.0, 0.0)},
-                            "residual_kp_x4_std_0.05_per_speed_pm1": {"speed_range_y": (0.0, 0.0)}}}
+                            "residual_kp_x4_std_0.05_per_speed_pm1": {"speed_range_y": (0.0, 0.0)},
+                            "residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6": {"speed_range_y": (0.0, 0.0)},
+                            "residual_kp_x4_std_0.02_per_speed_pm1_speed_0.6": {"speed_range_y": (0.0, 0.0)}}}
 # settings that need per-robot data (per-speed reference cycles, only Digit's recorded): the robots that have it
 SETTING_ROBOTS = {name: ("digit",) for name, (kw, _) in SETTINGS.items() if "reference_speeds" in kw}
 METHODS = ("task_space", "end_to_end")

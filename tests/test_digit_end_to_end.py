@@ -200,6 +200,29 @@ def test_backward_cycle_walks_the_replay_further_backward():
     assert walked["residual_kp_x4_std_0.05_per_speed_pm1"] < -0.27
 
 
+def test_speed_weighted_pm1_settings_pay_more_for_tracking():
+    """The speed-weighted pm1 settings are pm1's env (range, cycles, x4 servos) with the reward
+    weights (0.2, 0.2, 0.4, 0.2): the env's per-step reward for walking 0.5 m/s off the command then
+    drops by more than a fully level torso can win back, where pm1's weights let orientation pay
+    for it (speed width 0.5 m/s as the recipe trains)."""
+    import fig_sample_efficiency as fig  # noqa: PLC0415
+
+    pm1, _ = fig._e2e_overrides("digit", "residual_kp_x4_std_0.05_per_speed_pm1")
+    cost = {}
+    for std in (0.05, 0.02):
+        name = f"residual_kp_x4_std_{std}_per_speed_pm1_speed_0.6"
+        kw, got_std = fig._e2e_overrides("digit", name)
+        assert got_std == std and {k: v for k, v in kw.items() if k != "reward_weights"} == pm1
+    for name in ("residual_kp_x4_std_0.05_per_speed_pm1", "residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6"):
+        kw, _ = fig._e2e_overrides("digit", name)
+        core = make_core("digit_e2e", num_worlds=2, speed_reward_scale=0.5, **kw)
+        w = dict(zip(core.REWARD_TERMS, np.asarray(core.weights), strict=True))
+        # r_vx from 1 to exp(-1) (a 0.5 m/s error) against r_orient from 0.77 (the replay's at -1 m/s) to 1
+        cost[name] = w["r_vx"] * (1 - np.exp(-1.0)) - w["r_orient"] * (1 - 0.77)
+    assert cost["residual_kp_x4_std_0.05_per_speed_pm1"] < 0.07
+    assert cost["residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6"] > 0.2
+
+
 def test_per_speed_references_follow_the_command():
     """digit_e2e with reference_speeds: the zero residual's PD targets are the blend at each
     world's command, and the phase advances by the blended cycle duration."""
