@@ -19,6 +19,7 @@ part's field names are unique across the parts and the configs that hold them.
 """
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -167,8 +168,15 @@ class JointPD:
     init_qpos_std: float = 0.02  # rad per joint ("reference" init)
     reference_file: str = ""
     reference_speeds: tuple[float, ...] = ()  # m/s
+    # m/s^2: the v_x the reference is taken at (cycle, phase rate) follows the command at most this
+    # fast; 0 = at once. Digit's zero residual on per-speed cycles fell in 4 of 5 SWEEP worlds at the
+    # 0 -> -0.5 m/s step with 0, in none with 0.5 (results/fig_sample_efficiency/digit_tune/README.md)
+    reference_speed_rate: float = 0.0
 
     def __post_init__(self):
+        if not (math.isfinite(self.reference_speed_rate) and self.reference_speed_rate >= 0):
+            raise ValueError(f"reference_speed_rate must be a finite rate >= 0 m/s^2 (0: the reference follows the "
+                             f"command at once), got {self.reference_speed_rate!r}")
         if len(self.kp) != len(self.kd) or not all(k > 0 for k in self.kp) or not all(k >= 0 for k in self.kd):
             raise ValueError(f"kp (> 0) and kd (>= 0) need one entry per motor, got kp={self.kp}, kd={self.kd}")
         if self.init not in INITS:

@@ -90,7 +90,13 @@ class JointPDCore(WorldsCore):
     def _reset_worlds(self, idx):
         for i in idx:
             self._reset_world(i)
+            self.v_ref[i] = self.v_des[i, 0]
         self._observe(idx)
+
+    def _reference_speed(self, idx):
+        """The v_x the reference is taken at: the command, or with reference_speed_rate > 0 the
+        rate-limited v_ref that follows it (set to the command at a reset)."""
+        return self.v_ref[idx] if self.cfg.joint_pd.reference_speed_rate > 0 else self.v_des[idx, 0]
 
     def _pd_action_bounds(self, model: mujoco.MjModel, cfg) -> tuple[np.ndarray, np.ndarray]:
         """Sets joint_qpos / joint_dof (motor joints' addresses) and q_low / q_high (their ranges);
@@ -120,7 +126,10 @@ class JointPDCore(WorldsCore):
         info["episode_step"][idx, 0] = self.episode_step[idx]
 
     def _step_core(self, action, n_clipped):
-        v = self.v_des[:, 0]  # the command in force over this step picks the reference (ReferenceSet)
+        rate = self.cfg.joint_pd.reference_speed_rate
+        if rate > 0:  # v_ref moves toward the command in force over this step
+            self.v_ref = self.v_ref + np.clip(self.v_des[:, 0] - self.v_ref, -rate * self.dt_hl, rate * self.dt_hl)
+        v = self._reference_speed(slice(None))  # picks the reference over this step (ReferenceSet)
         next_phase = (self.phase + self.dt_hl / self.reference.cycle_duration(v)) % 1.0
         target = action
         if self.cfg.joint_pd.action_residual:
@@ -162,6 +171,7 @@ class EndToEndCore(JointPDCore):
     def _init_joint_pd(self):
         self._make_servos()
         self.phase = np.zeros(self.cfg.num_worlds)
+        self.v_ref = np.zeros(self.cfg.num_worlds)
         self.contact = np.zeros((self.cfg.num_worlds, 2), dtype=bool)
 
     def _make_servos(self):
@@ -241,7 +251,7 @@ class EndToEndCore(JointPDCore):
             (base[:, 2] - ground)[:, None], pitch[:, None], qvel[:, 0:3],
             qpos[:, self.joint_qpos], qvel[:, self.joint_dof],
             np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx, :1]], axis=1)
-        q_ref = self.reference.at(self.phase[idx], self.v_des[idx, 0])[0][:, self.joint_qpos]
+        q_ref = self.reference.at(self.phase[idx], self._reference_speed(idx))[0][:, self.joint_qpos]
         self.terms[idx, 0] = np.exp(-(pitch / cfg.sigma_pitch) ** 2)
         err2 = np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1)
         self.terms[idx, 1] = np.exp(-err2 / cfg.joint_pd.sigma_joint**2)

@@ -39,6 +39,8 @@ TensorDict contract (batch_size [N]; float32; nj = 20 motors in actuator order):
 
 Commands (v_x, v_y) from speed_range x speed_range_y (or speed_profile entries (t, v_x, v_y)),
 slopes from slope_range_deg, pushes, episode length and the NaN/shape action errors are SpatialEnv's.
+With reference_speeds the reference is the blend at the command's v_x, or with reference_speed_rate
+> 0 (m/s^2) at v_ref, which follows the command at most that fast (set to it at a reset).
 Reset ("reference" init, Siekmann's): the reference state at a uniformly drawn clock phase, base at
 x = 0 (the reference's lateral sway kept), lowered or raised so the lower sole touches the ground
 (on a slope: the ground under it), motor-angle and velocity noise, the model's joint equalities

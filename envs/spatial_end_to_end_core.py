@@ -122,6 +122,7 @@ class SpatialEndToEndCore(JointPDCore):
 
     def _init_joint_pd(self):
         self.phase = np.zeros(self.cfg.num_worlds)
+        self.v_ref = np.zeros(self.cfg.num_worlds)
         self.contact = np.zeros((self.cfg.num_worlds, 2), dtype=bool)
 
     def _build_worlds(self, cfg, model):
@@ -201,7 +202,7 @@ class SpatialEndToEndCore(JointPDCore):
             (base[:, 2] - ground)[:, None], qpos[:, 3:7], qvel[:, 0:3], qvel[:, 3:6],
             qpos[:, self.joint_qpos], qvel[:, self.joint_dof],
             np.sin(ph)[:, None], np.cos(ph)[:, None], self.v_des[idx]], axis=1)
-        q_ref = self.reference.at(self.phase[idx], self.v_des[idx, 0])[0][:, self.joint_qpos]
+        q_ref = self.reference.at(self.phase[idx], self._reference_speed(idx))[0][:, self.joint_qpos]
         err = (v_avg - self.v_des[idx]) / cfg.reward.speed_reward_scale
         self.terms[idx, 0] = np.exp(-np.sum(rpy**2, axis=1) / cfg.sigma_orient**2)
         err2 = np.mean((qpos[:, self.joint_qpos] - q_ref) ** 2, axis=1)

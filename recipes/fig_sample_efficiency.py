@@ -102,6 +102,13 @@ SETTINGS["residual_kp_x4_std_0.05_per_speed_pm1"] = (
 for _std in (0.05, 0.02):
     SETTINGS[f"residual_kp_x4_std_{_std}_per_speed_pm1_speed_0.6"] = (
         {**SETTINGS["residual_kp_x4_std_0.05_per_speed_pm1"][0], "reward_weights": (0.2, 0.2, 0.4, 0.2)}, _std)
+# the same, and pm1 itself, with the reference's speed ramping to the command at 0.5 m/s^2
+# (reference_speed_rate): pm1's zero residual fell in 4 of 5 periodic-evaluation SWEEP worlds, at the
+# 0 -> -0.5 m/s step, where the reference switched cycles at once, and in none with the ramp; the
+# speed-weighted tuning runs still fell in 4-5 of 5 at 0.3M samples
+for _name in ("residual_kp_x4_std_0.05_per_speed_pm1", "residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6",
+              "residual_kp_x4_std_0.02_per_speed_pm1_speed_0.6"):
+    SETTINGS[f"{_name}_ramp"] = ({**SETTINGS[_name][0], "reference_speed_rate": 0.5}, SETTINGS[_name][1])
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
@@ -111,6 +118,7 @@ ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4,
                             "residual_kp_x4_std_0.05_per_speed_pm1": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.02_per_speed_pm1_speed_0.6": {"speed_range_y": (0.0, 0.0)}}}
+ROBOT_SETTINGS["digit"].update({f"{k}_ramp": v for k, v in list(ROBOT_SETTINGS["digit"].items()) if "_pm1" in k})
 # settings that need per-robot data (per-speed reference cycles, only Digit's recorded): the robots that have it
 SETTING_ROBOTS = {name: ("digit",) for name, (kw, _) in SETTINGS.items() if "reference_speeds" in kw}
 METHODS = ("task_space", "end_to_end")

@@ -223,6 +223,39 @@ def test_speed_weighted_pm1_settings_pay_more_for_tracking():
     assert cost["residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6"] > 0.2
 
 
+def test_rate_limited_reference_keeps_the_replay_up_through_a_command_step():
+    """With reference_speed_rate 0 the per-speed reference switches cycles at the command's step and
+    pm1's zero residual falls at 0 -> -0.5 m/s (4 of 5 worlds on the whole SWEEP); with 0.5 m/s^2 the
+    reference's speed ramps (at most rate x dt per HL step), no world falls and it walks backward."""
+    import fig_sample_efficiency as fig  # noqa: PLC0415
+
+    kw, _ = fig._e2e_overrides("digit", "residual_kp_x4_std_0.05_per_speed_pm1")
+    profile = ((0.0, 0.5, 0.0), (1.5, 0.0, 0.0), (3.0, -0.5, 0.0))
+    fell, v_end = {}, {}
+    for rate in (0.0, 0.5):
+        falls, v = 0, []
+        for seed in (7, 11):
+            core = make_core("digit_e2e", num_worlds=3, speed_profile=profile, episode_steps=150,
+                             reference_speed_rate=rate, **{**kw, "slope_range_deg": (0.0, 0.0)})
+            core.seed_np(seed)
+            core.reset_np()
+            down = np.zeros(3, dtype=bool)
+            v_ref = core.v_ref.copy()
+            for _ in range(150):  # 4.5 s
+                _, _, term, _, info = core.step_np(np.zeros((3, core.low.size)))
+                down |= np.asarray(term, dtype=bool).reshape(-1)
+                if rate > 0:
+                    assert np.all(np.abs(core.v_ref - v_ref) <= rate * core.dt_hl + 1e-12)
+                    v_ref = core.v_ref.copy()
+                v.append(info["v_avg"][:, 0].copy())
+            falls += int(down.sum())
+        fell[rate], v_end[rate] = falls, np.mean(v[-20:])
+    assert fell[0.0] >= 2 and fell[0.5] == 0
+    assert v_end[0.5] < -0.2
+    with pytest.raises(ValueError, match="reference_speed_rate must be"):
+        make_core("digit_e2e", num_worlds=1, reference_speed_rate=-1.0)
+
+
 def test_per_speed_references_follow_the_command():
     """digit_e2e with reference_speeds: the zero residual's PD targets are the blend at each
     world's command, and the phase advances by the blended cycle duration."""
