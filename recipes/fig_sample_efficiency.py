@@ -109,6 +109,11 @@ for _std in (0.05, 0.02):
 for _name in ("residual_kp_x4_std_0.05_per_speed_pm1", "residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6",
               "residual_kp_x4_std_0.02_per_speed_pm1_speed_0.6"):
     SETTINGS[f"{_name}_ramp"] = ({**SETTINGS[_name][0], "reference_speed_rate": 0.5}, SETTINGS[_name][1])
+# pm1_ramp with exploration std 0.01 rad: its zero residual never falls under the training commands,
+# but with 0.02 / 0.05 rad of iid noise it falls 2.1 / 7.7 times per 1,000 HL steps
+# (results/fig_sample_efficiency/digit_tune/residual_kp_x4_std_0.05_per_speed_pm1_ramp/noise_falls.txt)
+SETTINGS["residual_kp_x4_std_0.01_per_speed_pm1_ramp"] = (
+    SETTINGS["residual_kp_x4_std_0.05_per_speed_pm1_ramp"][0], 0.01)
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
@@ -119,6 +124,7 @@ ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4,
                             "residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6": {"speed_range_y": (0.0, 0.0)},
                             "residual_kp_x4_std_0.02_per_speed_pm1_speed_0.6": {"speed_range_y": (0.0, 0.0)}}}
 ROBOT_SETTINGS["digit"].update({f"{k}_ramp": v for k, v in list(ROBOT_SETTINGS["digit"].items()) if "_pm1" in k})
+ROBOT_SETTINGS["digit"]["residual_kp_x4_std_0.01_per_speed_pm1_ramp"] = {"speed_range_y": (0.0, 0.0)}
 # settings that need per-robot data (per-speed reference cycles, only Digit's recorded): the robots that have it
 SETTING_ROBOTS = {name: ("digit",) for name, (kw, _) in SETTINGS.items() if "reference_speeds" in kw}
 METHODS = ("task_space", "end_to_end")

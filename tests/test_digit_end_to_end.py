@@ -213,6 +213,9 @@ def test_speed_weighted_pm1_settings_pay_more_for_tracking():
         name = f"residual_kp_x4_std_{std}_per_speed_pm1_speed_0.6"
         kw, got_std = fig._e2e_overrides("digit", name)
         assert got_std == std and {k: v for k, v in kw.items() if k != "reward_weights"} == pm1
+    for std in (0.05, 0.01):  # the ramped pm1: pm1's env with the reference ramp, std as named
+        kw, got_std = fig._e2e_overrides("digit", f"residual_kp_x4_std_{std}_per_speed_pm1_ramp")
+        assert got_std == std and kw == {**pm1, "reference_speed_rate": 0.5}
     for name in ("residual_kp_x4_std_0.05_per_speed_pm1", "residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6"):
         kw, _ = fig._e2e_overrides("digit", name)
         core = make_core("digit_e2e", num_worlds=2, speed_reward_scale=0.5, **kw)
