@@ -273,13 +273,18 @@ def main(cfg: Config) -> str:
             named = r / se / "sample_efficiency_digit_e2e_setting.txt"  # written by fig_sample_efficiency's plot
             if paper3 and named.is_file():
                 body += ["", f"The end-to-end setting in this figure: `{named.read_text().strip()}`."]
+            pm1 = r / "fig_sample_efficiency/digit_paper3_pm1/sample_efficiency_digit.png"
+            if paper3 and pm1.is_file():
+                body += ["", "The stopped `residual_kp_x4_std_0.05_per_speed_pm1` run (3.09M samples; trained on "
+                         "SWEEP's -1..1 m/s, its reference switching cycles at once at each command step and its "
+                         "exploration std 0.05 rad; `results/fig_sample_efficiency/digit_tune/README.md`), for the "
+                         "record:", "", f"![Digit sample efficiency with the stopped pm1 end-to-end run]"
+                                        f"(../results/{pm1.relative_to(r)})"]
             if paper3 and stopped.is_file():
                 body += ["", "The first long end-to-end run (`residual_kp_x4_std_0.05_per_speed`, stopped at 1.99M "
                          "samples) trained on v_x in -0.3..1.0 m/s: tracking perfectly inside that range and walking "
                          "-0.3 m/s below it scores a settled SWEEP RMSE of 0.303 m/s, so it could not reach even the "
-                         "0.3 threshold. The long runs since 2026-12-24 use `residual_kp_x4_std_0.05_per_speed_pm1`, "
-                         "trained on SWEEP's -1..1 m/s (`results/fig_sample_efficiency/digit_tune/README.md`). The "
-                         "stopped run's figure, for the record:", "",
+                         "0.3 threshold. Its figure, for the record:", "",
                          f"![Digit sample efficiency with the stopped per_speed end-to-end run]"
                          f"(../results/{stopped.relative_to(r)})"]
         lines += section(f"Sample efficiency, {robot} (paper Fig. 'Comparison of sample efficiency')",
