@@ -301,8 +301,8 @@ def main(cfg: Config) -> str:
             if robot == "digit":  # the pair since 2026-12-25 (results/figures.md)
                 body += ["", "Digit here: STAIRS on held-out seed 424242, each method at its best periodic evaluation: "
                          "`paper3` HL seeds 1 and 2 (9.40M / 9.61M samples) against the end-to-end `..._pm1` seed 1 "
-                         "(1.27M samples; its setting is superseded by `..._pm1_ramp`, whose runs are under way). At "
-                         "equal budget (3.08M / 3.09M samples): `results/fig_rl_comparison/"
+                         "(1.27M samples; its setting is superseded by `..._std_0.01_per_speed_pm1_ramp`, whose "
+                         "runs are under way). At equal budget (3.08M / 3.09M samples): `results/fig_rl_comparison/"
                          "rl_comparison_digit_paper3_3M.png`; the first 1.476M-sample pair: `..._1476k.png`."]
         lines += section(f"HL policy vs end-to-end RL, {robot} (paper Fig. 'Comparison of speed tracking "
                          "performance with SOTA RL-based approaches')",
