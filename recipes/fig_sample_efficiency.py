@@ -77,13 +77,16 @@ SETTINGS = {
     # the command: envs.reference_gait.ReferenceSet; faster commands keep the 0.8 cycle): the flat_fwd
     # policy walked its replay's 0.6 m/s at every command. The zero residual here walks -0.15 / 0.05 /
     # 0.22 / 0.40 / 0.60 m/s at -0.3 / 0 / 0.25 / 0.5 / >= 0.8 without a fall (a 1.0 m/s cycle's replay fell)
+    # (Digit only, as every setting with reference_speeds: SETTING_ROBOTS; no lateral command)
     "residual_kp_x4_std_0.02_per_speed": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
                                            "slope_range_deg": (0.0, 0.0), "speed_range": (-0.3, 1.0),
-                                           "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8)}, 0.02),
+                                           "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8),
+                                           "speed_range_y": (0.0, 0.0)}, 0.02),
     # the same with exploration std 0.05 rad: at 0.02 the policy stayed on its replay for 0.3M samples
     "residual_kp_x4_std_0.05_per_speed": ({"action_residual": True, "action_half_range": 0.5, "kp_scale": 4.0,
                                            "slope_range_deg": (0.0, 0.0), "speed_range": (-0.3, 1.0),
-                                           "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8)}, 0.05),
+                                           "reference_speeds": (-0.3, 0.0, 0.25, 0.5, 0.8),
+                                           "speed_range_y": (0.0, 0.0)}, 0.05),
 }
 # per_speed (std 0.05) on SWEEP's whole v_x range, -1..1 m/s, with a -0.5 m/s cycle added (the ALIP planner +
 # TSID fall recording -0.6 m/s and faster backward; commands below -0.5 keep its cycle): trained on
@@ -117,14 +120,8 @@ SETTINGS["residual_kp_x4_std_0.01_per_speed_pm1_ramp"] = (
 # Digit's end-to-end reward has a lateral speed term too (r_orient, r_joint, r_vx, r_vy): the same
 # 0.6 on speed, split 2:1 between v_x and v_y
 ROBOT_SETTINGS = {"digit": {"speed_weighted": {"reward_weights": (0.2, 0.2, 0.4, 0.2)},
-                            "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)},
-                            "residual_kp_x4_std_0.02_per_speed": {"speed_range_y": (0.0, 0.0)},
-                            "residual_kp_x4_std_0.05_per_speed": {"speed_range_y": (0.0, 0.0)},
-                            "residual_kp_x4_std_0.05_per_speed_pm1": {"speed_range_y": (0.0, 0.0)},
-                            "residual_kp_x4_std_0.05_per_speed_pm1_speed_0.6": {"speed_range_y": (0.0, 0.0)},
-                            "residual_kp_x4_std_0.02_per_speed_pm1_speed_0.6": {"speed_range_y": (0.0, 0.0)}}}
-ROBOT_SETTINGS["digit"].update({f"{k}_ramp": v for k, v in list(ROBOT_SETTINGS["digit"].items()) if "_pm1" in k})
-ROBOT_SETTINGS["digit"]["residual_kp_x4_std_0.01_per_speed_pm1_ramp"] = {"speed_range_y": (0.0, 0.0)}
+                            # flat_fwd is a setting for every robot; Digit's gets no lateral command
+                            "residual_kp_x4_std_0.02_flat_fwd": {"speed_range_y": (0.0, 0.0)}}}
 # settings that need per-robot data (per-speed reference cycles, only Digit's recorded): the robots that have it
 SETTING_ROBOTS = {name: ("digit",) for name, (kw, _) in SETTINGS.items() if "reference_speeds" in kw}
 METHODS = ("task_space", "end_to_end")

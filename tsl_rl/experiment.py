@@ -21,11 +21,18 @@ from tsl_rl.rollout import rollout
 from tsl_rl.train import TrainingEnvFactory, load_actor
 
 
+def env_kwargs(config: dict) -> dict:
+    """An env config or overrides dict as a recipe stores it (JSON: tuples became lists) back as env
+    keyword overrides: every list, nested ones too (speed_profile), a tuple again."""
+    def tuples(v):
+        return tuple(tuples(x) for x in v) if isinstance(v, list) else v
+    return {k: tuples(v) for k, v in config.items()}
+
+
 def training_env_overrides(checkpoint, ck: dict | None = None) -> dict:
     """The env overrides a checkpoint was trained with (e.g. the end-to-end baseline's PD gains),
     from its recipe (tsl_rl.checkpoint.checkpoint_recipe); {} when there is none."""
-    over = ckpt_io.checkpoint_recipe(checkpoint, ck).get("env_overrides", {})
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in over.items()}
+    return env_kwargs(ckpt_io.checkpoint_recipe(checkpoint, ck).get("env_overrides", {}))
 
 
 def run_policy(checkpoint, robot: str, worlds: int, seed: int, *, env_factory, on_step=None,

@@ -36,6 +36,7 @@ import torch
 from envs import EnvFactory
 from tsl_rl import checkpoint as ckpt_io
 from tsl_rl.collect import CollectorConfig, make_collector, seed_collector
+from tsl_rl.experiment import env_kwargs
 from tsl_rl.policy import ActorCritic, PolicyConfig
 from tsl_rl.ppo import PPO, PPOConfig, gradient_noise
 from tsl_rl.train import TrainingEnvFactory
@@ -72,7 +73,7 @@ def main(path: str, seed: int = 12345, perms: int = 4, batches: int = 0) -> None
     rec = recipe_of(path)
     tcfg = ck["config"]
     pcfg, ppo_cfg = PolicyConfig(**tcfg["policy"]), PPOConfig(**tcfg["ppo"])
-    train_env = {k: tuple(v) if isinstance(v, list) else v for k, v in rec["train_env"].items() if k != "robot"}
+    train_env = {k: v for k, v in env_kwargs(rec["train_env"]).items() if k != "robot"}
     workers = tcfg["collector"]["workers"] if tcfg["collector"]["backend"] != "single" else 1
     worlds = train_env["num_worlds"] * workers  # one iteration's worlds in one env
     env_fn = TrainingEnvFactory(EnvFactory(rec["env"], **{**train_env, "num_worlds": worlds}), pcfg)

@@ -21,17 +21,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "recipes"))
 import fig_sample_efficiency  # noqa: E402
 
 
-def replay(setting: str, v: float, **reward_kw) -> tuple[dict, object]:
+def replay(setting: str, v: float, **overrides) -> tuple[dict, object]:
     """Logs of the zero residual action on `setting`'s digit_e2e env at constant v (with each reward
     term as `terms/<name>`, as run_policy logs them), and the env core (its REWARD_TERMS, weights).
-    reward_kw: reward overrides (speed_reward_scale, reward_weights, sigma_orient), e.g. a run's own."""
+    overrides: env overrides on top of the setting's, e.g. a run's own reward (speed_reward_scale,
+    reward_weights, sigma_orient)."""
+    return replay_profile(setting, ((0.0, v, 0.0),), **overrides)
+
+
+def replay_profile(setting: str, profile: tuple, **overrides) -> tuple[dict, object]:
+    """The logs and core of `replay` over a speed profile ((t s, v_x, v_y m/s), ...), not one command."""
     if setting not in fig_sample_efficiency.SETTINGS:
         raise ValueError(f"unknown setting {setting!r}; expected one of {sorted(fig_sample_efficiency.SETTINGS)}")
     kw, _ = fig_sample_efficiency._e2e_overrides("digit", setting)
     if not kw.get("action_residual"):
         raise ValueError(f"setting {setting!r} is not a residual one: its zero action is no replay")
-    core = envs.make_core("digit_e2e", num_worlds=5, speed_profile=((0.0, v, 0.0),), episode_steps=300,
-                          **{**kw, "slope_range_deg": (0.0, 0.0), **reward_kw})
+    core = envs.make_core("digit_e2e", num_worlds=5, speed_profile=profile, episode_steps=300,
+                          **{**kw, "slope_range_deg": (0.0, 0.0), **overrides})
     core.seed_np(900_001)
     core.reset_np()
     keys = ("terminated", "info/v_avg", "info/step_count", *(f"terms/{k}" for k in core.REWARD_TERMS))
@@ -46,11 +52,11 @@ def replay(setting: str, v: float, **reward_kw) -> tuple[dict, object]:
     return {k: np.array(v) for k, v in logs.items()}, core
 
 
-def actor(checkpoint: str, v: float, **reward_kw) -> dict:
+def actor(checkpoint: str, v: float, **overrides) -> dict:
     """run_policy's logs of `checkpoint`'s actor at constant v: 5 worlds, 9 s, flat, seed 900001
-    (reward_kw as in replay)."""
+    (overrides as in replay)."""
     return run_policy(checkpoint, "", 5, 900_001, env_factory=EnvFactory, speed_profile=((0.0, v, 0.0),),
-                      episode_steps=300, slope_range_deg=(0.0, 0.0), **reward_kw)[0]
+                      episode_steps=300, slope_range_deg=(0.0, 0.0), **overrides)[0]
 
 
 if __name__ == "__main__":

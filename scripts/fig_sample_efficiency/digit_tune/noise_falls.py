@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 import envs
+from tsl_rl.experiment import env_kwargs
 
 WORLDS, STEPS, SEED = 16, 300, 12345
 
@@ -28,9 +29,7 @@ def train_env_kw(run: Path) -> dict:
     cfg = recipe.get("train_env")
     if not cfg or recipe.get("env") != "digit_e2e" or not cfg.get("action_residual"):
         raise SystemExit(f"{run}: expected a residual digit_e2e run (its recipe's env is {recipe.get('env')!r})")
-    skip = {"robot", "num_worlds", "extra"}
-    return {k: tuple(tuple(x) if isinstance(x, list) else x for x in v) if isinstance(v, list) else v
-            for k, v in cfg.items() if k not in skip}
+    return {k: v for k, v in env_kwargs(cfg).items() if k not in ("robot", "num_worlds", "extra")}
 
 
 def main(run: Path, sigmas: list[float]) -> None:

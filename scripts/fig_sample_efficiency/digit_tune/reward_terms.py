@@ -15,6 +15,7 @@ import numpy as np
 from constant_commands import actor, replay
 
 from tsl_rl.checkpoint import checkpoint_recipe
+from tsl_rl.experiment import env_kwargs
 
 SETTLE = 50  # HL steps (1.5 s) left out after the start
 REWARD_KEYS = ("reward_weights", "speed_reward_scale", "sigma_orient")
@@ -22,11 +23,11 @@ REWARD_KEYS = ("reward_weights", "speed_reward_scale", "sigma_orient")
 
 def training_reward(ck: str) -> dict:
     """The reward settings checkpoint `ck` was trained with (its recipe's train_env)."""
-    train_env = checkpoint_recipe(ck).get("train_env", {})
+    train_env = env_kwargs(checkpoint_recipe(ck).get("train_env", {}))
     if missing := [k for k in REWARD_KEYS if k not in train_env]:
         raise SystemExit(f"checkpoint {ck!r}: its recipe's train_env lacks {missing}; expected a run's recipe.json "
                          f"(or <stem>.recipe.json) beside it with the training env's config")
-    return {k: tuple(train_env[k]) if isinstance(train_env[k], list) else train_env[k] for k in REWARD_KEYS}
+    return {k: train_env[k] for k in REWARD_KEYS}
 
 
 def main(ck: str, setting: str, speeds: list[float]) -> None:
