@@ -6,8 +6,9 @@ foot-placement law can survive at all, against which the HL policy's push surviv
 
     OMP_NUM_THREADS=1 python scripts/rabbit_slope/alip_push_falls.py {rabbit,walker2d} [V_D]
 
-`... {rabbit,walker2d} trace <F> <duration> [V_D]`: one world (the Python reference FL) per HL
-step from 0.5 s before the push until it falls: time, stance leg, gait phase, torso pitch [rad],
+`... {rabbit,walker2d} trace <F> <duration> [V_D] [TORQUE_SCALE]`: one world (the Python
+reference FL, its torque limits times TORQUE_SCALE, default 1) per HL step from 0.5 s before the
+push until it falls: time, stance leg, gait phase, torso pitch [rad],
 base height above the stance contact [m], CoM x ahead of the stance contact [m], walked v_avg
 [m/s], the planner's swing-foot x [m] and the ticks of the HL step at a torque limit.
 """
@@ -58,8 +59,19 @@ def main(robot: str, vx: float) -> None:
     print(f"survived {1 - pushed / (len(FORCES) * len(DURATIONS) * WORLDS):.1%} of the pushed worlds")
 
 
-def trace(robot: str, force: float, duration: float, vx: float) -> None:
+def scale_limits(env, scale: float) -> None:
+    """Multiply the torque limits of a TaskSpaceEnv on the reference low level by `scale`: the FL's
+    clip and MuJoCo's ctrlrange."""
+    if not scale > 0:
+        raise ValueError(f"torque scale must be > 0, got {scale}")
+    for model in {id(w.m): w.m for w in env.worlds}.values():
+        model.actuator_ctrlrange[:] *= scale
+    env._controller.limit = env._controller.limit * scale
+
+
+def trace(robot: str, force: float, duration: float, vx: float, torque_scale: float = 1.0) -> None:
     env = make_env(robot, num_worlds=1, low_level="reference", speed_range=(vx, vx), speed_resample_prob=0.0)
+    scale_limits(env, torque_scale)
     planner, w = alip_planner_for(env), env.worlds[0]
     push = PushAtPhase(env, [force], duration, 0.0, WARMUP_S)
     env.set_seed(0)
@@ -81,8 +93,8 @@ def trace(robot: str, force: float, duration: float, vx: float) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) in (5, 6) and sys.argv[2] == "trace":
-        trace(sys.argv[1], float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]) if len(sys.argv) == 6 else 0.5)
+    if len(sys.argv) in (5, 6, 7) and sys.argv[2] == "trace":
+        trace(sys.argv[1], *map(float, sys.argv[3:5]), *map(float, sys.argv[5:]))
     elif len(sys.argv) in (2, 3):
         main(sys.argv[1], float(sys.argv[2]) if len(sys.argv) == 3 else 0.5)
     else:
