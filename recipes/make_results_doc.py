@@ -192,6 +192,10 @@ def main(cfg: Config) -> str:
     for robot in ("rabbit", "walker2d"):  # the slope-trained planar runs' held-out acceptance (issue 27)
         body = acceptance_tables(r, f"{robot}_slope")
         evaluated = sorted((r / f"{robot}_slope").glob("*_seed*/slope_grid"))
+        # the figure is a run of a preset with a mean over seeds (<preset>_mean_seed*.csv) where one has it
+        averaged = {p.stem.rsplit("_mean_seed", 1)[0] for p in (r / f"{robot}_slope").glob("*_mean_seed*.csv")}
+        evaluated = [e for e in evaluated if e.parent.name.rsplit("_seed", 1)[0].rsplit("_s", 1)[0] in averaged] \
+            or evaluated
         png = (f"{robot}_slope/{evaluated[-1].parent.name}/slope_grid/slope_grid_{robot}.png" if evaluated
                else "(none)")
         if evaluated:
