@@ -75,8 +75,10 @@ class Config:
 
 def push_cell(checkpoint: str, robot: str, forces: list[float], duration: float, phase: float, repeats: int,
               speed: float, warmup_s: float, survive_s: float, seed: int, sha: str, recover_s: float = 3.0,
-              recover_window_s: float = 2.0) -> dict:
-    """One (duration, phase): a batched env whose worlds carry `forces` -> episode rows and the v_avg traces."""
+              recover_window_s: float = 2.0, env_overrides: dict | None = None, prepare=None) -> dict:
+    """One (duration, phase): a batched env whose worlds carry `forces` -> episode rows and the v_avg traces.
+    env_overrides go to run_policy (e.g. low_level); prepare(env), if given, runs on the base env before
+    the rollout (probes that alter the env, e.g. its torque limits)."""
     after = max(survive_s, recover_s + recover_window_s)
     # the push waits after warmup_s for its gait phase: up to 0.91 s (2.3 steps) on Digit's grid of
     # 2026-12-22, where a 0.4 s allowance cut 6 survivors' recovery windows short (nan); 3 steps now
@@ -85,12 +87,14 @@ def push_cell(checkpoint: str, robot: str, forces: list[float], duration: float,
     pushes = {}
 
     def hook(env):
+        if prepare is not None:
+            prepare(env)
         pushes["push"] = PushAtPhase(env, forces, duration, phase, warmup_s)
         return pushes["push"]
 
     logs, env, _ = run_policy(Path(checkpoint), robot, len(forces), seed, env_factory=EnvFactory,
                               on_step=hook, speed_range=(speed, speed), speed_resample_prob=0.0,
-                              episode_steps=steps)
+                              episode_steps=steps, **(env_overrides or {}))
     start = pushes["push"].start_s
     term = logs["terminated"][..., 0].astype(bool)
     t = np.arange(1, term.shape[0] + 1) * env.dt_hl

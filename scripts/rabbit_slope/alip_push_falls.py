@@ -19,7 +19,7 @@ import numpy as np
 
 from envs import make_env
 from tsl_rl.planners import alip_planner_for
-from tsl_rl.rollout import PushAtPhase
+from tsl_rl.rollout import PushAtPhase, rollout
 
 FORCES = (-80.0, -60.0, -40.0, -20.0, 20.0, 40.0, 60.0)  # N, the push grid's without its 0 N column
 DURATIONS = (0.15, 0.5, 1.0, 2.0, 3.0)  # s
@@ -27,32 +27,37 @@ WORLDS = 2
 WARMUP_S, SURVIVE_S = 2.0, 3.0
 
 
+def alip_push_falls(robot: str, forces, duration: float, vx: float, low_level: str = "fast",
+                    torque_scale: float = 1.0, swing_bound: float | None = None) -> np.ndarray:
+    """The ALIP planner under one push per world (forces [N], `duration` s, from the first touchdown
+    after WARMUP_S, v_d = vx held, flat, seed 0): per world, the seconds from its push start to its
+    first fall within SURVIVE_S after the push ends (nan: no fall there). torque_scale != 1 needs the
+    reference low level (scale_limits); swing_bound widens the planner's swing-x clip to +-bound m."""
+    env = make_env(robot, num_worlds=len(forces), low_level=low_level, speed_range=(vx, vx), speed_resample_prob=0.0)
+    if torque_scale != 1:
+        scale_limits(env, torque_scale)
+    planner = alip_planner_for(env)
+    if swing_bound is not None:
+        planner.low, planner.high = planner.low.copy(), planner.high.copy()
+        planner.low[0], planner.high[0] = -swing_bound, swing_bound
+    push = PushAtPhase(env, forces, duration, 0.0, WARMUP_S)
+    steps = int(np.ceil((WARMUP_S + 3 * env.cfg.gait.step_duration + duration + SURVIVE_S) / env.dt_hl)) + 1
+    term = rollout(env, planner, steps, seed=0, stop_on_done=False, on_step=push)["terminated"][..., 0].astype(bool)
+    t = np.arange(1, steps + 1)[:, None] * env.dt_hl
+    hit = term & (t <= push.start_s + duration + SURVIVE_S + 1e-9)  # nan start: never pushed, never judged
+    return np.where(hit.any(0), t[hit.argmax(0), 0], np.nan) - push.start_s
+
+
 def main(robot: str, vx: float) -> None:
-    forces = np.repeat(FORCES, WORLDS)
-    n = len(forces)
     print(f"{robot}, ALIP planner + C low level, v_d {vx} m/s, flat; per cell: worlds fallen of {WORLDS} "
           f"(seconds from the push start to the fall)")
     print("| F [N] | " + " | ".join(f"{d} s" for d in DURATIONS) + " |")
     cells = {}
     for d in DURATIONS:
-        env = make_env(robot, num_worlds=n, low_level="fast", speed_range=(vx, vx), speed_resample_prob=0.0)
-        planner = alip_planner_for(env)
-        push = PushAtPhase(env, forces, d, 0.0, WARMUP_S)
-        steps = int(np.ceil((WARMUP_S + 3 * env.cfg.gait.step_duration + d + SURVIVE_S) / env.dt_hl)) + 1
-        env.set_seed(0)
-        td, fell_at = env.reset(), np.full(n, np.nan)
-        for k in range(steps):
-            push(k, td)
-            td = env.step(planner(td))["next"]
-            term = td["terminated"].numpy().reshape(-1)
-            t = (k + 1) * env.dt_hl
-            judged = t <= push.start_s + d + SURVIVE_S + 1e-9  # nan start: not yet pushed, not judged
-            fell_at[np.isnan(fell_at) & term & judged] = t
-        for j, f in enumerate(FORCES):
-            sel = slice(j * WORLDS, (j + 1) * WORLDS)
-            late = fell_at[sel] - push.start_s[sel]
-            cells[f, d] = f"{int(np.isfinite(late).sum())}" + (
-                f" ({', '.join(f'{x:.2f}' for x in late[np.isfinite(late)])})" if np.isfinite(late).any() else "")
+        late = alip_push_falls(robot, np.repeat(FORCES, WORLDS), d, vx).reshape(len(FORCES), WORLDS)
+        for f, x in zip(FORCES, late, strict=True):
+            x = x[np.isfinite(x)]
+            cells[f, d] = f"{x.size}" + (f" ({', '.join(f'{y:.2f}' for y in x)})" if x.size else "")
     for f in FORCES:
         print(f"| {f:+.0f} | " + " | ".join(cells[f, d] for d in DURATIONS) + " |", flush=True)
     pushed = sum(int(c.split()[0]) for c in cells.values())

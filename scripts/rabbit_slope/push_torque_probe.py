@@ -9,57 +9,37 @@ on another low level (--low-level, at scale 1), or with the ALIP planner's swing
         [--robot rabbit] [--low-level reference] [--swing-bound 0.6]
 
 --robot is used with `alip`; a checkpoint runs on its own robot. Worlds are seeded with 12345 (a
-checkpoint) or 0 (ALIP), never a held-out seed.
+checkpoint: fig_force_push's push_cell) or 0 (ALIP: alip_push_falls.py), never a held-out seed.
 """
 
 import argparse
+import functools
+import sys
+from pathlib import Path
 
 import numpy as np
-from alip_push_falls import scale_limits  # this folder's, on sys.path as the script's own
+from alip_push_falls import SURVIVE_S, WARMUP_S, alip_push_falls, scale_limits  # this folder's
 
-from envs import EnvFactory, make_env
-from tsl_rl.experiment import run_policy
-from tsl_rl.planners import alip_planner_for
-from tsl_rl.rollout import PushAtPhase
+from tsl_rl import checkpoint as ckpt_io
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "recipes"))
+from fig_force_push import push_cell  # noqa: E402
 
 FORCES = np.repeat([-80.0, -60.0, 60.0], 2)  # N
 DURATIONS = (1.0, 3.0)  # s
-WARMUP_S, SURVIVE_S, V_D = 2.0, 3.0, 0.5
+V_D = 0.5  # m/s
 
 
 def falls(source: str, scale: float, robot: str, duration: float, low_level: str,
           swing_bound: float | None) -> np.ndarray:
-    steps = int(np.ceil((WARMUP_S + 1.2 + duration + SURVIVE_S) * 33.34)) + 1
-    push = {}
-
-    def hook(env):
-        if scale != 1:
-            scale_limits(env, scale)
-        push["p"] = PushAtPhase(env, FORCES, duration, 0.0, WARMUP_S)
-        return push["p"]
-
+    """Per world of FORCES: whether it fell within SURVIVE_S after its push ended."""
     if source == "alip":
-        env = make_env(robot, num_worlds=len(FORCES), low_level=low_level, speed_range=(V_D, V_D),
-                       speed_resample_prob=0.0)
-        planner, on_step = alip_planner_for(env), hook(env)
-        if swing_bound is not None:
-            planner.low, planner.high = planner.low.copy(), planner.high.copy()
-            planner.low[0], planner.high[0] = -swing_bound, swing_bound
-        env.set_seed(0)
-        td, term = env.reset(), []
-        for k in range(steps):
-            on_step(k, td)
-            td = env.step(planner(td))["next"]
-            term.append(td["terminated"].numpy().reshape(-1))
-        term = np.asarray(term, bool)
-    else:
-        logs, env, _ = run_policy(source, "", len(FORCES), 12345, env_factory=EnvFactory, on_step=hook,
-                                  speed_range=(V_D, V_D), speed_resample_prob=0.0, episode_steps=steps,
-                                  low_level=low_level)
-        term = logs["terminated"][..., 0].astype(bool)
-    t = np.arange(1, term.shape[0] + 1) * env.dt_hl
-    return np.array([term[t <= push["p"].start_s[i] + duration + SURVIVE_S + 1e-9, i].any()
-                     for i in range(len(FORCES))])
+        return np.isfinite(alip_push_falls(robot, FORCES, duration, V_D, low_level, scale, swing_bound))
+    robot = ckpt_io.resolve_env(source, "", ckpt_io.load(source))
+    prepare = functools.partial(scale_limits, scale=scale) if scale != 1 else None
+    rows = push_cell(source, robot, FORCES.tolist(), duration, 0.0, 2, V_D, WARMUP_S, SURVIVE_S, 12345, "",
+                     env_overrides={"low_level": low_level}, prepare=prepare)["rows"]
+    return np.array([not r["survived"] for r in rows])
 
 
 def main() -> None:
