@@ -119,6 +119,7 @@ PRESET_HELP = {
               "contact (GaitConfig.height_follows_slope)",
     "robust2": "'robust' with the speed-reward width 0.5 m/s and training pushes over the push grid's range "
                "(F_x -80..60 N for 0.15-3 s, 0.005 per HL step)",
+    "robust3": "'robust2' with twice the push rate (0.01 per HL step) and pushes of 0.5-3 s",
     "smoke": "seconds, for tests",
 }
 
@@ -161,6 +162,14 @@ def presets(robot: str) -> dict:
         # Both changes at once: which one matters is not measured
         "robust2": planar("robust2", speed_reward_scale=0.5, push_prob=0.005, push_force_range=(-80.0, 60.0),
                           push_duration_s=(0.15, 3.0), eval_slope_deg=0.0, height_follows_slope=True, **slope),
+        # the three robust2 Rabbit seeds survive 76-80 % of the push grid (bound 95 %), all failing
+        # -80 N for >= 1 s, -60 N for 2-3 s and +60 N; the ALIP planner, told the force or not,
+        # holds 53-67 % (scripts/rabbit_slope/alip_push_falls.py): foot placement alone does not
+        # hold them. robust2 starts about 1.2 pushes per 300-step episode, 0.12 of them at -60..-80 N
+        # for >= 1 s; twice the rate with no push under 0.5 s starts about 1.9, 0.22 of them that
+        # strong and long, and the pushed share of the time goes from about 21 % to 37 %
+        "robust3": planar("robust3", speed_reward_scale=0.5, push_prob=0.01, push_force_range=(-80.0, 60.0),
+                          push_duration_s=(0.5, 3.0), eval_slope_deg=0.0, height_follows_slope=True, **slope),
         "smoke": Config(train=TrainConfig(iterations=2, steps_per_iter=40, log=LogConfig(
             run_dir=f"runs/{robot}_smoke", eval_every=2, wandb=False, progress=False)),
             num_worlds=2),

@@ -591,6 +591,17 @@ def test_robust2_preset_is_robust_with_width_half_and_the_push_grids_range():
                                        robust2.train, log=robust.train.log)) == robust
 
 
+def test_robust3_preset_is_robust2_with_twice_the_push_rate_and_no_push_under_half_a_second():
+    for robot in ("rabbit", "walker2d"):
+        table = task_space_ppo.presets(robot)
+        robust2, robust3 = table["robust2"], table["robust3"]
+        assert robust3.train.log.run_dir == f"runs/{robot}_robust3"
+        pushes = (robust3.push_prob, robust3.push_force_range, robust3.push_duration_s)
+        assert pushes == (0.01, (-80.0, 60.0), (0.5, 3.0))
+        assert dataclasses.replace(robust3, push_prob=0.005, push_duration_s=(0.15, 3.0), train=dataclasses.replace(
+            robust3.train, log=robust2.train.log)) == robust2
+
+
 def test_sample_efficiency_reach_table_first_sustained_means_ratio_and_hl_budget(tmp_path):
     """reach_table: per seed the first passing evaluation and the one after which all pass; per
     method the mean over the seeds that reached it (and how many did); the end-to-end / task-space
